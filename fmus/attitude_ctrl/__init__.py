@@ -1,0 +1,1 @@
+"""The attitude_ctrl block."""

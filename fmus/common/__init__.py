@@ -1,0 +1,1 @@
+"""Shared building blocks and FMI plumbing, shipped inside every FMU."""

@@ -1,0 +1,60 @@
+"""FMI facade of the helicopter plant (SPEC §1, §7): declarations only, math in model.py."""
+from ..common.slave import BlockSlave, Input, Output, Param
+from .model import HelicopterPlantModel
+
+_AXES = {"e": "elevation", "p": "pitch", "t": "travel"}
+
+
+def _disturbance_params():
+    for axis, name in _AXES.items():
+        yield Param(f"d_{axis}_bias", "rad/s2", f"{name} disturbance: bias")
+        yield Param(f"d_{axis}_amp", "rad/s2", f"{name} disturbance: amplitude (0 = off)")
+        yield Param(f"d_{axis}_freq", "rad/s", f"{name} disturbance: angular frequency")
+        yield Param(f"d_{axis}_phase", "rad", f"{name} disturbance: phase")
+
+
+class HelicopterPlant(BlockSlave):
+    """Nonlinear 3-DOF laboratory helicopter (Liu, Xi, Zhong 2014, eq. 1)."""
+
+    description = ("Nonlinear 3-DOF laboratory helicopter (Liu, Xi, Zhong 2014, eq. 1) "
+                   "with amplifier limit, mechanical stops and optical encoders; RK4.")
+    model_class = HelicopterPlantModel
+    inputs = (
+        Input("Vf", "V", "front motor voltage, relative to the quiescent voltage"),
+        Input("Vb", "V", "back motor voltage, relative to the quiescent voltage"),
+    )
+    outputs = (
+        Output("elevation", "rad", "elevation angle, encoder reading"),
+        Output("pitch", "rad", "pitch angle, encoder reading"),
+        Output("travel", "rad", "travel angle, encoder reading"),
+        Output("elevation_true", "rad", "true elevation angle"),
+        Output("pitch_true", "rad", "true pitch angle"),
+        Output("travel_true", "rad", "true travel angle"),
+        Output("elevation_rate", "rad/s", "true elevation rate"),
+        Output("pitch_rate", "rad/s", "true pitch rate"),
+        Output("travel_rate", "rad/s", "true travel rate"),
+    )
+    parameters = (
+        Param("a1_e", "rad/(s2.V)", "elevation input gain a1e"),
+        Param("a2_e", "1/s", "elevation damping a2e"),
+        Param("a3_e", "rad/s2", "elevation restoring coefficient a3e"),
+        Param("a1_p", "rad/(s2.V)", "pitch input gain a1p"),
+        Param("a2_p", "1/s", "pitch damping a2p"),
+        Param("a3_p", "rad/s2", "pitch restoring coefficient a3p"),
+        Param("b_t", "rad/s2", "travel gain bt = a1t Vop"),
+        Param("a2_t", "1/s", "travel damping a2t"),
+        Param("Vop", "V", "sum of the quiescent motor voltages"),
+        *_disturbance_params(),
+        Param("counts_e", "", "elevation encoder counts per revolution (0 = ideal)"),
+        Param("counts_p", "", "pitch encoder counts per revolution (0 = ideal)"),
+        Param("counts_t", "", "travel encoder counts per revolution (0 = ideal)"),
+        Param("v_abs_max", "V", "amplifier limit on each motor's absolute voltage"),
+        Param("elevation_min", "rad", "lower mechanical stop of the elevation"),
+        Param("elevation_max", "rad", "upper mechanical stop of the elevation"),
+        Param("pitch_min", "rad", "lower mechanical stop of the pitch"),
+        Param("pitch_max", "rad", "upper mechanical stop of the pitch"),
+        Param("elevation_0", "rad", "initial elevation (at rest)"),
+        Param("pitch_0", "rad", "initial pitch (at rest)"),
+        Param("travel_0", "rad", "initial travel (at rest)"),
+        Param("substeps", "", "RK4 steps per communication step"),
+    )

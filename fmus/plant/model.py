@@ -1,0 +1,173 @@
+"""The nonlinear 3-DOF helicopter, paper eq. (1), with amplifier, stops and encoders.
+
+    xi''  = a1e (Vf + Vb) cos p + a2e xi' + a3e sin xi + de(t)
+    p''   = a1p (Vf - Vb)       + a2p p'  + a3p sin p  + dp(t)
+    psi'' = a1t (Vf + Vb) sin p + bt sin p + a2t psi'  + dt(t),   a1t = bt / Vop
+
+Vf, Vb are relative to the quiescent voltage; the amplifier limits each motor's absolute
+voltage Vop/2 + Vi to +-v_abs_max. The inputs are held over a communication step and the
+state is integrated by classical RK4 on ``substeps`` internal steps (SPEC §1).
+"""
+import math
+
+from ..common.model import Block, ParameterError, Parameters, require_non_negative
+from ..common.model import require_ordered, require_positive
+
+DEG = math.pi / 180.0
+
+
+class PlantParameters(Parameters):
+    a1_e = 0.09438        # rad/(s^2 V); bN_e + 10 %
+    a2_e = -0.05          # 1/s
+    a3_e = -0.14          # rad/s^2
+    a1_p = 0.53452        # rad/(s^2 V); bN_p - 8 %
+    a2_p = -0.023
+    a3_p = -6.2
+    b_t = 0.09075         # rad/s^2; bN_t + 10 %, b_t = a1_t Vop
+    a2_t = -0.006
+    Vop = 14.9            # V, sum of the quiescent voltages
+    d_e_bias = -0.02      # rad/s^2
+    d_e_amp = 0.01
+    d_e_freq = 0.5        # rad/s
+    d_e_phase = 0.0       # rad
+    d_p_bias = 0.05
+    d_p_amp = 0.05
+    d_p_freq = 0.8
+    d_p_phase = 0.0
+    d_t_bias = -0.006
+    d_t_amp = 0.0005
+    d_t_freq = 0.05
+    d_t_phase = 0.0
+    counts_e = 4096       # encoder counts per revolution; 0 = ideal sensor
+    counts_p = 4096
+    counts_t = 8192
+    v_abs_max = 24.0      # V, amplifier limit on each motor's absolute voltage
+    elevation_min = -45.0 * DEG
+    elevation_max = 45.0 * DEG
+    pitch_min = -85.0 * DEG
+    pitch_max = 85.0 * DEG
+    elevation_0 = 0.0
+    pitch_0 = 0.0
+    travel_0 = 0.0
+    substeps = 1          # RK4 steps per communication step
+
+
+def encoder(angle, counts):
+    """Reading of an optical encoder: the angle rounded to the nearest count."""
+    if counts == 0:
+        return angle
+    q = 2.0 * math.pi / counts
+    return math.floor(angle / q + 0.5) * q
+
+
+class HelicopterPlantModel(Block):
+    """State x = [xi, xi', p, p', psi, psi'] (elevation, pitch, travel and their rates)."""
+
+    Parameters = PlantParameters
+
+    def __init__(self, **parameters):
+        super().__init__(**parameters)
+        self.Vf = 0.0
+        self.Vb = 0.0
+        self.x = [0.0] * 6
+        self.initialize()
+
+    def validate(self):
+        p = self.p
+        require_positive(p, "Vop", "v_abs_max")
+        require_non_negative(p, "counts_e", "counts_p", "counts_t", "d_e_freq", "d_p_freq",
+                             "d_t_freq")
+        if p.substeps < 1:
+            raise ParameterError("substeps", p.substeps, "must be >= 1")
+        require_ordered(p, "elevation_min", "elevation_max")
+        require_ordered(p, "pitch_min", "pitch_max")
+        if not p.elevation_min <= p.elevation_0 <= p.elevation_max:
+            raise ParameterError("elevation_0", p.elevation_0,
+                                 "must lie between elevation_min and elevation_max")
+        if not p.pitch_min <= p.pitch_0 <= p.pitch_max:
+            raise ParameterError("pitch_0", p.pitch_0, "must lie between pitch_min and pitch_max")
+        if p.Vop / 2 >= p.v_abs_max:
+            raise ParameterError("Vop", p.Vop, "the quiescent voltage Vop/2 must be below v_abs_max")
+
+    def initialize(self):
+        """Start at rest at the initial angles (called once the parameters are final)."""
+        self.x = [self.p.elevation_0, 0.0, self.p.pitch_0, 0.0, self.p.travel_0, 0.0]
+
+    def voltage_limits(self):
+        """Range of the relative voltage Vi: |Vop/2 + Vi| <= v_abs_max."""
+        half = self.p.Vop / 2.0
+        return -self.p.v_abs_max - half, self.p.v_abs_max - half
+
+    def applied_voltages(self):
+        lo, hi = self.voltage_limits()
+        return min(max(self.Vf, lo), hi), min(max(self.Vb, lo), hi)
+
+    def disturbances(self, t):
+        p = self.p
+        return (p.d_e_bias + p.d_e_amp * math.sin(p.d_e_freq * t + p.d_e_phase),
+                p.d_p_bias + p.d_p_amp * math.sin(p.d_p_freq * t + p.d_p_phase),
+                p.d_t_bias + p.d_t_amp * math.sin(p.d_t_freq * t + p.d_t_phase))
+
+    def derivatives(self, t, x, vf, vb):
+        """Right-hand side of eq. (1)."""
+        p = self.p
+        de, dp, dt = self.disturbances(t)
+        s_pitch = math.sin(x[2])
+        v_sum = vf + vb
+        return (
+            x[1],
+            p.a1_e * v_sum * math.cos(x[2]) + p.a2_e * x[1] + p.a3_e * math.sin(x[0]) + de,
+            x[3],
+            p.a1_p * (vf - vb) + p.a2_p * x[3] + p.a3_p * s_pitch + dp,
+            x[5],
+            (p.b_t / p.Vop) * v_sum * s_pitch + p.b_t * s_pitch + p.a2_t * x[5] + dt,
+        )
+
+    def step(self, t, h):
+        """Advance over [t, t + h] with the inputs held: RK4 substeps, then the stops."""
+        vf, vb = self.applied_voltages()
+        n = self.p.substeps
+        dt = h / n
+        x = self.x
+        f = self.derivatives
+        for i in range(n):
+            ti = t + i * dt
+            k1 = f(ti, x, vf, vb)
+            k2 = f(ti + dt / 2, [a + dt / 2 * b for a, b in zip(x, k1)], vf, vb)
+            k3 = f(ti + dt / 2, [a + dt / 2 * b for a, b in zip(x, k2)], vf, vb)
+            k4 = f(ti + dt, [a + dt * b for a, b in zip(x, k3)], vf, vb)
+            x = [a + dt / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            self._apply_stop(x, 0, self.p.elevation_min, self.p.elevation_max)
+            self._apply_stop(x, 2, self.p.pitch_min, self.p.pitch_max)
+        self.x = x
+
+    @staticmethod
+    def _apply_stop(x, i, low, high):
+        """Mechanical stop: hold the angle at the stop, zero the velocity into it."""
+        if x[i] >= high:
+            x[i] = high
+            x[i + 1] = min(x[i + 1], 0.0)
+        elif x[i] <= low:
+            x[i] = low
+            x[i + 1] = max(x[i + 1], 0.0)
+
+    # Outputs: functions of the state alone (no direct feedthrough).
+    @property
+    def elevation(self):
+        return encoder(self.x[0], self.p.counts_e)
+
+    @property
+    def pitch(self):
+        return encoder(self.x[2], self.p.counts_p)
+
+    @property
+    def travel(self):
+        return encoder(self.x[4], self.p.counts_t)
+
+    elevation_true = property(lambda self: self.x[0])
+    pitch_true = property(lambda self: self.x[2])
+    travel_true = property(lambda self: self.x[4])
+    elevation_rate = property(lambda self: self.x[1])
+    pitch_rate = property(lambda self: self.x[3])
+    travel_rate = property(lambda self: self.x[5])

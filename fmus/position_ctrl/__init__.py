@@ -1,0 +1,1 @@
+"""The position_ctrl block."""

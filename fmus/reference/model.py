@@ -1,0 +1,60 @@
+"""Mission reference generator (paper, Section 5; SPEC §5).
+
+mission 0, hover: r_xi = r_psi = 0.
+mission 1, square wave: a square wave at ``amplitude`` for the first half of each period
+and 0 for the second, through 1/(tau s + 1)^2, on both r_xi and r_psi. References and
+their first derivatives come from the filter states (no direct feedthrough: there are no
+inputs). The filter is stepped exactly, split at the square wave's edges, so the result is
+the analytic response for any communication step.
+"""
+import math
+
+from ..common.blocks import SecondOrderLag
+from ..common.model import Block, ParameterError, Parameters, require_positive
+
+HOVER, SQUARE = 0, 1
+MISSIONS = {HOVER: "hover", SQUARE: "square"}
+
+
+class ReferenceParameters(Parameters):
+    mission = SQUARE
+    amplitude_e = 0.3490659   # rad (20 deg)
+    amplitude_t = 0.3490659
+    period = 100.0            # s
+    tau = 3.0                 # s
+
+
+class MissionReferenceModel(Block):
+    Parameters = ReferenceParameters
+
+    def __init__(self, **parameters):
+        super().__init__(**parameters)
+        self.initialize()
+
+    def validate(self):
+        if self.p.mission not in MISSIONS:
+            raise ParameterError("mission", self.p.mission,
+                                 "unknown mission code; known: 0 (hover), 1 (square)")
+        require_positive(self.p, "period", "tau")
+
+    def initialize(self):
+        self.filter = SecondOrderLag(self.p.tau)   # unit response, scaled per axis
+
+    def square(self, t):
+        """Unit square wave and the time of its next edge after t."""
+        half = self.p.period / 2.0
+        k = math.floor(t / half + 1e-9)
+        return (1.0 if k % 2 == 0 else 0.0), (k + 1) * half
+
+    def step(self, t, h):
+        end = t + h
+        while t < end:
+            level, edge = self.square(t) if self.p.mission == SQUARE else (0.0, end)
+            stop = min(edge, end)
+            self.filter.advance(level, stop - t)
+            t = stop
+
+    elevation_ref = property(lambda self: self.p.amplitude_e * self.filter.y)
+    elevation_ref_dot = property(lambda self: self.p.amplitude_e * self.filter.y_dot)
+    travel_ref = property(lambda self: self.p.amplitude_t * self.filter.y)
+    travel_ref_dot = property(lambda self: self.p.amplitude_t * self.filter.y_dot)

@@ -1,0 +1,1 @@
+"""The co-simulation master: system, master algorithm, recorders, command line."""
