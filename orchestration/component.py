@@ -1,0 +1,215 @@
+"""One FMU instance in the system, on fmpy's FMI 2.0 co-simulation classes.
+
+A ``Component`` knows its FMU's variables by name, sets and gets them in batches per type,
+keeps what the FMU logs, and turns every failed FMI call into a ``ComponentError`` that
+names the component, the call, the variable (where there is one) and the FMU's own message.
+It is always terminated and freed by ``close``, also after an error.
+"""
+import shutil
+import zipfile
+from pathlib import Path
+
+from ctypes import byref
+
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+
+class ComponentError(RuntimeError):
+    """An FMU or its use failed; the message names the component and what failed."""
+
+
+def load_model_description(path, component="FMU"):
+    path = Path(path)
+    if not path.is_file():
+        raise ComponentError(f"{component}: FMU file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise ComponentError(f"{component}: {path} is not an FMU (not a zip archive)")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as error:   # fmpy raises a variety of parse errors
+        raise ComponentError(f"{component}: cannot read the modelDescription.xml of "
+                             f"{path}: {error}") from None
+    if md.fmiVersion != "2.0":
+        raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 is needed")
+    if md.coSimulation is None:
+        raise ComponentError(f"{component}: {path} offers no co-simulation interface")
+    return md
+
+
+class Component:
+    def __init__(self, name, path):
+        self.name = name
+        self.path = Path(path)
+        self.md = load_model_description(self.path, name)
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.messages = []
+        self._fmu = None
+        self._unzipped = None
+        self._instantiated = False
+        self.time = None
+
+    # -- what the FMU declares -------------------------------------------------------
+    def variable(self, name):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise ComponentError(f"{self.name}: no variable '{name}' in {self.path.name}") from None
+
+    def names(self, causality):
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def output_dependencies(self):
+        """Output name -> input names it depends on directly. An output without a declared
+        ``dependencies`` attribute depends on every input (FMI 2.0, 2.2.8)."""
+        inputs = self.names("input")
+        deps = {}
+        for unknown in self.md.outputs:
+            if unknown.dependencies is None or unknown.variable.name not in self.variables:
+                deps[unknown.variable.name] = list(inputs)
+            else:
+                deps[unknown.variable.name] = [d.name for d in unknown.dependencies
+                                               if d.causality == "input"]
+        for name in self.names("output"):
+            deps.setdefault(name, list(inputs))
+        return deps
+
+    # -- life cycle --------------------------------------------------------------------
+    def _log(self, env, instance, status, category, message):
+        text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+        self.messages.append((status, text.strip()))
+
+    def last_message(self):
+        return self.messages[-1][1] if self.messages else ""
+
+    def _call(self, what, fn, *args, variable=None):
+        try:
+            return fn(*args)
+        except Exception as error:
+            where = f"{self.name}.{variable}" if variable else self.name
+            at = f" at t = {self.time:g} s" if self.time is not None else ""
+            detail = self.last_message() or str(error)
+            raise ComponentError(f"{where}: {what} failed{at}: {_one_line(detail)}") from None
+
+    def instantiate(self):
+        self._unzipped = extract(str(self.path))
+        self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
+                              modelIdentifier=self.md.coSimulation.modelIdentifier,
+                              instanceName=self.name)
+        self._callbacks = _callbacks(self._log)
+        self._call("instantiate", self._fmu.instantiate, False, self._callbacks, True)
+        self._instantiated = True
+
+    def setup(self, start_time, stop_time):
+        self._call("setupExperiment", lambda: self._fmu.setupExperiment(
+            startTime=start_time, stopTime=stop_time))
+        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
+
+    def exit_initialization(self):
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+
+    def do_step(self, t, h):
+        self.time = t
+        status = self._call("doStep", self._fmu.doStep, t, h)
+        return status
+
+    def close(self):
+        """Terminate and free, whatever state the instance is in; never raises."""
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            if self._instantiated:
+                try:
+                    fmu.terminate()
+                except Exception:
+                    pass
+                try:
+                    fmu.freeInstance()
+                except Exception:
+                    pass
+            self._instantiated = False
+        if self._unzipped:
+            shutil.rmtree(self._unzipped, ignore_errors=True)
+            self._unzipped = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- values --------------------------------------------------------------------------
+    def set(self, name, value):
+        var = self.variable(name)
+        kind = var.type
+        if kind == "Real":
+            value = float(value)
+            self._call("fmi2SetReal", self._fmu.setReal, [var.valueReference], [value],
+                       variable=name)
+        elif kind in ("Integer", "Enumeration"):
+            self._call("fmi2SetInteger", self._fmu.setInteger, [var.valueReference],
+                       [int(value)], variable=name)
+        elif kind == "Boolean":
+            self._call("fmi2SetBoolean", self._fmu.setBoolean, [var.valueReference],
+                       [bool(value)], variable=name)
+        else:
+            self._call("fmi2SetString", self._fmu.setString, [var.valueReference],
+                       [str(value).encode()], variable=name)
+
+    def get(self, name):
+        var = self.variable(name)
+        if var.type == "Real":
+            return self._call("fmi2GetReal", self._fmu.getReal, [var.valueReference],
+                              variable=name)[0]
+        if var.type in ("Integer", "Enumeration"):
+            return self._call("fmi2GetInteger", self._fmu.getInteger, [var.valueReference],
+                              variable=name)[0]
+        if var.type == "Boolean":
+            return self._call("fmi2GetBoolean", self._fmu.getBoolean, [var.valueReference],
+                              variable=name)[0]
+        return self._call("fmi2GetString", self._fmu.getString, [var.valueReference],
+                          variable=name)[0].decode()
+
+    def real_refs(self, names):
+        """Value references of Real variables, for the fast batched calls below."""
+        refs = []
+        for name in names:
+            var = self.variable(name)
+            if var.type != "Real":
+                raise ComponentError(f"{self.name}.{name}: is {var.type}, Real expected")
+            refs.append(var.valueReference)
+        return refs
+
+    def get_reals(self, refs):
+        return self._call("fmi2GetReal", self._fmu.getReal, refs)
+
+    def set_reals(self, refs, values):
+        self._call("fmi2SetReal", self._fmu.setReal, refs, values)
+
+    def get_state(self):
+        return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
+
+    def set_state(self, state):
+        self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+
+    def free_state(self, state):
+        self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+
+
+def _callbacks(log):
+    """FMI callbacks that route the FMU's log messages to ``log`` (fmpy formats them)."""
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    try:
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(callbacks))
+    except Exception:   # fmpy without its logging helper: messages arrive unformatted
+        pass
+    return callbacks
+
+
+def _one_line(text):
+    return " ".join(str(text).split())
+
