@@ -48,6 +48,7 @@ class Component:
         self._fmu = None
         self._unzipped = None
         self._instantiated = False
+        self._failed = False      # after an error or fatal status only freeInstance is allowed
         self.time = None
 
     # -- what the FMU declares -------------------------------------------------------
@@ -87,6 +88,7 @@ class Component:
         try:
             return fn(*args)
         except Exception as error:
+            self._failed = True
             where = f"{self.name}.{variable}" if variable else self.name
             at = f" at t = {self.time:g} s" if self.time is not None else ""
             detail = self.last_message() or str(error)
@@ -119,10 +121,11 @@ class Component:
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
             if self._instantiated:
-                try:
-                    fmu.terminate()
-                except Exception:
-                    pass
+                if not self._failed:
+                    try:
+                        fmu.terminate()
+                    except Exception:
+                        pass
                 try:
                     fmu.freeInstance()
                 except Exception:
@@ -131,6 +134,11 @@ class Component:
         if self._unzipped:
             shutil.rmtree(self._unzipped, ignore_errors=True)
             self._unzipped = None
+
+    @property
+    def instance(self):
+        """The fmpy FMU2Slave, for calls this class does not wrap."""
+        return self._fmu
 
     def __enter__(self):
         return self

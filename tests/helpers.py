@@ -44,3 +44,24 @@ def phasor(t, signal, omega):
     basis = np.column_stack([np.cos(omega * t), -np.sin(omega * t), np.ones_like(t)])
     (a, b, _), *_ = np.linalg.lstsq(basis, signal, rcond=None)
     return a + 1j * b
+
+
+def sampled_compensator_response(f, g, b_nom, omega, e1, u, step=STEP):
+    """uRC phasor of the robust compensator eq. (10) sampled every ``step`` with its inputs
+    held (zero-order hold), for input phasors e1 and u: the analytic value of the sampled
+    system, C (zI - Ad)^-1 Bd + D at z = exp(j omega h), built with scipy."""
+    from scipy import signal
+    a = np.array([[-g, 0.0], [1.0, -f]])
+    b = np.array([[-g * g, b_nom], [f + g, 0.0]])
+    c = np.array([[0.0, f * g / b_nom]])
+    d = np.array([[-f * g / b_nom, 0.0]])
+    ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), step, "zoh")
+    z = np.exp(1j * omega * step)
+    h = cd @ np.linalg.solve(z * np.eye(2) - ad, bd) + dd
+    return h[0, 0] * e1 + h[0, 1] * u
+
+
+def continuous_compensator_response(f, g, b_nom, omega, e1, u):
+    """uRC(s) = -F(s) q^(s) / bN, q^ = s^2 e1 - bN u (eqs. 7, 9), F = f g/((s+f)(s+g))."""
+    s = 1j * omega
+    return -f * g / ((s + f) * (s + g)) * (s * s * e1 - b_nom * u) / b_nom
