@@ -12,8 +12,8 @@ import math
 class ParameterError(ValueError):
     """A parameter value outside its valid range; names the parameter."""
 
-    def __init__(self, name, value, rule):
-        super().__init__(f"parameter '{name}' = {value!r} is invalid: {rule}")
+    def __init__(self, name, value, rule, message=None):
+        super().__init__(message or f"parameter '{name}' = {value!r} is invalid: {rule}")
         self.name = name
 
 
@@ -32,10 +32,10 @@ def require_non_negative(p, *names):
 
 
 def require_ordered(p, low, high):
-    if not getattr(p, low) < getattr(p, high):
-        raise ParameterError(
-            high, getattr(p, high), f"must be greater than {low} = {getattr(p, low)!r}"
-        )
+    lo, hi = getattr(p, low), getattr(p, high)
+    if not lo < hi:
+        raise ParameterError(high, hi, None, f"parameters '{low}' = {lo!r} and '{high}' = "
+                             f"{hi!r} are out of order: {low} must be below {high}")
 
 
 class Parameters:

@@ -11,6 +11,7 @@ FMI logger (fmi2Error would need a wrapper binary of our own; see the block read
 The build step (heli_cosim.build) reads the same declarations to write units,
 descriptions and the ModelStructure into modelDescription.xml.
 """
+import functools
 import math
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -38,6 +39,28 @@ class Param:
 
 
 _FMI_TYPES = {bool: Boolean, int: Integer, float: Real}
+
+# pythonfmu 0.7's C++ wrapper releases its references to the instance, its class and its
+# log queue when a call raises, and releases them again in fmi2FreeInstance: without a
+# counterweight the second release frees live objects and the host crashes later (seen
+# as a segfault in the garbage collector). ``_guarded`` adds the references that those
+# releases take. The cost is that a failed instance is never reclaimed, a small leak.
+_RELEASED_BY_PYTHONFMU = []
+
+
+def _guarded(method):
+    @functools.wraps(method)
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except BaseException:
+            refs = (self, type(self), self.log_queue)
+            _RELEASED_BY_PYTHONFMU.extend(refs)          # the release in the error handler
+            if not self.__dict__.get("_failed"):
+                self._failed = True
+                _RELEASED_BY_PYTHONFMU.extend(refs)      # the one in fmi2FreeInstance
+            raise
+    return call
 
 
 class BlockSlave(Fmi2Slave):
@@ -123,3 +146,11 @@ class BlockSlave(Fmi2Slave):
     def _set_fmu_state(self, state):
         self.model.restore(state["model"])
         self.initialized = state["initialized"]
+
+
+# Every method pythonfmu's wrapper calls on an instance is guarded (see _guarded).
+for _name in ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode",
+              "do_step", "terminate", "get_real", "get_integer", "get_boolean", "get_string",
+              "set_real", "set_integer", "set_boolean", "set_string", "_get_fmu_state",
+              "_set_fmu_state"):
+    setattr(BlockSlave, _name, _guarded(getattr(BlockSlave, _name)))

@@ -18,8 +18,8 @@ MISSIONS = {HOVER: "hover", SQUARE: "square"}
 
 class ReferenceParameters(Parameters):
     mission = SQUARE
-    amplitude_e = 0.3490659   # rad (20 deg)
-    amplitude_t = 0.3490659
+    amplitude_e = math.radians(20.0)   # rad; SPEC §7 prints it rounded, 0.3490659
+    amplitude_t = math.radians(20.0)
     period = 100.0            # s
     tau = 3.0                 # s
 

@@ -1,0 +1,61 @@
+"""Bad input gives a clear FMI error status whose logged message names the variable."""
+import math
+
+import pytest
+
+from heli_cosim.orchestration.component import ComponentError
+from helpers import open_block
+
+INPUTS = {
+    "plant": ["Vf", "Vb"],
+    "position_ctrl": ["travel", "travel_ref", "travel_ref_dot"],
+    "attitude_ctrl": ["elevation", "pitch", "elevation_ref", "elevation_ref_dot", "pitch_ref",
+                      "pitch_ref_dot"],
+}
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("block,name", [(b, n) for b, names in INPUTS.items() for n in names])
+def test_non_finite_input_is_an_error_naming_it(fmus, block, name, value):
+    with open_block(fmus, block) as c:
+        with pytest.raises(ComponentError) as error:
+            c.set(name, value)
+    message = str(error.value)
+    assert f"input '{name}'" in message and "not finite" in message
+    assert c.messages and f"'{name}'" in c.messages[-1][1], "logged through the FMI logger"
+
+
+BAD_PARAMETERS = [
+    ("plant", "substeps", 0), ("plant", "counts_e", -1), ("plant", "counts_t", -8192),
+    ("plant", "Vop", 0.0), ("plant", "v_abs_max", -24.0),
+    ("plant", "elevation_max", -1.0), ("plant", "pitch_min", 2.0),
+    ("plant", "elevation_0", 1.0), ("plant", "a1_e", math.nan),
+    ("position_ctrl", "b_t_nom", 0.0), ("position_ctrl", "f_t", -1.0),
+    ("position_ctrl", "g_t", 0.0), ("position_ctrl", "tau_prefilter", 0.0),
+    ("position_ctrl", "tau_rate", -0.5), ("position_ctrl", "k_t1", -0.1),
+    ("attitude_ctrl", "b_e_nom", -0.0858), ("attitude_ctrl", "b_p_nom", 0.0),
+    ("attitude_ctrl", "f_e", 0.0), ("attitude_ctrl", "g_p", -5.0),
+    ("attitude_ctrl", "tau_rate_e", -0.02), ("attitude_ctrl", "v_max", -20.0),
+    ("reference", "mission", 7), ("reference", "tau", 0.0), ("reference", "period", -1.0),
+]
+
+
+@pytest.mark.parametrize("block,name,value", BAD_PARAMETERS)
+def test_parameter_out_of_range_is_an_error_at_initialisation(fmus, block, name, value):
+    with pytest.raises(ComponentError) as error:
+        with open_block(fmus, block, **{name: value}):
+            pass
+    message = str(error.value)
+    assert f"'{name}'" in message, message
+    assert block in message
+
+
+def test_parameters_are_fixed_after_initialisation(fmus):
+    with open_block(fmus, "position_ctrl") as c:
+        with pytest.raises(ComponentError, match="'k_t1' is fixed"):
+            c.set("k_t1", 1.0)
+
+
+def test_good_parameters_pass(fmus):
+    with open_block(fmus, "plant", substeps=4, counts_e=0, elevation_0=0.1) as c:
+        assert c.get("elevation") == 0.1
