@@ -3,7 +3,7 @@ import contextlib
 
 import numpy as np
 
-from heli_cosim.orchestration.component import Component
+from heli_cosim.component import Component
 
 STEP = 0.01
 

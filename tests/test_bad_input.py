@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from heli_cosim.orchestration.component import ComponentError
+from heli_cosim.component import ComponentError
 from helpers import open_block
 
 INPUTS = {

@@ -10,7 +10,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from heli_cosim import build
-from heli_cosim.orchestration.component import ComponentError
+from heli_cosim.component import ComponentError
 from heli_cosim.references import read_reference, run_scenario
 from helpers import STEP, open_block, run
 

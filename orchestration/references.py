@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from .build import FMU_SOURCES, build_all
-from .orchestration.component import Component
+from .component import Component
 
 STEP = 0.01
 

@@ -1,0 +1,233 @@
+"""The ``heli-cosim`` command line: build the FMUs, run the paper's missions, compare.
+
+Every error a user can cause (a mission, component, variable or value that does not
+exist, a missing or corrupt FMU, a bad step or stop time, an FMU failing part way) ends in
+one line naming the culprit and a non-zero exit: 2 for bad input, 1 for a run that failed
+part way (its results up to the failure are kept).
+"""
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from . import build
+from .analysis import MISSIONS, format_summary, plot_comparison, plot_responses, summary
+from .component import ComponentError, load_model_description
+from .master import Master
+from .recorders import CsvRecorder, MemoryRecorder
+from .system import SystemError_, read_system
+
+
+class UsageError(ValueError):
+    pass
+
+
+def _parse_assignment(text, what):
+    name, sep, value = text.partition("=")
+    component, dot, variable = name.partition(".")
+    if not (sep and dot and component and variable) and what == "--set":
+        raise UsageError(f"--set '{text}': expected COMPONENT.VARIABLE=VALUE")
+    if what == "--replace" and not (sep and name and value):
+        raise UsageError(f"--replace '{text}': expected COMPONENT=PATH.fmu")
+    return (component, variable, value) if what == "--set" else (name, value)
+
+
+def _typed(system, component, variable, text):
+    """The value of --set converted to the variable's FMI type."""
+    md = load_model_description(system.components[component], component)
+    var = next((v for v in md.modelVariables if v.name == variable), None)
+    if var is None:
+        raise UsageError(f"--set {component}.{variable}: {component} has no variable "
+                         f"'{variable}'")
+    try:
+        if var.type == "Boolean":
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError
+            return text.lower() in ("true", "1")
+        if var.type in ("Integer", "Enumeration"):
+            return int(text)
+        value = float(text)
+        if not math.isfinite(value):
+            raise ValueError
+        return value
+    except ValueError:
+        raise UsageError(f"--set {component}.{variable}={text}: not a valid "
+                         f"{var.type} value") from None
+
+
+def make_system(mission, rcita=True, sets=(), replaces=()):
+    """The paper's loop with our FMUs (built on first use), a mission and overrides."""
+    if mission not in MISSIONS:
+        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
+    system = read_system(fmus={block: path for block, path in build.ensure_built().items()})
+    for text in replaces:
+        component, path = _parse_assignment(text, "--replace")
+        system.replace(component, path)
+        load_model_description(path, component)        # missing or corrupt: say so now
+    system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
+    system.set_parameter("position_ctrl", "rcita", rcita)
+    for text in sets:
+        component, variable, value = _parse_assignment(text, "--set")
+        if component not in system.components:
+            raise UsageError(f"--set {component}.{variable}: unknown component '{component}'; "
+                             f"the system has {', '.join(system.components)}")
+        system.set_parameter(component, variable, _typed(system, component, variable, value))
+    return system
+
+
+def _progress_bar(total, label):
+    """A progress bar on a terminal (tqdm), nothing otherwise."""
+    if not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+    bar = tqdm(total=total, desc=label, unit="step", unit_scale=True, leave=False)
+
+    def update(k, n):
+        if k % 100 == 0 or k == n:
+            bar.update(k - bar.n)
+    return update, bar.close
+
+
+def simulate(system, mission, stop_time, step_size, out_dir, label, record_every=1,
+             loop_tolerance=1e-10, loop_iterations=50):
+    """Run the system; write results.csv, the figure and summary.json into out_dir."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    master = Master(system, step_size, loop_tolerance, loop_iterations)
+    memory = MemoryRecorder()
+    n = int(round(stop_time / step_size))
+    progress, done = _progress_bar(n, label)
+    try:
+        result = master.run(stop_time, [CsvRecorder(out_dir / "results.csv"), memory],
+                            record_every=record_every, progress=progress)
+    finally:
+        done()
+    data = memory.arrays()
+    limits = None
+    att = system.parameters.get("attitude_ctrl", {})
+    if "attitude_ctrl.Vf" in data:
+        limits = (att.get("v_min", -16.55), att.get("v_max", 16.55))
+    report = summary(data, mission, limits) if len(data["time"]) else {}
+    report.update(completed=result.completed, error=result.error, steps=result.steps,
+                  wall_time_s=master.timing["total"])
+    (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
+    if len(data["time"]) > 1:
+        plot_responses(data, out_dir / "responses.png", label)
+    return result, data, report
+
+
+def _cmd_build(args):
+    for block, path in build.build_all(args.out).items():
+        print(f"{block}: {path}")
+    return 0
+
+
+def _check_times(args):
+    if args.step_size is not None and not args.step_size > 0:
+        raise UsageError(f"--step-size must be positive, got {args.step_size:g}")
+    if args.stop_time is not None and not args.stop_time > 0:
+        raise UsageError(f"--stop-time must be positive, got {args.stop_time:g}")
+
+
+def _cmd_run(args):
+    _check_times(args)
+    if args.mission not in MISSIONS:
+        raise UsageError(f"unknown mission '{args.mission}'; known: {', '.join(MISSIONS)}")
+    stop = args.stop_time or MISSIONS[args.mission]["stop_time"]
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
+    label = f"{args.mission} mission, {'without' if args.no_rcita else 'with'} RCITA"
+    result, _, report = simulate(system, args.mission, stop, args.step_size, args.out, label,
+                                 args.record_every, args.loop_tolerance, args.loop_iterations)
+    out = Path(args.out)
+    if not result.completed:
+        last = "no communication point" if result.last_time is None else \
+            f"t = {result.last_time:g} s"
+        print(f"heli-cosim: run stopped: {result.error}; results up to {last} kept in "
+              f"{out / 'results.csv'}", file=sys.stderr)
+        return 1
+    print(format_summary(report))
+    print(f"results: {out / 'results.csv'}, figure: {out / 'responses.png'}, "
+          f"summary: {out / 'summary.json'}")
+    return 0
+
+
+def _cmd_compare(args):
+    _check_times(args)
+    if args.mission not in MISSIONS:
+        raise UsageError(f"unknown mission '{args.mission}'; known: {', '.join(MISSIONS)}")
+    stop = args.stop_time or MISSIONS[args.mission]["stop_time"]
+    runs, reports = {}, {}
+    for label, rcita in (("with RCITA", True), ("without RCITA", False)):
+        system = make_system(args.mission, rcita, args.set, args.replace)
+        folder = Path(args.out) / ("rcita" if rcita else "no_rcita")
+        result, data, report = simulate(system, args.mission, stop, args.step_size, folder,
+                                        f"{args.mission}, {label}")
+        if not result.completed:
+            print(f"heli-cosim: run '{label}' stopped: {result.error}", file=sys.stderr)
+            return 1
+        runs[label], reports[label] = data, report
+    plot_comparison(runs, Path(args.out) / "tracking_errors.png")
+    table = ["quantity [deg]                  with RCITA   without RCITA"]
+    for axis in ("elevation", "travel"):
+        for key in ("peak", "steady_max", "steady_rms"):
+            a, b = (reports[label]["errors_deg"][axis][key] for label in runs)
+            table.append(f"{axis + ' ' + key:30s} {a:10.4f}   {b:10.4f}")
+    text = "\n".join(table)
+    (Path(args.out) / "comparison.txt").write_text(text + "\n")
+    (Path(args.out) / "comparison.json").write_text(json.dumps(reports, indent=2))
+    print(text)
+    print(f"figure: {Path(args.out) / 'tracking_errors.png'}")
+    return 0
+
+
+def _add_run_options(p):
+    p.add_argument("--mission", default="square", help="hover or square (default: square)")
+    p.add_argument("--stop-time", type=float, help="seconds (default: hover 50, square 200)")
+    p.add_argument("--step-size", type=float, default=0.01,
+                   help="communication step in seconds (default: 0.01)")
+    p.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                   help="a parameter or start value; repeatable")
+    p.add_argument("--replace", action="append", default=[], metavar="COMPONENT=PATH.fmu",
+                   help="use another FMI 2.0 co-simulation FMU for a block; repeatable")
+    p.add_argument("--out", required=True, help="output folder")
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="heli-cosim", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("build", help="build the four FMUs and print their paths")
+    b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
+    b.set_defaults(run=_cmd_build)
+    r = sub.add_parser("run", help="run a mission through the FMUs")
+    _add_run_options(r)
+    r.add_argument("--no-rcita", action="store_true", help="switch the travel channel's "
+                   "robust compensating input off")
+    r.add_argument("--record-every", type=int, default=1, metavar="N",
+                   help="record every N-th communication point (default: 1)")
+    r.add_argument("--loop-tolerance", type=float, default=1e-10,
+                   help="convergence tolerance of algebraic loops (default: 1e-10)")
+    r.add_argument("--loop-iterations", type=int, default=50,
+                   help="iteration cap of algebraic loops (default: 50)")
+    r.set_defaults(run=_cmd_run)
+    c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
+    _add_run_options(c)
+    c.set_defaults(run=_cmd_compare)
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (UsageError, SystemError_, ComponentError, build.BuildError, ValueError) as error:
+        print(f"heli-cosim: error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f"heli-cosim: error: {error.filename or ''}: {error.strerror or error}",
+              file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

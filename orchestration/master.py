@@ -1,0 +1,200 @@
+"""The master algorithm: fixed-step co-simulation of a System on fmpy.
+
+Step semantics, at each communication point t_k = k h:
+
+1. every component's outputs are read;
+2. values are propagated along the connections in the order of the direct-feedthrough
+   graph (an edge A -> B where B is fed by an output of A that depends directly on A's
+   inputs, from the FMUs' ModelStructure: B is fed once that output is final; an FMU that declares no dependencies depends on all its
+   inputs, FMI 2.0 §2.2.8). So a direct-feedthrough controller sees this step's
+   measurements and the plant gets this step's voltages. A cycle of such edges is an
+   algebraic loop, solved by fixed-point iteration at the communication point;
+3. the recorders get the consistent values at t_k;
+4. every FMU is stepped from t_k to t_k + h.
+"""
+import time as _time
+from dataclasses import dataclass
+
+from .component import Component, ComponentError
+
+
+class AlgebraicLoopError(ComponentError):
+    pass
+
+
+@dataclass
+class RunResult:
+    completed: bool
+    stop_time: float
+    last_time: float        # last communication point recorded
+    steps: int
+    error: str = ""
+
+
+def _strongly_connected(nodes, edges):
+    """Tarjan's algorithm; components come out in topological order of the graph."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in edges.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            out.append(group)
+
+    for v in nodes:
+        if v not in index:
+            visit(v)
+    return out[::-1]
+
+
+class Master:
+    def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50):
+        if not step_size > 0:
+            raise ValueError(f"step size must be positive, got {step_size}")
+        self.system = system
+        self.step_size = step_size
+        self.loop_tolerance = loop_tolerance
+        self.loop_iterations = loop_iterations
+        self.components = {}
+        self.timing = {"doStep": 0.0, "get/set": 0.0, "recording": 0.0, "total": 0.0}
+
+    # -- set-up -----------------------------------------------------------------------
+    def _open(self, start_time, stop_time):
+        self.system.check()
+        for name, path in self.system.components.items():
+            self.components[name] = Component(name, path)
+        for name, c in self.components.items():
+            c.instantiate()
+            for variable, value in self.system.parameters.get(name, {}).items():
+                c.set(variable, value)
+            c.setup(start_time, stop_time)
+        for c in self.components.values():
+            c.exit_initialization()
+        self._wire()
+
+    def _wire(self):
+        comps = list(self.components.values())
+        self._outputs = {c.name: c.names("output") for c in comps}
+        self._out_refs = {c.name: c.real_refs(self._outputs[c.name]) for c in comps}
+        self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
+                          for c in comps}
+        self._inputs = {c.name: [] for c in comps}      # (input, source, position)
+        edges = {c.name: set() for c in comps}
+        for conn in self.system.connections:
+            self._inputs[conn.target].append(
+                (conn.input, conn.source, self._position[conn.source][conn.output]))
+        self._in_refs = {c.name: c.real_refs([i[0] for i in self._inputs[c.name]])
+                         for c in comps}
+        deps = {c.name: c.output_dependencies() for c in comps}
+        self._feedthrough = {n: any(d.values()) for n, d in deps.items()}
+        for conn in self.system.connections:
+            # the target is fed after the source, if that output moves with the source's inputs
+            if deps[conn.source].get(conn.output):
+                edges[conn.source].add(conn.target)
+        self._groups = _strongly_connected(list(self.components), edges)
+        self._loops = [g for g in self._groups if len(g) > 1 or g[0] in edges[g[0]]]
+        self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
+
+    def close(self):
+        for c in self.components.values():
+            c.close()
+
+    # -- one communication point ------------------------------------------------------
+    def _feed(self, name, values):
+        """Set a component's inputs from its sources' current outputs."""
+        inputs = [values[source][pos] for _, source, pos in self._inputs[name]]
+        if inputs:
+            self.components[name].set_reals(self._in_refs[name], inputs)
+
+    def _propagate(self, t):
+        comps = self.components
+        for c in comps.values():
+            c.time = t
+        values = {n: comps[n].get_reals(self._out_refs[n]) for n in comps}
+        for group in self._groups:
+            if group in self._loops:
+                self._solve_loop(group, values, t)
+                continue
+            name = group[0]
+            self._feed(name, values)
+            if self._feedthrough[name]:
+                values[name] = comps[name].get_reals(self._out_refs[name])
+        return values
+
+    def _solve_loop(self, group, values, t):
+        """Fixed-point iteration of an algebraic loop at the communication point."""
+        for _ in range(self.loop_iterations):
+            change = 0.0
+            for name in group:
+                self._feed(name, values)
+                new = self.components[name].get_reals(self._out_refs[name])
+                change = max([change] + [abs(a - b) for a, b in zip(new, values[name])])
+                values[name] = new
+            if change <= self.loop_tolerance:
+                return
+        raise AlgebraicLoopError(
+            f"algebraic loop through {', '.join(group)} did not converge at t = {t:g} s "
+            f"within {self.loop_iterations} iterations (last change {change:.3g})")
+
+    # -- the run ---------------------------------------------------------------------------
+    def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0):
+        """Simulate to stop_time; returns a RunResult. A failure part way keeps what the
+        recorders got up to the failure; instances are always terminated and freed."""
+        if not stop_time > start_time:
+            raise ValueError(f"stop time must be after the start time, got {stop_time}")
+        h = self.step_size
+        n = int(round((stop_time - start_time) / h))
+        t = start_time
+        k = 0
+        last = None
+        clock = _time.perf_counter
+        began = clock()
+        try:
+            self._open(start_time, stop_time)
+            for r in recorders:
+                r.open(self.columns)
+            while True:
+                t = start_time + k * h
+                a = clock()
+                values = self._propagate(t)
+                b = clock()
+                if k % record_every == 0 or k == n:
+                    row = [t]
+                    for name in self.components:
+                        row.extend(values[name])
+                    for r in recorders:
+                        r.record(row)
+                    last = t
+                c = clock()
+                self.timing["get/set"] += b - a
+                self.timing["recording"] += c - b
+                if k == n:
+                    break
+                for comp in self.components.values():
+                    comp.do_step(t, h)
+                self.timing["doStep"] += clock() - c
+                k += 1
+                if progress:
+                    progress(k, n)
+            return RunResult(True, stop_time, t, k)
+        except ComponentError as error:
+            return RunResult(False, stop_time, last, k, str(error))
+        finally:
+            self.timing["total"] = clock() - began
+            for r in recorders:
+                r.close()
+            self.close()

@@ -1,0 +1,126 @@
+"""The system: components (name -> FMU file), connections, parameter values.
+
+The structure comes from an SSP 1.0 System Structure Description, read with fmpy's SSP
+reader (which validates it against the SSP schema). Ours ships beside this module; its
+component sources name the FMU files, which the caller maps to built or replacing FMUs.
+Before anything is instantiated, ``check`` compares every connection with the FMUs'
+model descriptions, so a replacement with a missing connector, a wrong causality or type
+fails with an error that names them.
+"""
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy.ssp.ssd import read_ssd
+
+from .component import ComponentError, load_model_description
+
+SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
+
+
+class SystemError_(ValueError):
+    """The system description or its parameters are wrong; names what is."""
+
+
+@dataclass(frozen=True)
+class Connection:
+    source: str          # component
+    output: str          # its variable
+    target: str
+    input: str
+
+    def __str__(self):
+        return f"{self.source}.{self.output} -> {self.target}.{self.input}"
+
+
+@dataclass
+class System:
+    components: dict                      # name -> FMU path
+    connections: list
+    parameters: dict = field(default_factory=dict)   # component -> {variable: value}
+
+    def set_parameter(self, component, variable, value):
+        if component not in self.components:
+            raise SystemError_(f"unknown component '{component}'; the system has "
+                               f"{', '.join(self.components)}")
+        self.parameters.setdefault(component, {})[variable] = value
+
+    def replace(self, component, path):
+        if component not in self.components:
+            raise SystemError_(f"cannot replace '{component}': no such component; the system "
+                               f"has {', '.join(self.components)}")
+        self.components[component] = Path(path)
+
+    def check(self):
+        """Connectors exist with the right causality and type, every input is fed once, and
+        every parameter set exists; returns the model descriptions by component."""
+        mds = {name: load_model_description(path, name) for name, path in self.components.items()}
+        variables = {name: {v.name: v for v in md.modelVariables} for name, md in mds.items()}
+
+        def lookup(component, name, causality, role):
+            var = variables[component].get(name)
+            if var is None:
+                raise SystemError_(f"{component}: the FMU {self.components[component].name} "
+                                   f"has no {causality} '{name}' ({role})")
+            if var.causality != causality:
+                raise SystemError_(f"{component}.{name}: causality is '{var.causality}', "
+                                   f"'{causality}' expected ({role})")
+            return var
+
+        fed = {}
+        for c in self.connections:
+            for end in (c.source, c.target):
+                if end not in self.components:
+                    raise SystemError_(f"connection {c}: unknown component '{end}'")
+            out = lookup(c.source, c.output, "output", f"connection {c}")
+            inp = lookup(c.target, c.input, "input", f"connection {c}")
+            if out.type != inp.type:
+                raise SystemError_(f"connection {c}: type {out.type} does not match {inp.type}")
+            if (c.target, c.input) in fed:
+                raise SystemError_(f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
+                                   f"and by {c}")
+            fed[c.target, c.input] = c
+        for name, md in mds.items():
+            for var in md.modelVariables:
+                if var.causality == "input" and (name, var.name) not in fed:
+                    raise SystemError_(f"{name}.{var.name}: input is not connected (the "
+                                       f"replacement has an input the system does not feed)")
+        for component, values in self.parameters.items():
+            for name in values:
+                var = variables[component].get(name)
+                if var is None:
+                    raise SystemError_(f"{component}: no variable '{name}' to set")
+                if var.causality not in ("parameter", "input") and var.initial != "exact":
+                    raise SystemError_(f"{component}.{name}: is an {var.causality}; only "
+                                       "parameters and start values can be set")
+        return mds
+
+
+def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
+    """System from an SSD file. ``fmus`` maps each component to its FMU path (defaults to
+    the component's source, relative to the SSD's folder)."""
+    ssd_file = Path(ssd_file)
+    if not ssd_file.is_file():
+        raise SystemError_(f"system structure not found: {ssd_file}")
+    with tempfile.TemporaryDirectory() as tmp:
+        ssp = Path(tmp) / "system.ssp"
+        with zipfile.ZipFile(ssp, "w") as z:
+            z.write(ssd_file, "SystemStructure.ssd")
+        try:
+            ssd = read_ssd(str(ssp), validate=True)
+        except Exception as error:
+            raise SystemError_(f"{ssd_file}: not a valid SSP 1.0 system structure: "
+                               f"{' '.join(str(error).split())}") from None
+    components = {}
+    for element in ssd.system.elements:
+        if not hasattr(element, "source"):
+            raise SystemError_(f"{ssd_file}: nested systems are not supported ({element.name})")
+        path = (fmus or {}).get(element.name) or ssd_file.parent / element.source
+        components[element.name] = Path(path)
+    connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
+                   for c in ssd.system.connections]
+    return System(components, connections)
+
+
+__all__ = ["System", "Connection", "SystemError_", "read_system", "ComponentError"]
