@@ -94,8 +94,10 @@ def facade_class(block):
     return getattr(module, BLOCKS[block])
 
 
-def build_fmu(block, out_dir):
-    """Build one block's FMU into out_dir and return its path."""
+def build_fmu(block, out_dir, complete_description=True):
+    """Build one block's FMU into out_dir and return its path. ``complete_description=False``
+    keeps pythonfmu's own modelDescription.xml (no units, no dependencies), as a plain
+    pythonfmu build would ship it."""
     if block not in BLOCKS:
         raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
     out_dir = Path(out_dir)
@@ -125,7 +127,10 @@ def build_fmu(block, out_dir):
                     del sys.modules[module]
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        _rewrite(Path(built), partial, facade_class(block))
+        if complete_description:
+            _rewrite(Path(built), partial, facade_class(block))
+        else:
+            shutil.copy2(built, partial)
         os.replace(partial, target)
     return target
 

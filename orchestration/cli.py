@@ -141,10 +141,12 @@ def _cmd_run(args):
                                  args.record_every, args.loop_tolerance, args.loop_iterations)
     out = Path(args.out)
     if not result.completed:
-        last = "no communication point" if result.last_time is None else \
-            f"t = {result.last_time:g} s"
-        print(f"heli-cosim: run stopped: {result.error}; results up to {last} kept in "
-              f"{out / 'results.csv'}", file=sys.stderr)
+        if result.last_time is None:
+            print(f"heli-cosim: run failed before its first step: {result.error}",
+                  file=sys.stderr)
+        else:
+            print(f"heli-cosim: run stopped: {result.error}; results up to "
+                  f"t = {result.last_time:g} s kept in {out / 'results.csv'}", file=sys.stderr)
         return 1
     print(format_summary(report))
     print(f"results: {out / 'results.csv'}, figure: {out / 'responses.png'}, "

@@ -46,5 +46,7 @@ class MemoryRecorder:
         pass
 
     def arrays(self):
+        if not self.columns:                 # the run failed before its first point
+            return {"time": np.zeros(0)}
         data = np.array(self.rows, dtype=float).reshape(-1, len(self.columns))
         return {name: data[:, i] for i, name in enumerate(self.columns)}

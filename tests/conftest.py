@@ -7,3 +7,13 @@ from heli_cosim.build import build_all
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
     return build_all(tmp_path_factory.mktemp("fmus"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fmu_cache(tmp_path_factory):
+    """The CLI's FMU cache, kept out of the user's home during the tests."""
+    path = tmp_path_factory.mktemp("cache")
+    patch = pytest.MonkeyPatch()
+    patch.setenv("HELI_COSIM_CACHE", str(path))
+    yield path
+    patch.undo()
