@@ -13,7 +13,10 @@ from ctypes import byref
 
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
+                       fmi2ValueReference)
+
+FMI2_WARNING = 1
 
 
 class ComponentError(RuntimeError):
@@ -188,11 +191,41 @@ class Component:
             refs.append(var.valueReference)
         return refs
 
-    def get_reals(self, refs):
-        return self._call("fmi2GetReal", self._fmu.getReal, refs)
+    # The master's hot path: the FMU's own fmi2GetReal/fmi2SetReal on arrays made once,
+    # which saves fmpy's per-call array building (about 40 % of a call's cost here).
+    def real_reader(self, names):
+        """A function returning the current values of the Real variables ``names``."""
+        refs = self.real_refs(names)
+        n = len(refs)
+        vr, buf = (fmi2ValueReference * n)(*refs), (fmi2Real * n)()
+        call, instance = self._fmu.dll.fmi2GetReal, self._fmu.component
 
-    def set_reals(self, refs, values):
-        self._call("fmi2SetReal", self._fmu.setReal, refs, values)
+        def read():
+            status = call(instance, vr, n, buf)
+            if status > FMI2_WARNING:
+                self._status_error("fmi2GetReal", status)
+            return buf[:]
+        return read
+
+    def real_writer(self, names):
+        """A function setting the Real variables ``names`` from a sequence of values."""
+        refs = self.real_refs(names)
+        n = len(refs)
+        vr, buf = (fmi2ValueReference * n)(*refs), (fmi2Real * n)()
+        call, instance = self._fmu.dll.fmi2SetReal, self._fmu.component
+
+        def write(values):
+            buf[:] = values
+            status = call(instance, vr, n, buf)
+            if status > FMI2_WARNING:
+                self._status_error("fmi2SetReal", status)
+        return write
+
+    def _status_error(self, what, status):
+        self._failed = True
+        at = f" at t = {self.time:g} s" if self.time is not None else ""
+        raise ComponentError(f"{self.name}: {what} failed{at} with status {status}: "
+                             f"{_one_line(self.last_message())}")
 
     def get_state(self):
         return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)

@@ -89,7 +89,7 @@ class Master:
     def _wire(self):
         comps = list(self.components.values())
         self._outputs = {c.name: c.names("output") for c in comps}
-        self._out_refs = {c.name: c.real_refs(self._outputs[c.name]) for c in comps}
+        self._read = {c.name: c.real_reader(self._outputs[c.name]) for c in comps}
         self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
                           for c in comps}
         self._inputs = {c.name: [] for c in comps}      # (input, source, position)
@@ -97,8 +97,8 @@ class Master:
         for conn in self.system.connections:
             self._inputs[conn.target].append(
                 (conn.input, conn.source, self._position[conn.source][conn.output]))
-        self._in_refs = {c.name: c.real_refs([i[0] for i in self._inputs[c.name]])
-                         for c in comps}
+        self._write = {c.name: c.real_writer([i[0] for i in self._inputs[c.name]])
+                       for c in comps}
         deps = {c.name: c.output_dependencies() for c in comps}
         self._feedthrough = {n: any(d.values()) for n, d in deps.items()}
         for conn in self.system.connections:
@@ -118,13 +118,13 @@ class Master:
         """Set a component's inputs from its sources' current outputs."""
         inputs = [values[source][pos] for _, source, pos in self._inputs[name]]
         if inputs:
-            self.components[name].set_reals(self._in_refs[name], inputs)
+            self._write[name](inputs)
 
     def _propagate(self, t):
         comps = self.components
         for c in comps.values():
             c.time = t
-        values = {n: comps[n].get_reals(self._out_refs[n]) for n in comps}
+        values = {n: self._read[n]() for n in comps}
         for group in self._groups:
             if group in self._loops:
                 self._solve_loop(group, values, t)
@@ -132,7 +132,7 @@ class Master:
             name = group[0]
             self._feed(name, values)
             if self._feedthrough[name]:
-                values[name] = comps[name].get_reals(self._out_refs[name])
+                values[name] = self._read[name]()
         return values
 
     def _solve_loop(self, group, values, t):
@@ -141,7 +141,7 @@ class Master:
             change = 0.0
             for name in group:
                 self._feed(name, values)
-                new = self.components[name].get_reals(self._out_refs[name])
+                new = self._read[name]()
                 change = max([change] + [abs(a - b) for a, b in zip(new, values[name])])
                 values[name] = new
             if change <= self.loop_tolerance:
