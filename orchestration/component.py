@@ -193,12 +193,15 @@ class Component:
 
     # The master's hot path: the FMU's own fmi2GetReal/fmi2SetReal on arrays made once,
     # which saves fmpy's per-call array building (about 40 % of a call's cost here).
-    def real_reader(self, names):
-        """A function returning the current values of the Real variables ``names``."""
+    def _real_arrays(self, names, function):
         refs = self.real_refs(names)
         n = len(refs)
-        vr, buf = (fmi2ValueReference * n)(*refs), (fmi2Real * n)()
-        call, instance = self._fmu.dll.fmi2GetReal, self._fmu.component
+        return (getattr(self._fmu.dll, function), self._fmu.component, n,
+                (fmi2ValueReference * n)(*refs), (fmi2Real * n)())
+
+    def real_reader(self, names):
+        """A function returning the current values of the Real variables ``names``."""
+        call, instance, n, vr, buf = self._real_arrays(names, "fmi2GetReal")
 
         def read():
             status = call(instance, vr, n, buf)
@@ -209,10 +212,7 @@ class Component:
 
     def real_writer(self, names):
         """A function setting the Real variables ``names`` from a sequence of values."""
-        refs = self.real_refs(names)
-        n = len(refs)
-        vr, buf = (fmi2ValueReference * n)(*refs), (fmi2Real * n)()
-        call, instance = self._fmu.dll.fmi2SetReal, self._fmu.component
+        call, instance, n, vr, buf = self._real_arrays(names, "fmi2SetReal")
 
         def write(values):
             buf[:] = values
