@@ -7,7 +7,6 @@ after an intended change of behaviour with ``python -m heli_cosim.references``.
 import csv
 import math
 import sys
-from pathlib import Path
 
 from .build import FMU_SOURCES, build_all
 from .component import Component

@@ -6,8 +6,6 @@ lives in ordinary attributes. ``snapshot``/``restore`` walk that object graph, s
 state (fmi2GetFMUstate) holds the *internal* states too: integrators, compensators,
 filters and previous samples, not only the variables the FMU exposes.
 """
-import math
-
 
 class ParameterError(ValueError):
     """A parameter value outside its valid range; names the parameter."""
@@ -98,6 +96,3 @@ def _import(obj, state):
         else:
             setattr(obj, name, value)
 
-
-def is_finite(value):
-    return isinstance(value, (int, float)) and math.isfinite(value)
