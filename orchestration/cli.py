@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import build
 from .analysis import MISSIONS, format_summary, plot_comparison, plot_responses, summary
-from .component import ComponentError, load_model_description
+from .component import ComponentError
 from .master import Master
 from .recorders import CsvRecorder, MemoryRecorder
 from .system import SystemError_, read_system
@@ -35,7 +35,7 @@ def _parse_assignment(text, what):
 
 def _typed(system, component, variable, text):
     """The value of --set converted to the variable's FMI type."""
-    md = load_model_description(system.components[component], component)
+    md = system.description(component)
     var = next((v for v in md.modelVariables if v.name == variable), None)
     if var is None:
         raise UsageError(f"--set {component}.{variable}: {component} has no variable "
@@ -64,7 +64,6 @@ def make_system(mission, rcita=True, sets=(), replaces=()):
     for text in replaces:
         component, path = _parse_assignment(text, "--replace")
         system.replace(component, path)
-        load_model_description(path, component)        # missing or corrupt: say so now
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
     system.set_parameter("position_ctrl", "rcita", rcita)
     for text in sets:

@@ -1,7 +1,7 @@
 """One FMU instance in the system, on fmpy's FMI 2.0 co-simulation classes.
 
-A ``Component`` knows its FMU's variables by name, sets and gets them in batches per type,
-keeps what the FMU logs, and turns every failed FMI call into a ``ComponentError`` that
+A ``Component`` knows its FMU's variables by name, sets and gets them by name (and, on
+the master's hot path, in batches of Reals on preallocated arrays), keeps what the FMU logs, and turns every failed FMI call into a ``ComponentError`` that
 names the component, the call, the variable (where there is one) and the FMU's own message.
 It is always terminated and freed by ``close``, also after an error.
 """
@@ -42,10 +42,10 @@ def load_model_description(path, component="FMU"):
 
 
 class Component:
-    def __init__(self, name, path):
+    def __init__(self, name, path, model_description=None):
         self.name = name
         self.path = Path(path)
-        self.md = load_model_description(self.path, name)
+        self.md = model_description or load_model_description(self.path, name)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages = []
         self._fmu = None
@@ -70,7 +70,7 @@ class Component:
         inputs = self.names("input")
         deps = {}
         for unknown in self.md.outputs:
-            if unknown.dependencies is None or unknown.variable.name not in self.variables:
+            if unknown.dependencies is None:
                 deps[unknown.variable.name] = list(inputs)
             else:
                 deps[unknown.variable.name] = [d.name for d in unknown.dependencies
@@ -116,8 +116,7 @@ class Component:
 
     def do_step(self, t, h):
         self.time = t
-        status = self._call("doStep", self._fmu.doStep, t, h)
-        return status
+        self._call("doStep", self._fmu.doStep, t, h)
 
     def close(self):
         """Terminate and free, whatever state the instance is in; never raises."""

@@ -65,6 +65,10 @@ class Master:
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
+        if loop_iterations < 1:
+            raise ValueError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
+        if not loop_tolerance >= 0:
+            raise ValueError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
         self.system = system
         self.step_size = step_size
         self.loop_tolerance = loop_tolerance
@@ -74,9 +78,9 @@ class Master:
 
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
-        self.system.check()
+        descriptions = self.system.check()
         for name, path in self.system.components.items():
-            self.components[name] = Component(name, path)
+            self.components[name] = Component(name, path, descriptions[name])
         for name, c in self.components.items():
             c.instantiate()
             for variable, value in self.system.parameters.get(name, {}).items():
@@ -105,8 +109,9 @@ class Master:
             # the target is fed after the source, if that output moves with the source's inputs
             if deps[conn.source].get(conn.output):
                 edges[conn.source].add(conn.target)
-        self._groups = _strongly_connected(list(self.components), edges)
-        self._loops = [g for g in self._groups if len(g) > 1 or g[0] in edges[g[0]]]
+        # (group, is an algebraic loop), in the order the values are propagated
+        self._plan = [(g, len(g) > 1 or g[0] in edges[g[0]])
+                      for g in _strongly_connected(list(self.components), edges)]
         self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
 
     def close(self):
@@ -125,8 +130,8 @@ class Master:
         for c in comps.values():
             c.time = t
         values = {n: self._read[n]() for n in comps}
-        for group in self._groups:
-            if group in self._loops:
+        for group, is_loop in self._plan:
+            if is_loop:
                 self._solve_loop(group, values, t)
                 continue
             name = group[0]
@@ -156,6 +161,8 @@ class Master:
         recorders got up to the failure; instances are always terminated and freed."""
         if not stop_time > start_time:
             raise ValueError(f"stop time must be after the start time, got {stop_time}")
+        if record_every < 1:
+            raise ValueError(f"record every N-th point needs N >= 1, got {record_every}")
         h = self.step_size
         n = int(round((stop_time - start_time) / h))
         t = start_time

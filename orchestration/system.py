@@ -39,6 +39,14 @@ class System:
     components: dict                      # name -> FMU path
     connections: list
     parameters: dict = field(default_factory=dict)   # component -> {variable: value}
+    _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
+
+    def description(self, component):
+        """The component's model description, read once per FMU file."""
+        path = self.components[component]
+        if path not in self._descriptions:
+            self._descriptions[path] = load_model_description(path, component)
+        return self._descriptions[path]
 
     def set_parameter(self, component, variable, value):
         if component not in self.components:
@@ -51,11 +59,12 @@ class System:
             raise SystemError_(f"cannot replace '{component}': no such component; the system "
                                f"has {', '.join(self.components)}")
         self.components[component] = Path(path)
+        self.description(component)          # a missing or corrupt FMU is named now
 
     def check(self):
         """Connectors exist with the right causality and type, every input is fed once, and
         every parameter set exists; returns the model descriptions by component."""
-        mds = {name: load_model_description(path, name) for name, path in self.components.items()}
+        mds = {name: self.description(name) for name in self.components}
         variables = {name: {v.name: v for v in md.modelVariables} for name, md in mds.items()}
 
         def lookup(component, name, causality, role):

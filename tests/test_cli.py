@@ -123,6 +123,8 @@ def test_failure_part_way_keeps_results_and_names_component_and_time(failing_pla
     (["--step-size", "0"], "--step-size must be positive"),
     (["--stop-time", "-1"], "--stop-time must be positive"),
     (["--set", "plant.substeps=0"], "'substeps'"),
+    (["--record-every", "0"], "N >= 1"),
+    (["--loop-iterations", "0"], "loop iteration cap must be at least 1"),
     (["--set", "plant.Vf=1"], None),
 ])
 def test_bad_input_is_one_clear_line(tmp_path, capsys, args, expected):
@@ -150,3 +152,11 @@ def test_corrupt_fmu_and_wrong_connectors(tmp_path, capsys):
     code, _, err = cli(capsys, "run", "--mission", "hover", "--replace",
                        f"attitude_ctrl={missing}", "--out", tmp_path / "c")
     assert code == 2 and "attitude_ctrl: the FMU MissionReference.fmu has no input" in err, err
+
+
+def test_record_every_decimates(tmp_path, capsys):
+    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", 1.0,
+                       "--record-every", 10, "--out", tmp_path)
+    assert code == 0, err
+    times = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)[:, 0]
+    assert np.allclose(times, np.arange(0.0, 1.0001, 0.1))
