@@ -122,31 +122,37 @@ def _cmd_build(args):
     return 0
 
 
-def _check_times(args):
+def _stop_time(args):
+    """Check the mission and the times of a run command; the stop time to use."""
     if args.step_size is not None and not args.step_size > 0:
         raise UsageError(f"--step-size must be positive, got {args.step_size:g}")
     if args.stop_time is not None and not args.stop_time > 0:
         raise UsageError(f"--stop-time must be positive, got {args.stop_time:g}")
+    if args.mission not in MISSIONS:
+        raise UsageError(f"unknown mission '{args.mission}'; known: {', '.join(MISSIONS)}")
+    return args.stop_time or MISSIONS[args.mission]["stop_time"]
+
+
+def _report_failure(result, folder, label):
+    if result.last_time is None:
+        print(f"heli-cosim: {label} failed before its first step: {result.error}",
+              file=sys.stderr)
+    else:
+        print(f"heli-cosim: {label} stopped: {result.error}; results up to "
+              f"t = {result.last_time:g} s kept in {Path(folder) / 'results.csv'}",
+              file=sys.stderr)
+    return 1
 
 
 def _cmd_run(args):
-    _check_times(args)
-    if args.mission not in MISSIONS:
-        raise UsageError(f"unknown mission '{args.mission}'; known: {', '.join(MISSIONS)}")
-    stop = args.stop_time or MISSIONS[args.mission]["stop_time"]
+    stop = _stop_time(args)
     system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
     label = f"{args.mission} mission, {'without' if args.no_rcita else 'with'} RCITA"
     result, _, report = simulate(system, args.mission, stop, args.step_size, args.out, label,
                                  args.record_every, args.loop_tolerance, args.loop_iterations)
     out = Path(args.out)
     if not result.completed:
-        if result.last_time is None:
-            print(f"heli-cosim: run failed before its first step: {result.error}",
-                  file=sys.stderr)
-        else:
-            print(f"heli-cosim: run stopped: {result.error}; results up to "
-                  f"t = {result.last_time:g} s kept in {out / 'results.csv'}", file=sys.stderr)
-        return 1
+        return _report_failure(result, out, "run")
     print(format_summary(report))
     print(f"results: {out / 'results.csv'}, figure: {out / 'responses.png'}, "
           f"summary: {out / 'summary.json'}")
@@ -154,10 +160,7 @@ def _cmd_run(args):
 
 
 def _cmd_compare(args):
-    _check_times(args)
-    if args.mission not in MISSIONS:
-        raise UsageError(f"unknown mission '{args.mission}'; known: {', '.join(MISSIONS)}")
-    stop = args.stop_time or MISSIONS[args.mission]["stop_time"]
+    stop = _stop_time(args)
     runs, reports = {}, {}
     for label, rcita in (("with RCITA", True), ("without RCITA", False)):
         system = make_system(args.mission, rcita, args.set, args.replace)
@@ -165,8 +168,7 @@ def _cmd_compare(args):
         result, data, report = simulate(system, args.mission, stop, args.step_size, folder,
                                         f"{args.mission}, {label}")
         if not result.completed:
-            print(f"heli-cosim: run '{label}' stopped: {result.error}", file=sys.stderr)
-            return 1
+            return _report_failure(result, folder, f"run '{label}'")
         runs[label], reports[label] = data, report
     plot_comparison(runs, Path(args.out) / "tracking_errors.png")
     table = ["quantity [deg]                  with RCITA   without RCITA"]
