@@ -38,6 +38,22 @@ SCENARIOS = {
 }
 
 
+def drive(c, stop, inputs, outputs, every=1, step=STEP):
+    """Step one initialised component to ``stop``, setting inputs(t) at each communication
+    point; rows [t, outputs...] at every ``every``-th point, t = 0 included."""
+    rows = []
+    n = int(round(stop / step))
+    for k in range(n + 1):
+        t = k * step
+        for name, value in inputs(t).items():
+            c.set(name, value)
+        if k % every == 0:
+            rows.append([t, *(c.get(name) for name in outputs)])
+        if k < n:
+            c.do_step(t, step)
+    return rows
+
+
 def run_scenario(block, fmu_path):
     """Rows [time, outputs...] of the block's scenario; the header is row 0."""
     stop, every, inputs = SCENARIOS[block]
@@ -46,17 +62,7 @@ def run_scenario(block, fmu_path):
         c.instantiate()
         c.setup(0.0, stop)
         c.exit_initialization()
-        rows = [["time", *outputs]]
-        n = int(round(stop / STEP))
-        for k in range(n + 1):
-            t = k * STEP
-            for name, value in inputs(t).items():
-                c.set(name, value)
-            if k % every == 0:
-                rows.append([t, *(c.get(name) for name in outputs)])
-            if k < n:
-                c.do_step(t, STEP)
-    return rows
+        return [["time", *outputs]] + drive(c, stop, inputs, outputs, every)
 
 
 def reference_path(block):

@@ -4,6 +4,7 @@ import contextlib
 import numpy as np
 
 from heli_cosim.component import Component
+from heli_cosim.references import drive
 
 STEP = 0.01
 
@@ -24,18 +25,8 @@ def run(c, stop, inputs=lambda t: {}, outputs=None, step=STEP):
     """Step a component to ``stop`` with inputs(t) set at each communication point.
     Returns (times, {output: values}) sampled at every point, t = 0 included."""
     outputs = outputs or c.names("output")
-    times, values = [], {name: [] for name in outputs}
-    n = int(round(stop / step))
-    for k in range(n + 1):
-        t = k * step
-        for key, value in inputs(t).items():
-            c.set(key, value)
-        times.append(t)
-        for name in outputs:
-            values[name].append(c.get(name))
-        if k < n:
-            c.do_step(t, step)
-    return np.array(times), {name: np.array(v) for name, v in values.items()}
+    rows = np.array(drive(c, stop, inputs, outputs, step=step)).reshape(-1, len(outputs) + 1)
+    return rows[:, 0], {name: rows[:, i + 1] for i, name in enumerate(outputs)}
 
 
 def phasor(t, signal, omega):
