@@ -117,6 +117,10 @@ def simulate(system, mission, stop_time, step_size, out_dir, label, record_every
 
 
 def _cmd_build(args):
+    if args.native:
+        from .native import build_native_plant
+        print(f"plant (native): {build_native_plant(args.out)}")
+        return 0
     for block, path in build.build_all(args.out).items():
         print(f"{block}: {path}")
     return 0
@@ -201,6 +205,8 @@ def parser():
     sub = p.add_subparsers(dest="command", required=True)
     b = sub.add_parser("build", help="build the four FMUs and print their paths")
     b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
+    b.add_argument("--native", action="store_true",
+                   help="build the native C plant (fmus/plant/native) instead")
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
     _add_run_options(r)
