@@ -61,6 +61,22 @@ def _strongly_connected(nodes, edges):
     return out[::-1]
 
 
+def propagation_plan(components, connections):
+    """The order in which values are propagated at a communication point: a list of
+    (group of component names, is an algebraic loop), and per component whether any of its
+    outputs depends directly on its inputs. Needs only the model descriptions."""
+    deps = {name: c.output_dependencies() for name, c in components.items()}
+    feedthrough = {name: any(d.values()) for name, d in deps.items()}
+    edges = {name: set() for name in components}
+    for conn in connections:
+        # the target is fed after the source, if that output moves with the source's inputs
+        if deps[conn.source].get(conn.output):
+            edges[conn.source].add(conn.target)
+    plan = [(g, len(g) > 1 or g[0] in edges[g[0]])
+            for g in _strongly_connected(list(components), edges)]
+    return plan, feedthrough
+
+
 class Master:
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50):
         if not step_size > 0:
@@ -97,21 +113,13 @@ class Master:
         self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
                           for c in comps}
         self._inputs = {c.name: [] for c in comps}      # (input, source, position)
-        edges = {c.name: set() for c in comps}
         for conn in self.system.connections:
             self._inputs[conn.target].append(
                 (conn.input, conn.source, self._position[conn.source][conn.output]))
         self._write = {c.name: c.real_writer([i[0] for i in self._inputs[c.name]])
                        for c in comps}
-        deps = {c.name: c.output_dependencies() for c in comps}
-        self._feedthrough = {n: any(d.values()) for n, d in deps.items()}
-        for conn in self.system.connections:
-            # the target is fed after the source, if that output moves with the source's inputs
-            if deps[conn.source].get(conn.output):
-                edges[conn.source].add(conn.target)
-        # (group, is an algebraic loop), in the order the values are propagated
-        self._plan = [(g, len(g) > 1 or g[0] in edges[g[0]])
-                      for g in _strongly_connected(list(self.components), edges)]
+        self._plan, self._feedthrough = propagation_plan(self.components,
+                                                         self.system.connections)
         self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
 
     def close(self):

@@ -1,0 +1,91 @@
+"""The C test host (tests/harness/host.c): compiled with the system C compiler, fed a plan
+written from one of our Systems, run as a separate process with no Python in it apart from
+what the environment preloads."""
+import os
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import fmpy
+import numpy as np
+
+from heli_cosim.component import Component
+from heli_cosim.master import propagation_plan
+from heli_cosim.native import compiler, fmi_headers
+
+HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
+
+
+def build_host(out_dir):
+    exe = Path(out_dir) / "host"
+    subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
+                    str(HOST_SOURCE), "-o", str(exe), "-ldl"], check=True)
+    return exe
+
+
+def libpython():
+    """This interpreter's shared libpython (what a C host must preload for pythonfmu)."""
+    path = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    return path if path.is_file() else None
+
+
+def python_environment():
+    """What a plain C host needs to run a pythonfmu 0.7 binary: libpython preloaded, and
+    PYTHONHOME at the Python it belongs to."""
+    env = dict(os.environ, PYTHONHOME=sys.base_prefix)
+    env["LD_PRELOAD"] = str(libpython())
+    return env
+
+
+def write_plan(system, out_dir, stop_time, step=0.01, record=()):
+    """Extract the system's FMUs into out_dir and write the host's plan file.
+    ``record`` lists "component.variable" columns."""
+    out_dir = Path(out_dir)
+    comps = {name: Component(name, path, system.description(name))
+             for name, path in system.components.items()}
+    plan, feedthrough = propagation_plan(comps, system.connections)
+    if any(is_loop for _, is_loop in plan):
+        raise ValueError("the C host does not iterate algebraic loops")
+    lines = [f"step {step!r}", f"stop {stop_time!r}"]
+    for name, c in comps.items():
+        folder = out_dir / name
+        fmpy.extract(str(c.path), str(folder))
+        identifier = c.md.coSimulation.modelIdentifier
+        binary = folder / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}"
+        lines.append(f"fmu {name} {binary} {identifier} {c.md.guid} "
+                     f"{(folder / 'resources').as_uri()}")
+        for variable, value in system.parameters.get(name, {}).items():
+            var = c.variable(variable)
+            kind = {"Real": "real", "Integer": "integer", "Boolean": "boolean"}[var.type]
+            text = repr(float(value)) if kind == "real" else str(int(value))
+            lines.append(f"{kind} {name} {var.valueReference} {text}")
+    for conn in system.connections:
+        src, dst = comps[conn.source], comps[conn.target]
+        lines.append(f"connect {conn.source} {src.variable(conn.output).valueReference} "
+                     f"{conn.target} {dst.variable(conn.input).valueReference}")
+    for group, _ in plan:
+        lines.append(f"order {group[0]} {int(feedthrough[group[0]])}")
+    for column in record:
+        name, variable = column.split(".", 1)
+        lines.append(f"record {name} {comps[name].variable(variable).valueReference} {column}")
+    path = out_dir / "plan.txt"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def run_host(exe, plan, out_csv, env=None, timeout=600):
+    """Run the host; returns (completed process, timing dict, results or None)."""
+    done = subprocess.run([str(exe), str(plan), str(out_csv)], capture_output=True, text=True,
+                          env=env, timeout=timeout)
+    timing = {}
+    for line in done.stdout.splitlines():
+        parts = line.split()
+        if parts[0] == "fmu":
+            timing[parts[1]] = {"doStep_us": float(parts[3]), "getset_us": float(parts[5])}
+        elif len(parts) == 2:
+            timing[parts[0]] = float(parts[1])
+    data = None
+    if Path(out_csv).is_file() and Path(out_csv).stat().st_size:
+        data = np.genfromtxt(out_csv, delimiter=",", names=True, deletechars="")
+    return done, timing, data

@@ -1,0 +1,263 @@
+/* A plain C co-simulation host, as an importing tool would be: it loads FMU binaries with
+ * dlopen, and runs a fixed-step loop of FMI 2.0 co-simulation FMUs described by a plan
+ * file. No Python in the process, except what an FMU itself brings (or LD_PRELOAD).
+ *
+ * Plan file, one directive per line:
+ *   step H | stop T
+ *   fmu NAME BINARY MODEL_IDENTIFIER GUID RESOURCE_URI
+ *   real NAME VR VALUE | integer NAME VR VALUE | boolean NAME VR 0|1   (start values)
+ *   connect SOURCE VR TARGET VR
+ *   order NAME FEEDTHROUGH      (propagation order; FEEDTHROUGH 1: re-read after feeding)
+ *   record NAME VR LABEL
+ * The master semantics are those of heli_cosim.master: at t_k read all connected outputs,
+ * feed the components in order (re-reading a direct-feedthrough one), record, step all.
+ *
+ * Usage: host PLAN OUT.csv   -> writes the recorded columns; timing figures on stdout.
+ * Exit status 0 on success, 1 on an FMI error (named), 2 on a bad plan. */
+#define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "fmi2Functions.h"
+
+#define MAX_FMUS 16
+#define MAX_LINKS 256
+
+typedef struct {
+    char name[512];
+    void *lib;
+    fmi2Component c;
+    fmi2InstantiateTYPE *instantiate;
+    fmi2FreeInstanceTYPE *free_instance;
+    fmi2SetupExperimentTYPE *setup;
+    fmi2EnterInitializationModeTYPE *enter_init;
+    fmi2ExitInitializationModeTYPE *exit_init;
+    fmi2TerminateTYPE *terminate;
+    fmi2GetRealTYPE *get_real;
+    fmi2SetRealTYPE *set_real;
+    fmi2SetIntegerTYPE *set_integer;
+    fmi2SetBooleanTYPE *set_boolean;
+    fmi2DoStepTYPE *do_step;
+    int feedthrough;
+    double step_seconds, io_seconds;
+    long steps, io_calls;
+} Fmu;
+
+typedef struct { int src; fmi2ValueReference src_vr; int dst; fmi2ValueReference dst_vr; } Link;
+typedef struct { int fmu; fmi2ValueReference vr; char label[512]; } Column;
+
+static Fmu fmus[MAX_FMUS];
+static int n_fmus, order[MAX_FMUS], n_order;
+static Link links[MAX_LINKS];
+static int n_links;
+static Column columns[MAX_LINKS];
+static int n_columns;
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    va_list args;
+    (void)env;
+    fprintf(stderr, "[%s] %s (status %d): ", category ? category : "", instance ? instance : "?",
+            (int)status);
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
+}
+
+static int find(const char *name)
+{
+    for (int i = 0; i < n_fmus; i++)
+        if (strcmp(fmus[i].name, name) == 0) return i;
+    fprintf(stderr, "host: plan names an unknown FMU '%s'\n", name);
+    exit(2);
+}
+
+static void *symbol(Fmu *f, const char *name)
+{
+    void *s = dlsym(f->lib, name);
+    if (!s) {
+        fprintf(stderr, "host: %s: the binary has no %s\n", f->name, name);
+        exit(1);
+    }
+    return s;
+}
+
+static int check(Fmu *f, fmi2Status status, const char *call, double t)
+{
+    if (status <= fmi2Warning) return 0;
+    fprintf(stderr, "host: %s: %s failed with status %d at t = %g s\n", f->name, call,
+            (int)status, t);
+    return 1;
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static void load(const char *name, const char *binary, const char *id, const char *guid,
+                 const char *uri)
+{
+    Fmu *f = &fmus[n_fmus++];
+    (void)id;
+    snprintf(f->name, sizeof f->name, "%s", name);
+    f->lib = dlopen(binary, RTLD_NOW | RTLD_LOCAL);
+    if (!f->lib) {
+        fprintf(stderr, "host: %s: cannot load %s: %s\n", name, binary, dlerror());
+        exit(1);
+    }
+    f->instantiate = symbol(f, "fmi2Instantiate");
+    f->free_instance = symbol(f, "fmi2FreeInstance");
+    f->setup = symbol(f, "fmi2SetupExperiment");
+    f->enter_init = symbol(f, "fmi2EnterInitializationMode");
+    f->exit_init = symbol(f, "fmi2ExitInitializationMode");
+    f->terminate = symbol(f, "fmi2Terminate");
+    f->get_real = symbol(f, "fmi2GetReal");
+    f->set_real = symbol(f, "fmi2SetReal");
+    f->set_integer = symbol(f, "fmi2SetInteger");
+    f->set_boolean = symbol(f, "fmi2SetBoolean");
+    f->do_step = symbol(f, "fmi2DoStep");
+    f->c = f->instantiate(name, fmi2CoSimulation, guid, uri, &callbacks, fmi2False, fmi2False);
+    if (!f->c) {
+        fprintf(stderr, "host: %s: fmi2Instantiate failed\n", name);
+        exit(1);
+    }
+}
+
+static void close_all(int terminate)
+{
+    for (int i = 0; i < n_fmus; i++) {
+        if (terminate) fmus[i].terminate(fmus[i].c);
+        fmus[i].free_instance(fmus[i].c);
+    }
+}
+
+static double get(Fmu *f, fmi2ValueReference vr, double t, int *failed)
+{
+    double v = 0, a = now();
+    *failed |= check(f, f->get_real(f->c, &vr, 1, &v), "fmi2GetReal", t);
+    f->io_seconds += now() - a;
+    f->io_calls++;
+    return v;
+}
+
+int main(int argc, char **argv)
+{
+    char line[2048], a[512], b[512], c[512], d[512], e[512];
+    double h = 0.01, stop = 1.0;
+    int failed = 0;
+    if (argc != 3) {
+        fprintf(stderr, "usage: host PLAN OUT.csv\n");
+        return 2;
+    }
+    FILE *plan = fopen(argv[1], "r");
+    if (!plan) { perror(argv[1]); return 2; }
+    double t0 = now();
+    while (fgets(line, sizeof line, plan)) {
+        if (sscanf(line, "step %lf", &h) == 1 || sscanf(line, "stop %lf", &stop) == 1) continue;
+        if (sscanf(line, "fmu %511s %511s %511s %511s %511s", a, b, c, d, e) == 5) {
+            load(a, b, c, d, e);
+        } else if (sscanf(line, "real %511s %511s %511s", a, b, c) == 3) {
+            Fmu *f = &fmus[find(a)];
+            fmi2ValueReference vr = strtoul(b, NULL, 10);
+            double v = strtod(c, NULL);
+            failed |= check(f, f->set_real(f->c, &vr, 1, &v), "fmi2SetReal (start)", 0);
+        } else if (sscanf(line, "integer %511s %511s %511s", a, b, c) == 3) {
+            Fmu *f = &fmus[find(a)];
+            fmi2ValueReference vr = strtoul(b, NULL, 10);
+            fmi2Integer v = atoi(c);
+            failed |= check(f, f->set_integer(f->c, &vr, 1, &v), "fmi2SetInteger (start)", 0);
+        } else if (sscanf(line, "boolean %511s %511s %511s", a, b, c) == 3) {
+            Fmu *f = &fmus[find(a)];
+            fmi2ValueReference vr = strtoul(b, NULL, 10);
+            fmi2Boolean v = atoi(c);
+            failed |= check(f, f->set_boolean(f->c, &vr, 1, &v), "fmi2SetBoolean (start)", 0);
+        } else if (sscanf(line, "connect %511s %511s %511s %511s", a, b, c, d) == 4) {
+            links[n_links++] = (Link){find(a), strtoul(b, NULL, 10), find(c), strtoul(d, NULL, 10)};
+        } else if (sscanf(line, "order %511s %511s", a, b) == 2) {
+            int i = find(a);
+            fmus[i].feedthrough = atoi(b);
+            order[n_order++] = i;
+        } else if (sscanf(line, "record %511s %511s %511s", a, b, c) == 3) {
+            Column *col = &columns[n_columns++];
+            col->fmu = find(a);
+            col->vr = strtoul(b, NULL, 10);
+            snprintf(col->label, sizeof col->label, "%s", c);
+        } else if (line[0] != '#' && line[0] != '\n') {
+            fprintf(stderr, "host: %s: cannot read plan line: %s", argv[1], line);
+            return 2;
+        }
+    }
+    fclose(plan);
+    if (failed || n_order != n_fmus) {
+        if (!failed) fprintf(stderr, "host: the plan orders %d of %d FMUs\n", n_order, n_fmus);
+        close_all(0);
+        return failed ? 1 : 2;
+    }
+    for (int i = 0; i < n_fmus && !failed; i++) {
+        Fmu *f = &fmus[i];
+        failed |= check(f, f->setup(f->c, fmi2False, 0, 0, fmi2True, stop), "fmi2SetupExperiment", 0);
+        failed |= check(f, f->enter_init(f->c), "fmi2EnterInitializationMode", 0);
+    }
+    for (int i = 0; i < n_fmus && !failed; i++)
+        failed |= check(&fmus[i], fmus[i].exit_init(fmus[i].c), "fmi2ExitInitializationMode", 0);
+    double t_setup = now() - t0;
+
+    FILE *out = fopen(argv[2], "w");
+    if (!out) { perror(argv[2]); close_all(1); return 2; }
+    fprintf(out, "time");
+    for (int i = 0; i < n_columns; i++) fprintf(out, ",%s", columns[i].label);
+    fputc('\n', out);
+
+    long n = (long)(stop / h + 0.5), k;
+    double t = 0, t_loop = now();
+    for (k = 0; !failed; k++) {
+        t = k * h;
+        for (int o = 0; o < n_order && !failed; o++) {     /* propagate in order */
+            int target = order[o];
+            for (int l = 0; l < n_links; l++) {
+                if (links[l].dst != target) continue;
+                Fmu *src = &fmus[links[l].src], *dst = &fmus[target];
+                double v = get(src, links[l].src_vr, t, &failed), s = now();
+                failed |= check(dst, dst->set_real(dst->c, &links[l].dst_vr, 1, &v), "fmi2SetReal", t);
+                dst->io_seconds += now() - s;
+                dst->io_calls++;
+            }
+        }
+        if (failed) break;
+        fprintf(out, "%.17g", t);
+        for (int i = 0; i < n_columns; i++)
+            fprintf(out, ",%.17g", get(&fmus[columns[i].fmu], columns[i].vr, t, &failed));
+        fputc('\n', out);
+        if (k == n) break;
+        for (int i = 0; i < n_fmus && !failed; i++) {
+            Fmu *f = &fmus[i];
+            double s = now();
+            failed |= check(f, f->do_step(f->c, t, h, fmi2True), "fmi2DoStep", t);
+            f->step_seconds += now() - s;
+            f->steps++;
+        }
+    }
+    double t_total = now() - t_loop;
+    fclose(out);
+    close_all(1);
+    printf("setup_s %.6f\nloop_s %.6f\nsteps %ld\n", t_setup, t_total, k);
+    for (int i = 0; i < n_fmus; i++)
+        printf("fmu %s doStep_us %.3f getset_us %.3f\n", fmus[i].name,
+               fmus[i].steps ? 1e6 * fmus[i].step_seconds / fmus[i].steps : 0.0,
+               fmus[i].io_calls ? 1e6 * fmus[i].io_seconds / fmus[i].io_calls : 0.0);
+    if (failed) {
+        fprintf(stderr, "host: stopped at t = %g s\n", t);
+        return 1;
+    }
+    return 0;
+}
