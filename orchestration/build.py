@@ -8,6 +8,10 @@ for our users, in our own build step (installed packages are never patched):
   clash. Each FMU gets its sources as a private package ``heli_<block>_<digest>``, the
   digest being a hash of exactly the sources it ships, so neither two of our blocks nor
   two versions of one block can collide.
+* the Linux binary: pythonfmu's needs a Python host (libpython loaded, the interpreter
+  started); a launcher of ours (fmus/common/launcher) goes in front of it, so the FMU also
+  runs in a C host (see that file for what it fixes). Without a C compiler, or on another
+  platform, pythonfmu's binary ships alone.
 * modelDescription.xml: units (UnitDefinitions) on every physical variable, a
   description on every variable, ModelStructure ``dependencies`` on every output and the
   InitialUnknowns that FMI 2.0 requires, from the facades' own declarations.
@@ -17,15 +21,18 @@ import importlib
 import os
 import shutil
 import sys
+import sysconfig
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+import fmpy
 import pythonfmu
 from pythonfmu import FmuBuilder
 
 from . import __version__, fmus
+from .cbuild import BuildError, compile_shared, compiler
 
 # The FMU sources: the top-level fmus/ folder, installed as heli_cosim.fmus.
 FMU_SOURCES = Path(fmus.__file__).resolve().parent
@@ -68,8 +75,13 @@ class {name}(Fmi2Slave):
 '''
 
 
-class BuildError(RuntimeError):
-    pass
+LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
+LAUNCHER_PLATFORM = "linux64"
+
+
+def launcher_wanted():
+    """The launcher is built on Linux x86-64 when a C compiler is at hand."""
+    return fmpy.platform == LAUNCHER_PLATFORM and compiler() is not None
 
 
 def _sources(block):
@@ -82,7 +94,9 @@ def _sources(block):
 
 def source_digest(block):
     """Hash of what a block's FMU is made of; names its private package and cache entry."""
-    h = hashlib.sha256(f"{__version__} pythonfmu {pythonfmu.__version__}".encode())
+    h = hashlib.sha256(f"{__version__} pythonfmu {pythonfmu.__version__} "
+                       f"launcher {launcher_wanted()}".encode())
+    h.update(LAUNCHER_SOURCE.read_bytes())
     for path in _sources(block):
         h.update(f"{path.parent.name}/{path.name}\0".encode())
         h.update(path.read_bytes())
@@ -94,10 +108,11 @@ def facade_class(block):
     return getattr(module, BLOCKS[block])
 
 
-def build_fmu(block, out_dir, complete_description=True):
+def build_fmu(block, out_dir, complete_description=True, launcher=None):
     """Build one block's FMU into out_dir and return its path. ``complete_description=False``
-    keeps pythonfmu's own modelDescription.xml (no units, no dependencies), as a plain
-    pythonfmu build would ship it."""
+    keeps pythonfmu's own modelDescription.xml (no units, no dependencies) and
+    ``launcher=False`` pythonfmu's own binary, as a plain pythonfmu build would ship them;
+    ``launcher=None`` puts the launcher in where it can be built."""
     if block not in BLOCKS:
         raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
     out_dir = Path(out_dir)
@@ -127,25 +142,48 @@ def build_fmu(block, out_dir, complete_description=True):
                     del sys.modules[module]
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        if complete_description:
-            _rewrite(Path(built), partial, facade_class(block))
-        else:
-            shutil.copy2(built, partial)
+        facade = facade_class(block) if complete_description else None
+        if launcher is None:
+            launcher = launcher_wanted()
+        launcher = _launcher(tmp) if launcher else None
+        _rewrite(Path(built), partial, facade, launcher)
         os.replace(partial, target)
     return target
+
+
+def _launcher(folder):
+    return compile_shared([LAUNCHER_SOURCE], Path(folder) / "launcher.so",
+                          libraries=["dl", "pthread"])
+
+
+def _python_record():
+    """What the launcher needs to find this Python from a C host."""
+    soname = sysconfig.get_config_var("INSTSONAME") or ""
+    libdir = sysconfig.get_config_var("LIBDIR") or ""
+    lines = [f"soname={soname}", f"home={sys.base_prefix}"]
+    if soname and (Path(libdir) / soname).is_file():
+        lines.insert(0, f"libpython={Path(libdir) / soname}")
+    return "\n".join(lines) + "\n"
 
 
 def build_all(out_dir, blocks=tuple(BLOCKS)):
     return {block: build_fmu(block, out_dir) for block in blocks}
 
 
-def _rewrite(src, dst, facade):
-    """Copy the FMU, replacing its modelDescription.xml by the completed one."""
+def _rewrite(src, dst, facade=None, launcher=None):
+    """Copy the FMU, with the completed modelDescription.xml (if a facade is given) and
+    the launcher in front of pythonfmu's Linux binary (if one is given)."""
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
             data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
+            if item.filename == "modelDescription.xml" and facade is not None:
                 data = complete_model_description(data, facade)
+            folder, _, file = item.filename.rpartition("/")
+            if launcher and folder == f"binaries/{LAUNCHER_PLATFORM}" and file.endswith(".so"):
+                stem = file[:-3]
+                zout.writestr(f"{folder}/{stem}.pythonfmu.so", data)
+                zout.writestr(f"{folder}/{stem}.python.cfg", _python_record())
+                data = Path(launcher).read_bytes()
             zout.writestr(item, data)
 
 

@@ -9,7 +9,6 @@ start values) for the C code from the same description.
 import hashlib
 import os
 import shutil
-import subprocess
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -19,29 +18,14 @@ from pathlib import Path
 import fmpy
 
 from . import __version__
-from .build import BuildError, FMU_SOURCES, cache_dir, ensure_built
+from .build import FMU_SOURCES, cache_dir, ensure_built
+from .cbuild import BuildError, compile_shared, compiler
 
 NATIVE_SOURCES = FMU_SOURCES / "plant" / "native"
 MODEL_IDENTIFIER = "HelicopterPlantNative"
 C_FILES = ("model.c", "fmi2.c")
 # No contraction into fused multiply-adds: the C plant rounds like the Python one.
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra",
-          "-Wno-unused-parameter", "-fvisibility=default"]
-
-
-def fmi_headers():
-    """The FMI 2.0 headers that ship with fmpy."""
-    folder = Path(fmpy.__file__).parent / "c-code"
-    if not (folder / "fmi2Functions.h").is_file():
-        raise BuildError(f"FMI 2.0 headers not found in {folder} (fmpy's c-code folder)")
-    return folder
-
-
-def compiler():
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise BuildError("no C compiler found (set CC, or install gcc)")
-    return cc
+CFLAGS = ["-ffp-contract=off", "-Wextra", "-Wno-unused-parameter"]
 
 
 def native_description(python_plant_fmu, guid):
@@ -49,7 +33,8 @@ def native_description(python_plant_fmu, guid):
     with zipfile.ZipFile(python_plant_fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
     root.set("guid", "{" + guid + "}")
-    root.set("generationTool", f"heli-cosim {__version__} (native C, {Path(compiler()).name})")
+    cc = Path(compiler() or "cc").name
+    root.set("generationTool", f"heli-cosim {__version__} (native C, {cc})")
     root.set("description", root.get("description").replace("; RK4.", "; RK4. Native C."))
     cs = root.find("CoSimulation")
     cs.attrib.clear()
@@ -114,12 +99,7 @@ def build_native_plant(out_dir, python_plant_fmu=None):
         sources = tmp / "sources"
         shutil.copytree(NATIVE_SOURCES, sources, ignore=shutil.ignore_patterns("*.md"))
         (sources / "variables.h").write_text(variables_header(root))
-        command = [compiler(), *CFLAGS, f"-I{fmi_headers()}", f"-I{sources}",
-                   *(str(sources / f) for f in C_FILES), "-o", str(tmp / binary), "-lm"]
-        done = subprocess.run(command, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise BuildError(f"compiling the native plant failed ({' '.join(command[:1])}):\n"
-                             f"{done.stderr.strip()}")
+        compile_shared([sources / f for f in C_FILES], tmp / binary, [sources], CFLAGS, ["m"])
         target = out_dir / f"{MODEL_IDENTIFIER}.fmu"
         partial = out_dir / f".{MODEL_IDENTIFIER}.fmu.partial"
         ET.indent(root)

@@ -12,7 +12,7 @@ import numpy as np
 
 from heli_cosim.component import Component
 from heli_cosim.master import propagation_plan
-from heli_cosim.native import compiler, fmi_headers
+from heli_cosim.cbuild import compiler, fmi_headers
 
 HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
 

@@ -1,0 +1,318 @@
+/* The FMU binary of our Python FMUs on Linux: a small launcher in front of pythonfmu's.
+ *
+ * pythonfmu 0.7's binary assumes a Python host: it does not link libpython (a C host
+ * fails with "undefined symbol: _Py_NoneStruct"), it crashes on a resource URI other than
+ * file:///... or a bare path, it creates and destroys a Python thread state on every call
+ * from a thread Python does not know (~20 us a call), and the interpreter it starts is
+ * torn down from a worker thread at unload. This launcher, built by `heli-cosim build`,
+ * removes those defects without touching pythonfmu:
+ *
+ *  - libpython is loaded globally if the host has none (the one recorded at build time,
+ *    or $HELI_COSIM_LIBPYTHON), and $PYTHONHOME defaults to that Python's prefix;
+ *  - the interpreter is started here, so pythonfmu never starts nor finalises one: no
+ *    teardown at exit (the process ends with the interpreter alive, as a Python host does);
+ *  - every calling thread keeps one Python thread state for its lifetime (released when
+ *    the thread ends), so each FMI call only takes the GIL;
+ *  - the resource URI is decoded (file:/, file:///, file://localhost/, %XX) and checked
+ *    before pythonfmu sees it; a bad one fails fmi2Instantiate with a message.
+ *
+ * pythonfmu's own binary sits beside this one as <identifier>.pythonfmu.so and gets every
+ * FMI call unchanged; the Python C API is reached through dlsym, so no Python headers are
+ * needed to build this file. */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <limits.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "fmi2Functions.h"
+
+/* -- pythonfmu's binary: the FMI functions we forward to --------------------------------- */
+
+#define FMI2_FUNCTIONS(X) \
+    X(Instantiate) X(FreeInstance) X(SetDebugLogging) X(SetupExperiment) \
+    X(EnterInitializationMode) X(ExitInitializationMode) X(Terminate) X(Reset) \
+    X(GetReal) X(GetInteger) X(GetBoolean) X(GetString) \
+    X(SetReal) X(SetInteger) X(SetBoolean) X(SetString) \
+    X(GetFMUstate) X(SetFMUstate) X(FreeFMUstate) X(SerializedFMUstateSize) \
+    X(SerializeFMUstate) X(DeSerializeFMUstate) X(GetDirectionalDerivative) \
+    X(SetRealInputDerivatives) X(GetRealOutputDerivatives) X(DoStep) X(CancelStep) \
+    X(GetStatus) X(GetRealStatus) X(GetIntegerStatus) X(GetBooleanStatus) X(GetStringStatus)
+
+static struct {
+#define FIELD(name) fmi2##name##TYPE *name;
+    FMI2_FUNCTIONS(FIELD)
+#undef FIELD
+} inner;
+
+/* -- the Python C API, resolved at run time ---------------------------------------------- */
+
+static struct {
+    int (*IsInitialized)(void);
+    void (*InitializeEx)(int);
+    void *(*SaveThread)(void);
+    void (*RestoreThread)(void *);
+    int (*GILStateEnsure)(void);
+    void (*GILStateRelease)(int);
+    void *(*GILStateThisThread)(void);
+} py;
+
+static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+static int ready;                   /* Python up and pythonfmu's binary loaded */
+static pthread_key_t thread_key;
+static __thread int thread_attached;
+
+static void report(const fmi2CallbackFunctions *cb, fmi2String instance, const char *fmt, ...)
+{
+    char text[1024];
+    va_list args;
+    va_start(args, fmt);
+    vsnprintf(text, sizeof text, fmt, args);
+    va_end(args);
+    if (cb && cb->logger)
+        cb->logger(cb->componentEnvironment, instance, fmi2Error, "logStatusError", "%s", text);
+    else
+        fprintf(stderr, "%s: %s\n", instance ? instance : "FMU", text);
+}
+
+/* This binary's folder and file name without ".so" (dladdr on a function of ours). */
+static int own_path(char *dir, size_t dir_size, char *stem, size_t stem_size)
+{
+    Dl_info info;
+    if (!dladdr((void *)own_path, &info) || !info.dli_fname) return 0;
+    const char *slash = strrchr(info.dli_fname, '/');
+    const char *name = slash ? slash + 1 : info.dli_fname;
+    snprintf(dir, dir_size, "%.*s", slash ? (int)(slash - info.dli_fname) : 1,
+             slash ? info.dli_fname : ".");
+    snprintf(stem, stem_size, "%s", name);
+    char *dot = strstr(stem, ".so");
+    if (dot) *dot = '\0';
+    return 1;
+}
+
+/* "key=value" from the build's record beside the binary. */
+static int recorded(const char *dir, const char *stem, const char *key, char *out, size_t size)
+{
+    char path[PATH_MAX], line[PATH_MAX + 64];
+    size_t n = strlen(key);
+    snprintf(path, sizeof path, "%s/%s.python.cfg", dir, stem);
+    FILE *f = fopen(path, "r");
+    if (!f) return 0;
+    int found = 0;
+    while (!found && fgets(line, sizeof line, f)) {
+        if (strncmp(line, key, n) == 0 && line[n] == '=') {
+            line[strcspn(line, "\r\n")] = '\0';
+            snprintf(out, size, "%s", line + n + 1);
+            found = 1;
+        }
+    }
+    fclose(f);
+    return found;
+}
+
+static int resolve_python(void *handle)
+{
+    void *h = handle ? handle : RTLD_DEFAULT;
+#define RESOLVE(field, symbol) if (!(*(void **)&py.field = dlsym(h, symbol))) return 0;
+    RESOLVE(IsInitialized, "Py_IsInitialized")
+    RESOLVE(InitializeEx, "Py_InitializeEx")
+    RESOLVE(SaveThread, "PyEval_SaveThread")
+    RESOLVE(RestoreThread, "PyEval_RestoreThread")
+    RESOLVE(GILStateEnsure, "PyGILState_Ensure")
+    RESOLVE(GILStateRelease, "PyGILState_Release")
+    RESOLVE(GILStateThisThread, "PyGILState_GetThisThreadState")
+#undef RESOLVE
+    return 1;
+}
+
+static void thread_ends(void *tstate)
+{
+    /* The thread state kept by attach_thread: take the GIL with it and release it. */
+    py.RestoreThread(tstate);
+    py.GILStateRelease(1 /* PyGILState_UNLOCKED: it was created by our Ensure */);
+}
+
+/* Start Python if nobody has, load pythonfmu's binary. Returns NULL or an error message. */
+static const char *prepare(char *error, size_t size)
+{
+    char dir[PATH_MAX], stem[256], lib[PATH_MAX], home[PATH_MAX], inner_path[PATH_MAX];
+    if (!own_path(dir, sizeof dir, stem, sizeof stem))
+        return "cannot find the FMU binary's own folder (dladdr)";
+    if (!resolve_python(NULL)) {               /* the host has no libpython: load one */
+        /* $HELI_COSIM_LIBPYTHON, else the build's libpython, else its soname on the
+         * library path (the same Python version installed elsewhere) */
+        const char *env = getenv("HELI_COSIM_LIBPYTHON");
+        void *handle = NULL;
+        if (env && *env) {
+            snprintf(lib, sizeof lib, "%s", env);
+            handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
+        } else {
+            if (recorded(dir, stem, "libpython", lib, sizeof lib))
+                handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
+            if (!handle && recorded(dir, stem, "soname", lib, sizeof lib))
+                handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
+        }
+        if (!handle) {
+            snprintf(error, size, "cannot load libpython (%s; set HELI_COSIM_LIBPYTHON to the "
+                     "Python 3 shared library to use): %s", lib, dlerror());
+            return error;
+        }
+        if (!resolve_python(handle)) {
+            snprintf(error, size, "%s is not a Python 3 library", lib);
+            return error;
+        }
+    }
+    if (!py.IsInitialized()) {
+        if (!getenv("PYTHONHOME") && recorded(dir, stem, "home", home, sizeof home)
+            && access(home, R_OK) == 0)
+            setenv("PYTHONHOME", home, 0);
+        py.InitializeEx(0);                    /* no signal handlers in a foreign host */
+        if (!py.IsInitialized()) return "the Python interpreter did not start (PYTHONHOME?)";
+        py.SaveThread();                       /* release the GIL; this thread keeps its state */
+    }
+    if (pthread_key_create(&thread_key, thread_ends) != 0) return "pthread_key_create failed";
+    snprintf(inner_path, sizeof inner_path, "%s/%s.pythonfmu.so", dir, stem);
+    void *handle = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+        snprintf(error, size, "cannot load pythonfmu's binary %s: %s", inner_path, dlerror());
+        return error;
+    }
+#define LOAD(name) \
+    if (!(*(void **)&inner.name = dlsym(handle, "fmi2" #name))) { \
+        snprintf(error, size, "%s has no fmi2" #name, inner_path); return error; }
+    FMI2_FUNCTIONS(LOAD)
+#undef LOAD
+    return NULL;
+}
+
+/* Give the calling thread one Python thread state for its lifetime. */
+static void attach_thread(void)
+{
+    if (thread_attached) return;
+    thread_attached = 1;
+    if (py.GILStateThisThread()) return;       /* a Python thread, or the one that started it */
+    py.GILStateEnsure();
+    pthread_setspecific(thread_key, py.SaveThread());
+}
+
+/* file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded, or a bare path -> /a/b */
+static int resource_path(const char *uri, char *out, size_t size)
+{
+    const char *p = uri;
+    if (!uri || !*uri) return 0;
+    if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+        if (strncmp(p, "//", 2) == 0) {
+            p += 2;
+            if (strncmp(p, "localhost/", 10) == 0) p += 9;
+            else if (*p != '/') return 0;      /* a remote host */
+        }
+    } else if (strstr(p, "://")) {
+        return 0;                              /* http:// and the like */
+    }
+    size_t n = 0;
+    for (; *p && n + 1 < size; p++) {
+        unsigned hex;
+        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &hex) == 1) {
+            out[n++] = (char)hex;
+            p += 2;
+        } else {
+            out[n++] = *p;
+        }
+    }
+    out[n] = '\0';
+    return *p == '\0' && out[0] == '/';
+}
+
+/* -- the FMI 2.0 functions ----------------------------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
+                              fmi2String uri, const fmi2CallbackFunctions *cb,
+                              fmi2Boolean visible, fmi2Boolean logging)
+{
+    char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256];
+    if (!resource_path(uri, path, sizeof path)) {
+        report(cb, name, "fmi2Instantiate: resource location '%s' is not a local file URI "
+               "or absolute path", uri ? uri : "(null)");
+        return NULL;
+    }
+    snprintf(check, sizeof check, "%s/slavemodule.txt", path);
+    if (access(check, R_OK) != 0) {
+        report(cb, name, "fmi2Instantiate: resource location '%s' (%s) does not hold this "
+               "FMU's resources (no slavemodule.txt)", uri, path);
+        return NULL;
+    }
+    pthread_mutex_lock(&lock);
+    const char *problem = ready ? NULL : prepare(error, sizeof error);
+    if (!problem) ready = 1;
+    pthread_mutex_unlock(&lock);
+    if (problem) {
+        report(cb, name, "fmi2Instantiate: %s", problem);
+        return NULL;
+    }
+    attach_thread();
+    return inner.Instantiate(name, type, guid, path, cb, visible, logging);
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    if (!c) return;
+    attach_thread();
+    inner.FreeInstance(c);
+}
+
+#define FORWARD(name, params, args) \
+    fmi2Status fmi2##name params { attach_thread(); return inner.name args; }
+
+FORWARD(SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]),
+        (c, on, n, cats))
+FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real start,
+                          fmi2Boolean sd, fmi2Real stop), (c, td, tol, start, sd, stop))
+FORWARD(EnterInitializationMode, (fmi2Component c), (c))
+FORWARD(ExitInitializationMode, (fmi2Component c), (c))
+FORWARD(Terminate, (fmi2Component c), (c))
+FORWARD(Reset, (fmi2Component c), (c))
+FORWARD(GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
+        (c, vr, n, v))
+FORWARD(GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
+        (c, vr, n, v))
+FORWARD(GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
+        (c, vr, n, v))
+FORWARD(GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
+        (c, vr, n, v))
+FORWARD(SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
+        (c, vr, n, v))
+FORWARD(SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                     const fmi2Integer v[]), (c, vr, n, v))
+FORWARD(SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                     const fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                    const fmi2String v[]), (c, vr, n, v))
+FORWARD(GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
+FORWARD(FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size), (c, s, size))
+FORWARD(SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),
+        (c, s, b, size))
+FORWARD(DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s),
+        (c, b, size, s))
+FORWARD(GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                   const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
+                                   fmi2Real dz[]), (c, u, nu, z, nz, dv, dz))
+FORWARD(SetRealInputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                  const fmi2Integer o[], const fmi2Real v[]), (c, vr, n, o, v))
+FORWARD(GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                   const fmi2Integer o[], fmi2Real v[]), (c, vr, n, o, v))
+FORWARD(DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np), (c, t, h, np))
+FORWARD(CancelStep, (fmi2Component c), (c))
+FORWARD(GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
+FORWARD(GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
+FORWARD(GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))
+FORWARD(GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))
+FORWARD(GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
