@@ -12,9 +12,11 @@
  * The master semantics are those of heli_cosim.master: at t_k read all connected outputs,
  * feed the components in order (re-reading a direct-feedthrough one), record, step all.
  *
- * Usage: host PLAN OUT.csv   -> writes the recorded columns; timing figures on stdout.
+ * Usage: host PLAN OUT.csv   -> writes the recorded columns; timing figures on stdout
+ * (per FMU: mean doStep and get/set call in microseconds) and whether libpython was
+ * loaded into the process by an FMU.
  * Exit status 0 on success, 1 on an FMI error (named), 2 on a bad plan. */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -251,6 +253,8 @@ int main(int argc, char **argv)
     fclose(out);
     close_all(1);
     printf("setup_s %.6f\nloop_s %.6f\nsteps %ld\n", t_setup, t_total, k);
+    /* whether an FMU brought libpython into the process's global scope */
+    printf("libpython_loaded_by_fmu %d\n", dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL);
     for (int i = 0; i < n_fmus; i++)
         printf("fmu %s doStep_us %.3f getset_us %.3f\n", fmus[i].name,
                fmus[i].steps ? 1e6 * fmus[i].step_seconds / fmus[i].steps : 0.0,

@@ -9,8 +9,13 @@
  *
  *  - libpython is loaded globally if the host has none (the one recorded at build time,
  *    or $HELI_COSIM_LIBPYTHON), and $PYTHONHOME defaults to that Python's prefix;
- *  - the interpreter is started here, so pythonfmu never starts nor finalises one: no
- *    teardown at exit (the process ends with the interpreter alive, as a Python host does);
+ *  - the interpreter is started here, so pythonfmu never starts nor finalises one (the
+ *    process ends with the interpreter alive, as a Python host does);
+ *  - the abort at exit ("free(): corrupted unsorted chunks"): pythonfmu's interpreter
+ *    keeper is a static shared_ptr that is destroyed twice at exit, by the C++ static
+ *    destructors and again by the library's destructor function (a use after free, seen
+ *    with valgrind). Once the last instance is freed, the launcher releases it through
+ *    pythonfmu's own finalizePythonInterpreter(), so that both exit paths find it empty;
  *  - every calling thread keeps one Python thread state for its lifetime (released when
  *    the thread ends), so each FMI call only takes the GIL;
  *  - the resource URI is decoded (file:/, file:///, file://localhost/, %XX) and checked
@@ -60,8 +65,11 @@ static struct {
     void *(*GILStateThisThread)(void);
 } py;
 
+static void (*release_keeper)(void);   /* pythonfmu's finalizePythonInterpreter */
+
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 static int ready;                   /* Python up and pythonfmu's binary loaded */
+static int live_instances;
 static pthread_key_t thread_key;
 static __thread int thread_attached;
 
@@ -185,6 +193,7 @@ static const char *prepare(char *error, size_t size)
         snprintf(error, size, "%s has no fmi2" #name, inner_path); return error; }
     FMI2_FUNCTIONS(LOAD)
 #undef LOAD
+    *(void **)&release_keeper = dlsym(handle, "finalizePythonInterpreter");
     return NULL;
 }
 
@@ -257,7 +266,13 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         return NULL;
     }
     attach_thread();
-    return inner.Instantiate(name, type, guid, path, cb, visible, logging);
+    fmi2Component c = inner.Instantiate(name, type, guid, path, cb, visible, logging);
+    if (c) {
+        pthread_mutex_lock(&lock);
+        live_instances++;
+        pthread_mutex_unlock(&lock);
+    }
+    return c;
 }
 
 void fmi2FreeInstance(fmi2Component c)
@@ -265,6 +280,12 @@ void fmi2FreeInstance(fmi2Component c)
     if (!c) return;
     attach_thread();
     inner.FreeInstance(c);
+    pthread_mutex_lock(&lock);
+    /* The last instance gone: empty pythonfmu's interpreter keeper now (it holds no
+     * interpreter, ours runs on), so that neither exit path can free it twice. A new
+     * instance makes a new keeper. */
+    if (--live_instances == 0 && release_keeper) release_keeper();
+    pthread_mutex_unlock(&lock);
 }
 
 #define FORWARD(name, params, args) \

@@ -1,0 +1,145 @@
+"""Our FMUs in a plain C host (tests/harness/host.c), loaded with dlopen as a tool does."""
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from heli_cosim.build import build_fmu
+from heli_cosim.cli import make_system
+from heli_cosim.master import Master
+from heli_cosim.native import build_native_plant
+from heli_cosim.recorders import MemoryRecorder
+
+from helpers import open_block, run
+from chost import build_host, python_environment, run_host, write_plan
+
+COLUMNS = ["plant.elevation", "plant.pitch", "plant.travel", "plant.travel_true",
+           "attitude_ctrl.Vf", "attitude_ctrl.Vb", "position_ctrl.pitch_ref"]
+
+
+def clean_environment():
+    """No Python at all in the host's environment: no preload, no PYTHONHOME/PATH."""
+    env = dict(os.environ)
+    for key in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "HELI_COSIM_LIBPYTHON"):
+        env.pop(key, None)
+    return env
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    return build_host(tmp_path_factory.mktemp("host"))
+
+
+@pytest.fixture(scope="module")
+def square(fmus):
+    system = make_system("square")
+    for block, path in fmus.items():
+        system.replace(block, path)
+    return system
+
+
+def fmpy_run(system, stop):
+    memory = MemoryRecorder()
+    result = Master(system).run(stop, [memory])
+    assert result.completed, result.error
+    return memory.arrays()
+
+
+def test_host_links_no_python(host):
+    needed = subprocess.run(["ldd", str(host)], capture_output=True, text=True).stdout
+    assert "libpython" not in needed
+
+
+def test_closed_loop_in_the_c_host_matches_fmpy(host, square, tmp_path):
+    """The 200 s square mission through the four FMUs, no Python in the host's
+    environment: the launcher loads libpython. Same values as fmpy's run, bit for bit."""
+    plan = write_plan(square, tmp_path, 200.0, record=COLUMNS)
+    done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 0, done.stderr
+    assert timing["libpython_loaded_by_fmu"] == 1
+    reference = fmpy_run(square, 200.0)
+    assert len(data) == 20001
+    for column in COLUMNS:
+        assert np.array_equal(data[column], reference[column]), column
+    print("C host, per call [us]:", {k: v for k, v in timing.items() if isinstance(v, dict)})
+
+
+URI_FORMS = {
+    "file:///path": lambda path: path.as_uri(),
+    "file:/path": lambda path: f"file:{path}",
+    "file://localhost/path": lambda path: f"file://localhost{path}",
+    "bare path": str,
+    "percent-encoded": lambda path: path.as_uri().replace("/resources", "/%72esources"),
+}
+
+
+def single_block_plan(fmu, block, folder, stop=0.1, record=(), parameters=None):
+    system = make_system("hover")
+    system.components = {block: fmu}
+    system.connections = []
+    system.parameters = {block: parameters or {}}
+    return write_plan(system, folder, stop, record=record)
+
+
+def test_native_plant_runs_without_libpython(host, fmus, tmp_path):
+    """The native plant alone, open loop: no libpython is ever loaded in the process, and
+    the result equals the Python plant's under fmpy."""
+    native = build_native_plant(tmp_path / "native", fmus["plant"])
+    columns = ["plant.elevation", "plant.pitch", "plant.travel"]
+    voltages = {"Vf": 2.5, "Vb": 0.5}
+    plan = single_block_plan(native, "plant", tmp_path / "run", 5.0, columns, voltages)
+    done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 0, done.stderr
+    assert timing["libpython_loaded_by_fmu"] == 0
+    with open_block(fmus, "plant") as c:
+        _, python = run(c, 5.0, lambda t: voltages, [col.split(".")[1] for col in columns])
+    for column in columns:
+        assert np.max(np.abs(data[column] - python[column.split(".")[1]])) <= 1e-12
+    assert data["plant.elevation"][-1] > 0.01               # it flew
+
+
+@pytest.mark.parametrize("form", URI_FORMS)
+def test_resource_location_forms(host, fmus, tmp_path, form):
+    """Every local form of the resource URI works (pythonfmu alone crashes on some)."""
+    plan = single_block_plan(fmus["reference"], "reference", tmp_path,
+                             record=["reference.elevation_ref"])
+    resources = tmp_path / "reference" / "resources"
+    plan.write_text(plan.read_text().replace(resources.as_uri(), URI_FORMS[form](resources)))
+    done, _, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 0, done.stderr
+    assert len(data) == 11
+
+
+@pytest.mark.parametrize("uri", ["http://example.org/resources", "file://otherhost/x",
+                                 "file:///nonexistent/resources"])
+def test_bad_resource_location_fails_instantiate_with_a_message(host, fmus, tmp_path, uri):
+    plan = single_block_plan(fmus["reference"], "reference", tmp_path)
+    resources = (tmp_path / "reference" / "resources").as_uri()
+    plan.write_text(plan.read_text().replace(resources, uri))
+    done, _, _ = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 1                  # a clean failure, not a crash (< 0)
+    assert "resource location" in done.stderr and "fmi2Instantiate failed" in done.stderr
+
+
+def test_plain_pythonfmu_binary_needs_a_python_host(host, tmp_path):
+    """What the launcher fixes: pythonfmu's own binary does not load in a C host."""
+    plain = build_fmu("reference", tmp_path / "plain", launcher=False)
+    plan = single_block_plan(plain, "reference", tmp_path / "run")
+    done, _, _ = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 1 and "undefined symbol" in done.stderr
+    done, _, _ = run_host(host, plan, tmp_path / "out.csv", env=python_environment())
+    assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_no_memory_error_at_exit(host, square, tmp_path):
+    """pythonfmu's binary frees its interpreter keeper twice at exit; with the launcher the
+    whole run, exit included, has no invalid read or free (valgrind memcheck)."""
+    plan = write_plan(square, tmp_path, 0.05, record=["plant.elevation"])
+    done = subprocess.run(["valgrind", "--error-exitcode=99", "--quiet", str(host), str(plan),
+                           str(tmp_path / "out.csv")], capture_output=True, text=True,
+                          env=clean_environment(), timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Invalid" not in done.stderr
