@@ -16,7 +16,11 @@ from .analysis import MISSIONS, format_summary, plot_comparison, plot_responses,
 from .component import ComponentError
 from .master import Master
 from .recorders import CsvRecorder, MemoryRecorder
+from .ssp import Experiment, OpenedSSP, export_ssp
 from .system import SystemError_, read_system
+
+
+DEFAULT_STEP = 0.01
 
 
 class UsageError(ValueError):
@@ -61,18 +65,26 @@ def make_system(mission, rcita=True, sets=(), replaces=()):
     if mission not in MISSIONS:
         raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
     system = read_system(fmus={block: path for block, path in build.ensure_built().items()})
+    _replace(system, replaces)
+    system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
+    system.set_parameter("position_ctrl", "rcita", rcita)
+    _set(system, sets)
+    return system
+
+
+def _replace(system, replaces):
     for text in replaces:
         component, path = _parse_assignment(text, "--replace")
         system.replace(component, path)
-    system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
-    system.set_parameter("position_ctrl", "rcita", rcita)
+
+
+def _set(system, sets):
     for text in sets:
         component, variable, value = _parse_assignment(text, "--set")
         if component not in system.components:
             raise UsageError(f"--set {component}.{variable}: unknown component '{component}'; "
                              f"the system has {', '.join(system.components)}")
         system.set_parameter(component, variable, _typed(system, component, variable, value))
-    return system
 
 
 def _progress_bar(total, label):
@@ -126,15 +138,22 @@ def _cmd_build(args):
     return 0
 
 
-def _stop_time(args):
-    """Check the mission and the times of a run command; the stop time to use."""
+def _stop_time(args, experiment=None):
+    """Check the mission and the times of a run command; the stop time to use (the
+    option, else the archive's DefaultExperiment, else the mission's)."""
     if args.step_size is not None and not args.step_size > 0:
         raise UsageError(f"--step-size must be positive, got {args.step_size:g}")
     if args.stop_time is not None and not args.stop_time > 0:
         raise UsageError(f"--stop-time must be positive, got {args.stop_time:g}")
     if args.mission not in MISSIONS:
         raise UsageError(f"unknown mission '{args.mission}'; known: {', '.join(MISSIONS)}")
-    return args.stop_time or MISSIONS[args.mission]["stop_time"]
+    default = experiment.stop_time if experiment and experiment.stop_time else None
+    return args.stop_time or default or MISSIONS[args.mission]["stop_time"]
+
+
+def _step_size(args, experiment=None):
+    default = experiment.step_size if experiment and experiment.step_size else None
+    return args.step_size or default or DEFAULT_STEP
 
 
 def _report_failure(result, folder, label):
@@ -148,11 +167,33 @@ def _report_failure(result, folder, label):
     return 1
 
 
+def _mission_of(system, default):
+    """The mission an archive's reference block flies, by its mission code."""
+    code = system.parameters.get("reference", {}).get("mission")
+    names = [name for name, m in MISSIONS.items() if m["code"] == code]
+    return names[0] if names else default
+
+
 def _cmd_run(args):
-    stop = _stop_time(args)
+    if args.system:
+        with OpenedSSP(args.system) as (system, experiment):
+            _replace(system, args.replace)
+            if args.no_rcita:
+                system.set_parameter("position_ctrl", "rcita", False)
+            _set(system, args.set)
+            args.mission = args.mission or _mission_of(system, "square")
+            rcita = system.parameters.get("position_ctrl", {}).get("rcita", True)
+            label = f"{Path(args.system).name}, {args.mission} mission"
+            return _run(args, system, label, rcita, experiment)
+    args.mission = args.mission or "square"
     system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
-    label = f"{args.mission} mission, {'without' if args.no_rcita else 'with'} RCITA"
-    result, _, report = simulate(system, args.mission, stop, args.step_size, args.out, label,
+    return _run(args, system, f"{args.mission} mission", not args.no_rcita)
+
+
+def _run(args, system, label, rcita, experiment=None):
+    stop, step = _stop_time(args, experiment), _step_size(args, experiment)
+    label = f"{label}, {'with' if rcita else 'without'} RCITA"
+    result, _, report = simulate(system, args.mission, stop, step, args.out, label,
                                  args.record_every, args.loop_tolerance, args.loop_iterations)
     out = Path(args.out)
     if not result.completed:
@@ -163,13 +204,24 @@ def _cmd_run(args):
     return 0
 
 
+def _cmd_export_ssp(args):
+    args.mission = args.mission or "square"
+    stop, step = _stop_time(args), _step_size(args)
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
+    path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
+    print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
+          f"{len(system.components)} FMUs)")
+    return 0
+
+
 def _cmd_compare(args):
+    args.mission = args.mission or "square"
     stop = _stop_time(args)
     runs, reports = {}, {}
     for label, rcita in (("with RCITA", True), ("without RCITA", False)):
         system = make_system(args.mission, rcita, args.set, args.replace)
         folder = Path(args.out) / ("rcita" if rcita else "no_rcita")
-        result, data, report = simulate(system, args.mission, stop, args.step_size, folder,
+        result, data, report = simulate(system, args.mission, stop, _step_size(args), folder,
                                         f"{args.mission}, {label}")
         if not result.completed:
             return _report_failure(result, folder, f"run '{label}'")
@@ -188,16 +240,17 @@ def _cmd_compare(args):
     return 0
 
 
-def _add_run_options(p):
-    p.add_argument("--mission", default="square", help="hover or square (default: square)")
+def _add_run_options(p, out=True):
+    p.add_argument("--mission", help="hover or square (default: square, or the archive's)")
     p.add_argument("--stop-time", type=float, help="seconds (default: hover 50, square 200)")
-    p.add_argument("--step-size", type=float, default=0.01,
-                   help="communication step in seconds (default: 0.01)")
+    p.add_argument("--step-size", type=float,
+                   help=f"communication step in seconds (default: {DEFAULT_STEP})")
     p.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                    help="a parameter or start value; repeatable")
     p.add_argument("--replace", action="append", default=[], metavar="COMPONENT=PATH.fmu",
                    help="use another FMI 2.0 co-simulation FMU for a block; repeatable")
-    p.add_argument("--out", required=True, help="output folder")
+    if out:
+        p.add_argument("--out", required=True, help="output folder")
 
 
 def parser():
@@ -218,7 +271,14 @@ def parser():
                    help="convergence tolerance of algebraic loops (default: 1e-10)")
     r.add_argument("--loop-iterations", type=int, default=50,
                    help="iteration cap of algebraic loops (default: 50)")
+    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 archive (ours, from "
+                   "export-ssp, or any with FMI 2.0 co-simulation FMUs)")
     r.set_defaults(run=_cmd_run)
+    e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
+    e.add_argument("archive", metavar="OUT.ssp")
+    _add_run_options(e, out=False)
+    e.add_argument("--no-rcita", action="store_true", help="switch RCITA off in the archive")
+    e.set_defaults(run=_cmd_export_ssp)
     c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
     _add_run_options(c)
     c.set_defaults(run=_cmd_compare)
