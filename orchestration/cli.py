@@ -214,6 +214,15 @@ def _cmd_export_ssp(args):
     return 0
 
 
+def _cmd_validate(args):
+    from .validate import validate
+    if not Path(args.fmu).is_file():
+        raise UsageError(f"FMU not found: {args.fmu}")
+    report = validate(args.fmu, args.block)
+    print(report.text())
+    return 1 if report.failures else 0
+
+
 def _cmd_compare(args):
     args.mission = args.mission or "square"
     stop = _stop_time(args)
@@ -279,6 +288,12 @@ def parser():
     _add_run_options(e, out=False)
     e.add_argument("--no-rcita", action="store_true", help="switch RCITA off in the archive")
     e.set_defaults(run=_cmd_export_ssp)
+    v = sub.add_parser("validate", help="check an FMU against a block's contract and "
+                       "behaviour before using it with --replace")
+    v.add_argument("fmu", metavar="PATH.fmu")
+    v.add_argument("--block", required=True, choices=list(build.BLOCKS),
+                   help="the block it is to replace")
+    v.set_defaults(run=_cmd_validate)
     c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
     _add_run_options(c)
     c.set_defaults(run=_cmd_compare)
