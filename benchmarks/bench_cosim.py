@@ -1,5 +1,6 @@
 """Benchmark: the 200 s square mission through the four FMUs against a monolithic loop of
-the same model classes without FMI. Prints figures; asserts nothing.
+the same model classes without FMI, and with the native C plant in place of the Python
+one. Prints figures; asserts nothing.
 
     python benchmarks/bench_cosim.py [--repeat N]
 """
@@ -13,6 +14,7 @@ from heli_cosim.fmus.plant.model import HelicopterPlantModel
 from heli_cosim.fmus.position_ctrl.model import PositionControllerModel
 from heli_cosim.fmus.reference.model import MissionReferenceModel
 from heli_cosim.master import Master
+from heli_cosim.native import ensure_native_plant
 from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.system import read_system
 
@@ -57,13 +59,15 @@ def main():
     p.add_argument("--repeat", type=int, default=5)
     args = p.parse_args()
     fmus = build.ensure_built()
-    mono, cosim, timings = [], [], []
+    with_native = dict(fmus, plant=ensure_native_plant())
+    mono, cosim, native, timings = [], [], [], []
     for _ in range(args.repeat):
         a = time.perf_counter()
         monolithic()
         mono.append(time.perf_counter() - a)
         timings.append(cosimulation(fmus))
         cosim.append(timings[-1]["total"])
+        native.append(cosimulation(with_native)["total"])
     steps = int(round(STOP / STEP))
     m, c = statistics.median(mono), statistics.median(cosim)
     print(f"square mission, {STOP:g} s at {STEP * 1000:g} ms = {steps} steps, "
@@ -71,6 +75,9 @@ def main():
     print(f"  monolithic (model classes): {m:.3f} s  ({steps / m:,.0f} steps/s)")
     print(f"  co-simulation (4 FMUs):     {c:.3f} s  ({steps / c:,.0f} steps/s)")
     print(f"  ratio co-simulation / monolithic: {c / m:.2f}")
+    nat = statistics.median(native)
+    print(f"  co-simulation, native C plant: {nat:.3f} s  ({steps / nat:,.0f} steps/s), "
+          f"{100 * (1 - nat / c):.0f} % less than with the Python plant")
     t = min(timings, key=lambda x: x["total"])
     other = t["total"] - t["doStep"] - t["get/set"] - t["recording"]
     print("  where the co-simulation's time goes (fastest run):")
