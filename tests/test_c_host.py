@@ -134,12 +134,28 @@ def test_plain_pythonfmu_binary_needs_a_python_host(host, tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-def test_no_memory_error_at_exit(host, square, tmp_path):
+@pytest.mark.parametrize("frees", [True, False], ids=["frees instances", "exits without"])
+def test_no_memory_error_at_exit(host, square, tmp_path, frees):
     """pythonfmu's binary frees its interpreter keeper twice at exit; with the launcher the
-    whole run, exit included, has no invalid read or free (valgrind memcheck)."""
+    whole run, exit included, has no invalid read or free (valgrind memcheck), also when
+    the host exits without freeing its instances."""
     plan = write_plan(square, tmp_path, 0.05, record=["plant.elevation"])
+    env = clean_environment()
+    if not frees:
+        env["HOST_EXIT_WITHOUT_FREEING"] = "1"
     done = subprocess.run(["valgrind", "--error-exitcode=99", "--quiet", str(host), str(plan),
                            str(tmp_path / "out.csv")], capture_output=True, text=True,
-                          env=clean_environment(), timeout=600)
+                          env=env, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Invalid" not in done.stderr
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_pythonfmu_binary_alone_has_the_exit_defect(host, tmp_path):
+    """The defect the launcher removes, shown on pythonfmu's own binary."""
+    plain = build_fmu("reference", tmp_path / "plain", launcher=False)
+    plan = single_block_plan(plain, "reference", tmp_path / "run", 0.05)
+    done = subprocess.run(["valgrind", "--quiet", str(host), str(plan),
+                           str(tmp_path / "out.csv")], capture_output=True, text=True,
+                          env=python_environment(), timeout=600)
+    assert "Invalid read" in done.stderr and "finalizePythonInterpreter" in done.stderr

@@ -137,6 +137,7 @@ static void load(const char *name, const char *binary, const char *id, const cha
 
 static void close_all(int terminate)
 {
+    if (getenv("HOST_EXIT_WITHOUT_FREEING")) return;   /* as a careless tool would */
     for (int i = 0; i < n_fmus; i++) {
         if (terminate) fmus[i].terminate(fmus[i].c);
         fmus[i].free_instance(fmus[i].c);

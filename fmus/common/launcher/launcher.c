@@ -14,8 +14,9 @@
  *  - the abort at exit ("free(): corrupted unsorted chunks"): pythonfmu's interpreter
  *    keeper is a static shared_ptr that is destroyed twice at exit, by the C++ static
  *    destructors and again by the library's destructor function (a use after free, seen
- *    with valgrind). Once the last instance is freed, the launcher releases it through
- *    pythonfmu's own finalizePythonInterpreter(), so that both exit paths find it empty;
+ *    with valgrind). Once the last instance is freed, and at exit before those
+ *    destructors, the launcher releases it through pythonfmu's own
+ *    finalizePythonInterpreter(), so that both exit paths find it empty;
  *  - every calling thread keeps one Python thread state for its lifetime (released when
  *    the thread ends), so each FMI call only takes the GIL;
  *  - the resource URI is decoded (file:/, file:///, file://localhost/, %XX) and checked
@@ -143,6 +144,11 @@ static void thread_ends(void *tstate)
     py.GILStateRelease(1 /* PyGILState_UNLOCKED: it was created by our Ensure */);
 }
 
+static void release_at_exit(void)
+{
+    release_keeper();
+}
+
 /* Start Python if nobody has, load pythonfmu's binary. Returns NULL or an error message. */
 static const char *prepare(char *error, size_t size)
 {
@@ -194,6 +200,9 @@ static const char *prepare(char *error, size_t size)
     FMI2_FUNCTIONS(LOAD)
 #undef LOAD
     *(void **)&release_keeper = dlsym(handle, "finalizePythonInterpreter");
+    /* Registered after pythonfmu's binary was loaded, so it runs before that binary's
+     * static destructors, also when the host exits without freeing its instances. */
+    if (release_keeper) atexit(release_at_exit);
     return NULL;
 }
 
