@@ -52,14 +52,23 @@ def test_host_links_no_python(host):
     assert "libpython" not in needed
 
 
-def test_closed_loop_in_the_c_host_matches_fmpy(host, square, tmp_path):
-    """The 200 s square mission through the four FMUs, no Python in the host's
-    environment: the launcher loads libpython. Same values as fmpy's run, bit for bit."""
+@pytest.fixture(scope="module")
+def square_in_fmpy(square):
+    return fmpy_run(square, 200.0)
+
+
+@pytest.mark.parametrize("preloaded", [False, True], ids=["no Python", "libpython preloaded"])
+def test_closed_loop_in_the_c_host_matches_fmpy(host, square, square_in_fmpy, tmp_path,
+                                                preloaded):
+    """The 200 s square mission through the four FMUs. With no Python in the host's
+    environment the launcher loads libpython; with it preloaded (LD_PRELOAD, PYTHONHOME)
+    it uses that one. Same values as fmpy's run, bit for bit."""
     plan = write_plan(square, tmp_path, 200.0, record=COLUMNS)
-    done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    env = python_environment() if preloaded else clean_environment()
+    done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=env)
     assert done.returncode == 0, done.stderr
     assert timing["libpython_loaded_by_fmu"] == 1
-    reference = fmpy_run(square, 200.0)
+    reference = square_in_fmpy
     assert len(data) == 20001
     for column in COLUMNS:
         assert np.array_equal(data[column], reference[column]), column

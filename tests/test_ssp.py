@@ -134,3 +134,36 @@ def test_archive_with_a_missing_fmu_names_it(square_ssp, tmp_path, capsys):
                 zout.writestr(item, zin.read(item.filename))
     code, _, err = cli(capsys, "run", "--system", broken, "--out", tmp_path / "out")
     assert code == 2 and "plant" in err and "HelicopterPlant.fmu" in err
+
+
+def test_a_users_archive_with_inline_component_parameters(fmus, tmp_path, capsys):
+    """An archive written by hand as another tool would: our SSD as it ships, parameter
+    values inline on a component, no step annotation. run --system takes it; the mission
+    is read from the reference block's parameter."""
+    from heli_cosim.system import SYSTEM_STRUCTURE
+    text = SYSTEM_STRUCTURE.read_text()
+    inline = """<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+      <ssv:ParameterSet version="1.0" name="hover"><ssv:Parameters>
+        <ssv:Parameter name="mission"><ssv:Integer value="0"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>
+      </ssd:ParameterBindings>"""
+    at = text.index("</ssd:Connectors>", text.index('name="reference"')) + len("</ssd:Connectors>")
+    text = text[:at] + inline + text[at:]
+    text = text.replace('xmlns:ssc=', 'xmlns:ssv="http://ssp-standard.org/SSP1/'
+                        'SystemStructureParameterValues" xmlns:ssc=', 1)
+    text = text.replace('<ssd:Connector name="elevation_ref" kind="output">',
+                        '<ssd:Connector name="mission" kind="parameter"><ssc:Integer/>'
+                        '</ssd:Connector><ssd:Connector name="elevation_ref" kind="output">', 1)
+    archive = tmp_path / "user.ssp"
+    with zipfile.ZipFile(archive, "w") as z:
+        z.writestr("SystemStructure.ssd", text)
+        for block, path in fmus.items():
+            z.write(path, f"resources/{path.name}")
+    read_ssd(str(archive), validate=True)
+    code, _, err = cli(capsys, "run", "--system", archive, "--stop-time", "5",
+                       "--out", tmp_path / "run")
+    assert code == 0, err
+    report = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert report["mission"] == "hover"
+    data = results(tmp_path / "run")
+    assert np.all(data["reference.travel_ref"] == 0) and len(data) == 501
