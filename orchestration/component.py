@@ -106,6 +106,17 @@ class Component:
         self._call("instantiate", self._fmu.instantiate, False, self._callbacks, True)
         self._instantiated = True
 
+    @property
+    def reusable(self):
+        """Instantiated and never failed: fmi2Reset can bring it back to its start."""
+        return self._instantiated and not self._failed
+
+    def reset(self):
+        """fmi2Reset: back to the state right after fmi2Instantiate (FMI 2.0 §2.1.6),
+        without unzipping and loading the FMU again."""
+        self.time = None
+        self._call("reset", self._fmu.reset)
+
     def setup(self, start_time, stop_time):
         self._call("setupExperiment", lambda: self._fmu.setupExperiment(
             startTime=start_time, stopTime=stop_time))
@@ -136,6 +147,8 @@ class Component:
         if self._unzipped:
             shutil.rmtree(self._unzipped, ignore_errors=True)
             self._unzipped = None
+        _forget_callbacks(getattr(self, "_callbacks", None))
+        self._callbacks = None
 
     @property
     def instance(self):
@@ -236,18 +249,45 @@ class Component:
         self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
 
 
+# fmpy's logger proxy (which formats the variadic message in C) keeps one Python logger
+# per process: the last one registered. So every instance gets the same logger, which
+# hands each message to its own component by the componentEnvironment key the instance
+# was given. (A logger per instance sent all messages to the last instantiated one: an
+# error in the attitude controller lost its message to the plant's log.)
+_LOGS = {}                    # componentEnvironment key -> Component._log
+_next_key = [0]
+
+
+def _dispatch(env, instance, status, category, message):
+    log = _LOGS.get(env)
+    if log is not None:
+        log(env, instance, status, category, message)
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
+
+
 def _callbacks(log):
     """FMI callbacks that route the FMU's log messages to ``log`` (fmpy formats them)."""
+    _next_key[0] += 1
+    key = _next_key[0]
+    _LOGS[key] = log
     callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.logger = _DISPATCH
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.componentEnvironment = key
     try:
         from fmpy.logging import addLoggerProxy
         addLoggerProxy(byref(callbacks))
     except Exception:   # fmpy without its logging helper: messages arrive unformatted
         pass
     return callbacks
+
+
+def _forget_callbacks(callbacks):
+    if callbacks is not None:
+        _LOGS.pop(callbacks.componentEnvironment, None)
 
 
 def _one_line(text):

@@ -78,7 +78,12 @@ def propagation_plan(components, connections):
 
 
 class Master:
-    def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50):
+    """Steps a System. With ``keep_instances`` the FMU instances outlive a run: the next
+    run resets them (fmi2Reset) instead of loading them again, for campaigns of many runs
+    of one system; call ``close`` at the end. After a failed run they are freed."""
+
+    def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
+                 keep_instances=False):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -89,16 +94,24 @@ class Master:
         self.step_size = step_size
         self.loop_tolerance = loop_tolerance
         self.loop_iterations = loop_iterations
+        self.keep_instances = keep_instances
         self.components = {}
         self.timing = {"doStep": 0.0, "get/set": 0.0, "recording": 0.0, "total": 0.0}
 
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
         descriptions = self.system.check()
-        for name, path in self.system.components.items():
-            self.components[name] = Component(name, path, descriptions[name])
+        reuse = (self.components and all(c.reusable for c in self.components.values())
+                 and {n: c.path for n, c in self.components.items()} == self.system.components)
+        if not reuse:
+            self.close()
+            for name, path in self.system.components.items():
+                self.components[name] = Component(name, path, descriptions[name])
         for name, c in self.components.items():
-            c.instantiate()
+            if reuse:
+                c.reset()
+            else:
+                c.instantiate()
             for variable, value in self.system.parameters.get(name, {}).items():
                 c.set(variable, value)
             c.setup(start_time, stop_time)
@@ -125,6 +138,7 @@ class Master:
     def close(self):
         for c in self.components.values():
             c.close()
+        self.components = {}
 
     # -- one communication point ------------------------------------------------------
     def _feed(self, name, values):
@@ -178,6 +192,8 @@ class Master:
         last = None
         clock = _time.perf_counter
         began = clock()
+        self.timing = dict.fromkeys(self.timing, 0.0)
+        failed = True
         try:
             self._open(start_time, stop_time)
             for r in recorders:
@@ -205,6 +221,7 @@ class Master:
                 k += 1
                 if progress:
                     progress(k, n)
+            failed = False
             return RunResult(True, stop_time, t, k)
         except ComponentError as error:
             return RunResult(False, stop_time, last, k, str(error))
@@ -212,4 +229,5 @@ class Master:
             self.timing["total"] = clock() - began
             for r in recorders:
                 r.close()
-            self.close()
+            if failed or not self.keep_instances:
+                self.close()

@@ -160,3 +160,17 @@ def test_record_every_decimates(tmp_path, capsys):
     assert code == 0, err
     times = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)[:, 0]
     assert np.allclose(times, np.arange(0.0, 1.0001, 0.1))
+
+
+@pytest.mark.parametrize("setting, variable", [
+    ("reference.period=-1", "period"), ("position_ctrl.g_t=-1", "g_t"),
+    ("attitude_ctrl.g_e=-1", "g_e"), ("plant.Vop=-1", "Vop")])
+def test_each_components_own_message_reaches_the_error(tmp_path, capsys, setting, variable):
+    """The FMU's message names the parameter, whichever of the four instances failed (all
+    four share fmpy's one logger proxy; messages are dispatched to their own component)."""
+    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
+                       "--set", setting, "--out", tmp_path)
+    component = setting.split(".")[0]
+    assert code == 1
+    assert f"{component}: exitInitializationMode failed" in err
+    assert f"parameter '{variable}' = -1.0 is invalid" in err
