@@ -294,6 +294,8 @@ def parser():
     v.add_argument("--block", required=True, choices=list(build.BLOCKS),
                    help="the block it is to replace")
     v.set_defaults(run=_cmd_validate)
+    from .cli_campaign import add_parsers
+    add_parsers(sub, _add_run_options)
     c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
     _add_run_options(c)
     c.set_defaults(run=_cmd_compare)
@@ -304,7 +306,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         return args.run(args)
-    except (UsageError, SystemError_, ComponentError, build.BuildError, ValueError) as error:
+    except (UsageError, SystemError_, ComponentError, build.BuildError, ValueError,
+            RuntimeError) as error:
         print(f"heli-cosim: error: {error}", file=sys.stderr)
         return 2
     except OSError as error:

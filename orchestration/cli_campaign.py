@@ -1,0 +1,144 @@
+"""``heli-cosim montecarlo`` and ``heli-cosim sweep``: many runs on Dask (cluster.py)."""
+import json
+import time
+from pathlib import Path
+
+from . import build
+from .analysis import MISSIONS
+from .campaign import (Settings, format_percentiles, make_cases, percentiles, plot_campaign,
+                       write_table)
+from .cluster import dask_client, run_cases
+from .sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
+
+
+class CampaignUsageError(ValueError):
+    pass
+
+
+def _settings(args, make_system):
+    """The shared part of every run: mission, RCITA, --set, --replace, times."""
+    if args.mission not in MISSIONS:
+        raise CampaignUsageError(f"unknown mission '{args.mission}'; known: "
+                                 f"{', '.join(MISSIONS)}")
+    for name in ("stop_time", "step_size"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise CampaignUsageError(f"--{name.replace('_', '-')} must be positive, got {value:g}")
+    if args.workers is not None and args.workers < 1:
+        raise CampaignUsageError(f"--workers must be at least 1, got {args.workers}")
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
+    system.check()
+    settings = Settings(args.mission, MISSIONS[args.mission]["code"],
+                        args.stop_time or MISSIONS[args.mission]["stop_time"],
+                        args.step_size or 0.01, system.parameters,
+                        reuse_instances=not args.no_reuse)
+    return settings, system.components
+
+
+def _run(args, cases, settings, fmus):
+    began = time.perf_counter()
+    with dask_client(args.workers, args.scheduler) as client:
+        workers = len(client.scheduler_info()["workers"])
+        results = run_cases(client, cases, fmus, settings)
+    wall = time.perf_counter() - began
+    return results, {"workers": workers, "wall_time_s": wall,
+                     "runs_per_minute": 60 * len(cases) / wall if wall else None,
+                     "run_cpu_s_mean": _mean([r[2] for r in results])}
+
+
+def _mean(values):
+    values = [v for v in values if v == v]
+    return sum(values) / len(values) if values else None
+
+
+def cmd_montecarlo(args, make_system):
+    if args.runs < 1:
+        raise CampaignUsageError(f"--runs must be at least 1, got {args.runs}")
+    settings, fmus = _settings(args, make_system)
+    cases = make_cases(args.runs, args.seed, args.spread)
+    results, timing = _run(args, cases, settings, fmus)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [r[0] for r in results]
+    table = write_table(rows, out / "runs.csv")
+    stats = percentiles(rows)
+    text = format_percentiles(rows, stats)
+    figure = plot_campaign(rows, [r[1] for r in results if r[1] is not None],
+                           out / "campaign.png",
+                           f"{args.runs} {args.mission} missions, spread ±{args.spread:g}, "
+                           f"seed {args.seed}")
+    report = {"runs": args.runs, "seed": args.seed, "spread": args.spread,
+              "mission": args.mission, "rcita": not args.no_rcita,
+              "completed": sum(r["status"] == "completed" for r in rows),
+              "within_paper_envelope": sum(bool(r.get("within_paper_envelope")) for r in rows),
+              "percentiles": stats, **timing}
+    (out / "campaign.json").write_text(json.dumps(report, indent=2))
+    print(text)
+    print(f"{timing['workers']} workers, {timing['wall_time_s']:.1f} s, "
+          f"{timing['runs_per_minute']:.1f} runs/min")
+    print(f"table: {table}, figure: {figure}, summary: {out / 'campaign.json'}")
+    return 0
+
+
+def cmd_sweep(args, make_system):
+    if args.parameter not in CHANNELS:
+        raise CampaignUsageError(f"--parameter {args.parameter}: the sweep knows "
+                                 f"{', '.join(CHANNELS)}")
+    values = parse_values(args.values)
+    couples = [parse_couple(text, args.parameter) for text in args.couple]
+    settings, fmus = _settings(args, make_system)
+    channel = CHANNELS[args.parameter]
+    cases = sweep_cases(args.parameter, values, couples)
+    results, timing = _run(args, cases, settings, fmus)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [r[0] for r in results]
+    write_table(rows, out / "sweep.csv")
+    errors = [r.get(f"{channel}_steady_max_deg") for r in rows]
+    slope = fitted_slope(values, errors)
+    plot_sweep(values, errors, args.parameter, channel, slope, out / "sweep.png")
+    coupled = ", ".join(f"{t} = {f:g}·{args.parameter.split('.')[1]}" for t, f in couples)
+    print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")
+    print(f"  {'value':>8s}  {'ultimate ' + channel + ' error [deg]':>28s}  status")
+    for value, row, error in zip(values, rows, errors):
+        shown = f"{error:.5f}" if error is not None else "-"
+        print(f"  {value:8g}  {shown:>28s}  {row['status']} {row.get('error', '')}")
+    print(f"  log-log slope {slope:.3f} (Lemma 1 with f ∝ g: -1)")
+    report = {"parameter": args.parameter, "values": values, "couple": couples,
+              "channel": channel, "ultimate_error_deg": errors, "slope": slope, **timing}
+    (out / "sweep.json").write_text(json.dumps(report, indent=2))
+    print(f"table: {out / 'sweep.csv'}, figure: {out / 'sweep.png'}")
+    return 0 if all(r["status"] == "completed" for r in rows) else 1
+
+
+def add_parsers(sub, add_run_options):
+    m = sub.add_parser("montecarlo", help="many missions over uncertain helicopters, on Dask")
+    m.add_argument("--runs", type=int, default=100, help="number of runs (default: 100)")
+    m.add_argument("--spread", type=float, default=0.3,
+                   help="relative spread of the plant coefficients (default: 0.3)")
+    m.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
+    _common(m, add_run_options)
+    m.set_defaults(run=lambda args: cmd_montecarlo(args, _make_system()), mission="square")
+    s = sub.add_parser("sweep", help="ultimate error against a compensator gain (Lemma 1)")
+    s.add_argument("--parameter", required=True, help=", ".join(CHANNELS))
+    s.add_argument("--values", required=True, help="comma-separated, e.g. 1,2,5,10,20")
+    s.add_argument("--couple", action="append", default=[], metavar="NAME=FACTORg",
+                   help="set another parameter in proportion, e.g. f=5g; repeatable")
+    _common(s, add_run_options)
+    s.set_defaults(run=lambda args: cmd_sweep(args, _make_system()), mission="hover")
+
+
+def _common(p, add_run_options):
+    add_run_options(p)
+    p.add_argument("--no-rcita", action="store_true", help="RCITA off in every run")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786, instead")
+    p.add_argument("--no-reuse", action="store_true",
+                   help="load the FMUs again for every run instead of resetting them")
+
+
+def _make_system():
+    from .cli import make_system
+    build.ensure_built()
+    return make_system

@@ -1,0 +1,86 @@
+"""Campaigns on Dask: a local cluster of worker processes, or an existing scheduler.
+
+pythonfmu FMUs share one interpreter per process (and its GIL), so worker *threads* would
+not run FMUs in parallel: the local cluster has one single-threaded worker process per
+core by default. A scheduler address (``--scheduler tcp://host:8786``) moves the same
+campaign to a cluster; its workers need heli-cosim installed, nothing else: the FMUs are
+built once here, sent once to every worker (``scatter(broadcast=True)``) and written to a
+temporary folder there, and each worker keeps its instances between runs.
+"""
+import hashlib
+import os
+import sys
+from contextlib import contextmanager
+
+from .campaign import evaluate
+
+
+@contextmanager
+def dask_client(workers=None, scheduler=None):
+    """A distributed Client: to ``scheduler`` if given, else on a new local cluster of
+    ``workers`` single-threaded processes (default: one per core)."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as error:             # pragma: no cover - a dependency
+        raise RuntimeError(f"Dask is needed for campaigns: {error}") from None
+    if scheduler:
+        client = Client(scheduler, timeout="20s")
+        cluster = None
+    else:
+        n = workers or os.cpu_count() or 1
+        if n < 1:
+            raise ValueError(f"--workers must be at least 1, got {n}")
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def fmu_payload(paths):
+    """{block: (file name, bytes)} and a key naming exactly these FMUs."""
+    blobs = {block: (path.name, path.read_bytes()) for block, path in paths.items()}
+    digest = hashlib.sha256()
+    for block in sorted(blobs):
+        digest.update(block.encode() + blobs[block][0].encode() + blobs[block][1])
+    return blobs, digest.hexdigest()[:16]
+
+
+def run_cases(client, cases, fmu_paths, settings, progress=True):
+    """Run every case on the cluster; returns [(row, trajectory, seconds)] in run order.
+    A case that fails is a row with status 'failed' and its message; the others go on."""
+    from dask.distributed import as_completed
+    blobs, key = fmu_payload(fmu_paths)
+    shipped, settings_future = client.scatter([blobs, settings], broadcast=True)
+    futures = {client.submit(evaluate, case, shipped, settings_future, key, pure=False): case
+               for case in cases}
+    bar = _bar(len(futures)) if progress else None
+    results = {}
+    try:
+        for future in as_completed(futures):
+            case = futures[future]
+            try:
+                results[case.run] = future.result()
+            except Exception as error:        # the worker itself died or the task broke
+                row = {"run": case.run, "status": "failed",
+                       "error": " ".join(f"{type(error).__name__}: {error}".split())}
+                row.update({f"{c}.{k}": v for c, values in case.parameters.items()
+                            for k, v in values.items()})
+                results[case.run] = (row, None, float("nan"))
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return [results[case.run] for case in cases]
+
+
+def _bar(total):
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc="runs", unit="run")
