@@ -17,6 +17,7 @@ Dask side.
 import csv
 import math
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -144,6 +145,10 @@ class Evaluator:
         self.master = Master(self.system, settings.step_size,
                              keep_instances=settings.reuse_instances)
 
+    def close(self):
+        self.master.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
     def __call__(self, case):
         s = self.settings
         params = {c: dict(v) for c, v in s.parameters.items()}
@@ -177,16 +182,24 @@ class Evaluator:
         return row, trajectory, self.master.timing["total"]
 
 
-_EVALUATORS = {}
+_FMUS = {}            # on a worker: campaign key -> FMU blobs (from the worker plugin)
+_EVALUATORS = {}      # (campaign key, settings) -> Evaluator
 
 
-def evaluate(case, fmu_blobs, settings, key):
-    """Entry point on a worker: one Evaluator per campaign key and process."""
-    evaluator = _EVALUATORS.get(key)
+def receive_fmus(key, blobs):
+    _FMUS[key] = blobs
+
+
+def evaluate(case, settings, key):
+    """Entry point on a worker: one Evaluator per campaign and process, kept between runs."""
+    evaluator = _EVALUATORS.get((key, repr(settings)))
     if evaluator is None:
+        if key not in _FMUS:
+            raise RuntimeError(f"this worker has not received the FMUs of campaign {key}")
         for old in list(_EVALUATORS):
-            _EVALUATORS.pop(old).master.close()
-        evaluator = _EVALUATORS[key] = Evaluator(fmu_blobs, settings)
+            _EVALUATORS.pop(old).close()
+        evaluator = Evaluator(_FMUS[key], settings)
+        _EVALUATORS[(key, repr(settings))] = evaluator
     return evaluator(case)
 
 

@@ -4,25 +4,37 @@ pythonfmu FMUs share one interpreter per process (and its GIL), so worker *threa
 not run FMUs in parallel: the local cluster has one single-threaded worker process per
 core by default. A scheduler address (``--scheduler tcp://host:8786``) moves the same
 campaign to a cluster; its workers need heli-cosim installed, nothing else: the FMUs are
-built once here, sent once to every worker (``scatter(broadcast=True)``) and written to a
-temporary folder there, and each worker keeps its instances between runs.
+built once here and shipped in a worker plugin, which the scheduler hands to every worker,
+also to one that joins later; each worker writes them to a temporary folder once and
+keeps its instances between runs. (A broadcast ``scatter`` of the FMU bytes hung in the
+workers' transfers here, in a process that had run a cluster before.)
 """
 import hashlib
 import os
 import sys
 from contextlib import contextmanager
 
-from .campaign import evaluate
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from .campaign import evaluate, receive_fmus
+
+
+class FmuPlugin(WorkerPlugin):
+    """Carries one campaign's FMUs to every worker."""
+
+    def __init__(self, blobs, key):
+        self.blobs, self.key = blobs, key
+        self.name = f"heli-cosim-fmus-{key}"
+
+    def setup(self, worker):
+        receive_fmus(self.key, self.blobs)
 
 
 @contextmanager
 def dask_client(workers=None, scheduler=None):
     """A distributed Client: to ``scheduler`` if given, else on a new local cluster of
     ``workers`` single-threaded processes (default: one per core)."""
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError as error:             # pragma: no cover - a dependency
-        raise RuntimeError(f"Dask is needed for campaigns: {error}") from None
+    from dask.distributed import Client, LocalCluster
     if scheduler:
         client = Client(scheduler, timeout="20s")
         cluster = None
@@ -31,7 +43,7 @@ def dask_client(workers=None, scheduler=None):
         if n < 1:
             raise ValueError(f"--workers must be at least 1, got {n}")
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+                               dashboard_address=":0", silence_logs=40)
         client = Client(cluster)
     try:
         yield client
@@ -55,8 +67,8 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
     A case that fails is a row with status 'failed' and its message; the others go on."""
     from dask.distributed import as_completed
     blobs, key = fmu_payload(fmu_paths)
-    shipped, settings_future = client.scatter([blobs, settings], broadcast=True)
-    futures = {client.submit(evaluate, case, shipped, settings_future, key, pure=False): case
+    client.register_plugin(FmuPlugin(blobs, key))
+    futures = {client.submit(evaluate, case, settings, key, pure=False): case
                for case in cases}
     bar = _bar(len(futures)) if progress else None
     results = {}
