@@ -7,6 +7,16 @@ DEG = 180.0 / math.pi
 MISSIONS = {"hover": {"code": 0, "stop_time": 50.0}, "square": {"code": 1, "stop_time": 200.0}}
 
 
+# what the summary and the figure read: the paper's loop under our component names
+LOOP_COLUMNS = ("plant.elevation", "plant.pitch", "plant.travel", "reference.elevation_ref",
+                "reference.travel_ref", "position_ctrl.pitch_ref")
+
+
+def analysable(data):
+    """Whether a run's results have the loop's columns (a user's system may not)."""
+    return len(data.get("time", ())) > 0 and all(c in data for c in LOOP_COLUMNS)
+
+
 def steady_mask(t, mission):
     """Where the tracking is in steady state: hover t >= 30 s (SPEC §6); square: the last
     20 s of each 50 s half-period, when the filtered reference has settled."""

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from . import build
-from .analysis import MISSIONS, format_summary, plot_comparison, plot_responses, summary
+from .analysis import (LOOP_COLUMNS, MISSIONS, analysable, format_summary, plot_comparison,
+                       plot_responses, summary)
 from .component import ComponentError
 from .master import Master
 from .recorders import CsvRecorder, MemoryRecorder
@@ -119,11 +120,11 @@ def simulate(system, mission, stop_time, step_size, out_dir, label, record_every
     att = system.parameters.get("attitude_ctrl", {})
     if "attitude_ctrl.Vf" in data:
         limits = (att.get("v_min", -16.55), att.get("v_max", 16.55))
-    report = summary(data, mission, limits) if len(data["time"]) else {}
+    report = summary(data, mission, limits) if analysable(data) else {}
     report.update(completed=result.completed, error=result.error, steps=result.steps,
                   wall_time_s=master.timing["total"])
     (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
-    if len(data["time"]) > 1:
+    if analysable(data) and len(data["time"]) > 1:
         plot_responses(data, out_dir / "responses.png", label)
     return result, data, report
 
@@ -198,6 +199,11 @@ def _run(args, system, label, rcita, experiment=None):
     out = Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
+    if "errors_deg" not in report:
+        print(f"completed {report['steps']} steps; the system lacks the paper's loop "
+              f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")
+        print(f"results: {out / 'results.csv'}")
+        return 0
     print(format_summary(report))
     print(f"results: {out / 'results.csv'}, figure: {out / 'responses.png'}, "
           f"summary: {out / 'summary.json'}")

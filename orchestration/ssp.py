@@ -85,7 +85,7 @@ def system_structure(system, sources, experiment, name="heli-cosim"):
         for var_name in bound:
             if var_name not in variables:
                 raise SystemError_(f"{component}: no variable '{var_name}' to bind")
-    connections = _sub(sys_el, "ssd:Connections")
+    connections = _sub(sys_el, "ssd:Connections") if system.connections else None
     for c in system.connections:
         _sub(connections, "ssd:Connection", startElement=c.source, startConnector=c.output,
              endElement=c.target, endConnector=c.input)
@@ -132,6 +132,12 @@ def export_ssp(system, out_path, experiment):
             z.writestr(PARAMETERS, _xml(parameter_values(system)))
         for component, path in system.components.items():
             z.write(path, sources[component])
+    try:                                     # what we write, a strict reader must accept
+        read_ssd(str(partial), validate=True)
+    except Exception as error:
+        partial.unlink()
+        raise SystemError_(f"{out_path}: the archive written fails SSP validation: "
+                           f"{' '.join(str(error).split())}") from None
     partial.replace(out_path)
     return out_path
 

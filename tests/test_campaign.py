@@ -140,3 +140,17 @@ def test_sweep_rejects_unknown_parameter(tmp_path, capsys):
     code, _, err = cli(capsys, "sweep", "--parameter", "plant.a1_e", "--values", "1,2",
                        "--out", tmp_path)
     assert code == 2 and "the sweep knows" in err
+
+
+def test_campaign_on_an_existing_scheduler(tmp_path, capsys):
+    """--scheduler ADDRESS: the campaign goes to a cluster that was already running (here a
+    local one standing in for a remote cluster); the FMUs reach its workers by plugin."""
+    from dask.distributed import LocalCluster
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster:
+        code, out, err = cli(capsys, "montecarlo", *SHORT, "--runs", "3", "--seed", "1",
+                             "--scheduler", cluster.scheduler_address, "--out", tmp_path)
+    assert code == 0, err
+    rows = table(tmp_path / "runs.csv")
+    assert [r["status"] for r in rows] == ["completed"] * 3
+    assert json.loads((tmp_path / "campaign.json").read_text())["workers"] == 2

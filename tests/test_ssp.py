@@ -167,3 +167,19 @@ def test_a_users_archive_with_inline_component_parameters(fmus, tmp_path, capsys
     assert report["mission"] == "hover"
     data = results(tmp_path / "run")
     assert np.all(data["reference.travel_ref"] == 0) and len(data) == 501
+
+
+def test_an_archive_of_another_system_runs_without_the_loop_summary(fmus, tmp_path, capsys):
+    """A user's archive with other component names: it runs; no tracking summary."""
+    from heli_cosim.cli import make_system
+    from heli_cosim.ssp import Experiment, export_ssp
+    system = make_system("hover")
+    system.components = {"ref": fmus["reference"]}
+    system.connections = []
+    system.parameters = {"ref": {"mission": 1}}
+    archive = export_ssp(system, tmp_path / "other.ssp", Experiment(0.0, 2.0, 0.01))
+    code, out, err = cli(capsys, "run", "--system", archive, "--out", tmp_path / "run")
+    assert code == 0, err
+    assert "no tracking summary" in out
+    data = results(tmp_path / "run")
+    assert len(data) == 201 and data["ref.travel_ref"][-1] > 0
