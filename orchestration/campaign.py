@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import DEG, errors, steady_mask
+from .analysis import DEG, errors, summary
 from .build import facade_class
 from .master import Master
 from .recorders import MemoryRecorder
@@ -90,40 +90,33 @@ def make_cases(runs, seed, spread):
 # -- one run's figures -----------------------------------------------------------------------
 
 def figures(data, settings, v_limits):
-    """The summary figures of one run, in degrees and seconds."""
-    t = data["time"]
-    e = errors(data)
-    steady = steady_mask(t, settings.mission)
-    h = float(t[1] - t[0]) if len(t) > 1 else settings.step_size
+    """The summary figures of one run (analysis.summary, flattened), the signed error
+    ranges against the paper's envelope and the time at the stops; degrees, seconds."""
+    report = summary(data, settings.mission, v_limits)
     out = {}
-    for axis in ("elevation", "travel", "pitch"):
-        err = e[axis]
-        out[f"{axis}_peak_deg"] = float(np.max(np.abs(err)))
-        out[f"{axis}_steady_max_deg"] = float(np.max(np.abs(err[steady]))) if steady.any() else math.nan
-        out[f"{axis}_steady_rms_deg"] = (float(np.sqrt(np.mean(err[steady] ** 2)))
-                                         if steady.any() else math.nan)
-        lo, hi = float(np.min(-err)), float(np.max(-err))       # reference minus angle
-        out[f"{axis}_min_deg"], out[f"{axis}_max_deg"] = lo, hi
+    e = errors(data)
+    for axis, values in report["errors_deg"].items():
+        for key in ("peak", "steady_max", "steady_rms"):
+            v = values[key]
+            out[f"{axis}_{key}_deg"] = math.nan if v is None else v
+        out[f"{axis}_min_deg"] = float(np.min(-e[axis]))         # reference minus angle
+        out[f"{axis}_max_deg"] = float(np.max(-e[axis]))
     out["within_paper_envelope"] = all(
-        PAPER_ENVELOPE[a][0] <= out[f"{a}_min_deg"] and out[f"{a}_max_deg"] <= PAPER_ENVELOPE[a][1]
-        for a in PAPER_ENVELOPE)
-    vf, vb = data["attitude_ctrl.Vf"], data["attitude_ctrl.Vb"]
-    lo, hi = v_limits
-    out["saturation_time_s"] = float(np.sum((vf >= hi) | (vf <= lo) | (vb >= hi) | (vb <= lo)) * h)
-    plant = settings_plant(settings)
-    for axis, name in (("elevation", "elevation_true"), ("pitch", "pitch_true")):
-        column = data.get(f"plant.{name}")
-        if column is None:
+        lo <= out[f"{a}_min_deg"] and out[f"{a}_max_deg"] <= hi
+        for a, (lo, hi) in PAPER_ENVELOPE.items())
+    out["saturation_time_s"] = report["saturation_time_s"]
+    t = data["time"]
+    h = float(t[1] - t[0]) if len(t) > 1 else settings.step_size
+    plant = settings.parameters.get("plant", {})
+    for axis in ("elevation", "pitch"):
+        column = data.get(f"plant.{axis}_true")
+        if column is None:                       # a replacing plant without true angles
             out[f"{axis}_stop_time_s"] = math.nan
             continue
         low = plant.get(f"{axis}_min", _defaults("plant", f"{axis}_min"))
         high = plant.get(f"{axis}_max", _defaults("plant", f"{axis}_max"))
         out[f"{axis}_stop_time_s"] = float(np.sum((column <= low) | (column >= high)) * h)
     return out
-
-
-def settings_plant(settings):
-    return settings.parameters.get("plant", {})
 
 
 # -- the worker side -----------------------------------------------------------------------
