@@ -59,3 +59,43 @@ def test_parameters_are_fixed_after_initialisation(fmus):
 def test_good_parameters_pass(fmus):
     with open_block(fmus, "plant", substeps=4, counts_e=0, elevation_0=0.1) as c:
         assert c.get("elevation") == 0.1
+
+
+@pytest.mark.parametrize("block", ["plant", "position_ctrl", "attitude_ctrl", "reference"])
+def test_an_error_is_fmi2Error_and_leaves_the_instance_usable(fmus, block):
+    """The launcher turns pythonfmu's fmi2Fatal (every instance corrupted) into fmi2Error:
+    the failed instance can be reset and run again, and a second instance goes on."""
+    import ctypes
+    from fmpy.fmi2 import fmi2Error
+    bad = {"plant": ("Vop", 0.0), "position_ctrl": ("g_t", 0.0),
+           "attitude_ctrl": ("f_e", 0.0), "reference": ("period", -1.0)}[block]
+    output = {"plant": "elevation_true", "position_ctrl": "pitch_ref", "attitude_ctrl": "Vf",
+              "reference": "travel_ref"}[block]
+    with open_block(fmus, block, name="other") as other, \
+            open_block(fmus, block, name="bystander") as bystander:
+        for k in range(50):
+            bystander.do_step(k * 0.01, 0.01)
+        fmu = other.instance
+        dll, c = fmu.dll, fmu.component
+        assert dll.fmi2Reset(c) == 0
+        vr = (ctypes.c_uint * 1)(other.variable(bad[0]).valueReference)
+        kind = other.variable(bad[0]).type
+        if kind == "Real":
+            assert dll.fmi2SetReal(c, vr, 1, (ctypes.c_double * 1)(bad[1])) == 0
+        else:
+            assert dll.fmi2SetInteger(c, vr, 1, (ctypes.c_int * 1)(int(bad[1]))) == 0
+        assert dll.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) == 0
+        assert dll.fmi2EnterInitializationMode(c) == 0
+        assert dll.fmi2ExitInitializationMode(c) == fmi2Error            # not fmi2Fatal
+        assert bad[0] in other.last_message()
+        for k in range(50, 100):                      # the bystander goes on undisturbed
+            bystander.do_step(k * 0.01, 0.01)
+        expected = bystander.get(output)
+        # the same instance, reset, runs the good case again to the same value
+        assert dll.fmi2Reset(c) == 0
+        assert dll.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) == 0
+        assert dll.fmi2EnterInitializationMode(c) == 0
+        assert dll.fmi2ExitInitializationMode(c) == 0
+        for k in range(100):
+            assert dll.fmi2DoStep(c, ctypes.c_double(k * 0.01), ctypes.c_double(0.01), 1) == 0
+        assert other.get(output) == expected

@@ -7,7 +7,8 @@ and saves/restores the model's full internal state for fmi2Get/SetFMUstate.
 
 Errors are raised as exceptions whose message names the instance, the block and the
 variable: pythonfmu turns them into an fmi2Fatal status and hands the message to the
-FMI logger (fmi2Error would need a wrapper binary of our own; see the block readmes).
+FMI logger; the launcher in front of pythonfmu's binary (common/launcher) returns
+fmi2Error instead, which ``_guarded`` below makes true: the instance stays usable.
 The build step (heli_cosim.build) reads the same declarations to write units,
 descriptions and the ModelStructure into modelDescription.xml.
 """

@@ -20,7 +20,12 @@
  *  - every calling thread keeps one Python thread state for its lifetime (released when
  *    the thread ends), so each FMI call only takes the GIL;
  *  - the resource URI is decoded (file:/, file:///, file://localhost/, %XX) and checked
- *    before pythonfmu sees it; a bad one fails fmi2Instantiate with a message.
+ *    before pythonfmu sees it; a bad one fails fmi2Instantiate with a message;
+ *  - pythonfmu returns fmi2Fatal for every Python exception, which by FMI 2.0 means that
+ *    every instance of the FMU is corrupted. Ours are not: the exception is one
+ *    instance's bad input or parameter, and fmus/common/slave.py keeps that instance's
+ *    objects alive through pythonfmu's releases. So the launcher returns fmi2Error: the
+ *    instance can be freed or reset (or set to a saved state), the others go on.
  *
  * pythonfmu's own binary sits beside this one as <identifier>.pythonfmu.so and gets every
  * FMI call unchanged; the Python C API is reached through dlsym, so no Python headers are
@@ -297,8 +302,14 @@ void fmi2FreeInstance(fmi2Component c)
     pthread_mutex_unlock(&lock);
 }
 
+/* A failed call of one instance is fmi2Error, not pythonfmu's fmi2Fatal (see above). */
+static fmi2Status instance_status(fmi2Status status)
+{
+    return status == fmi2Fatal ? fmi2Error : status;
+}
+
 #define FORWARD(name, params, args) \
-    fmi2Status fmi2##name params { attach_thread(); return inner.name args; }
+    fmi2Status fmi2##name params { attach_thread(); return instance_status(inner.name args); }
 
 FORWARD(SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]),
         (c, on, n, cats))
