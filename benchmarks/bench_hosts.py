@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from chost import build_host, python_environment, run_host, write_plan  # noqa: E402
 from heli_cosim import build  # noqa: E402
 from heli_cosim.cli import make_system  # noqa: E402
-from heli_cosim.component import Component  # noqa: E402
+from heli_cosim.component import initialised  # noqa: E402
 from heli_cosim.native import ensure_native_plant  # noqa: E402
 
 STOP = 200.0
@@ -26,10 +26,7 @@ FIRST_OUTPUT = {"plant": "elevation", "position_ctrl": "pitch_ref", "attitude_ct
 
 def fmpy_per_call(path, block, calls):
     """Mean doStep and single-variable fmi2GetReal, in microseconds, inside fmpy."""
-    with Component(block, path) as c:
-        c.instantiate()
-        c.setup(0.0, None)
-        c.exit_initialization()
+    with initialised(block, path) as c:
         fmu, vr = c.instance, [c.variable(FIRST_OUTPUT[block]).valueReference]
         a = time.perf_counter()
         for k in range(calls):

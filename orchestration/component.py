@@ -5,6 +5,7 @@ the master's hot path, in batches of Reals on preallocated arrays), keeps what t
 names the component, the call, the variable (where there is one) and the FMU's own message.
 It is always terminated and freed by ``close``, also after an error.
 """
+import contextlib
 import shutil
 import zipfile
 from pathlib import Path
@@ -21,6 +22,18 @@ FMI2_WARNING = 1
 
 class ComponentError(RuntimeError):
     """An FMU or its use failed; the message names the component and what failed."""
+
+
+@contextlib.contextmanager
+def initialised(name, path, model_description=None, stop_time=None, parameters=None):
+    """One instance, instantiated, its parameters set and initialised; freed afterwards."""
+    with Component(name, path, model_description) as c:
+        c.instantiate()
+        for variable, value in (parameters or {}).items():
+            c.set(variable, value)
+        c.setup(0.0, stop_time)
+        c.exit_initialization()
+        yield c
 
 
 def load_model_description(path, component="FMU"):

@@ -9,7 +9,7 @@ import math
 import sys
 
 from .build import FMU_SOURCES, build_all
-from .component import Component
+from .component import initialised
 
 STEP = 0.01
 
@@ -57,11 +57,8 @@ def drive(c, stop, inputs, outputs, every=1, step=STEP):
 def run_scenario(block, fmu_path):
     """Rows [time, outputs...] of the block's scenario; the header is row 0."""
     stop, every, inputs = SCENARIOS[block]
-    with Component(block, fmu_path) as c:
+    with initialised(block, fmu_path, stop_time=stop) as c:
         outputs = c.names("output")
-        c.instantiate()
-        c.setup(0.0, stop)
-        c.exit_initialization()
         return [["time", *outputs]] + drive(c, stop, inputs, outputs, every)
 
 

@@ -14,8 +14,9 @@ from pathlib import Path
 import fmpy
 from fmpy.validation import validate_fmu
 
-from .component import Component, ComponentError, load_model_description
+from .component import ComponentError, initialised, load_model_description
 from .contract import block_contract
+from .references import drive
 
 STEP = 0.01
 
@@ -87,19 +88,12 @@ def _smoke(path, md, block, contract):
     inputs = [p.name for p in contract if p.causality == "input"]
     results = []
     for what, parameters, values, duration, check in _smoke_tests(block):
+        held = {name: values.get(name, 0.0) for name in inputs}
         try:
-            with Component(block, path, md) as c:
-                c.instantiate()
-                for name, value in parameters.items():
-                    c.set(name, value)
-                c.setup(0.0, duration)
-                c.exit_initialization()
-                for name in inputs:
-                    c.set(name, values.get(name, 0.0))
+            with initialised(block, path, md, duration, parameters) as c:
                 n = int(round(duration / STEP))
-                for k in range(n):
-                    c.do_step(k * STEP, STEP)
-                y = {name: c.get(name) for name in outputs}
+                last = drive(c, duration, lambda t: held, outputs, every=n, step=STEP)[-1]
+            y = dict(zip(outputs, last[1:]))
         except ComponentError as error:
             results.append(("FAIL", f"behaviour: {what}: {error}"))
             continue

@@ -1,24 +1,16 @@
 """Driving one built FMU through fmpy, as an importing tool would."""
-import contextlib
 
 import numpy as np
 
-from heli_cosim.component import Component
+from heli_cosim.component import initialised
 from heli_cosim.references import drive
 
 STEP = 0.01
 
 
-@contextlib.contextmanager
 def open_block(fmus, block, name=None, **parameters):
     """An initialised instance of a block's FMU, loaded through fmpy; freed afterwards."""
-    with Component(name or block, fmus[block]) as c:
-        c.instantiate()
-        for key, value in parameters.items():
-            c.set(key, value)
-        c.setup(0.0, None)
-        c.exit_initialization()
-        yield c
+    return initialised(name or block, fmus[block], parameters=parameters)
 
 
 def run(c, stop, inputs=lambda t: {}, outputs=None, step=STEP):
