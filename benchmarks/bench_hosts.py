@@ -5,7 +5,6 @@ Prints figures; asserts nothing.
     python benchmarks/bench_hosts.py [--calls N]
 """
 import argparse
-import os
 import sys
 import tempfile
 import time
@@ -13,7 +12,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from chost import build_host, python_environment, run_host, write_plan  # noqa: E402
+from chost import (build_host, clean_environment, python_environment, run_host,  # noqa: E402
+                   write_plan)
 from heli_cosim import build  # noqa: E402
 from heli_cosim.cli import make_system  # noqa: E402
 from heli_cosim.component import initialised  # noqa: E402
@@ -46,13 +46,6 @@ def c_host_run(host, system, folder, env):
     return timing
 
 
-def clean_env():
-    env = dict(os.environ)
-    for key in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH"):
-        env.pop(key, None)
-    return env
-
-
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--calls", type=int, default=20000)
@@ -70,10 +63,10 @@ def main():
             return s
 
         runs = {   # column label: (system, environment)
-            "C: launcher": (system(fmus), clean_env()),
+            "C: launcher": (system(fmus), clean_environment()),
             "C: pythonfmu+preload": (system(plain), python_environment()),
             "C: launcher+native": (system(dict(fmus, plant=ensure_native_plant())),
-                                   clean_env()),
+                                   clean_environment()),
         }
         timings = {label: c_host_run(host, s, tmp / str(i), env)
                    for i, (label, (s, env)) in enumerate(runs.items())}

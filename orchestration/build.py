@@ -97,6 +97,7 @@ def source_digest(block):
     h = hashlib.sha256(f"{__version__} pythonfmu {pythonfmu.__version__} "
                        f"launcher {launcher_wanted()}".encode())
     h.update(LAUNCHER_SOURCE.read_bytes())
+    h.update(_python_record().encode())          # the Python the launcher will look for
     for path in _sources(block):
         h.update(f"{path.parent.name}/{path.name}\0".encode())
         h.update(path.read_bytes())
@@ -145,15 +146,21 @@ def build_fmu(block, out_dir, complete_description=True, launcher=None):
         facade = facade_class(block) if complete_description else None
         if launcher is None:
             launcher = launcher_wanted()
-        launcher = _launcher(tmp) if launcher else None
-        _rewrite(Path(built), partial, facade, launcher)
+        _rewrite(Path(built), partial, facade, launcher_binary() if launcher else None)
         os.replace(partial, target)
     return target
 
 
-def _launcher(folder):
-    return compile_shared([LAUNCHER_SOURCE], Path(folder) / "launcher.so",
-                          libraries=["dl", "pthread"])
+def launcher_binary():
+    """The compiled launcher, built once per source version into the cache."""
+    digest = hashlib.sha256(LAUNCHER_SOURCE.read_bytes()).hexdigest()[:12]
+    target = cache_dir() / f"launcher-{digest}" / "launcher.so"
+    if not target.exists():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".launcher.{os.getpid()}.so")
+        compile_shared([LAUNCHER_SOURCE], partial, libraries=["dl", "pthread"])
+        os.replace(partial, target)
+    return target
 
 
 def _python_record():

@@ -38,6 +38,14 @@ def python_environment():
     return env
 
 
+def clean_environment():
+    """No Python at all in the host's environment: no preload, no PYTHONHOME/PATH."""
+    env = dict(os.environ)
+    for key in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "HELI_COSIM_LIBPYTHON"):
+        env.pop(key, None)
+    return env
+
+
 def write_plan(system, out_dir, stop_time, step=0.01, record=()):
     """Extract the system's FMUs into out_dir and write the host's plan file.
     ``record`` lists "component.variable" columns."""

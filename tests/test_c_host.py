@@ -1,5 +1,4 @@
 """Our FMUs in a plain C host (tests/harness/host.c), loaded with dlopen as a tool does."""
-import os
 import shutil
 import subprocess
 
@@ -13,18 +12,10 @@ from heli_cosim.native import build_native_plant
 from heli_cosim.recorders import MemoryRecorder
 
 from helpers import open_block, run
-from chost import build_host, python_environment, run_host, write_plan
+from chost import build_host, clean_environment, python_environment, run_host, write_plan
 
 COLUMNS = ["plant.elevation", "plant.pitch", "plant.travel", "plant.travel_true",
            "attitude_ctrl.Vf", "attitude_ctrl.Vb", "position_ctrl.pitch_ref"]
-
-
-def clean_environment():
-    """No Python at all in the host's environment: no preload, no PYTHONHOME/PATH."""
-    env = dict(os.environ)
-    for key in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "HELI_COSIM_LIBPYTHON"):
-        env.pop(key, None)
-    return env
 
 
 @pytest.fixture(scope="module")

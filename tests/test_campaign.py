@@ -3,11 +3,10 @@ import csv
 import json
 import math
 
-import numpy as np
 import pytest
 
 from heli_cosim.campaign import ASSUMPTION_MARGIN, GAINS, Settings, draw, make_cases
-from heli_cosim.cli import main, make_system
+from heli_cosim.cli import make_system
 from heli_cosim.cluster import dask_client, run_cases
 from heli_cosim.sweep import fitted_slope, parse_couple
 
