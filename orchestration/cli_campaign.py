@@ -54,8 +54,8 @@ def _mean(values):
 def cmd_montecarlo(args, make_system):
     if args.runs < 1:
         raise CampaignUsageError(f"--runs must be at least 1, got {args.runs}")
+    cases = make_cases(args.runs, args.seed, args.spread)      # a bad spread fails first
     settings, fmus = _settings(args, make_system)
-    cases = make_cases(args.runs, args.seed, args.spread)
     results, timing = _run(args, cases, settings, fmus)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
