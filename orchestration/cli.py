@@ -157,6 +157,11 @@ def _step_size(args, experiment=None):
     return args.step_size or default or DEFAULT_STEP
 
 
+def run_times(args, experiment=None):
+    """The checked (stop time, communication step) of a run command."""
+    return _stop_time(args, experiment), _step_size(args, experiment)
+
+
 def _report_failure(result, folder, label):
     if result.last_time is None:
         print(f"heli-cosim: {label} failed before its first step: {result.error}",
@@ -192,7 +197,7 @@ def _cmd_run(args):
 
 
 def _run(args, system, label, rcita, experiment=None):
-    stop, step = _stop_time(args, experiment), _step_size(args, experiment)
+    stop, step = run_times(args, experiment)
     label = f"{label}, {'with' if rcita else 'without'} RCITA"
     result, _, report = simulate(system, args.mission, stop, step, args.out, label,
                                  args.record_every, args.loop_tolerance, args.loop_iterations)
@@ -212,7 +217,7 @@ def _run(args, system, label, rcita, experiment=None):
 
 def _cmd_export_ssp(args):
     args.mission = args.mission or "square"
-    stop, step = _stop_time(args), _step_size(args)
+    stop, step = run_times(args)
     system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
     path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
     print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "

@@ -3,35 +3,24 @@ import json
 import time
 from pathlib import Path
 
-from . import build
 from .analysis import MISSIONS
 from .campaign import (Settings, format_percentiles, make_cases, percentiles, plot_campaign,
                        write_table)
+from .cli import UsageError, make_system, run_times
 from .cluster import dask_client, run_cases
 from .sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
 
 
-class CampaignUsageError(ValueError):
-    pass
-
-
-def _settings(args, make_system):
-    """The shared part of every run: mission, RCITA, --set, --replace, times."""
-    if args.mission not in MISSIONS:
-        raise CampaignUsageError(f"unknown mission '{args.mission}'; known: "
-                                 f"{', '.join(MISSIONS)}")
-    for name in ("stop_time", "step_size"):
-        value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise CampaignUsageError(f"--{name.replace('_', '-')} must be positive, got {value:g}")
+def _settings(args):
+    """The shared part of every run: mission, RCITA, --set, --replace, times, checked
+    (the connections too) before a cluster is started."""
+    stop, step = run_times(args)
     if args.workers is not None and args.workers < 1:
-        raise CampaignUsageError(f"--workers must be at least 1, got {args.workers}")
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
     system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
     system.check()
-    settings = Settings(args.mission, MISSIONS[args.mission]["code"],
-                        args.stop_time or MISSIONS[args.mission]["stop_time"],
-                        args.step_size or 0.01, system.parameters,
-                        reuse_instances=not args.no_reuse)
+    settings = Settings(args.mission, MISSIONS[args.mission]["code"], stop, step,
+                        system.parameters, reuse_instances=not args.no_reuse)
     return settings, system.components
 
 
@@ -51,11 +40,11 @@ def _mean(values):
     return sum(values) / len(values) if values else None
 
 
-def cmd_montecarlo(args, make_system):
+def cmd_montecarlo(args):
     if args.runs < 1:
-        raise CampaignUsageError(f"--runs must be at least 1, got {args.runs}")
+        raise UsageError(f"--runs must be at least 1, got {args.runs}")
     cases = make_cases(args.runs, args.seed, args.spread)      # a bad spread fails first
-    settings, fmus = _settings(args, make_system)
+    settings, fmus = _settings(args)
     results, timing = _run(args, cases, settings, fmus)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -80,13 +69,13 @@ def cmd_montecarlo(args, make_system):
     return 0
 
 
-def cmd_sweep(args, make_system):
+def cmd_sweep(args):
     if args.parameter not in CHANNELS:
-        raise CampaignUsageError(f"--parameter {args.parameter}: the sweep knows "
+        raise UsageError(f"--parameter {args.parameter}: the sweep knows "
                                  f"{', '.join(CHANNELS)}")
     values = parse_values(args.values)
     couples = [parse_couple(text, args.parameter) for text in args.couple]
-    settings, fmus = _settings(args, make_system)
+    settings, fmus = _settings(args)
     channel = CHANNELS[args.parameter]
     cases = sweep_cases(args.parameter, values, couples)
     results, timing = _run(args, cases, settings, fmus)
@@ -118,14 +107,14 @@ def add_parsers(sub, add_run_options):
                    help="relative spread of the plant coefficients (default: 0.3)")
     m.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
     _common(m, add_run_options)
-    m.set_defaults(run=lambda args: cmd_montecarlo(args, _make_system()), mission="square")
+    m.set_defaults(run=cmd_montecarlo, mission="square")
     s = sub.add_parser("sweep", help="ultimate error against a compensator gain (Lemma 1)")
     s.add_argument("--parameter", required=True, help=", ".join(CHANNELS))
     s.add_argument("--values", required=True, help="comma-separated, e.g. 1,2,5,10,20")
     s.add_argument("--couple", action="append", default=[], metavar="NAME=FACTORg",
                    help="set another parameter in proportion, e.g. f=5g; repeatable")
     _common(s, add_run_options)
-    s.set_defaults(run=lambda args: cmd_sweep(args, _make_system()), mission="hover")
+    s.set_defaults(run=cmd_sweep, mission="hover")
 
 
 def _common(p, add_run_options):
@@ -136,9 +125,3 @@ def _common(p, add_run_options):
                    help="an existing Dask scheduler, e.g. tcp://host:8786, instead")
     p.add_argument("--no-reuse", action="store_true",
                    help="load the FMUs again for every run instead of resetting them")
-
-
-def _make_system():
-    from .cli import make_system
-    build.ensure_built()
-    return make_system
