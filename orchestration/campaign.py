@@ -82,6 +82,11 @@ class Case:
     run: int
     parameters: dict                                  # component -> {variable: value}
 
+    def row(self):
+        """The start of its table row: the run and its parameters as component.variable."""
+        return {"run": self.run, **{f"{c}.{k}": v for c, values in self.parameters.items()
+                                    for k, v in values.items()}}
+
 
 def make_cases(runs, seed, spread):
     return [Case(i, {"plant": draw(seed, i, spread)}) for i in range(runs)]
@@ -150,9 +155,7 @@ class Evaluator:
             params.setdefault(component, {}).update(values)
         self.system.parameters = params
         memory = MemoryRecorder()
-        row = {"run": case.run}
-        row.update({f"{c}.{k}": v for c, values in case.parameters.items()
-                    for k, v in values.items()})
+        row = case.row()
         try:
             result = self.master.run(s.stop_time, [memory])
         except Exception as error:                         # a bad case, not a bad campaign

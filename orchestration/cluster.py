@@ -78,10 +78,8 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
             try:
                 results[case.run] = future.result()
             except Exception as error:        # the worker itself died or the task broke
-                row = {"run": case.run, "status": "failed",
-                       "error": " ".join(f"{type(error).__name__}: {error}".split())}
-                row.update({f"{c}.{k}": v for c, values in case.parameters.items()
-                            for k, v in values.items()})
+                row = dict(case.row(), status="failed",
+                           error=" ".join(f"{type(error).__name__}: {error}".split()))
                 results[case.run] = (row, None, float("nan"))
             if bar is not None:
                 bar.update(1)

@@ -16,10 +16,7 @@ from fmpy.validation import validate_fmu
 
 from .component import ComponentError, initialised, load_model_description
 from .contract import block_contract
-from .references import drive
-
-STEP = 0.01
-
+from .references import STEP, drive
 
 @dataclass
 class Report:
