@@ -18,6 +18,7 @@ from .component import ComponentError, initialised, load_model_description
 from .contract import block_contract
 from .references import STEP, drive
 
+
 @dataclass
 class Report:
     fmu: Path
