@@ -97,3 +97,23 @@ def run_host(exe, plan, out_csv, env=None, timeout=600):
     if Path(out_csv).is_file() and Path(out_csv).stat().st_size:
         data = np.genfromtxt(out_csv, delimiter=",", names=True, deletechars="")
     return done, timing, data
+
+
+THREADS_SOURCE = Path(__file__).with_name("harness") / "threads.c"
+
+
+def build_threads_host(out_dir):
+    """tests/harness/threads.c: the engines' threading patterns on a set of FMUs."""
+    exe = Path(out_dir) / "threads"
+    subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
+                    str(THREADS_SOURCE), "-o", str(exe), "-ldl", "-lpthread"], check=True)
+    return exe
+
+
+def fmu_argument(fmu, folder):
+    """Extract an FMU into folder; the threads host's BINARY,IDENTIFIER,GUID,URI."""
+    md = fmpy.read_model_description(str(fmu))
+    fmpy.extract(str(fmu), str(folder))
+    identifier = md.coSimulation.modelIdentifier
+    binary = Path(folder) / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}"
+    return f"{binary},{identifier},{md.guid},{(Path(folder) / 'resources').as_uri()}"

@@ -17,8 +17,18 @@
  *    with valgrind). Once the last instance is freed, and at exit before those
  *    destructors, the launcher releases it through pythonfmu's own
  *    finalizePythonInterpreter(), so that both exit paths find it empty;
- *  - every calling thread keeps one Python thread state for its lifetime (released when
- *    the thread ends), so each FMI call only takes the GIL;
+ *  - every calling thread keeps one Python thread state for its lifetime, so each FMI
+ *    call only takes the GIL. It is deleted when the thread ends, by a thread-specific-data
+ *    destructor that does not rely on Python's own per-thread slot: glibc clears every
+ *    slot of an ending thread, Python's included, before it calls the destructors, so
+ *    PyGILState_Release there aborted the host ("PyGILState_Release: auto-releasing
+ *    thread-state, but no thread-state for this thread", seen in Ecos);
+ *  - hosts unload FMU libraries (dlclose) while threads that called them still run
+ *    (libcosim does). When this library is unloaded it deletes its thread key first, so
+ *    no ending thread jumps into unmapped code (a SIGSEGV in __nptl_deallocate_tsd); a
+ *    thread state still attached then stays with its thread, which any other FMU of ours
+ *    uses. pythonfmu's binary is unloaded with it once no instance is left, so a host
+ *    that loads an FMU from a new folder each time does not keep every copy mapped;
  *  - the resource URI is decoded (file:/, file:///, file://localhost/, %XX) and checked
  *    before pythonfmu sees it; a bad one fails fmi2Instantiate with a message;
  *  - pythonfmu returns fmi2Fatal for every Python exception, which by FMI 2.0 means that
@@ -67,8 +77,9 @@ static struct {
     void *(*SaveThread)(void);
     void (*RestoreThread)(void *);
     int (*GILStateEnsure)(void);
-    void (*GILStateRelease)(int);
     void *(*GILStateThisThread)(void);
+    void (*ThreadStateClear)(void *);
+    void (*ThreadStateDeleteCurrent)(void);
 } py;
 
 static void (*release_keeper)(void);   /* pythonfmu's finalizePythonInterpreter */
@@ -77,6 +88,8 @@ static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 static int ready;                   /* Python up and pythonfmu's binary loaded */
 static int live_instances;
 static pthread_key_t thread_key;
+static int thread_key_made;
+static void *inner_handle;          /* pythonfmu's binary */
 static __thread int thread_attached;
 
 static void report(const fmi2CallbackFunctions *cb, fmi2String instance, const char *fmt, ...)
@@ -136,22 +149,41 @@ static int resolve_python(void *handle)
     RESOLVE(SaveThread, "PyEval_SaveThread")
     RESOLVE(RestoreThread, "PyEval_RestoreThread")
     RESOLVE(GILStateEnsure, "PyGILState_Ensure")
-    RESOLVE(GILStateRelease, "PyGILState_Release")
     RESOLVE(GILStateThisThread, "PyGILState_GetThisThreadState")
+    RESOLVE(ThreadStateClear, "PyThreadState_Clear")
+    RESOLVE(ThreadStateDeleteCurrent, "PyThreadState_DeleteCurrent")
 #undef RESOLVE
     return 1;
 }
 
 static void thread_ends(void *tstate)
 {
-    /* The thread state kept by attach_thread: take the GIL with it and release it. */
+    /* The thread state kept by attach_thread: take the GIL with it, clear and delete it
+     * (which releases the GIL). Unlike PyGILState_Release this does not look the state up
+     * in Python's per-thread slot, which glibc may already have emptied. */
     py.RestoreThread(tstate);
-    py.GILStateRelease(1 /* PyGILState_UNLOCKED: it was created by our Ensure */);
+    py.ThreadStateClear(tstate);
+    py.ThreadStateDeleteCurrent();
 }
 
 static void release_at_exit(void)
 {
-    release_keeper();
+    if (release_keeper) release_keeper();
+}
+
+/* Runs when the host unloads this library (dlclose), and at exit. */
+__attribute__((destructor)) static void unloading(void)
+{
+    pthread_mutex_lock(&lock);
+    if (thread_key_made) pthread_key_delete(thread_key);   /* no destructor into unmapped code */
+    thread_key_made = 0;
+    if (inner_handle && live_instances == 0) {
+        release_at_exit();
+        dlclose(inner_handle);              /* (a no-op at exit: glibc keeps it mapped) */
+        inner_handle = NULL;
+    }
+    ready = 0;
+    pthread_mutex_unlock(&lock);
 }
 
 /* Start Python if nobody has, load pythonfmu's binary. Returns NULL or an error message. */
@@ -193,8 +225,9 @@ static const char *prepare(char *error, size_t size)
         py.SaveThread();                       /* release the GIL; this thread keeps its state */
     }
     if (pthread_key_create(&thread_key, thread_ends) != 0) return "pthread_key_create failed";
+    thread_key_made = 1;
     snprintf(inner_path, sizeof inner_path, "%s/%s.pythonfmu.so", dir, stem);
-    void *handle = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
+    void *handle = inner_handle = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
     if (!handle) {
         snprintf(error, size, "cannot load pythonfmu's binary %s: %s", inner_path, dlerror());
         return error;
@@ -207,7 +240,7 @@ static const char *prepare(char *error, size_t size)
     *(void **)&release_keeper = dlsym(handle, "finalizePythonInterpreter");
     /* Registered after pythonfmu's binary was loaded, so it runs before that binary's
      * static destructors, also when the host exits without freeing its instances. */
-    if (release_keeper) atexit(release_at_exit);
+    atexit(release_at_exit);
     return NULL;
 }
 

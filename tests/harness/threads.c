@@ -1,0 +1,283 @@
+/* Host threading patterns, as real co-simulation engines use them: which thread
+ * instantiates, steps and frees an FMU, whether those threads end before or after
+ * fmi2FreeInstance, whether the library is unloaded (dlclose) while they still run, and
+ * whether the process exits with or without freeing. Engines differ here (libcosim steps
+ * on a thread pool and unloads FMUs before its threads end; Ecos ends its worker threads
+ * after the run), and an FMU must survive all of them.
+ *
+ * Usage: threads PATTERN STEPS FMU...      FMU = BINARY,IDENTIFIER,GUID,RESOURCE_URI
+ *
+ *   pool-before-free    two rounds of two threads step every instance and end, then
+ *                       the main thread frees and unloads
+ *   pool-after-free     two threads step and stay alive; the main thread frees every
+ *                       instance, then the threads end, then the libraries are unloaded
+ *   handoff             instantiate on one thread, step on a second, free on a third
+ *   unload-live-threads two threads step and stay alive; the first FMU is freed and
+ *                       unloaded, the threads step the others, all are freed and unloaded,
+ *                       then the threads end; then everything is loaded again and run once
+ *   exit-without-free   step on a thread and on the main thread, exit without freeing
+ *   exit-after-free     free but do not unload, exit while a thread that stepped still runs
+ *
+ * Every FMU is instantiated as co-simulation, initialised with its start values and
+ * stepped at 10 ms. Exit status 0 when every call succeeded, 1 on an FMI error (named on
+ * stderr), 2 on bad usage. */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fmi2Functions.h"
+
+#define MAX_FMUS 8
+#define STEP 0.01
+
+typedef struct {
+    char binary[1024], identifier[256], guid[256], uri[1024];
+    void *lib;
+    fmi2Component c;
+    double t;
+    fmi2InstantiateTYPE *instantiate;
+    fmi2FreeInstanceTYPE *free_instance;
+    fmi2SetupExperimentTYPE *setup;
+    fmi2EnterInitializationModeTYPE *enter_init;
+    fmi2ExitInitializationModeTYPE *exit_init;
+    fmi2DoStepTYPE *do_step;
+} Fmu;
+
+static Fmu fmus[MAX_FMUS];
+static int n_fmus, steps;
+static pthread_mutex_t calls = PTHREAD_MUTEX_INITIALIZER;   /* one caller of an instance at a time */
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    va_list args;
+    (void)env; (void)category;
+    fprintf(stderr, "[%s status %d] ", instance ? instance : "?", (int)status);
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static void fail(const Fmu *f, const char *what)
+{
+    fprintf(stderr, "%s: %s failed\n", f->identifier, what);
+    exit(1);
+}
+
+static void *symbol(Fmu *f, const char *name)
+{
+    void *p = dlsym(f->lib, name);
+    if (!p) { fprintf(stderr, "%s: no %s\n", f->binary, name); exit(1); }
+    return p;
+}
+
+static void load(Fmu *f)
+{
+    f->lib = dlopen(f->binary, RTLD_NOW | RTLD_LOCAL);
+    if (!f->lib) { fprintf(stderr, "dlopen %s: %s\n", f->binary, dlerror()); exit(1); }
+    f->instantiate = symbol(f, "fmi2Instantiate");
+    f->free_instance = symbol(f, "fmi2FreeInstance");
+    f->setup = symbol(f, "fmi2SetupExperiment");
+    f->enter_init = symbol(f, "fmi2EnterInitializationMode");
+    f->exit_init = symbol(f, "fmi2ExitInitializationMode");
+    f->do_step = symbol(f, "fmi2DoStep");
+}
+
+static void unload(Fmu *f)
+{
+    if (dlclose(f->lib) != 0) { fprintf(stderr, "dlclose %s: %s\n", f->binary, dlerror()); exit(1); }
+    f->lib = NULL;
+}
+
+static void instantiate(Fmu *f)
+{
+    f->c = f->instantiate(f->identifier, fmi2CoSimulation, f->guid, f->uri, &callbacks,
+                          fmi2False, fmi2False);
+    if (!f->c) fail(f, "fmi2Instantiate");
+    f->t = 0.0;
+    if (f->setup(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning)
+        fail(f, "fmi2SetupExperiment");
+    if (f->enter_init(f->c) > fmi2Warning) fail(f, "fmi2EnterInitializationMode");
+    if (f->exit_init(f->c) > fmi2Warning) fail(f, "fmi2ExitInitializationMode");
+}
+
+static void step(Fmu *f)
+{
+    for (int k = 0; k < steps; k++) {
+        if (f->do_step(f->c, f->t, STEP, fmi2True) > fmi2Warning) fail(f, "fmi2DoStep");
+        f->t += STEP;
+    }
+}
+
+static void free_instance(Fmu *f)
+{
+    f->free_instance(f->c);
+    f->c = NULL;
+}
+
+/* -- work done on threads ----------------------------------------------------------------- */
+
+typedef void (*Action)(Fmu *);
+typedef struct { Action action; int first, last; } Job;  /* on fmus[first .. last-1] */
+
+static void run_job(const Job *job)
+{
+    pthread_mutex_lock(&calls);
+    for (int i = job->first; i < job->last; i++) job->action(&fmus[i]);
+    pthread_mutex_unlock(&calls);
+}
+
+static void *one_job(void *arg)
+{
+    run_job(arg);
+    return NULL;
+}
+
+static void on_new_thread(Action action, int first, int last)
+{
+    pthread_t thread;
+    Job job = {action, first, last};
+    pthread_create(&thread, NULL, one_job, &job);
+    pthread_join(thread, NULL);
+}
+
+/* A thread that stays alive between jobs: the main thread hands it work and, at the
+ * end, lets it finish. */
+typedef struct {
+    pthread_t thread;
+    pthread_mutex_t m;
+    pthread_cond_t cv;
+    Job job;
+    int pending, quit;
+} Worker;
+
+static void *worker_loop(void *arg)
+{
+    Worker *w = arg;
+    pthread_mutex_lock(&w->m);
+    for (;;) {
+        while (!w->pending && !w->quit) pthread_cond_wait(&w->cv, &w->m);
+        if (w->pending) {
+            pthread_mutex_unlock(&w->m);
+            run_job(&w->job);
+            pthread_mutex_lock(&w->m);
+            w->pending = 0;
+            pthread_cond_broadcast(&w->cv);
+        } else {
+            break;
+        }
+    }
+    pthread_mutex_unlock(&w->m);
+    return NULL;
+}
+
+static void worker_start(Worker *w)
+{
+    memset(w, 0, sizeof *w);
+    pthread_mutex_init(&w->m, NULL);
+    pthread_cond_init(&w->cv, NULL);
+    pthread_create(&w->thread, NULL, worker_loop, w);
+}
+
+static void worker_do(Worker *w, Action action, int first, int last)
+{
+    pthread_mutex_lock(&w->m);
+    w->job = (Job){action, first, last};
+    w->pending = 1;
+    pthread_cond_broadcast(&w->cv);
+    while (w->pending) pthread_cond_wait(&w->cv, &w->m);
+    pthread_mutex_unlock(&w->m);
+}
+
+static void worker_end(Worker *w)
+{
+    pthread_mutex_lock(&w->m);
+    w->quit = 1;
+    pthread_cond_broadcast(&w->cv);
+    pthread_mutex_unlock(&w->m);
+    pthread_join(w->thread, NULL);
+}
+
+/* -- the patterns --------------------------------------------------------------------------- */
+
+static void all(Action action) { for (int i = 0; i < n_fmus; i++) action(&fmus[i]); }
+
+static int pattern(const char *name)
+{
+    Worker a, b;
+    if (strcmp(name, "pool-before-free") == 0) {
+        all(load); all(instantiate);
+        for (int round = 0; round < 2; round++) {
+            on_new_thread(step, 0, n_fmus);
+            on_new_thread(step, 0, n_fmus);
+        }
+        all(free_instance); all(unload);
+    } else if (strcmp(name, "pool-after-free") == 0) {
+        all(load); all(instantiate);
+        worker_start(&a); worker_start(&b);
+        worker_do(&a, step, 0, n_fmus); worker_do(&b, step, 0, n_fmus);
+        all(free_instance);
+        worker_end(&a); worker_end(&b);
+        all(unload);
+    } else if (strcmp(name, "handoff") == 0) {
+        all(load);
+        on_new_thread(instantiate, 0, n_fmus);
+        on_new_thread(step, 0, n_fmus);
+        on_new_thread(free_instance, 0, n_fmus);
+        all(unload);
+    } else if (strcmp(name, "unload-live-threads") == 0) {
+        all(load); all(instantiate);
+        worker_start(&a); worker_start(&b);
+        worker_do(&a, step, 0, n_fmus); worker_do(&b, step, 0, n_fmus);
+        free_instance(&fmus[0]); unload(&fmus[0]);
+        worker_do(&a, step, 1, n_fmus); worker_do(&b, step, 1, n_fmus);
+        for (int i = 1; i < n_fmus; i++) { free_instance(&fmus[i]); unload(&fmus[i]); }
+        worker_end(&a); worker_end(&b);       /* they end after their libraries are gone */
+        all(load);                            /* and everything comes back */
+        on_new_thread(instantiate, 0, n_fmus);
+        on_new_thread(step, 0, n_fmus);
+        all(free_instance); all(unload);
+    } else if (strcmp(name, "exit-without-free") == 0) {
+        all(load); all(instantiate);
+        on_new_thread(step, 0, n_fmus);
+        all(step);
+    } else if (strcmp(name, "exit-after-free") == 0) {
+        all(load); all(instantiate);
+        worker_start(&a);
+        worker_do(&a, step, 0, n_fmus);
+        all(free_instance);                   /* a still runs when the process exits */
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 4) {
+        fprintf(stderr, "usage: threads PATTERN STEPS BINARY,IDENTIFIER,GUID,URI ...\n");
+        return 2;
+    }
+    steps = atoi(argv[2]);
+    for (int i = 3; i < argc && n_fmus < MAX_FMUS; i++) {
+        Fmu *f = &fmus[n_fmus++];
+        if (sscanf(argv[i], "%1023[^,],%255[^,],%255[^,],%1023s", f->binary, f->identifier,
+                   f->guid, f->uri) != 4) {
+            fprintf(stderr, "bad FMU argument '%s'\n", argv[i]);
+            return 2;
+        }
+    }
+    if (!pattern(argv[1])) {
+        fprintf(stderr, "unknown pattern '%s'\n", argv[1]);
+        return 2;
+    }
+    printf("%s: %d FMUs, done\n", argv[1], n_fmus);
+    fflush(stdout);
+    return 0;
+}

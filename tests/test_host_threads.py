@@ -1,0 +1,73 @@
+"""Our FMUs under the threading patterns of real co-simulation engines (tests/harness/threads.c).
+
+libcosim steps FMUs on a thread pool and unloads them before its threads end (it crashed
+at exit in a thread-specific-data destructor of an unloaded FMU); Ecos ends its worker
+threads after the run (it aborted in PyGILState_Release). Each pattern must exit 0, and
+run clean under valgrind, with all four Python FMUs and the native plant in one process.
+"""
+import shutil
+import subprocess
+
+import pytest
+
+from heli_cosim.native import build_native_plant
+
+from chost import build_threads_host, clean_environment, fmu_argument
+
+PATTERNS = ["pool-before-free", "pool-after-free", "handoff", "unload-live-threads",
+            "exit-without-free", "exit-after-free"]
+
+
+@pytest.fixture(scope="module")
+def threads_host(tmp_path_factory):
+    return build_threads_host(tmp_path_factory.mktemp("threads"))
+
+
+@pytest.fixture(scope="module")
+def fmu_arguments(fmus, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("extracted")
+    native = build_native_plant(folder / "native_build", fmus["plant"])
+    paths = dict(fmus, native_plant=native)
+    return [fmu_argument(path, folder / name) for name, path in paths.items()]
+
+
+def run_pattern(host, pattern, arguments, wrapper=(), steps=20):
+    return subprocess.run([*wrapper, str(host), pattern, str(steps), *arguments],
+                          capture_output=True, text=True, env=clean_environment(), timeout=600)
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_threading_pattern_exits_cleanly(threads_host, fmu_arguments, pattern):
+    done = run_pattern(threads_host, pattern, fmu_arguments, steps=200)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert f"{pattern}: 5 FMUs, done" in done.stdout
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_threading_pattern_is_clean_under_valgrind(threads_host, fmu_arguments, pattern):
+    done = run_pattern(threads_host, pattern, fmu_arguments,
+                       ["valgrind", "--quiet", "--error-exitcode=99"])
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Invalid" not in done.stderr
+
+
+def test_the_patterns_reach_a_defect(threads_host, fmu_arguments, tmp_path):
+    """The harness can fail: a launcher whose thread destructor uses PyGILState_Release
+    (as ours did) aborts in the pool pattern."""
+    import heli_cosim.build as build
+    from heli_cosim.cbuild import compile_shared
+    source = build.LAUNCHER_SOURCE.read_text()
+    old = source.replace("py.ThreadStateClear(tstate);\n    py.ThreadStateDeleteCurrent();",
+                         "((void (*)(int))dlsym(RTLD_DEFAULT, \"PyGILState_Release\"))(1);")
+    assert old != source
+    (tmp_path / "old.c").write_text(old)
+    compile_shared([tmp_path / "old.c"], tmp_path / "old.so", libraries=["dl", "pthread"])
+    plant = fmu_arguments[list(build.BLOCKS).index("plant")]
+    binary = plant.split(",")[0]
+    copy = tmp_path / "plant"
+    shutil.copytree(binary.rsplit("/binaries/", 1)[0], copy)
+    shutil.copy(tmp_path / "old.so", copy / "binaries" / binary.rsplit("/binaries/", 1)[1])
+    argument = plant.replace(binary.rsplit("/binaries/", 1)[0], str(copy))
+    done = run_pattern(threads_host, "pool-before-free", [argument])
+    assert done.returncode != 0 and "PyGILState_Release" in done.stderr
