@@ -45,6 +45,8 @@ def _typed(system, component, variable, text):
     if var is None:
         raise UsageError(f"--set {component}.{variable}: {component} has no variable "
                          f"'{variable}'")
+    if var.type == "String":
+        return text
     try:
         if var.type == "Boolean":
             if text.lower() not in ("true", "false", "1", "0"):
@@ -198,6 +200,11 @@ def _cmd_run(args):
 
 def _run(args, system, label, rcita, experiment=None):
     stop, step = run_times(args, experiment)
+    system.check()
+    unconnected = system.unconnected_inputs()
+    if unconnected:
+        print(f"heli-cosim: warning: {len(unconnected)} input(s) not connected, kept at "
+              f"their start or set values: {', '.join(unconnected)}", file=sys.stderr)
     label = f"{label}, {'with' if rcita else 'without'} RCITA"
     result, _, report = simulate(system, args.mission, stop, step, args.out, label,
                                  args.record_every, args.loop_tolerance, args.loop_iterations)

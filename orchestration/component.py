@@ -1,11 +1,18 @@
 """One FMU instance in the system, on fmpy's FMI 2.0 co-simulation classes.
 
 A ``Component`` knows its FMU's variables by name, sets and gets them by name (and, on
-the master's hot path, in batches of Reals on preallocated arrays), keeps what the FMU logs, and turns every failed FMI call into a ``ComponentError`` that
-names the component, the call, the variable (where there is one) and the FMU's own message.
-It is always terminated and freed by ``close``, also after an error.
+the master's hot path, in batches on preallocated arrays, ``values``), keeps what the FMU
+logs, and turns every failed FMI call into a ``ComponentError`` that names the component,
+the call, the variable (where there is one), the time and the FMU's own message.
+
+It follows FMI 2.0's error states (§2.1.3): after fmi2Discard the instance may still be
+terminated, reset and freed; after fmi2Error only fmi2Reset or fmi2FreeInstance may be
+called; after fmi2Fatal no function of that FMU may be called again, not even
+fmi2FreeInstance on any of its instances, so its library stays loaded and its callbacks
+alive for the rest of the process. ``close`` ends every instance as its state allows.
 """
 import contextlib
+import re
 import shutil
 import zipfile
 from pathlib import Path
@@ -13,15 +20,37 @@ from pathlib import Path
 from ctypes import byref
 
 from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
-                       fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-FMI2_WARNING = 1
+from . import values
+
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal"]
+
+# FMU files (resolved paths) that returned fmi2Fatal in this process, and the objects of
+# their instances, which must outlive the process's use of them (the FMU may still call
+# its logger or hold the memory it was given).
+_FATAL_FMUS = set()
+_KEPT_ALIVE = []
 
 
 class ComponentError(RuntimeError):
     """An FMU or its use failed; the message names the component and what failed."""
+
+    def __init__(self, message, status=ERROR):
+        super().__init__(message)
+        self.status = status
+
+    @property
+    def fatal(self):
+        return self.status == FATAL
+
+
+def fatal_fmus():
+    """The FMU files that went fatal in this process: none of them may be used again."""
+    return set(_FATAL_FMUS)
 
 
 @contextlib.contextmanager
@@ -64,8 +93,10 @@ class Component:
         self._fmu = None
         self._unzipped = None
         self._instantiated = False
-        self._failed = False      # after an error or fatal status only freeInstance is allowed
+        self._initialised = False
+        self.status = OK          # the worst status an FMI call of this instance returned
         self.time = None
+        self._key = str(self.path.resolve())
 
     # -- what the FMU declares -------------------------------------------------------
     def variable(self, name):
@@ -103,14 +134,32 @@ class Component:
     def _call(self, what, fn, *args, variable=None):
         try:
             return fn(*args)
-        except Exception as error:
-            self._failed = True
-            where = f"{self.name}.{variable}" if variable else self.name
-            at = f" at t = {self.time:g} s" if self.time is not None else ""
-            detail = self.last_message() or str(error)
-            raise ComponentError(f"{where}: {what} failed{at}: {_one_line(detail)}") from None
+        except FMICallException as error:
+            self._fail(what, error.status, variable, error)
+        except Exception as error:        # fmpy's own checks, ctypes: as an FMI error
+            self._fail(what, ERROR, variable, error)
+
+    def _fail(self, what, status, variable=None, error=None):
+        """Record the state a failed call leaves and raise the error that names it."""
+        self.status = max(self.status, status)
+        if status == FATAL:
+            _FATAL_FMUS.add(self._key)
+        where = f"{self.name}.{variable}" if variable else self.name
+        at = f" at t = {self.time:g} s" if self.time is not None else ""
+        detail = fmu_message(self.last_message()) or (str(error) if error else "")
+        returned = "" if status == ERROR else f" ({STATUS_NAMES[status]})"
+        raise ComponentError(f"{where}: {what} failed{at}{returned}: {detail}", status)
+
+    def check_status(self, what, status):
+        """For the batched calls of ``values``: raise for anything worse than a warning."""
+        if status > WARNING:
+            self._fail(what, status)
 
     def instantiate(self):
+        if self._key in _FATAL_FMUS:
+            raise ComponentError(f"{self.name}: {self.path.name} reported fmi2Fatal earlier "
+                                 "in this process; FMI 2.0 allows no further call to it",
+                                 FATAL)
         self._unzipped = extract(str(self.path))
         self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
@@ -122,12 +171,13 @@ class Component:
     @property
     def reusable(self):
         """Instantiated and never failed: fmi2Reset can bring it back to its start."""
-        return self._instantiated and not self._failed
+        return self._instantiated and self.status <= WARNING and self._key not in _FATAL_FMUS
 
     def reset(self):
         """fmi2Reset: back to the state right after fmi2Instantiate (FMI 2.0 §2.1.6),
         without unzipping and loading the FMU again."""
         self.time = None
+        self._initialised = False
         self._call("reset", self._fmu.reset)
 
     def setup(self, start_time, stop_time):
@@ -136,6 +186,7 @@ class Component:
         self._call("enterInitializationMode", self._fmu.enterInitializationMode)
 
     def exit_initialization(self):
+        self._initialised = True         # (fmi2Terminate is allowed from here on)
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
 
     def do_step(self, t, h):
@@ -143,11 +194,20 @@ class Component:
         self._call("doStep", self._fmu.doStep, t, h)
 
     def close(self):
-        """Terminate and free, whatever state the instance is in; never raises."""
+        """End the instance as its state allows (FMI 2.0 §2.1.3); never raises. Terminated
+        and freed unless it failed: after fmi2Error only freed; after fmi2Fatal of this
+        FMU (in any of its instances) nothing is called, and the library, its files and
+        the callbacks it was given are kept for the rest of the process."""
         fmu, self._fmu = self._fmu, None
+        callbacks, self._callbacks = getattr(self, "_callbacks", None), None
+        if fmu is not None and self._key in _FATAL_FMUS:
+            _KEPT_ALIVE.append((fmu, callbacks, self._log))
+            self._instantiated = False
+            self._unzipped = None
+            return
         if fmu is not None:
             if self._instantiated:
-                if not self._failed:
+                if self._initialised and self.status <= DISCARD:
                     try:
                         fmu.terminate()
                     except Exception:
@@ -160,8 +220,7 @@ class Component:
         if self._unzipped:
             shutil.rmtree(self._unzipped, ignore_errors=True)
             self._unzipped = None
-        _forget_callbacks(getattr(self, "_callbacks", None))
-        self._callbacks = None
+        _forget_callbacks(callbacks)
 
     @property
     def instance(self):
@@ -206,51 +265,15 @@ class Component:
         return self._call("fmi2GetString", self._fmu.getString, [var.valueReference],
                           variable=name)[0].decode()
 
-    def real_refs(self, names):
-        """Value references of Real variables, for the fast batched calls below."""
-        refs = []
-        for name in names:
-            var = self.variable(name)
-            if var.type != "Real":
-                raise ComponentError(f"{self.name}.{name}: is {var.type}, Real expected")
-            refs.append(var.valueReference)
-        return refs
+    def reader(self, names):
+        """A function returning the current values of the variables ``names``, any type."""
+        return values.reader(self._fmu.dll, self._fmu.component,
+                             [self.variable(n) for n in names], self.check_status)
 
-    # The master's hot path: the FMU's own fmi2GetReal/fmi2SetReal on arrays made once,
-    # which saves fmpy's per-call array building (about 40 % of a call's cost here).
-    def _real_arrays(self, names, function):
-        refs = self.real_refs(names)
-        n = len(refs)
-        return (getattr(self._fmu.dll, function), self._fmu.component, n,
-                (fmi2ValueReference * n)(*refs), (fmi2Real * n)())
-
-    def real_reader(self, names):
-        """A function returning the current values of the Real variables ``names``."""
-        call, instance, n, vr, buf = self._real_arrays(names, "fmi2GetReal")
-
-        def read():
-            status = call(instance, vr, n, buf)
-            if status > FMI2_WARNING:
-                self._status_error("fmi2GetReal", status)
-            return buf[:]
-        return read
-
-    def real_writer(self, names):
-        """A function setting the Real variables ``names`` from a sequence of values."""
-        call, instance, n, vr, buf = self._real_arrays(names, "fmi2SetReal")
-
-        def write(values):
-            buf[:] = values
-            status = call(instance, vr, n, buf)
-            if status > FMI2_WARNING:
-                self._status_error("fmi2SetReal", status)
-        return write
-
-    def _status_error(self, what, status):
-        self._failed = True
-        at = f" at t = {self.time:g} s" if self.time is not None else ""
-        raise ComponentError(f"{self.name}: {what} failed{at} with status {status}: "
-                             f"{_one_line(self.last_message())}")
+    def writer(self, names):
+        """A function setting the variables ``names`` from a sequence of values."""
+        return values.writer(self._fmu.dll, self._fmu.component,
+                             [self.variable(n) for n in names], self.check_status)
 
     def get_state(self):
         return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
@@ -303,6 +326,20 @@ def _forget_callbacks(callbacks):
         _LOGS.pop(callbacks.componentEnvironment, None)
 
 
-def _one_line(text):
-    return " ".join(str(text).split())
+# pythonfmu 0.7 logs a Python exception as "Fatal py exception encountered: [doStep]
+# PyObject_CallMethod" and the exception's repr on the next line.
+_PYTHONFMU_PREFIX = re.compile(r"^Fatal py exception encountered:\s*\[\w+\]\s*\w+\s*")
+_EXCEPTION_REPR = re.compile(r"^(\w+)\((['\"])(.*)\2,?\)$", re.S)
+
+
+def fmu_message(text):
+    """An FMU's log message on one line, without pythonfmu's internal prefix: its
+    ``ValueError('x is bad')`` becomes ``x is bad`` (another exception keeps its type)."""
+    text = _PYTHONFMU_PREFIX.sub("", str(text).strip())
+    match = _EXCEPTION_REPR.match(text)
+    if match:
+        kind, quote, body = match.groups()
+        body = body.replace("\\" + quote, quote).replace("\\\\", "\\")
+        text = body if kind == "ValueError" else f"{kind}: {body}"
+    return " ".join(text.split())
 

@@ -77,6 +77,13 @@ def propagation_plan(components, connections):
     return plan, feedthrough
 
 
+def _change(new, old):
+    """How far an iterate moved: the difference of numbers, any change of a string."""
+    if isinstance(new, str):
+        return 0.0 if new == old else float("inf")
+    return abs(new - old)
+
+
 class Master:
     """Steps a System. With ``keep_instances`` the FMU instances outlive a run: the next
     run resets them (fmi2Reset) instead of loading them again, for campaigns of many runs
@@ -122,14 +129,14 @@ class Master:
     def _wire(self):
         comps = list(self.components.values())
         self._outputs = {c.name: c.names("output") for c in comps}
-        self._read = {c.name: c.real_reader(self._outputs[c.name]) for c in comps}
+        self._read = {c.name: c.reader(self._outputs[c.name]) for c in comps}
         self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
                           for c in comps}
         self._inputs = {c.name: [] for c in comps}      # (input, source, position)
         for conn in self.system.connections:
             self._inputs[conn.target].append(
                 (conn.input, conn.source, self._position[conn.source][conn.output]))
-        self._write = {c.name: c.real_writer([i[0] for i in self._inputs[c.name]])
+        self._write = {c.name: c.writer([i[0] for i in self._inputs[c.name]])
                        for c in comps}
         self._plan, self._feedthrough = propagation_plan(self.components,
                                                          self.system.connections)
@@ -169,7 +176,7 @@ class Master:
             for name in group:
                 self._feed(name, values)
                 new = self._read[name]()
-                change = max([change] + [abs(a - b) for a, b in zip(new, values[name])])
+                change = max([change] + [_change(a, b) for a, b in zip(new, values[name])])
                 values[name] = new
             if change <= self.loop_tolerance:
                 return

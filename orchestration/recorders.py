@@ -20,7 +20,7 @@ class CsvRecorder:
         self._file.flush()
 
     def record(self, row):
-        self._writer.writerow([repr(v) for v in row])
+        self._writer.writerow([v if type(v) is str else repr(v) for v in row])
         self._file.flush()
 
     def close(self):
@@ -48,5 +48,16 @@ class MemoryRecorder:
     def arrays(self):
         if not self.columns:                 # the run failed before its first point
             return {"time": np.zeros(0)}
-        data = np.array(self.rows, dtype=float).reshape(-1, len(self.columns))
+        try:
+            data = np.array(self.rows, dtype=float).reshape(-1, len(self.columns))
+        except ValueError:                   # a String column: each column on its own
+            return {name: _column([row[i] for row in self.rows])
+                    for i, name in enumerate(self.columns)}
         return {name: data[:, i] for i, name in enumerate(self.columns)}
+
+
+def _column(values):
+    """A float array of numbers; an array of str for a String output."""
+    if any(isinstance(v, str) for v in values):
+        return np.array(values, dtype=str)
+    return np.array(values, dtype=float)

@@ -4,8 +4,10 @@ The structure comes from an SSP 1.0 System Structure Description, read with fmpy
 reader (which validates it against the SSP schema). Ours ships beside this module; its
 component sources name the FMU files, which the caller maps to built or replacing FMUs.
 Before anything is instantiated, ``check`` compares every connection with the FMUs'
-model descriptions, so a replacement with a missing connector, a wrong causality or type
-fails with an error that names them.
+model descriptions, so a replacement with a missing connector, a wrong causality or an
+incompatible type fails with an error that names them. Connections carry any FMI 2.0 type
+(Real, Integer or Enumeration, Boolean, String); an input that no connection feeds keeps
+its start value or the value set for it (``unconnected_inputs`` lists them).
 """
 import tempfile
 import zipfile
@@ -15,6 +17,7 @@ from pathlib import Path
 from fmpy.ssp.ssd import read_ssd
 
 from .component import ComponentError, load_model_description
+from .values import compatible
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 
@@ -84,17 +87,13 @@ class System:
                     raise SystemError_(f"connection {c}: unknown component '{end}'")
             out = lookup(c.source, c.output, "output", f"connection {c}")
             inp = lookup(c.target, c.input, "input", f"connection {c}")
-            if out.type != inp.type:
-                raise SystemError_(f"connection {c}: type {out.type} does not match {inp.type}")
+            if not compatible(out.type, inp.type):
+                raise SystemError_(f"connection {c}: types do not match: {out.type} output, "
+                                   f"{inp.type} input")
             if (c.target, c.input) in fed:
                 raise SystemError_(f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
                                    f"and by {c}")
             fed[c.target, c.input] = c
-        for name, md in mds.items():
-            for var in md.modelVariables:
-                if var.causality == "input" and (name, var.name) not in fed:
-                    raise SystemError_(f"{name}.{var.name}: input is not connected (the "
-                                       f"replacement has an input the system does not feed)")
         for component, values in self.parameters.items():
             for name in values:
                 var = variables[component].get(name)
@@ -104,6 +103,14 @@ class System:
                     raise SystemError_(f"{component}.{name}: is an {var.causality}; only "
                                        "parameters and start values can be set")
         return mds
+
+    def unconnected_inputs(self):
+        """``component.input`` of every input no connection feeds: it keeps its start
+        value, or the value the system's parameters give it."""
+        fed = {(c.target, c.input) for c in self.connections}
+        return [f"{name}.{var.name}" for name in self.components
+                for var in self.description(name).modelVariables
+                if var.causality == "input" and (name, var.name) not in fed]
 
 
 def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
