@@ -142,6 +142,7 @@ class Evaluator:
         self.settings = settings
         self.master = Master(self.system, settings.step_size,
                              keep_instances=settings.reuse_instances)
+        self.fatal = False      # an FMU went fatal here: this process must not run it again
 
     def close(self):
         self.master.close()
@@ -163,6 +164,7 @@ class Evaluator:
             message = f"{type(error).__name__}: {error}"
         else:
             message = result.error
+            self.fatal = self.fatal or result.fatal
         data = memory.arrays()
         completed = result is not None and result.completed
         row["status"] = "completed" if completed else "failed"
@@ -186,8 +188,18 @@ def receive_fmus(key, blobs):
     _FMUS[key] = blobs
 
 
+_RETIRED = []         # on a worker: an FMU went fatal in this process
+
+
 def evaluate(case, settings, key):
-    """Entry point on a worker: one Evaluator per campaign and process, kept between runs."""
+    """Entry point on a worker: one Evaluator per campaign and process, kept between runs.
+    Returns (row, trajectory, seconds, retire): ``retire`` is this worker's address when
+    an FMU went fatal in the run. FMI 2.0 allows no further call to that FMU, and a
+    Python FMU's fatal error may have corrupted the process's interpreter, so the client
+    restarts this worker process; until then, cases that reach it go elsewhere."""
+    if _RETIRED:
+        from distributed import Reschedule
+        raise Reschedule()
     evaluator = _EVALUATORS.get((key, repr(settings)))
     if evaluator is None:
         if key not in _FMUS:
@@ -196,7 +208,13 @@ def evaluate(case, settings, key):
             _EVALUATORS.pop(old).close()
         evaluator = Evaluator(_FMUS[key], settings)
         _EVALUATORS[(key, repr(settings))] = evaluator
-    return evaluator(case)
+    row, trajectory, seconds = evaluator(case)
+    if not evaluator.fatal:
+        return row, trajectory, seconds, None
+    _RETIRED.append(case.run)
+    _EVALUATORS.pop((key, repr(settings))).close()
+    from distributed import get_worker
+    return row, trajectory, seconds, get_worker().address
 
 
 # -- the table -------------------------------------------------------------------------------

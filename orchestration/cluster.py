@@ -76,7 +76,10 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
         for future in as_completed(futures):
             case = futures[future]
             try:
-                results[case.run] = future.result()
+                row, trajectory, seconds, retire = future.result()
+                results[case.run] = (row, trajectory, seconds)
+                if retire:
+                    _replace_worker(client, retire)
             except Exception as error:        # the worker itself died or the task broke
                 row = dict(case.row(), status="failed",
                            error=" ".join(f"{type(error).__name__}: {error}".split()))
@@ -87,6 +90,14 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
         if bar is not None:
             bar.close()
     return [results[case.run] for case in cases]
+
+
+def _replace_worker(client, address):
+    """A worker process in which an FMU went fatal: restarted by its nanny (a new process
+    with the same plugins), or retired from the cluster where it has none."""
+    status = client.restart_workers([address], raise_for_error=False)
+    if status.get(address) != "OK":
+        client.retire_workers([address], close_workers=True)
 
 
 def _bar(total):

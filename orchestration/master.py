@@ -29,6 +29,7 @@ class RunResult:
     last_time: float        # last communication point recorded
     steps: int
     error: str = ""
+    fatal: bool = False     # an FMU returned fmi2Fatal: none of its FMU may be used again
 
 
 def _strongly_connected(nodes, edges):
@@ -231,7 +232,7 @@ class Master:
             failed = False
             return RunResult(True, stop_time, t, k)
         except ComponentError as error:
-            return RunResult(False, stop_time, last, k, str(error))
+            return RunResult(False, stop_time, last, k, str(error), error.fatal)
         finally:
             self.timing["total"] = clock() - began
             for r in recorders:

@@ -153,3 +153,30 @@ def test_campaign_on_an_existing_scheduler(tmp_path, capsys):
     rows = table(tmp_path / "runs.csv")
     assert [r["status"] for r in rows] == ["completed"] * 3
     assert json.loads((tmp_path / "campaign.json").read_text())["workers"] == 2
+
+
+def test_a_run_whose_fmu_went_fatal_retires_its_worker_process(tmp_path):
+    """A plant built by plain pythonfmu raises in run 1 (fmi2Fatal): that run is a failed
+    row, the worker process it ran in is replaced, and every other run completes in a
+    process where that FMU never failed."""
+    import os
+    from pathlib import Path
+    from pythonfmu import FmuBuilder
+    from heli_cosim import build
+    from heli_cosim.campaign import Case
+    raising = FmuBuilder.build_FMU(Path(__file__).parent / "fmus" / "raising_plant.py",
+                                   dest=tmp_path)
+    paths = dict(build.ensure_built(), plant=Path(raising))
+    cases = [Case(i, {"plant": {"fail_in": 1 if i == 1 else 0, "fail_at": 0.5}})
+             for i in range(6)]
+    settings = Settings(mission="hover", mission_code=0, stop_time=1.0)
+    with dask_client(workers=2) as c:
+        before = set(c.run(os.getpid).values())
+        results = run_cases(c, cases, paths, settings, progress=False)
+        after = set(c.run(os.getpid).values())
+    rows = [row for row, _, _ in results]
+    assert [r["run"] for r in rows] == list(range(6))
+    assert rows[1]["status"] == "failed" and "fmi2Fatal" in rows[1]["error"]
+    assert "rotor model diverged" in rows[1]["error"]
+    assert all(r["status"] == "completed" for i, r in enumerate(rows) if i != 1), rows
+    assert len(after) == 2 and len(before & after) == 1       # one process replaced
