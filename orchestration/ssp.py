@@ -4,9 +4,14 @@ Written the way strict readers expect: the prefixes ``ssd:``, ``ssc:``, ``ssv:``
 connector of a connection, and every bound parameter, declared in its component's
 ``ssd:Connectors`` with its type; the parameter values in ``resources/parameters.ssv``,
 bound at the system level (names ``component.variable``); the DefaultExperiment with the
-mission's stop time and, as the Open Simulation Platform reads it, the communication step
-as ``osp:FixedStepAlgorithm baseStepSize`` in a ``com.opensimulationplatform`` annotation.
+mission's stop time and the communication step twice, once as the Open Simulation Platform
+(libcosim) reads it, ``osp:FixedStepAlgorithm baseStepSize`` in a
+``com.opensimulationplatform`` annotation of the DefaultExperiment, and once as
+OMSimulator needs it to run the archive at all, ``oms:FixedStepMaster stepSize`` in an
+``org.openmodelica`` annotation of the system; names are identifiers (OMSimulator refuses
+others).
 """
+import re
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
@@ -24,8 +29,13 @@ NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 OSP_ANNOTATION = "com.opensimulationplatform"
+OMS_ANNOTATION = "org.openmodelica"
+ARCHIVE_NAME = "heli_cosim"
+# OMSimulator's rule for model, system and component names (ComRef.cpp, re_ident)
+IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 PARAMETERS = "resources/parameters.ssv"
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
@@ -55,12 +65,17 @@ def _typed_value(parent, prefix, var, value):
     if value is None:
         return _sub(parent, f"{prefix}:{kind}")
     text = (("true" if value else "false") if kind == "Boolean"
-            else str(int(value)) if kind == "Integer" else repr(float(value)))
+            else str(int(value)) if kind == "Integer"
+            else str(value) if kind == "String" else repr(float(value)))
     return _sub(parent, f"{prefix}:{kind}", value=text)
 
 
-def system_structure(system, sources, experiment, name="heli-cosim"):
+def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
     """The SystemStructure.ssd element tree of a system whose FMUs lie at ``sources``."""
+    for what in (name, *system.components):
+        if not IDENTIFIER.match(what):
+            raise SystemError_(f"'{what}' is not a valid name for an SSP archive's model or "
+                               "component (a letter, then letters, digits or _)")
     root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=name,
                       generationTool=f"heli-cosim {__version__}")
     sys_el = _sub(root, "ssd:System", name="helicopter",
@@ -89,6 +104,12 @@ def system_structure(system, sources, experiment, name="heli-cosim"):
     for c in system.connections:
         _sub(connections, "ssd:Connection", startElement=c.source, startConnector=c.output,
              endElement=c.target, endConnector=c.input)
+    # OMSimulator types a system only from its own annotation, the first of the system's
+    # (Model.cpp), and takes the step from it, not from its command line.
+    oms = _sub(_sub(_sub(_sub(sys_el, "ssd:Annotations"), "ssc:Annotation", type=OMS_ANNOTATION),
+                    "oms:Annotations"), "oms:SimulationInformation")
+    _sub(oms, "oms:FixedStepMaster", description="oms-ma", stepSize=repr(experiment.step_size),
+         absoluteTolerance="0.0001", relativeTolerance="0.0001")
     default = _sub(root, "ssd:DefaultExperiment", startTime=repr(experiment.start_time),
                    stopTime=repr(experiment.stop_time))
     annotation = _sub(_sub(default, "ssd:Annotations"), "ssc:Annotation", type=OSP_ANNOTATION)
@@ -98,7 +119,7 @@ def system_structure(system, sources, experiment, name="heli-cosim"):
 
 
 def parameter_values(system):
-    root = ET.Element(_q("ssv:ParameterSet"), version="1.0", name="heli-cosim")
+    root = ET.Element(_q("ssv:ParameterSet"), version="1.0", name=ARCHIVE_NAME)
     parameters = _sub(root, "ssv:Parameters")
     for component, values in system.parameters.items():
         md_vars = {v.name: v for v in system.description(component).modelVariables}
@@ -159,6 +180,13 @@ def _experiment(ssd_xml):
             step = annotation.find("osp:Algorithm/osp:FixedStepAlgorithm", NS)
             if step is not None and step.get("baseStepSize"):
                 experiment.step_size = float(step.get("baseStepSize"))
+    if experiment.step_size is None:          # an archive for (or from) OMSimulator
+        for annotation in root.findall("ssd:System/ssd:Annotations/ssc:Annotation", NS):
+            step = annotation.find("oms:Annotations/oms:SimulationInformation/"
+                                   "oms:FixedStepMaster", NS)
+            if annotation.get("type") == OMS_ANNOTATION and step is not None \
+                    and step.get("stepSize"):
+                experiment.step_size = float(step.get("stepSize"))
     return experiment
 
 
@@ -171,6 +199,8 @@ def _value(parameter, where):
             return int(text)
         if parameter.type == "Boolean" and text in ("true", "false", "1", "0"):
             return text in ("true", "1")
+        if parameter.type == "String" and text is not None:
+            return text
     except (TypeError, ValueError):
         pass
     raise SystemError_(f"{where}: parameter '{parameter.name}' has the {parameter.type} value "

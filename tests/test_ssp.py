@@ -70,6 +70,43 @@ def test_default_experiment_and_the_osp_step_annotation(square_ssp, tmp_path):
     assert 'baseStepSize="0.02"' in ET.tostring(root).decode()
 
 
+def test_names_are_identifiers_and_the_oms_step_annotation(square_ssp):
+    """OMSimulator refuses names that are not identifiers and types a system only from
+    its own annotation, the first of the system's, whose stepSize it runs at."""
+    import re
+    with zipfile.ZipFile(square_ssp) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    identifier = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+    system = root.find("ssd:System", NS)
+    names = [root.get("name"), system.get("name")] + [
+        c.get("name") for c in system.iterfind("ssd:Elements/ssd:Component", NS)]
+    assert all(identifier.match(n) for n in names), names
+    first = system.find("ssd:Annotations/ssc:Annotation", NS)
+    assert first.get("type") == "org.openmodelica"
+    master = first.find("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", NS)
+    assert master.get("description") == "oms-ma" and float(master.get("stepSize")) == 0.01
+
+
+def test_run_system_reads_the_step_from_either_annotation(square_ssp, tmp_path):
+    """An archive with only the OMSimulator annotation (as OMSimulator writes them) runs
+    at its step too."""
+    from heli_cosim.ssp import OpenedSSP
+    with zipfile.ZipFile(square_ssp) as z:
+        items = {name: z.read(name) for name in z.namelist()}
+    text = items["SystemStructure.ssd"].decode()
+    text = text.replace('baseStepSize="0.01"', 'baseStepSize=""').replace(
+        'stepSize="0.01" absolute', 'stepSize="0.02" absolute')
+    items["SystemStructure.ssd"] = text.encode()
+    oms_only = tmp_path / "oms.ssp"
+    with zipfile.ZipFile(oms_only, "w") as z:
+        for name, data in items.items():
+            z.writestr(name, data)
+    with OpenedSSP(oms_only) as (_, experiment):
+        assert experiment.step_size == 0.02 and experiment.stop_time == 200.0
+    with OpenedSSP(square_ssp) as (_, experiment):
+        assert experiment.step_size == 0.01
+
+
 def test_our_master_on_the_archive_reproduces_the_built_in_run(square_ssp, tmp_path, capsys):
     assert cli(capsys, "run", "--system", square_ssp, "--out", tmp_path / "ssp")[0] == 0
     assert cli(capsys, "run", "--mission", "square", "--out", tmp_path / "builtin")[0] == 0

@@ -1,0 +1,124 @@
+"""Our exported SSP archive in co-simulation engines written by others, run as a user
+runs them; each must exit 0 (not only write results) and fly the mission.
+
+Ecos comes from the package registry (ecospy, a test dependency); its binary needs
+Debian's libtbb12 (.ci/run installs it). libcosim's ``cosim`` and OMSimulator build from
+their public sources; point HELI_COSIM_COSIM or HELI_COSIM_OMSIMULATOR at a binary to run
+them here. Ecos and libcosim step every FMU, then pass values (one step of delay per
+connection); OMSimulator, like our master, follows the direct feedthrough.
+"""
+import csv
+import os
+import shutil
+import stat
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from heli_cosim.analysis import summary
+from heli_cosim.cli import main
+
+from chost import clean_environment
+
+STOP = 200.0
+
+
+@pytest.fixture(scope="module")
+def archive(tmp_path_factory):
+    path = tmp_path_factory.mktemp("engines") / "heli.ssp"
+    assert main(["export-ssp", str(path), "--mission", "square"]) == 0
+    return path
+
+
+def read_csv(path, rename):
+    with open(path, newline="") as f:
+        reader = csv.reader(f, skipinitialspace=True)
+        head = [h.strip() for h in next(reader)]
+        rows = np.array([[float(x) for x in row] for row in reader if row])
+    data = {rename(h): rows[:, i] for i, h in enumerate(head)}
+    keep = np.r_[np.diff(data["time"]) > 1e-9, True]          # one row per time point
+    return {k: v[keep] for k, v in data.items()}
+
+
+def check_flight(data, elevation_peak, travel_peak):
+    assert data["time"][-1] == pytest.approx(STOP)
+    assert len(data["time"]) == 20001
+    e = summary(data, "square")["errors_deg"]
+    print(e)
+    assert data["reference.travel_ref"].max() > np.radians(19)      # the mission was flown
+    assert e["elevation"]["peak"] < elevation_peak
+    assert e["travel"]["peak"] < travel_peak
+    assert e["travel"]["steady_max"] < 0.1
+    return e
+
+
+def ecos_binary(tmp_path):
+    """ecospy's ecos binary, executable (the wheel may lose its execute bit)."""
+    ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed")
+    binary = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    if not binary.is_file():
+        pytest.skip(f"ecospy has no Linux binary at {binary}")
+    missing = [line.split()[0] for line in subprocess.run(
+        ["ldd", str(binary)], capture_output=True, text=True).stdout.splitlines()
+        if "not found" in line]
+    if missing:
+        pytest.skip(f"Ecos's binary needs {', '.join(missing)} (Debian: apt-get install "
+                    "libtbb12)")
+    if not os.access(binary, os.X_OK):
+        copy = tmp_path / "ecos"
+        shutil.copy(binary, copy)
+        copy.chmod(copy.stat().st_mode | stat.S_IXUSR)
+        binary = copy
+    return binary
+
+
+@pytest.mark.parametrize("parallel", [True, False], ids=["parallel", "noParallel"])
+def test_ecos_runs_the_archive_and_exits_0(archive, tmp_path, parallel):
+    ecos = ecos_binary(tmp_path)
+    command = [str(ecos), "simulate", "--path", str(archive), "--stopTime", str(STOP),
+               "--stepSize", "0.01"] + ([] if parallel else ["--noParallel"])
+    done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True,
+                          env=clean_environment(), timeout=600)
+    assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    data = read_csv(tmp_path / "heli.csv",
+                    lambda h: h.replace("::", ".").replace("[REAL]", "").replace("[INT]", ""))
+    check_flight(data, 0.3, 3.0)
+
+
+def engine(variable):
+    path = os.environ.get(variable)
+    if not path:
+        pytest.skip(f"set {variable} to the engine's binary to run it (built from its "
+                    "public sources)")
+    return path
+
+
+def test_libcosim_runs_the_archive_and_exits_0(archive, tmp_path):
+    cosim = engine("HELI_COSIM_COSIM")
+    done = subprocess.run([cosim, "run", str(archive), "-d", str(STOP), "--output-dir",
+                           str(tmp_path)], capture_output=True, text=True,
+                          env=clean_environment(), timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    data = {}
+    for component in ("plant", "reference", "position_ctrl", "attitude_ctrl"):
+        (path,) = tmp_path.glob(f"{component}_*.csv")
+        part = read_csv(path, lambda h: "time" if h == "Time" else f"{component}.{h}")
+        data.update(part)
+    check_flight(data, 0.3, 3.0)
+
+
+def test_omsimulator_runs_the_archive_unmodified_and_exits_0(archive, tmp_path):
+    """As exported: no renaming, no annotation added by hand (it aborted on both)."""
+    oms = engine("HELI_COSIM_OMSIMULATOR")
+    done = subprocess.run([oms, f"--stopTime={STOP:g}", "--resultFile=oms.csv", str(archive)],
+                          cwd=tmp_path, capture_output=True, text=True,
+                          env=clean_environment(), timeout=600)
+    assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    assert "error" not in done.stdout.lower(), done.stdout
+    data = read_csv(tmp_path / "oms.csv",
+                    lambda h: h.replace("heli_cosim.helicopter.", ""))
+    e = check_flight(data, 0.2, 2.6)
+    # no connection delay: the same tracking as our master's (0.157°, 2.42°)
+    assert e["travel"]["peak"] > 2.40
