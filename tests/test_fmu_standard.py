@@ -160,3 +160,26 @@ def test_reference_result(fmus, block):
                     for a, e in zip(ra, re))
     print(f"{block}: largest deviation from reference.csv {deviation:.1e}")
     assert deviation < 1e-9
+
+
+def test_instantiation_leaves_no_class_or_path_entry_behind(fmus):
+    """pythonfmu's loader re-executes the entry script on every instantiation and keeps
+    what it finds there alive; a new class per instance (a few kB) and a new sys.path entry
+    per instance added up to megabytes in a process that reloads (RSS vs cycles:
+    benchmarks/bench_cycles.py). The entry class is made once, sys.path kept as it was."""
+    import gc
+    import sys
+
+    def census():
+        gc.collect()
+        classes = sum(1 for o in gc.get_objects()
+                      if isinstance(o, type) and o.__name__ == "HelicopterPlant")
+        return classes, len(sys.path)
+
+    with open_block(fmus, "plant"):
+        pass
+    before = census()
+    for k in range(30):
+        with open_block(fmus, "plant", name=f"plant{k}") as c:
+            c.do_step(0.0, 0.01)
+    assert census() == before

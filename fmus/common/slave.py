@@ -14,6 +14,7 @@ descriptions and the ModelStructure into modelDescription.xml.
 """
 import functools
 import math
+import sys
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
@@ -64,6 +65,15 @@ def _guarded(method):
     return call
 
 
+def _forget_path_entry(resources):
+    """pythonfmu 0.7 inserts the FMU's resources folder at the front of sys.path on every
+    instantiation, only to import the FMU's module, which is imported by now. Taken out
+    again, so that sys.path does not grow with every instance (nor keep folders a host
+    has since deleted)."""
+    if resources:
+        sys.path[:] = [p for p in sys.path if p != resources]
+
+
 class BlockSlave(Fmi2Slave):
     """Base of the four facades: a pythonfmu slave over one plain block model."""
 
@@ -74,6 +84,8 @@ class BlockSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        if "logger" in kwargs:            # made by pythonfmu's binary, not by its builder
+            _forget_path_entry(self.resources)
         self.model = self.model_class()
         self.initialized = False
         for par in self.parameters:

@@ -17,6 +17,9 @@
  *                       then the threads end; then everything is loaded again and run once
  *   exit-without-free   step on a thread and on the main thread, exit without freeing
  *   exit-after-free     free but do not unload, exit while a thread that stepped still runs
+ *   cycles              STEPS cycles of instantiate, initialise, one step, free (libraries
+ *                       loaded once), printing "rss CYCLE KB" after cycles 1, 10, 100, ...
+ *   reload-cycles       the same with dlopen and dlclose in every cycle
  *
  * Every FMU is instantiated as co-simulation, initialised with its start values and
  * stepped at 10 ms. Exit status 0 when every call succeeded, 1 on an FMI error (named on
@@ -28,6 +31,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "fmi2Functions.h"
 
 #define MAX_FMUS 8
@@ -208,6 +212,36 @@ static void worker_end(Worker *w)
 
 static void all(Action action) { for (int i = 0; i < n_fmus; i++) action(&fmus[i]); }
 
+static long rss_kb(void)
+{
+    long pages = 0, resident = 0;
+    FILE *f = fopen("/proc/self/statm", "r");
+    if (f) {
+        if (fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+        fclose(f);
+    }
+    return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/* Instances made and freed over and over: what a notebook, an optimiser or a GUI that
+ * reloads does. The memory must not grow with the cycles. */
+static void cycles(int n, int reload)
+{
+    int cycle_steps = steps;
+    steps = 1;
+    if (!reload) all(load);
+    for (int k = 1; k <= n; k++) {
+        if (reload) all(load);
+        all(instantiate); all(step); all(free_instance);
+        if (reload) all(unload);
+        if (k == 1 || k == n || (k % 10 == 0 && (k == 10 || k == 100 || k % 1000 == 0)))
+            printf("rss %d %ld\n", k, rss_kb());
+    }
+    if (!reload) all(unload);
+    steps = cycle_steps;
+}
+
+
 static int pattern(const char *name)
 {
     Worker a, b;
@@ -252,6 +286,10 @@ static int pattern(const char *name)
         worker_start(&a);
         worker_do(&a, step, 0, n_fmus);
         all(free_instance);                   /* a still runs when the process exits */
+    } else if (strcmp(name, "cycles") == 0) {
+        cycles(steps, 0);
+    } else if (strcmp(name, "reload-cycles") == 0) {
+        cycles(steps, 1);
     } else {
         return 0;
     }
