@@ -74,6 +74,7 @@ globals().setdefault("_namespace_refs", []).append(globals())
 
 if locals() is globals():                 # the import: define the entry class once
     from {package}.{block}.fmu import {name} as _Facade
+    from {package}.common.slave import take_new_instance as _heli_take_new_instance
 
     class {name}(_Facade):
         """{name}: see {block}/fmu.py."""
@@ -83,6 +84,8 @@ else:                                     # pythonfmu's re-execution: the same c
 
 
 LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
+LAUNCHER_SOURCES = [LAUNCHER_SOURCE, LAUNCHER_SOURCE.with_name("bridge.c"),
+                    LAUNCHER_SOURCE.with_name("bridge.h")]
 LAUNCHER_PLATFORM = "linux64"
 
 
@@ -103,7 +106,8 @@ def source_digest(block):
     """Hash of what a block's FMU is made of; names its private package and cache entry."""
     h = hashlib.sha256(f"{__version__} pythonfmu {pythonfmu.__version__} "
                        f"launcher {launcher_wanted()}".encode())
-    h.update(LAUNCHER_SOURCE.read_bytes())
+    for path in LAUNCHER_SOURCES:
+        h.update(path.read_bytes())
     h.update(_python_record().encode())          # the Python the launcher will look for
     for path in _sources(block):
         h.update(f"{path.parent.name}/{path.name}\0".encode())
@@ -160,12 +164,13 @@ def build_fmu(block, out_dir, complete_description=True, launcher=None):
 
 def launcher_binary():
     """The compiled launcher, built once per source version into the cache."""
-    digest = hashlib.sha256(LAUNCHER_SOURCE.read_bytes()).hexdigest()[:12]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in LAUNCHER_SOURCES)).hexdigest()[:12]
     target = cache_dir() / f"launcher-{digest}" / "launcher.so"
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_name(f".launcher.{os.getpid()}.so")
-        compile_shared([LAUNCHER_SOURCE], partial, libraries=["dl", "pthread"])
+        compile_shared([p for p in LAUNCHER_SOURCES if p.suffix == ".c"], partial,
+                       libraries=["dl", "pthread"])
         os.replace(partial, target)
     return target
 

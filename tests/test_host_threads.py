@@ -62,7 +62,9 @@ def test_the_patterns_reach_a_defect(threads_host, fmu_arguments, tmp_path):
                          "((void (*)(int))dlsym(RTLD_DEFAULT, \"PyGILState_Release\"))(1);")
     assert old != source
     (tmp_path / "old.c").write_text(old)
-    compile_shared([tmp_path / "old.c"], tmp_path / "old.so", libraries=["dl", "pthread"])
+    compile_shared([tmp_path / "old.c", build.LAUNCHER_SOURCE.with_name("bridge.c")],
+                   tmp_path / "old.so", include_dirs=[build.LAUNCHER_SOURCE.parent],
+                   libraries=["dl", "pthread"])
     plant = fmu_arguments[list(build.BLOCKS).index("plant")]
     binary = plant.split(",")[0]
     copy = tmp_path / "plant"

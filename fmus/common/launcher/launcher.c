@@ -37,9 +37,14 @@
  *    objects alive through pythonfmu's releases. So the launcher returns fmi2Error: the
  *    instance can be freed or reset (or set to a saved state), the others go on.
  *
+ *  - the calls of every communication point (fmi2DoStep, fmi2GetReal, fmi2SetReal) take
+ *    a fast path into the Python slave (bridge.c) instead of pythonfmu's wrapper, which
+ *    spent 4-7 us of each call; the component handed to the host is ours, wrapping
+ *    pythonfmu's.
+ *
  * pythonfmu's own binary sits beside this one as <identifier>.pythonfmu.so and gets every
- * FMI call unchanged; the Python C API is reached through dlsym, so no Python headers are
- * needed to build this file. */
+ * other FMI call unchanged; the Python C API is reached through dlsym, so no Python
+ * headers are needed to build this file. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
@@ -50,6 +55,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "fmi2Functions.h"
+#include "bridge.h"
 
 /* -- pythonfmu's binary: the FMI functions we forward to --------------------------------- */
 
@@ -140,9 +146,13 @@ static int recorded(const char *dir, const char *stem, const char *key, char *ou
     return found;
 }
 
+static void *python_handle = RTLD_DEFAULT;
+
+static void *python_symbol(const char *name) { return dlsym(python_handle, name); }
+
 static int resolve_python(void *handle)
 {
-    void *h = handle ? handle : RTLD_DEFAULT;
+    void *h = python_handle = handle ? handle : RTLD_DEFAULT;
 #define RESOLVE(field, symbol) if (!(*(void **)&py.field = dlsym(h, symbol))) return 0;
     RESOLVE(IsInitialized, "Py_IsInitialized")
     RESOLVE(InitializeEx, "Py_InitializeEx")
@@ -153,6 +163,7 @@ static int resolve_python(void *handle)
     RESOLVE(ThreadStateClear, "PyThreadState_Clear")
     RESOLVE(ThreadStateDeleteCurrent, "PyThreadState_DeleteCurrent")
 #undef RESOLVE
+    bridge_resolve(python_symbol);            /* without it, pythonfmu's path serves all */
     return 1;
 }
 
@@ -288,18 +299,39 @@ static int resource_path(const char *uri, char *out, size_t size)
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
+/* What the host holds: pythonfmu's instance and our fast path into its slave. */
+typedef struct {
+    fmi2Component inner;
+    Bridge *bridge;          /* NULL: every call goes to pythonfmu */
+} Instance;
+
+#define INNER(c) (((Instance *)(c))->inner)
+
+/* The FMU's entry module, named in resources/slavemodule.txt. */
+static int entry_module(const char *resources, char *out, size_t size)
+{
+    char path[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
+    FILE *f = fopen(path, "r");
+    if (!f) return 0;
+    int ok = fgets(out, (int)size, f) != NULL;
+    fclose(f);
+    out[strcspn(out, "\r\n")] = '\0';
+    return ok && *out;
+}
+
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String uri, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging)
 {
-    char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256];
+    char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
     if (!resource_path(uri, path, sizeof path)) {
         report(cb, name, "fmi2Instantiate: resource location '%s' is not a local file URI "
                "or absolute path", uri ? uri : "(null)");
         return NULL;
     }
     snprintf(check, sizeof check, "%s/slavemodule.txt", path);
-    if (access(check, R_OK) != 0) {
+    if (access(check, R_OK) != 0 || !entry_module(path, module, sizeof module)) {
         report(cb, name, "fmi2Instantiate: resource location '%s' (%s) does not hold this "
                "FMU's resources (no slavemodule.txt)", uri, path);
         return NULL;
@@ -313,20 +345,31 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         return NULL;
     }
     attach_thread();
-    fmi2Component c = inner.Instantiate(name, type, guid, path, cb, visible, logging);
-    if (c) {
-        pthread_mutex_lock(&lock);
-        live_instances++;
-        pthread_mutex_unlock(&lock);
+    Instance *instance = calloc(1, sizeof *instance);
+    if (!instance) {
+        report(cb, name, "fmi2Instantiate: out of memory");
+        return NULL;
     }
-    return c;
+    instance->inner = inner.Instantiate(name, type, guid, path, cb, visible, logging);
+    if (!instance->inner) {
+        free(instance);
+        return NULL;
+    }
+    instance->bridge = bridge_attach(module, name, cb, logging);
+    pthread_mutex_lock(&lock);
+    live_instances++;
+    pthread_mutex_unlock(&lock);
+    return instance;
 }
 
 void fmi2FreeInstance(fmi2Component c)
 {
     if (!c) return;
     attach_thread();
-    inner.FreeInstance(c);
+    Instance *instance = c;
+    bridge_free(instance->bridge);
+    inner.FreeInstance(instance->inner);
+    free(instance);
     pthread_mutex_lock(&lock);
     /* The last instance gone: empty pythonfmu's interpreter keeper now (it holds no
      * interpreter, ours runs on), so that neither exit path can free it twice. A new
@@ -342,51 +385,132 @@ static fmi2Status instance_status(fmi2Status status)
 }
 
 #define FORWARD(name, params, args) \
-    fmi2Status fmi2##name params { attach_thread(); return instance_status(inner.name args); }
+    fmi2Status fmi2##name params { \
+        if (!c) return fmi2Error; \
+        attach_thread(); \
+        return instance_status(inner.name args); \
+    }
 
-FORWARD(SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]),
-        (c, on, n, cats))
+/* -- the fast path: every communication point ------------------------------------------------ */
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np)
+{
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    if (instance->bridge) return bridge_do_step(instance->bridge, t, h);
+    return instance_status(inner.DoStep(instance->inner, t, h, np));
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
+    fmi2Status status;
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    if (instance->bridge && bridge_get_real(instance->bridge, vr, n, v, &status)) return status;
+    return instance_status(inner.GetReal(instance->inner, vr, n, v));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                       const fmi2Real v[])
+{
+    fmi2Status status;
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    if (instance->bridge && bridge_set_real(instance->bridge, vr, n, v, &status)) return status;
+    return instance_status(inner.SetReal(instance->inner, vr, n, v));
+}
+
+/* fmi2Reset makes a new slave (pythonfmu), which the fast path takes up. */
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    fmi2Status status = instance_status(inner.Reset(instance->inner));
+    if (instance->bridge && !bridge_reattach(instance->bridge)) {
+        bridge_free(instance->bridge);
+        instance->bridge = NULL;
+    }
+    return status;
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
+                               const fmi2String categories[])
+{
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    if (instance->bridge) bridge_set_logging(instance->bridge, on);
+    return instance_status(inner.SetDebugLogging(instance->inner, on, n, categories));
+}
+
+/* The step's outcome is known here when the fast path stepped. */
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)
+{
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    if (instance->bridge && k == fmi2LastSuccessfulTime) {
+        *v = bridge_last_successful_time(instance->bridge);
+        return fmi2OK;
+    }
+    return instance_status(inner.GetRealStatus(instance->inner, k, v));
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v)
+{
+    if (!c) return fmi2Error;
+    attach_thread();
+    Instance *instance = c;
+    if (instance->bridge && k == fmi2Terminated) {
+        *v = bridge_terminated(instance->bridge) ? fmi2True : fmi2False;
+        return fmi2OK;
+    }
+    return instance_status(inner.GetBooleanStatus(instance->inner, k, v));
+}
+
+/* -- everything else: pythonfmu's binary --------------------------------------------------- */
+
 FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real start,
-                          fmi2Boolean sd, fmi2Real stop), (c, td, tol, start, sd, stop))
-FORWARD(EnterInitializationMode, (fmi2Component c), (c))
-FORWARD(ExitInitializationMode, (fmi2Component c), (c))
-FORWARD(Terminate, (fmi2Component c), (c))
-FORWARD(Reset, (fmi2Component c), (c))
-FORWARD(GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
-        (c, vr, n, v))
+                          fmi2Boolean sd, fmi2Real stop), (INNER(c), td, tol, start, sd, stop))
+FORWARD(EnterInitializationMode, (fmi2Component c), (INNER(c)))
+FORWARD(ExitInitializationMode, (fmi2Component c), (INNER(c)))
+FORWARD(Terminate, (fmi2Component c), (INNER(c)))
 FORWARD(GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
-        (c, vr, n, v))
+        (INNER(c), vr, n, v))
 FORWARD(GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
-        (c, vr, n, v))
+        (INNER(c), vr, n, v))
 FORWARD(GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
-        (c, vr, n, v))
-FORWARD(SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
-        (c, vr, n, v))
+        (INNER(c), vr, n, v))
 FORWARD(SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                     const fmi2Integer v[]), (c, vr, n, v))
+                     const fmi2Integer v[]), (INNER(c), vr, n, v))
 FORWARD(SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                     const fmi2Boolean v[]), (c, vr, n, v))
+                     const fmi2Boolean v[]), (INNER(c), vr, n, v))
 FORWARD(SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                    const fmi2String v[]), (c, vr, n, v))
-FORWARD(GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
-FORWARD(SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
-FORWARD(FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
-FORWARD(SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size), (c, s, size))
+                    const fmi2String v[]), (INNER(c), vr, n, v))
+FORWARD(GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (INNER(c), s))
+FORWARD(SetFMUstate, (fmi2Component c, fmi2FMUstate s), (INNER(c), s))
+FORWARD(FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (INNER(c), s))
+FORWARD(SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size),
+        (INNER(c), s, size))
 FORWARD(SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),
-        (c, s, b, size))
+        (INNER(c), s, b, size))
 FORWARD(DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s),
-        (c, b, size, s))
+        (INNER(c), b, size, s))
 FORWARD(GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                    const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
-                                   fmi2Real dz[]), (c, u, nu, z, nz, dv, dz))
+                                   fmi2Real dz[]), (INNER(c), u, nu, z, nz, dv, dz))
 FORWARD(SetRealInputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                  const fmi2Integer o[], const fmi2Real v[]), (c, vr, n, o, v))
+                                  const fmi2Integer o[], const fmi2Real v[]),
+        (INNER(c), vr, n, o, v))
 FORWARD(GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                   const fmi2Integer o[], fmi2Real v[]), (c, vr, n, o, v))
-FORWARD(DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np), (c, t, h, np))
-FORWARD(CancelStep, (fmi2Component c), (c))
-FORWARD(GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
-FORWARD(GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
-FORWARD(GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))
-FORWARD(GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))
-FORWARD(GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
+                                   const fmi2Integer o[], fmi2Real v[]), (INNER(c), vr, n, o, v))
+FORWARD(CancelStep, (fmi2Component c), (INNER(c)))
+FORWARD(GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (INNER(c), k, v))
+FORWARD(GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v),
+        (INNER(c), k, v))
+FORWARD(GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v),
+        (INNER(c), k, v))
