@@ -175,6 +175,17 @@ def launcher_binary():
     return target
 
 
+def cached_library(name, sources, libraries=()):
+    """A shared library compiled from ``sources`` once into the cache folder ``name``."""
+    target = cache_dir() / name / "lib.so"
+    if not target.exists():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".lib.{os.getpid()}.so")
+        compile_shared(sources, partial, libraries=libraries)
+        os.replace(partial, target)
+    return target
+
+
 def _python_record():
     """What the launcher needs to find this Python from a C host."""
     soname = sysconfig.get_config_var("INSTSONAME") or ""

@@ -15,11 +15,22 @@ Step semantics, at each communication point t_k = k h:
 import time as _time
 from dataclasses import dataclass
 
+from . import stepper
 from .component import Component, ComponentError
 
 
 class AlgebraicLoopError(ComponentError):
     pass
+
+
+def record_rows(recorder, rows):
+    """Give a recorder a block of rows (a 2-D array): at once where it can take them."""
+    take = getattr(recorder, "record_rows", None)
+    if take is not None:
+        take(rows)
+    else:
+        for row in rows.tolist():
+            recorder.record(row)
 
 
 @dataclass
@@ -91,7 +102,7 @@ class Master:
     of one system; call ``close`` at the end. After a failed run they are freed."""
 
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
-                 keep_instances=False):
+                 keep_instances=False, compiled=True):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -103,6 +114,8 @@ class Master:
         self.loop_tolerance = loop_tolerance
         self.loop_iterations = loop_iterations
         self.keep_instances = keep_instances
+        self.compiled = compiled        # the compiled hot path where it applies (stepper)
+        self.loop_used = None           # "compiled" or "python", after a run
         self.components = {}
         self.timing = {"doStep": 0.0, "get/set": 0.0, "recording": 0.0, "total": 0.0}
 
@@ -185,6 +198,35 @@ class Master:
             f"algebraic loop through {', '.join(group)} did not converge at t = {t:g} s "
             f"within {self.loop_iterations} iterations (last change {change:.3g})")
 
+    def _run_compiled(self, start_time, h, n, recorders, record_every, progress):
+        """The loop of ``run`` in C (stepper.c), chunk by chunk: the same calls in the same
+        order; the rows of each chunk go to the recorders, a failed call is raised as the
+        Python loop raises it. Returns (steps, last recorded time)."""
+        loop = stepper.CompiledLoop(self)
+        clock = _time.perf_counter
+        k, last = 0, None
+        self._reached = (k, last)
+        while True:
+            outcome, rows = loop.run(start_time, h, k, n, record_every)
+            a = clock()
+            if len(rows):
+                for r in recorders:
+                    record_rows(r, rows)
+                last = float(rows[-1, 0])
+            self.timing["recording"] += clock() - a + outcome.seconds[2]
+            self.timing["doStep"] += outcome.seconds[0]
+            self.timing["get/set"] += outcome.seconds[1]
+            k = outcome.k
+            self._reached = (k, last)
+            if outcome.component >= 0:
+                component = self.components[loop.names[outcome.component]]
+                component.time = start_time + k * h
+                component.check_status(stepper.CALLS[outcome.call], outcome.status)
+            if progress:
+                progress(k, n)
+            if outcome.done:
+                return k, last
+
     # -- the run ---------------------------------------------------------------------------
     def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0):
         """Simulate to stop_time; returns a RunResult. A failure part way keeps what the
@@ -206,6 +248,13 @@ class Master:
             self._open(start_time, stop_time)
             for r in recorders:
                 r.open(self.columns)
+            if self.compiled and stepper.applicable(self):
+                self.loop_used = "compiled"
+                k, last = self._run_compiled(start_time, h, n, recorders, record_every,
+                                             progress)
+                failed = False
+                return RunResult(True, stop_time, last, k)
+            self.loop_used = "python"
             while True:
                 t = start_time + k * h
                 a = clock()
@@ -232,6 +281,8 @@ class Master:
             failed = False
             return RunResult(True, stop_time, t, k)
         except ComponentError as error:
+            if self.loop_used == "compiled":
+                k, last = self._reached
             return RunResult(False, stop_time, last, k, str(error), error.fatal)
         finally:
             self.timing["total"] = clock() - began

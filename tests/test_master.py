@@ -44,3 +44,68 @@ def test_a_failed_run_frees_the_instances_and_the_next_one_loads_them_again():
         assert result.completed and len(data["time"]) == 51
     finally:
         master.close()
+
+
+def test_the_compiled_loop_equals_the_python_loop_bit_for_bit():
+    """The master's compiled hot path (stepper.c) against its Python loop, the reference:
+    every column of the square mission, with encoders and with ideal sensors, and a
+    decimated recording."""
+    for encoders in (True, False):
+        system = make_system("square")
+        if not encoders:
+            for axis in "ept":
+                system.set_parameter("plant", f"counts_{axis}", 0)
+        runs = {}
+        for compiled in (True, False):
+            master = Master(system, compiled=compiled)
+            memory = MemoryRecorder()
+            assert master.run(60.0, [memory], record_every=7).completed
+            assert master.loop_used == ("compiled" if compiled else "python")
+            runs[compiled] = memory.arrays()
+        assert len(runs[True]["time"]) == len(runs[False]["time"]) == 859
+        for name in runs[False]:
+            assert np.array_equal(runs[True][name], runs[False][name]), name
+
+
+def test_a_failure_in_the_compiled_loop_is_reported_as_in_the_python_loop(tmp_path):
+    """A plant whose doStep returns fmi2Discard at t = 0.5 s (plain pythonfmu, its outputs
+    declared free of direct feedthrough, so that no algebraic loop forms): the same
+    error, steps, last recorded time and rows in both loops."""
+    from pathlib import Path
+    from pythonfmu import FmuBuilder
+    built = FmuBuilder.build_FMU(Path(__file__).parent / "fmus" / "failing_plant.py",
+                                 dest=tmp_path)
+    plant = without_feedthrough(Path(built), tmp_path / "FailingPlant.fmu")
+    results = {}
+    for compiled in (True, False):
+        system = make_system("hover", replaces=[f"plant={plant}"],
+                             sets=["plant.fail_at=0.5"])
+        master = Master(system, compiled=compiled)
+        memory = MemoryRecorder()
+        results[compiled] = (master.run(1.0, [memory]), memory.arrays(), master.loop_used)
+    (a, rows_a, used_a), (b, rows_b, used_b) = results[True], results[False]
+    assert (used_a, used_b) == ("compiled", "python")
+    assert not a.completed and "doStep failed at t = 0.5 s (fmi2Discard)" in a.error
+    assert a.error == b.error and a.steps == b.steps == 50
+    assert a.last_time == b.last_time == 0.5 and len(rows_a["time"]) == 51
+    for name in rows_b:
+        assert np.array_equal(rows_a[name], rows_b[name]), name
+
+
+def without_feedthrough(fmu, out):
+    """A copy of a pythonfmu FMU whose outputs declare no direct dependencies (pythonfmu
+    writes no dependencies, which FMI 2.0 reads as: on every input)."""
+    import re
+    import zipfile
+    with zipfile.ZipFile(fmu) as z:
+        items = {item: z.read(item) for item in z.namelist()}
+    xml = items["modelDescription.xml"].decode()
+    xml = re.sub(r'<Unknown index="(\d+)"\s*/>', r'<Unknown index="\1" dependencies=""/>',
+                 xml.split("<InitialUnknowns>")[0]) + (
+        "<InitialUnknowns>" + xml.split("<InitialUnknowns>")[1] if "<InitialUnknowns>" in xml
+        else "")
+    items["modelDescription.xml"] = xml.encode()
+    with zipfile.ZipFile(out, "w") as z:
+        for item, data in items.items():
+            z.writestr(item, data)
+    return out
