@@ -34,27 +34,94 @@ def errors(data):
     }
 
 
-def summary(data, mission, v_limits=None):
-    t = data["time"]
-    e = errors(data)
-    steady = steady_mask(t, mission)
-    out = {"mission": mission, "stop_time": float(t[-1]) if len(t) else 0.0, "errors_deg": {}}
-    for axis, err in e.items():
-        out["errors_deg"][axis] = {
-            "peak": float(np.max(np.abs(err))) if len(err) else None,
-            "steady_max": float(np.max(np.abs(err[steady]))) if steady.any() else None,
-            "steady_rms": float(np.sqrt(np.mean(err[steady] ** 2))) if steady.any() else None,
-        }
-    out["pitch_deg"] = {"max": float(np.max(data["plant.pitch"]) * DEG),
-                        "min": float(np.min(data["plant.pitch"]) * DEG)}
-    if v_limits and len(t) > 1:
-        lo, hi = v_limits
-        vf, vb = data["attitude_ctrl.Vf"], data["attitude_ctrl.Vb"]
-        clipped = (vf >= hi) | (vf <= lo) | (vb >= hi) | (vb <= lo)
-        out["saturation_time_s"] = float(np.sum(clipped) * (t[1] - t[0]))
-    else:
+AXES = ("elevation", "travel", "pitch")
+MOTOR_COLUMNS = ("attitude_ctrl.Vf", "attitude_ctrl.Vb")
+
+
+def _max(a, b):
+    """np.maximum that starts from nothing (None); NaN propagates, as in np.max."""
+    return b if a is None else np.maximum(a, b)
+
+
+def _min(a, b):
+    return b if a is None else np.minimum(a, b)
+
+
+def _float(x):
+    return None if x is None else float(x)
+
+
+class SummaryAccumulator:
+    """The figures of ``summary``, updated chunk by chunk (dicts of equal-length arrays, in
+    time order), so that a run of any length is summarised without keeping its rows, and
+    summary() of whole arrays is one update of the same code. Maxima, minima and counts
+    are exact whatever the chunking; the rms adds the squares chunk by chunk, which differs
+    from one sum over the whole run by rounding only (relative 1e-15)."""
+
+    def __init__(self, mission, v_limits=None):
+        self.mission, self.v_limits = mission, v_limits
+        self.count = 0
+        self.first_times = []            # the first two: the recording interval
+        self.last_time = None
+        self.peak, self.steady_max = dict.fromkeys(AXES), dict.fromkeys(AXES)
+        self.steady_squares = dict.fromkeys(AXES, 0.0)
+        self.steady_count = 0
+        self.pitch_min = self.pitch_max = None
+        self.clipped = 0                 # rows with a motor voltage at a limit
+
+    @property
+    def columns(self):
+        """The columns update() reads."""
+        return ("time",) + LOOP_COLUMNS + (MOTOR_COLUMNS if self.v_limits else ())
+
+    def update(self, chunk):
+        t = chunk["time"]
+        if not len(t):
+            return
+        steady = steady_mask(t, self.mission)
+        any_steady = steady.any()
+        for axis, err in errors(chunk).items():
+            self.peak[axis] = _max(self.peak[axis], np.max(np.abs(err)))
+            if any_steady:
+                e = err[steady]
+                self.steady_max[axis] = _max(self.steady_max[axis], np.max(np.abs(e)))
+                self.steady_squares[axis] += np.sum(e ** 2)
+        self.steady_count += int(np.count_nonzero(steady))
+        self.pitch_min = _min(self.pitch_min, np.min(chunk["plant.pitch"]))
+        self.pitch_max = _max(self.pitch_max, np.max(chunk["plant.pitch"]))
+        if self.v_limits:
+            lo, hi = self.v_limits
+            vf, vb = (chunk[c] for c in MOTOR_COLUMNS)
+            self.clipped += int(np.sum((vf >= hi) | (vf <= lo) | (vb >= hi) | (vb <= lo)))
+        self.first_times = (self.first_times + list(t[:2]))[:2]
+        self.last_time = t[-1]
+        self.count += len(t)
+
+    def result(self):
+        n = self.steady_count
+        out = {"mission": self.mission,
+               "stop_time": float(self.last_time) if self.count else 0.0, "errors_deg": {}}
+        for axis in AXES:
+            out["errors_deg"][axis] = {
+                "peak": _float(self.peak[axis]),
+                "steady_max": _float(self.steady_max[axis]),
+                "steady_rms": float(np.sqrt(self.steady_squares[axis] / n)) if n else None,
+            }
+        out["pitch_deg"] = {"max": None if self.count == 0 else float(self.pitch_max * DEG),
+                            "min": None if self.count == 0 else float(self.pitch_min * DEG)}
         out["saturation_time_s"] = None
-    return out
+        if self.v_limits and self.count > 1:
+            t0, t1 = self.first_times
+            out["saturation_time_s"] = float(self.clipped * (t1 - t0))
+        return out
+
+
+def summary(data, mission, v_limits=None):
+    """Peak, steady max and steady rms tracking errors, the pitch range and the time with a
+    motor voltage at its limit (if v_limits), of a run's arrays."""
+    accumulator = SummaryAccumulator(mission, v_limits)
+    accumulator.update(data)
+    return accumulator.result()
 
 
 def format_summary(s):
