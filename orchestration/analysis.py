@@ -3,6 +3,8 @@ import math
 
 import numpy as np
 
+from .decimate import thinned
+
 DEG = 180.0 / math.pi
 MISSIONS = {"hover": {"code": 0, "stop_time": 50.0}, "square": {"code": 1, "stop_time": 200.0}}
 
@@ -147,8 +149,8 @@ def plot_responses(data, path, title):
               ("Travel", "reference.travel_ref", "plant.travel"),
               ("Pitch", "position_ctrl.pitch_ref", "plant.pitch")]
     for ax, (label, ref, angle) in zip(axes, panels):
-        ax.plot(t, data[ref] * DEG, "r--", label="Reference signal")
-        ax.plot(t, data[angle] * DEG, "b-", lw=0.9, label=f"{label} angle")
+        ax.plot(*thinned(t, data[ref] * DEG), "r--", label="Reference signal")
+        ax.plot(*thinned(t, data[angle] * DEG), "b-", lw=0.9, label=f"{label} angle")
         ax.set_ylabel(f"{label} angle (deg)")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
@@ -168,7 +170,7 @@ def plot_comparison(runs, path):
     for label, data in runs.items():
         e = errors(data)
         for ax, axis in zip(axes, ("elevation", "travel")):
-            ax.plot(data["time"], e[axis], lw=0.9, label=label)
+            ax.plot(*thinned(data["time"], e[axis]), lw=0.9, label=label)
     for ax, axis in zip(axes, ("Elevation", "Travel")):
         ax.set_ylabel(f"{axis} error (deg)")
         ax.grid(True, alpha=0.3)
