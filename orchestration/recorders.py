@@ -1,8 +1,12 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
+from operator import itemgetter
 
 import numpy as np
+
+from .analysis import MOTOR_COLUMNS, SummaryAccumulator
+from .series import COLUMNS as SERIES_COLUMNS, FigureSeries
 
 
 class CsvRecorder:
@@ -30,7 +34,8 @@ class CsvRecorder:
 
 
 class MemoryRecorder:
-    """Keeps the rows in memory for the summary and the figures."""
+    """Keeps every row in memory, for callers that want the whole run's arrays (campaigns,
+    tests); memory grows with the run's length."""
 
     def __init__(self):
         self.columns = []
@@ -50,3 +55,56 @@ class MemoryRecorder:
             return {"time": np.zeros(0)}
         data = np.array(self.rows, dtype=float).reshape(-1, len(self.columns))
         return {name: data[:, i] for i, name in enumerate(self.columns)}
+
+
+class LoopRecorder:
+    """The summary and the figures' series of the paper's loop, in memory that does not grow
+    with the run's length: it copies the loop's Real columns of each row (by name; other
+    columns, of any type, are not read), and every ``chunk`` rows hands them as arrays to a
+    SummaryAccumulator and a FigureSeries, so the per-row cost stays a tuple and an append.
+
+    A system without the loop's columns is not analysable: nothing is recorded, and
+    report() is empty. The motor saturation time needs v_limits and the voltage columns."""
+
+    def __init__(self, mission, v_limits=None, chunk=1000):
+        self.mission, self.v_limits, self.chunk = mission, v_limits, chunk
+        self.analysable = False
+        self.summary = SummaryAccumulator(mission)
+        self.series = FigureSeries()
+        self._pick, self._rows = None, []
+
+    def open(self, columns):
+        columns = list(columns)
+        limits = self.v_limits if all(c in columns for c in MOTOR_COLUMNS) else None
+        self.summary = SummaryAccumulator(self.mission, limits)
+        self.series = FigureSeries()
+        self._names = list(dict.fromkeys(self.summary.columns + SERIES_COLUMNS))
+        self.analysable = all(name in columns for name in self._names)
+        self._pick = itemgetter(*(columns.index(n) for n in self._names)) if self.analysable \
+            else None
+        self._rows = []
+
+    def record(self, row):
+        if self._pick is None:
+            return
+        rows = self._rows
+        rows.append(self._pick(row))
+        if len(rows) >= self.chunk:
+            self._flush()
+
+    def close(self):
+        if self.analysable:
+            self._flush()
+
+    def _flush(self):
+        if self._rows:
+            table = np.array(self._rows, dtype=float)
+            self._rows = []
+            chunk = {name: table[:, i] for i, name in enumerate(self._names)}
+            self.summary.update(chunk)
+            self.series.update(chunk)
+
+    def report(self):
+        """analysis.summary's dict of the rows recorded, or {} if there is nothing to
+        summarise (no loop columns, no row)."""
+        return self.summary.result() if self.analysable and self.summary.count else {}
