@@ -14,11 +14,6 @@ LOOP_COLUMNS = ("plant.elevation", "plant.pitch", "plant.travel", "reference.ele
                 "reference.travel_ref", "position_ctrl.pitch_ref")
 
 
-def analysable(data):
-    """Whether a run's results have the loop's columns (a user's system may not)."""
-    return len(data.get("time", ())) > 0 and all(c in data for c in LOOP_COLUMNS)
-
-
 def steady_mask(t, mission):
     """Where the tracking is in steady state: hover t >= 30 s (SPEC §6); square: the last
     20 s of each 50 s half-period, when the filtered reference has settled."""

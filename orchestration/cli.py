@@ -12,11 +12,10 @@ import sys
 from pathlib import Path
 
 from . import build
-from .analysis import (LOOP_COLUMNS, MISSIONS, analysable, format_summary, plot_comparison,
-                       plot_responses, summary)
+from .analysis import LOOP_COLUMNS, MISSIONS, format_summary, plot_comparison, plot_responses
 from .component import ComponentError
 from .master import Master
-from .recorders import CsvRecorder, MemoryRecorder
+from .recorders import CsvRecorder, LoopRecorder
 from .ssp import Experiment, OpenedSSP, export_ssp
 from .system import SystemError_, read_system
 
@@ -103,28 +102,28 @@ def _progress_bar(total, label):
 
 def simulate(system, mission, stop_time, step_size, out_dir, label, record_every=1,
              loop_tolerance=1e-10, loop_iterations=50):
-    """Run the system; write results.csv, the figure and summary.json into out_dir."""
+    """Run the system; write results.csv, the figure and summary.json into out_dir. Returns
+    the run's result, the figures' decimated series of the loop (LoopRecorder; {} for a
+    system without the loop's columns) and the summary. Nothing kept grows with the run's
+    length: results.csv is streamed, the summary and the series are bounded."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     master = Master(system, step_size, loop_tolerance, loop_iterations)
-    memory = MemoryRecorder()
+    att = system.parameters.get("attitude_ctrl", {})
+    loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)))
     n = int(round(stop_time / step_size))
     progress, done = _progress_bar(n, label)
     try:
-        result = master.run(stop_time, [CsvRecorder(out_dir / "results.csv"), memory],
+        result = master.run(stop_time, [CsvRecorder(out_dir / "results.csv"), loop],
                             record_every=record_every, progress=progress)
     finally:
         done()
-    data = memory.arrays()
-    limits = None
-    att = system.parameters.get("attitude_ctrl", {})
-    if "attitude_ctrl.Vf" in data:
-        limits = (att.get("v_min", -16.55), att.get("v_max", 16.55))
-    report = summary(data, mission, limits) if analysable(data) else {}
+    report = loop.report()
+    data = loop.series.arrays() if report else {}
     report.update(completed=result.completed, error=result.error, steps=result.steps,
                   wall_time_s=master.timing["total"])
     (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
-    if analysable(data) and len(data["time"]) > 1:
+    if data and len(data["time"]) > 1:
         plot_responses(data, out_dir / "responses.png", label)
     return result, data, report
 
