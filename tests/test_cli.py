@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim import build
+from heli_cosim import analysis, build
 from heli_cosim.cli import main
+from test_recording import assert_same_summary
 
 HERE = Path(__file__).parent
 
@@ -70,6 +71,22 @@ def test_outputs_of_a_run(missions):
     assert len(rows) == 1 + 20001
     assert float(rows[-1][0]) == pytest.approx(200.0)
     assert (folder / "responses.png").stat().st_size > 10000
+
+
+@pytest.mark.parametrize("mission", ["hover", "square"])
+def test_streamed_summary_equals_the_summary_of_results_csv(missions, mission):
+    """The run summarises as it records (LoopRecorder); the same figures as the summary of
+    the whole results.csv (the rms within 1e-12 relative: squares added chunk by chunk)."""
+    folder = missions[mission, True]
+    with open(folder / "results.csv") as f:
+        columns = next(csv.reader(f))
+    table = np.loadtxt(folder / "results.csv", delimiter=",", skiprows=1)
+    expected = analysis.summary(dict(zip(columns, table.T)), mission, (-16.55, 16.55))
+    streamed = summary(folder)
+    assert streamed["completed"] and streamed["steps"] == len(table) - 1
+    for key in ("completed", "error", "steps", "wall_time_s"):
+        del streamed[key]
+    assert_same_summary(streamed, expected)
 
 
 def test_plain_pythonfmu_plant_gives_the_same_result(missions, tmp_path, capsys):
