@@ -18,7 +18,6 @@ for our users, in our own build step (installed packages are never patched):
 """
 import hashlib
 import importlib
-import os
 import shutil
 import sys
 import sysconfig
@@ -32,6 +31,7 @@ import pythonfmu
 from pythonfmu import FmuBuilder
 
 from . import __version__, fmus
+from .cache import cache_dir, ensure, is_elf_whole, is_fmu_whole, writing
 from .cbuild import BuildError, compile_shared, compiler
 
 # The FMU sources: the top-level fmus/ folder, installed as heli_cosim.fmus.
@@ -113,20 +113,29 @@ def build_fmu(block, out_dir, complete_description=True, launcher=None):
     """Build one block's FMU into out_dir and return its path. ``complete_description=False``
     keeps pythonfmu's own modelDescription.xml (no units, no dependencies) and
     ``launcher=False`` pythonfmu's own binary, as a plain pythonfmu build would ship them;
-    ``launcher=None`` puts the launcher in where it can be built."""
+    ``launcher=None`` puts the launcher in where it can be built. The FMU appears whole
+    or not at all, also with other processes building into out_dir."""
     if block not in BLOCKS:
         raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"{BLOCKS[block]}.fmu"
+    with writing(target) as path:
+        write_fmu(block, path, complete_description, launcher)
+    return target
+
+
+def write_fmu(block, path, complete_description=True, launcher=None):
+    """Build one block's FMU at ``path`` (any file name); see build_fmu."""
     name = BLOCKS[block]
     package = f"heli_{block}_{source_digest(block)}"
     with tempfile.TemporaryDirectory(prefix="heli_cosim_build_") as tmp:
         tmp = Path(tmp)
         pkg_dir = tmp / "src" / package
-        for path in _sources(block):
-            target = pkg_dir / path.parent.name / path.name
+        for source in _sources(block):
+            target = pkg_dir / source.parent.name / source.name
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(path, target)
+            shutil.copy2(source, target)
         (pkg_dir / "__init__.py").write_text(f'"""{name}, heli-cosim {__version__}."""\n')
         script = tmp / "src" / f"{package}_slave.py"
         script.write_text(ENTRY_SCRIPT.format(name=name, package=package, block=block))
@@ -141,26 +150,19 @@ def build_fmu(block, out_dir, complete_description=True, launcher=None):
             for module in set(sys.modules) - saved_modules:
                 if module.startswith(package):
                     del sys.modules[module]
-        target = out_dir / f"{name}.fmu"
-        partial = out_dir / f".{name}.fmu.partial"
         facade = facade_class(block) if complete_description else None
         if launcher is None:
             launcher = launcher_wanted()
-        _rewrite(Path(built), partial, facade, launcher_binary() if launcher else None)
-        os.replace(partial, target)
-    return target
+        _rewrite(Path(built), path, facade, launcher_binary() if launcher else None)
 
 
 def launcher_binary():
     """The compiled launcher, built once per source version into the cache."""
     digest = hashlib.sha256(LAUNCHER_SOURCE.read_bytes()).hexdigest()[:12]
-    target = cache_dir() / f"launcher-{digest}" / "launcher.so"
-    if not target.exists():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_name(f".launcher.{os.getpid()}.so")
-        compile_shared([LAUNCHER_SOURCE], partial, libraries=["dl", "pthread"])
-        os.replace(partial, target)
-    return target
+    return ensure(cache_dir() / f"launcher-{digest}" / "launcher.so",
+                  lambda path: compile_shared([LAUNCHER_SOURCE], path,
+                                              libraries=["dl", "pthread"]),
+                  is_elf_whole)
 
 
 def _python_record():
@@ -243,23 +245,12 @@ def complete_model_description(xml_bytes, facade):
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def cache_dir():
-    """Where built FMUs are cached: outside the installed package, per user."""
-    base = os.environ.get("HELI_COSIM_CACHE")
-    if base:
-        return Path(base)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "heli-cosim"
-
-
 def ensure_built(blocks=tuple(BLOCKS)):
     """Paths of the blocks' FMUs, built on first use. The cache entry is named by the
     source digest, so an upgrade or an edited source never picks up a stale FMU."""
     paths = {}
     for block in blocks:
-        folder = cache_dir() / f"{block}-{source_digest(block)}"
-        fmu = folder / f"{BLOCKS[block]}.fmu"
-        if not fmu.exists():
-            build_fmu(block, folder)
-        paths[block] = fmu
+        fmu = cache_dir() / f"{block}-{source_digest(block)}" / f"{BLOCKS[block]}.fmu"
+        paths[block] = ensure(fmu, lambda path, block=block: write_fmu(block, path),
+                              is_fmu_whole)
     return paths

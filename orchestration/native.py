@@ -7,7 +7,6 @@ model identifier, no execution tool) and writes ``variables.h`` (value reference
 start values) for the C code from the same description.
 """
 import hashlib
-import os
 import shutil
 import tempfile
 import uuid
@@ -18,7 +17,8 @@ from pathlib import Path
 import fmpy
 
 from . import __version__
-from .build import FMU_SOURCES, cache_dir, ensure_built
+from .build import FMU_SOURCES, ensure_built
+from .cache import cache_dir, ensure, is_fmu_whole, writing
 from .cbuild import BuildError, compile_shared, compiler
 
 NATIVE_SOURCES = FMU_SOURCES / "plant" / "native"
@@ -85,13 +85,22 @@ def native_digest(python_plant_fmu):
 
 
 def build_native_plant(out_dir, python_plant_fmu=None):
-    """Compile the native plant and package it as out_dir/HelicopterPlantNative.fmu."""
+    """Compile the native plant and package it as out_dir/HelicopterPlantNative.fmu (whole
+    or not at all, also with other processes building into out_dir)."""
     python_plant_fmu = python_plant_fmu or ensure_built(["plant"])["plant"]
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"{MODEL_IDENTIFIER}.fmu"
+    with writing(target) as path:
+        write_native_plant(path, python_plant_fmu)
+    return target
+
+
+def write_native_plant(path, python_plant_fmu):
+    """The native plant's FMU at ``path`` (any file name), from the Python plant's."""
     platform = fmpy.platform
     if not platform.startswith(("linux", "darwin")):
         raise BuildError(f"the native plant builds on Linux and macOS, not on {platform}")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     root = native_description(python_plant_fmu, str(uuid.uuid4()))
     binary = f"{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
     with tempfile.TemporaryDirectory(prefix="heli_native_") as tmp:
@@ -100,25 +109,19 @@ def build_native_plant(out_dir, python_plant_fmu=None):
         shutil.copytree(NATIVE_SOURCES, sources, ignore=shutil.ignore_patterns("*.md"))
         (sources / "variables.h").write_text(variables_header(root))
         compile_shared([sources / f for f in C_FILES], tmp / binary, [sources], CFLAGS, ["m"])
-        target = out_dir / f"{MODEL_IDENTIFIER}.fmu"
-        partial = out_dir / f".{MODEL_IDENTIFIER}.fmu.partial"
         ET.indent(root)
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml",
                        ET.tostring(root, encoding="UTF-8", xml_declaration=True))
             z.write(tmp / binary, f"binaries/{platform}/{binary}")
-            for path in sorted(sources.iterdir()):
-                z.write(path, f"sources/{path.name}")
+            for source in sorted(sources.iterdir()):
+                z.write(source, f"sources/{source.name}")
             z.write(NATIVE_SOURCES / "README.md", "documentation/README.md")
-        os.replace(partial, target)
-    return target
 
 
 def ensure_native_plant():
     """The native plant FMU, built on first use into the cache."""
     python_plant = ensure_built(["plant"])["plant"]
     folder = cache_dir() / f"plant-native-{native_digest(python_plant)}"
-    fmu = folder / f"{MODEL_IDENTIFIER}.fmu"
-    if not fmu.exists():
-        build_native_plant(folder, python_plant)
-    return fmu
+    return ensure(folder / f"{MODEL_IDENTIFIER}.fmu",
+                  lambda path: write_native_plant(path, python_plant), is_fmu_whole)

@@ -1,0 +1,104 @@
+"""The FMU cache shared by processes started at once, on an empty cache and on one that
+killed processes left half-written; and the pieces it is made of."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from heli_cosim import build
+from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
+
+
+def start_all(cache, tmp_path, fmus):
+    """Four runs, a build of the four FMUs, a build of the native plant, a validation and
+    a small campaign, started together on one cache; their (exit code, stderr, out)."""
+    commands = [["run", "--mission", "hover", "--stop-time", "1", "--out"]] * 4 + [
+        ["build", "--out"],
+        ["build", "--native", "--out"],
+        ["validate", fmus["plant"], "--block", "plant"],
+        ["montecarlo", "--mission", "hover", "--stop-time", "1", "--runs", "2",
+         "--workers", "1", "--out"]]
+    env = dict(os.environ, HELI_COSIM_CACHE=str(cache))
+    started = []
+    for k, command in enumerate(commands):
+        out = tmp_path / f"{k}-{command[0]}"
+        args = [*command, out] if command[-1] == "--out" else command
+        started.append((out, subprocess.Popen(
+            [sys.executable, "-m", "heli_cosim.cli", *map(str, args)], env=env, cwd=tmp_path,
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)))
+    return [(p.wait(), p.stderr.read(), out) for out, p in started]
+
+
+def assert_all_succeeded(results, cache):
+    for code, err, out in results:
+        assert code == 0, f"{out.name}: exit {code}: {err}"
+    for code, err, out in results[:4]:
+        assert json.loads((out / "summary.json").read_text())["completed"]
+    assert sorted(p.name for p in results[4][2].iterdir()) == sorted(
+        f"{name}.fmu" for name in build.BLOCKS.values())
+    for block, name in build.BLOCKS.items():
+        assert is_fmu_whole(cache / f"{block}-{build.source_digest(block)}" / f"{name}.fmu")
+    assert not list(cache.rglob("*.partial")), "a temporary file was left in the cache"
+
+
+def test_processes_started_at_once_on_an_empty_cache(tmp_path, fmus):
+    cache = tmp_path / "cache"
+    assert_all_succeeded(start_all(cache, tmp_path, fmus), cache)
+
+
+def test_processes_started_at_once_on_a_half_written_cache(tmp_path, fmus):
+    """What killed processes leave: temporary files (the old fixed name and ours), an
+    entry folder without its FMU, a truncated and an empty FMU, a truncated launcher."""
+    cache = tmp_path / "cache"
+    entry = {block: cache / f"{block}-{build.source_digest(block)}" for block in build.BLOCKS}
+    for folder in entry.values():
+        folder.mkdir(parents=True)
+    whole = fmus["plant"].read_bytes()
+    (entry["plant"] / ".HelicopterPlant.fmu.partial").write_bytes(whole[:1000])
+    (entry["plant"] / ".HelicopterPlant.fmu.4242.0badcafe.partial").write_bytes(whole[:5000])
+    (entry["attitude_ctrl"] / "AttitudeController.fmu").write_bytes(whole[: len(whole) // 2])
+    (entry["reference"] / "MissionReference.fmu").write_bytes(b"")
+    if build.launcher_wanted():
+        launcher = build.launcher_binary()          # in the tests' own cache
+        cut = cache / launcher.parent.name / launcher.name
+        cut.parent.mkdir()
+        cut.write_bytes(launcher.read_bytes()[:4096])
+    assert_all_succeeded(start_all(cache, tmp_path, fmus), cache)
+    if build.launcher_wanted():
+        assert is_elf_whole(cut)
+
+
+def test_ensure_makes_an_entry_once_and_keeps_nothing_of_a_failure(tmp_path):
+    target = tmp_path / "entry" / "file.txt"
+    valid = lambda path: path.is_file() and path.read_text() == "whole"  # noqa: E731
+    made = []
+
+    def make(path):
+        made.append(path)
+        path.write_text("whole")
+    assert ensure(target, make, valid) == target
+    assert ensure(target, make, valid) == target
+    assert len(made) == 1 and made[0].parent == target.parent and made[0] != target
+
+    def fail(path):
+        path.write_text("half")
+        raise OSError("disk full")
+    target.write_text("half")
+    with pytest.raises(OSError, match="disk full"):
+        ensure(target, fail, valid)
+    assert not target.exists()
+    assert [p.name for p in target.parent.iterdir()] == [".file.txt.lock"]
+
+
+@pytest.mark.skipif(not build.launcher_wanted(), reason="no launcher on this machine")
+def test_truncated_files_are_told_from_whole_ones(tmp_path, fmus):
+    launcher = build.launcher_binary()
+    cut = tmp_path / "cut"
+    assert is_elf_whole(launcher) and is_fmu_whole(fmus["plant"])
+    cut.write_bytes(launcher.read_bytes()[:-1])
+    assert not is_elf_whole(cut)
+    cut.write_bytes(fmus["plant"].read_bytes()[:-1])
+    assert not is_fmu_whole(cut)
+    assert not is_fmu_whole(tmp_path / "missing.fmu")
