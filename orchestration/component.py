@@ -6,16 +6,17 @@ names the component, the call, the variable (where there is one) and the FMU's o
 It is always terminated and freed by ``close``, also after an error.
 """
 import contextlib
-import shutil
 import zipfile
 from pathlib import Path
 
 from ctypes import byref
 
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import calloc, free, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
                        fmi2ValueReference)
+
+from .unpack import unpacked
 
 FMI2_WARNING = 1
 
@@ -111,7 +112,7 @@ class Component:
             raise ComponentError(f"{where}: {what} failed{at}: {_one_line(detail)}") from None
 
     def instantiate(self):
-        self._unzipped = extract(str(self.path))
+        self._unzipped = unpacked(self.path)
         self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName=self.name)
@@ -157,9 +158,7 @@ class Component:
                 except Exception:
                     pass
             self._instantiated = False
-        if self._unzipped:
-            shutil.rmtree(self._unzipped, ignore_errors=True)
-            self._unzipped = None
+        self._unzipped = None          # shared by all instances of the FMU: kept
         _forget_callbacks(getattr(self, "_callbacks", None))
         self._callbacks = None
 

@@ -9,6 +9,7 @@ import pytest
 
 from heli_cosim import build
 from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
+from heli_cosim.unpack import content_digest, unpacked
 
 
 def start_all(cache, tmp_path, fmus):
@@ -50,7 +51,8 @@ def test_processes_started_at_once_on_an_empty_cache(tmp_path, fmus):
 
 def test_processes_started_at_once_on_a_half_written_cache(tmp_path, fmus):
     """What killed processes leave: temporary files (the old fixed name and ours), an
-    entry folder without its FMU, a truncated and an empty FMU, a truncated launcher."""
+    entry folder without its FMU, a truncated and an empty FMU, a truncated launcher, a
+    half-unpacked FMU."""
     cache = tmp_path / "cache"
     entry = {block: cache / f"{block}-{build.source_digest(block)}" for block in build.BLOCKS}
     for folder in entry.values():
@@ -65,9 +67,13 @@ def test_processes_started_at_once_on_a_half_written_cache(tmp_path, fmus):
         cut = cache / launcher.parent.name / launcher.name
         cut.parent.mkdir()
         cut.write_bytes(launcher.read_bytes()[:4096])
+    half = cache / "unpacked" / content_digest(fmus["plant"])
+    (half / "resources").mkdir(parents=True)
+    (half.parent / f".{half.name}.4242.0badcafe.partial" / "binaries").mkdir(parents=True)
     assert_all_succeeded(start_all(cache, tmp_path, fmus), cache)
     if build.launcher_wanted():
         assert is_elf_whole(cut)
+    assert (half / "modelDescription.xml").is_file()
 
 
 def test_ensure_makes_an_entry_once_and_keeps_nothing_of_a_failure(tmp_path):
@@ -90,6 +96,14 @@ def test_ensure_makes_an_entry_once_and_keeps_nothing_of_a_failure(tmp_path):
         ensure(target, fail, valid)
     assert not target.exists()
     assert [p.name for p in target.parent.iterdir()] == [".file.txt.lock"]
+
+
+def test_unpacked_once_per_content_and_kept(tmp_path, fmus):
+    copy = tmp_path / "copy.fmu"
+    copy.write_bytes(fmus["reference"].read_bytes())
+    folder = unpacked(fmus["reference"])
+    assert unpacked(copy) == folder and (folder / "modelDescription.xml").is_file()
+    assert unpacked(fmus["plant"]) != folder
 
 
 @pytest.mark.skipif(not build.launcher_wanted(), reason="no launcher on this machine")
