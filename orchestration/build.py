@@ -57,6 +57,9 @@ UNITS = {
     "rad/(s2.V)": {"rad": 1, "kg": -1, "m": -2, "s": 1, "A": 1},
 }
 
+# Every block's DefaultExperiment: the square mission (200 s) at the master's 10 ms step.
+DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "200", "stepSize": "0.01"}
+
 
 # The script pythonfmu loads. Its loader (0.7) re-executes this file on every
 # fmi2Instantiate and then drops a reference to the module's __dict__ that it never owned,
@@ -197,7 +200,8 @@ def _rewrite(src, dst, facade=None, launcher=None):
 
 
 def complete_model_description(xml_bytes, facade):
-    """Add units, descriptions, output dependencies and InitialUnknowns (FMI 2.0 §2.2.8)."""
+    """Add units, descriptions, a DefaultExperiment, output dependencies and InitialUnknowns
+    (FMI 2.0 §2.2.8)."""
     root = ET.fromstring(xml_bytes)
     root.set("generationTool", f"heli-cosim {__version__} (PythonFMU {pythonfmu.__version__})")
     root.set("version", __version__)
@@ -228,6 +232,7 @@ def complete_model_description(xml_bytes, facade):
                       {k: str(v) for k, v in UNITS[unit].items()})
     position = list(root).index(root.find("CoSimulation")) + 1
     root.insert(position, units)
+    _set_default_experiment(root)
 
     parameters = [index[p.name] for p in facade.parameters]
     structure = root.find("ModelStructure")
@@ -243,6 +248,16 @@ def complete_model_description(xml_bytes, facade):
                       dependencies=" ".join(map(str, sorted(inputs + parameters))))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _set_default_experiment(root):
+    """The DefaultExperiment (FMI 2.0 §2.2.5) in its place in the schema's order: before
+    VendorAnnotations and ModelVariables, after UnitDefinitions, TypeDefinitions and
+    LogCategories. Importing tools take their start, step and stop time from it."""
+    for old in root.findall("DefaultExperiment"):
+        root.remove(old)
+    after = next(child for child in root if child.tag in ("VendorAnnotations", "ModelVariables"))
+    root.insert(list(root).index(after), ET.Element("DefaultExperiment", DEFAULT_EXPERIMENT))
 
 
 def ensure_built(blocks=tuple(BLOCKS)):

@@ -1,6 +1,7 @@
 """Driving one built FMU through fmpy, as an importing tool would."""
 
 import numpy as np
+from fmpy import read_model_description
 
 from heli_cosim.component import initialised
 from heli_cosim.references import drive
@@ -11,6 +12,12 @@ STEP = 0.01
 def open_block(fmus, block, name=None, **parameters):
     """An initialised instance of a block's FMU, loaded through fmpy; freed afterwards."""
     return initialised(name or block, fmus[block], parameters=parameters)
+
+
+def default_experiment(path):
+    """(start, step, stop) of an FMU's DefaultExperiment, None if it has none."""
+    d = read_model_description(str(path)).defaultExperiment
+    return d and tuple(float(x) for x in (d.startTime, d.stepSize, d.stopTime))
 
 
 def run(c, stop, inputs=lambda t: {}, outputs=None, step=STEP):

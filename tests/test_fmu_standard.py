@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 from heli_cosim import build
 from heli_cosim.component import ComponentError
 from heli_cosim.references import read_reference, run_scenario
-from helpers import STEP, open_block, run
+from helpers import STEP, default_experiment, open_block, run
 
 CONTRACT = {   # SPEC §7: block -> (model identifier, inputs, outputs at least, parameters)
     "plant": ("HelicopterPlant", {"Vf", "Vb"},
@@ -61,7 +61,10 @@ def test_connector_contract(fmus, block):
 
 
 @pytest.mark.parametrize("block", list(CONTRACT))
-def test_units_and_descriptions(fmus, block):
+def test_units_descriptions_and_default_experiment(fmus, block):
+    """Every Real has a defined unit, every variable a description; the DefaultExperiment
+    is the square mission at the 10 ms step (its place in the schema: validation above)."""
+    assert default_experiment(fmus[block]) == (0.0, 0.01, 200.0)
     md = read_model_description(str(fmus[block]))
     defined = {u.name for u in md.unitDefinitions}
     for v in md.modelVariables:

@@ -10,7 +10,7 @@ from heli_cosim.master import Master
 from heli_cosim.native import build_native_plant
 from heli_cosim.recorders import MemoryRecorder
 
-from helpers import open_block, run
+from helpers import default_experiment, open_block, run
 
 IDEAL = {"counts_e": 0, "counts_p": 0, "counts_t": 0}
 
@@ -20,11 +20,12 @@ def native(fmus, tmp_path_factory):
     return build_native_plant(tmp_path_factory.mktemp("native"), fmus["plant"])
 
 
-def test_passes_fmpy_validation_and_needs_no_python(native):
+def test_passes_fmpy_validation_and_needs_no_python(native, fmus):
     assert validate_fmu(str(native)) == []
     md = read_model_description(str(native))
     assert md.coSimulation.needsExecutionTool is False
     assert md.coSimulation.modelIdentifier == "HelicopterPlantNative"
+    assert default_experiment(native) == default_experiment(fmus["plant"]) == (0, 0.01, 200)
 
 
 def test_same_connectors_parameters_units_and_defaults(native, fmus):
