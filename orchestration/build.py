@@ -30,7 +30,7 @@ import fmpy
 import pythonfmu
 from pythonfmu import FmuBuilder
 
-from . import __version__, fmus
+from . import __version__, cbuild, fmus
 from .cache import cache_dir, ensure, is_elf_whole, is_fmu_whole, writing
 from .cbuild import BuildError, compile_shared, compiler
 
@@ -80,6 +80,7 @@ class {name}(Fmi2Slave):
 
 LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
 LAUNCHER_PLATFORM = "linux64"
+CBUILD_SOURCE = Path(cbuild.__file__)        # how the binaries are compiled
 
 
 def launcher_wanted():
@@ -96,10 +97,13 @@ def _sources(block):
 
 
 def source_digest(block):
-    """Hash of what a block's FMU is made of; names its private package and cache entry."""
+    """Hash of what a block's FMU is made of; names its private package and cache entry.
+    The build step's own source is part of it (the entry script, the description it
+    writes): a cached FMU made by another build step is not ours."""
     h = hashlib.sha256(f"{__version__} pythonfmu {pythonfmu.__version__} "
                        f"launcher {launcher_wanted()}".encode())
-    h.update(LAUNCHER_SOURCE.read_bytes())
+    for path in (Path(__file__), CBUILD_SOURCE, LAUNCHER_SOURCE):
+        h.update(path.read_bytes())
     h.update(_python_record().encode())          # the Python the launcher will look for
     for path in _sources(block):
         h.update(f"{path.parent.name}/{path.name}\0".encode())
@@ -161,7 +165,8 @@ def write_fmu(block, path, complete_description=True, launcher=None):
 
 def launcher_binary():
     """The compiled launcher, built once per source version into the cache."""
-    digest = hashlib.sha256(LAUNCHER_SOURCE.read_bytes()).hexdigest()[:12]
+    digest = hashlib.sha256(LAUNCHER_SOURCE.read_bytes()
+                            + CBUILD_SOURCE.read_bytes()).hexdigest()[:12]
     return ensure(cache_dir() / f"launcher-{digest}" / "launcher.so",
                   lambda path: compile_shared([LAUNCHER_SOURCE], path,
                                               libraries=["dl", "pthread"]),

@@ -17,7 +17,7 @@ from pathlib import Path
 import fmpy
 
 from . import __version__
-from .build import FMU_SOURCES, ensure_built
+from .build import CBUILD_SOURCE, FMU_SOURCES, ensure_built
 from .cache import cache_dir, ensure, is_fmu_whole, writing
 from .cbuild import BuildError, compile_shared, compiler
 
@@ -74,13 +74,18 @@ def variables_header(root):
 
 
 def native_digest(python_plant_fmu):
+    """Hash of what the native plant is made of: its C sources, this build step, and the
+    Python plant's description less what differs between two builds of the same sources
+    (GUID, date), so that rebuilding the Python plant does not rebuild the native one."""
     h = hashlib.sha256(f"{__version__} native".encode())
     for name in sorted(p.name for p in NATIVE_SOURCES.glob("*.[ch]")):
         h.update(name.encode() + b"\0" + (NATIVE_SOURCES / name).read_bytes())
+    h.update(Path(__file__).read_bytes() + CBUILD_SOURCE.read_bytes())
     with zipfile.ZipFile(python_plant_fmu) as z:
         md = ET.fromstring(z.read("modelDescription.xml"))
-    for sv in md.find("ModelVariables"):          # the connectors, not the Python GUID
-        h.update(ET.tostring(sv))
+    for varying in ("guid", "generationDateAndTime"):
+        md.attrib.pop(varying, None)
+    h.update(ET.tostring(md))
     return h.hexdigest()[:12]
 
 
