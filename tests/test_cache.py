@@ -10,6 +10,7 @@ import pytest
 from heli_cosim import build
 from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
 from heli_cosim.unpack import content_digest, unpacked
+from helpers import open_block
 
 
 def start_all(cache, tmp_path, fmus):
@@ -104,6 +105,13 @@ def test_unpacked_once_per_content_and_kept(tmp_path, fmus):
     folder = unpacked(fmus["reference"])
     assert unpacked(copy) == folder and (folder / "modelDescription.xml").is_file()
     assert unpacked(fmus["plant"]) != folder
+
+
+def test_instances_share_the_unpacked_folder_and_leave_it(fmus):
+    with open_block(fmus, "reference", name="a") as a, \
+            open_block(fmus, "reference", name="b") as b:
+        assert a.instance.unzipDirectory == b.instance.unzipDirectory == unpacked(fmus["reference"])
+    assert (unpacked(fmus["reference"]) / "modelDescription.xml").is_file()
 
 
 @pytest.mark.skipif(not build.launcher_wanted(), reason="no launcher on this machine")

@@ -3,6 +3,7 @@ side by side: with each other, with another version of themselves, and repeatedl
 import gc
 import math
 import shutil
+import sys
 import zipfile
 
 import pytest
@@ -150,6 +151,23 @@ def test_repeated_instantiation_and_failures_do_not_corrupt_the_interpreter(fmus
     with open_block(fmus, "attitude_ctrl", name="after") as c:
         c.set("elevation", 0.01)
         assert c.get("Vf") < 0
+
+
+def test_instances_one_after_another_leave_nothing_behind_in_python(fmus):
+    """pythonfmu 0.7's loader puts the resources folder on sys.path at every instantiation
+    and keeps every class the entry script makes alive: the entry script makes its class
+    once, and the slave keeps one sys.path entry."""
+    def entry_classes():
+        gc.collect()
+        return sum(1 for o in gc.get_objects()
+                   if isinstance(o, type) and o.__name__ == "PositionController")
+    with open_block(fmus, "position_ctrl"):
+        pass
+    before = len(sys.path), entry_classes()
+    for k in range(5):
+        with open_block(fmus, "position_ctrl", name=f"p{k}"):
+            pass
+    assert (len(sys.path), entry_classes()) == before
 
 
 @pytest.mark.parametrize("block", list(CONTRACT))

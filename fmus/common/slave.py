@@ -14,6 +14,7 @@ descriptions and the ModelStructure into modelDescription.xml.
 """
 import functools
 import math
+import sys
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
@@ -64,6 +65,15 @@ def _guarded(method):
     return call
 
 
+def _keep_one_path(folder):
+    """pythonfmu 0.7's fmi2Instantiate puts the FMU's resources folder at the front of
+    sys.path every time and never takes it out: a process making instances one after
+    another had thousands of copies (memory, and every import searching them). One is
+    enough; the one at the front goes."""
+    if folder and sys.path.count(folder) > 1:
+        sys.path.remove(folder)
+
+
 class BlockSlave(Fmi2Slave):
     """Base of the four facades: a pythonfmu slave over one plain block model."""
 
@@ -74,6 +84,7 @@ class BlockSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        _keep_one_path(kwargs.get("resources"))
         self.model = self.model_class()
         self.initialized = False
         for par in self.parameters:
