@@ -266,7 +266,7 @@ def _set_default_experiment(root):
     LogCategories. Importing tools take their start, step and stop time from it."""
     for old in root.findall("DefaultExperiment"):
         root.remove(old)
-    after = next(child for child in root if child.tag in ("VendorAnnotations", "ModelVariables"))
+    after = next(c for c in root if c.tag in ("VendorAnnotations", "ModelVariables"))
     root.insert(list(root).index(after), ET.Element("DefaultExperiment", DEFAULT_EXPERIMENT))
 
 

@@ -110,8 +110,9 @@ def test_unpacked_once_per_content_and_kept(tmp_path, fmus):
 def test_instances_share_the_unpacked_folder_and_leave_it(fmus):
     with open_block(fmus, "reference", name="a") as a, \
             open_block(fmus, "reference", name="b") as b:
-        assert a.instance.unzipDirectory == b.instance.unzipDirectory == unpacked(fmus["reference"])
-    assert (unpacked(fmus["reference"]) / "modelDescription.xml").is_file()
+        folder = unpacked(fmus["reference"])
+        assert a.instance.unzipDirectory == b.instance.unzipDirectory == folder
+    assert (folder / "modelDescription.xml").is_file()
 
 
 @pytest.mark.skipif(not build.launcher_wanted(), reason="no launcher on this machine")
