@@ -18,7 +18,6 @@ for our users, in our own build step (installed packages are never patched):
 """
 import hashlib
 import importlib
-import os
 import shutil
 import sys
 import sysconfig
@@ -31,7 +30,8 @@ import fmpy
 import pythonfmu
 from pythonfmu import FmuBuilder
 
-from . import __version__, fmus
+from . import __version__, cbuild, fmus
+from .cache import cache_dir, ensure, is_elf_whole, is_fmu_whole, writing
 from .cbuild import BuildError, compile_shared, compiler
 
 # The FMU sources: the top-level fmus/ folder, installed as heli_cosim.fmus.
@@ -56,6 +56,9 @@ UNITS = {
     "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
     "rad/(s2.V)": {"rad": 1, "kg": -1, "m": -2, "s": 1, "A": 1},
 }
+
+# Every block's DefaultExperiment: the square mission (200 s) at the master's 10 ms step.
+DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "200", "stepSize": "0.01"}
 
 
 # The script pythonfmu loads. Its loader (0.7) imports it as a module once, then
@@ -87,6 +90,7 @@ LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
 LAUNCHER_SOURCES = [LAUNCHER_SOURCE, LAUNCHER_SOURCE.with_name("bridge.c"),
                     LAUNCHER_SOURCE.with_name("bridge.h")]
 LAUNCHER_PLATFORM = "linux64"
+CBUILD_SOURCE = Path(cbuild.__file__)        # how the binaries are compiled
 
 
 def launcher_wanted():
@@ -103,10 +107,12 @@ def _sources(block):
 
 
 def source_digest(block):
-    """Hash of what a block's FMU is made of; names its private package and cache entry."""
+    """Hash of what a block's FMU is made of; names its private package and cache entry.
+    The build step's own source is part of it (the entry script, the description it
+    writes): a cached FMU made by another build step is not ours."""
     h = hashlib.sha256(f"{__version__} pythonfmu {pythonfmu.__version__} "
                        f"launcher {launcher_wanted()}".encode())
-    for path in LAUNCHER_SOURCES:
+    for path in (Path(__file__), CBUILD_SOURCE, *LAUNCHER_SOURCES):
         h.update(path.read_bytes())
     h.update(_python_record().encode())          # the Python the launcher will look for
     for path in _sources(block):
@@ -124,20 +130,29 @@ def build_fmu(block, out_dir, complete_description=True, launcher=None):
     """Build one block's FMU into out_dir and return its path. ``complete_description=False``
     keeps pythonfmu's own modelDescription.xml (no units, no dependencies) and
     ``launcher=False`` pythonfmu's own binary, as a plain pythonfmu build would ship them;
-    ``launcher=None`` puts the launcher in where it can be built."""
+    ``launcher=None`` puts the launcher in where it can be built. The FMU appears whole
+    or not at all, also with other processes building into out_dir."""
     if block not in BLOCKS:
         raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"{BLOCKS[block]}.fmu"
+    with writing(target) as path:
+        write_fmu(block, path, complete_description, launcher)
+    return target
+
+
+def write_fmu(block, path, complete_description=True, launcher=None):
+    """Build one block's FMU at ``path`` (any file name); see build_fmu."""
     name = BLOCKS[block]
     package = f"heli_{block}_{source_digest(block)}"
     with tempfile.TemporaryDirectory(prefix="heli_cosim_build_") as tmp:
         tmp = Path(tmp)
         pkg_dir = tmp / "src" / package
-        for path in _sources(block):
-            target = pkg_dir / path.parent.name / path.name
+        for source in _sources(block):
+            target = pkg_dir / source.parent.name / source.name
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(path, target)
+            shutil.copy2(source, target)
         (pkg_dir / "__init__.py").write_text(f'"""{name}, heli-cosim {__version__}."""\n')
         script = tmp / "src" / f"{package}_slave.py"
         script.write_text(ENTRY_SCRIPT.format(name=name, package=package, block=block))
@@ -152,38 +167,26 @@ def build_fmu(block, out_dir, complete_description=True, launcher=None):
             for module in set(sys.modules) - saved_modules:
                 if module.startswith(package):
                     del sys.modules[module]
-        target = out_dir / f"{name}.fmu"
-        partial = out_dir / f".{name}.fmu.partial"
         facade = facade_class(block) if complete_description else None
         if launcher is None:
             launcher = launcher_wanted()
-        _rewrite(Path(built), partial, facade, launcher_binary() if launcher else None)
-        os.replace(partial, target)
-    return target
+        _rewrite(Path(built), path, facade, launcher_binary() if launcher else None)
 
 
 def launcher_binary():
     """The compiled launcher, built once per source version into the cache."""
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in LAUNCHER_SOURCES)).hexdigest()[:12]
-    target = cache_dir() / f"launcher-{digest}" / "launcher.so"
-    if not target.exists():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_name(f".launcher.{os.getpid()}.so")
-        compile_shared([p for p in LAUNCHER_SOURCES if p.suffix == ".c"], partial,
-                       libraries=["dl", "pthread"])
-        os.replace(partial, target)
-    return target
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in LAUNCHER_SOURCES)
+                            + CBUILD_SOURCE.read_bytes()).hexdigest()[:12]
+    return cached_library(f"launcher-{digest}", [p for p in LAUNCHER_SOURCES if p.suffix == ".c"],
+                          ["dl", "pthread"], "launcher.so")
 
 
-def cached_library(name, sources, libraries=()):
-    """A shared library compiled from ``sources`` once into the cache folder ``name``."""
-    target = cache_dir() / name / "lib.so"
-    if not target.exists():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_name(f".lib.{os.getpid()}.so")
-        compile_shared(sources, partial, libraries=libraries)
-        os.replace(partial, target)
-    return target
+def cached_library(name, sources, libraries=(), file_name="lib.so"):
+    """A shared library compiled from ``sources`` once into the cache folder ``name``,
+    by one process at a time (cache.ensure)."""
+    return ensure(cache_dir() / name / file_name,
+                  lambda path: compile_shared(sources, path, libraries=libraries),
+                  is_elf_whole)
 
 
 def _python_record():
@@ -218,7 +221,8 @@ def _rewrite(src, dst, facade=None, launcher=None):
 
 
 def complete_model_description(xml_bytes, facade):
-    """Add units, descriptions, output dependencies and InitialUnknowns (FMI 2.0 §2.2.8)."""
+    """Add units, descriptions, a DefaultExperiment, output dependencies and InitialUnknowns
+    (FMI 2.0 §2.2.8)."""
     root = ET.fromstring(xml_bytes)
     root.set("generationTool", f"heli-cosim {__version__} (PythonFMU {pythonfmu.__version__})")
     root.set("version", __version__)
@@ -249,6 +253,7 @@ def complete_model_description(xml_bytes, facade):
                       {k: str(v) for k, v in UNITS[unit].items()})
     position = list(root).index(root.find("CoSimulation")) + 1
     root.insert(position, units)
+    _set_default_experiment(root)
 
     parameters = [index[p.name] for p in facade.parameters]
     structure = root.find("ModelStructure")
@@ -266,13 +271,14 @@ def complete_model_description(xml_bytes, facade):
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def cache_dir():
-    """Where built FMUs are cached: outside the installed package, per user."""
-    base = os.environ.get("HELI_COSIM_CACHE")
-    if base:
-        return Path(base)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "heli-cosim"
+def _set_default_experiment(root):
+    """The DefaultExperiment (FMI 2.0 §2.2.5) in its place in the schema's order: before
+    VendorAnnotations and ModelVariables, after UnitDefinitions, TypeDefinitions and
+    LogCategories. Importing tools take their start, step and stop time from it."""
+    for old in root.findall("DefaultExperiment"):
+        root.remove(old)
+    after = next(c for c in root if c.tag in ("VendorAnnotations", "ModelVariables"))
+    root.insert(list(root).index(after), ET.Element("DefaultExperiment", DEFAULT_EXPERIMENT))
 
 
 def ensure_built(blocks=tuple(BLOCKS)):
@@ -280,9 +286,7 @@ def ensure_built(blocks=tuple(BLOCKS)):
     source digest, so an upgrade or an edited source never picks up a stale FMU."""
     paths = {}
     for block in blocks:
-        folder = cache_dir() / f"{block}-{source_digest(block)}"
-        fmu = folder / f"{BLOCKS[block]}.fmu"
-        if not fmu.exists():
-            build_fmu(block, folder)
-        paths[block] = fmu
+        fmu = cache_dir() / f"{block}-{source_digest(block)}" / f"{BLOCKS[block]}.fmu"
+        paths[block] = ensure(fmu, lambda path, block=block: write_fmu(block, path),
+                              is_fmu_whole)
     return paths

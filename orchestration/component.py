@@ -13,18 +13,18 @@ alive for the rest of the process. ``close`` ends every instance as its state al
 """
 import contextlib
 import re
-import shutil
 import zipfile
 from pathlib import Path
 
 from ctypes import byref
 
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from . import values
+from .unpack import unpacked
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal"]
@@ -160,7 +160,7 @@ class Component:
             raise ComponentError(f"{self.name}: {self.path.name} reported fmi2Fatal earlier "
                                  "in this process; FMI 2.0 allows no further call to it",
                                  FATAL)
-        self._unzipped = extract(str(self.path))
+        self._unzipped = unpacked(self.path)
         self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName=self.name)
@@ -217,9 +217,7 @@ class Component:
                 except Exception:
                     pass
             self._instantiated = False
-        if self._unzipped:
-            shutil.rmtree(self._unzipped, ignore_errors=True)
-            self._unzipped = None
+        self._unzipped = None          # shared by all instances of the FMU: kept
         _forget_callbacks(callbacks)
 
     @property
