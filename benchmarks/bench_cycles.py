@@ -12,6 +12,9 @@ not inherit another's memory:
                   with fmpy.extract per instance
 * simulate        fmpy.simulate_fmu on the unpacked folder, stop time one step
 * simulate-fmu    fmpy.simulate_fmu on the .fmu file (it unpacks a new copy each call)
+* c-host          the C host (tests/harness/threads.c, pattern "cycles"): libraries
+                  loaded once, no Python in the host
+* c-host-reload   the same, each cycle also dlopen and dlclose every FMU library
 
     python benchmarks/bench_cycles.py [--cycles N] [--ways component,fmpy,...]
                                       [--no-launcher] [--tracemalloc]
@@ -30,6 +33,7 @@ import sys
 import tempfile
 import time
 import tracemalloc
+from pathlib import Path
 
 import fmpy
 from fmpy.fmi2 import FMU2Slave
@@ -39,7 +43,9 @@ from heli_cosim.component import initialised, load_model_description
 from heli_cosim.unpack import unpacked
 
 STEP = 0.01
-WAYS = ("component", "fmpy", "fmpy-extract", "simulate", "simulate-fmu")
+WAYS = ("component", "fmpy", "fmpy-extract", "simulate", "simulate-fmu", "c-host",
+        "c-host-reload")
+C_HOST_PATTERNS = {"c-host": "cycles", "c-host-reload": "reload-cycles"}
 
 
 def rss_mb():
@@ -133,6 +139,27 @@ def measure(way, cycles, trace, fmus):
             print(f"    {s.size_diff / 2**10:+8.1f} kB {s.count_diff:+6d} blocks  {where}")
 
 
+def measure_c_host(way, cycles, fmus, folder):
+    """The threads host's cycles: it prints "rss CYCLE KB" lines itself."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from chost import build_threads_host, clean_environment, fmu_argument
+    host = build_threads_host(folder)
+    arguments = [fmu_argument(path, Path(folder) / block) for block, path in fmus.items()]
+    began = time.perf_counter()
+    done = subprocess.run([str(host), C_HOST_PATTERNS[way], str(cycles), *arguments],
+                          capture_output=True, text=True, env=clean_environment())
+    figures = [(int(k), int(kb) / 1024) for _, k, kb in
+               (line.split() for line in done.stdout.splitlines() if line.startswith("rss"))]
+    if done.returncode != 0 or not figures:
+        print(f"{way:13s} FAILED (exit {done.returncode}): {done.stderr.strip()[-300:]}")
+        return
+    growth = figures[-1][1] - figures[0][1]
+    cells = "  ".join(f"{k}: {mb:6.1f}" for k, mb in figures)
+    print(f"{way:13s} RSS [MB] after cycle {cells}   growth after cycle 1: {growth:+.1f} MB "
+          f"({1e3 * growth / max(figures[-1][0] - 1, 1):.1f} kB/cycle), "
+          f"{1e3 * (time.perf_counter() - began) / cycles:.0f} ms/cycle", flush=True)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cycles", type=int, default=1000)
@@ -160,6 +187,11 @@ def main():
     print(f"{args.cycles} cycles of the four FMUs (instantiate, set up, initialise, one "
           f"doStep, free), one process per way; {binary}; Python {sys.version.split()[0]}")
     for way in ways:
+        if way in C_HOST_PATTERNS:
+            with tempfile.TemporaryDirectory() as folder:
+                fmus = fmus_to_load(not args.no_launcher, folder)
+                measure_c_host(way, args.cycles, fmus, folder)
+            continue
         command = [sys.executable, __file__, "--in-process", "--cycles", str(args.cycles),
                    "--ways", way]
         command += ["--tracemalloc"] * args.tracemalloc + ["--no-launcher"] * args.no_launcher

@@ -19,6 +19,7 @@ import math
 import os
 import shutil
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -189,17 +190,20 @@ def receive_fmus(key, blobs):
 
 
 _RETIRED = []         # on a worker: an FMU went fatal in this process
+RETIRE_WAIT_S = 60.0  # how long a case that reaches a retiring process waits for its end
 
 
 def evaluate(case, settings, key):
     """Entry point on a worker: one Evaluator per campaign and process, kept between runs.
-    Returns (row, trajectory, seconds, retire): ``retire`` is this worker's address when
-    an FMU went fatal in the run. FMI 2.0 allows no further call to that FMU, and a
-    Python FMU's fatal error may have corrupted the process's interpreter, so the client
-    restarts this worker process; until then, cases that reach it go elsewhere."""
+    Returns (row, trajectory, seconds, retire).
+
+    A run in which an FMU went fatal is a failed row like any other, but FMI 2.0 allows no
+    further call to that FMU, and a Python FMU's fatal error may have corrupted the
+    process's interpreter. So ``retire`` is then this worker's address: the client, once it
+    holds the row, ends the process (cluster.run_cases) and its nanny starts a new one. A
+    case that reaches this process meanwhile waits, and runs elsewhere when it is gone."""
     if _RETIRED:
-        from distributed import Reschedule
-        raise Reschedule()
+        time.sleep(RETIRE_WAIT_S)
     evaluator = _EVALUATORS.get((key, repr(settings)))
     if evaluator is None:
         if key not in _FMUS:
@@ -212,7 +216,6 @@ def evaluate(case, settings, key):
     if not evaluator.fatal:
         return row, trajectory, seconds, None
     _RETIRED.append(case.run)
-    _EVALUATORS.pop((key, repr(settings))).close()
     from distributed import get_worker
     return row, trajectory, seconds, get_worker().address
 

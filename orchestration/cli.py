@@ -8,6 +8,7 @@ part way (its results up to the failure are kept).
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -322,7 +323,7 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        return args.run(args)
+        return _exit_after_fatal(args.run(args))
     except (UsageError, SystemError_, ComponentError, build.BuildError, ValueError,
             RuntimeError) as error:
         print(f"heli-cosim: error: {error}", file=sys.stderr)
@@ -333,5 +334,27 @@ def main(argv=None):
         return 2
 
 
-if __name__ == "__main__":
+def _exit_after_fatal(code):
+    """After an FMU's fmi2Fatal the process holds that FMU's state, which FMI 2.0 declares
+    corrupt (pythonfmu's binary, for one, has released objects its other instances share):
+    the command ends at once with its exit status, without the interpreter's finalisation
+    walking over them. Its output is flushed first."""
+    from .component import fatal_fmus
+    if fatal_fmus() and _running_as_command[0]:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+_running_as_command = [False]
+
+
+def command():
+    """The ``heli-cosim`` entry point."""
+    _running_as_command[0] = True
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    command()

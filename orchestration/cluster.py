@@ -70,16 +70,17 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
     client.register_plugin(FmuPlugin(blobs, key))
     futures = {client.submit(evaluate, case, settings, key, pure=False): case
                for case in cases}
-    bar = _bar(len(futures)) if progress else None
+    bar = _bar(len(cases)) if progress else None
     results = {}
     try:
-        for future in as_completed(futures):
-            case = futures[future]
+        for future in as_completed(list(futures)):
+            case = futures.pop(future)
             try:
                 row, trajectory, seconds, retire = future.result()
                 results[case.run] = (row, trajectory, seconds)
-                if retire:
-                    _replace_worker(client, retire)
+                future.release()              # held here now: no recomputation if lost
+                if retire:                    # an FMU went fatal in that process: end it
+                    client.run(_end_process, workers=[retire], wait=False)
             except Exception as error:        # the worker itself died or the task broke
                 row = dict(case.row(), status="failed",
                            error=" ".join(f"{type(error).__name__}: {error}".split()))
@@ -92,12 +93,9 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
     return [results[case.run] for case in cases]
 
 
-def _replace_worker(client, address):
-    """A worker process in which an FMU went fatal: restarted by its nanny (a new process
-    with the same plugins), or retired from the cluster where it has none."""
-    status = client.restart_workers([address], raise_for_error=False)
-    if status.get(address) != "OK":
-        client.retire_workers([address], close_workers=True)
+async def _end_process():
+    """Run on a worker whose FMU went fatal: the process ends; its nanny starts anew."""
+    os._exit(70)
 
 
 def _bar(total):

@@ -27,6 +27,12 @@ class CsvRecorder:
         self._writer.writerow([v if type(v) is str else repr(v) for v in row])
         self._file.flush()
 
+    def record_rows(self, rows):
+        """A block of Real rows (the compiled loop's chunk): the same text as ``record``
+        row by row, written and flushed at once."""
+        self._file.write("".join(",".join(map(repr, row)) + "\r\n" for row in rows.tolist()))
+        self._file.flush()
+
     def close(self):
         if self._file:
             self._file.close()
@@ -46,6 +52,9 @@ class MemoryRecorder:
 
     def record(self, row):
         self.rows.append(row)
+
+    def record_rows(self, rows):
+        self.rows.extend(rows.tolist())
 
     def close(self):
         pass
@@ -91,8 +100,8 @@ class LoopRecorder:
         self.series = FigureSeries()
         self._names = list(dict.fromkeys(self.summary.columns + SERIES_COLUMNS))
         self.analysable = all(name in columns for name in self._names)
-        self._pick = itemgetter(*(columns.index(n) for n in self._names)) if self.analysable \
-            else None
+        self._indices = [columns.index(n) for n in self._names] if self.analysable else []
+        self._pick = itemgetter(*self._indices) if self.analysable else None
         self._rows = []
 
     def record(self, row):
@@ -102,6 +111,15 @@ class LoopRecorder:
         rows.append(self._pick(row))
         if len(rows) >= self.chunk:
             self._flush()
+
+    def record_rows(self, rows):
+        """A block of rows (the compiled loop's chunk), in the same chunks as row by row."""
+        if self._pick is None:
+            return
+        for row in rows[:, self._indices].tolist():
+            self._rows.append(row)
+            if len(self._rows) >= self.chunk:
+                self._flush()
 
     def close(self):
         if self.analysable:

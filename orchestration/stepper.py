@@ -16,7 +16,7 @@ import numpy as np
 from .cbuild import BuildError, compile_shared, compiler
 
 SOURCE = Path(__file__).with_name("stepper.c")
-CHUNK_ROWS = 2048
+CHUNK_ROWS = 500          # rows a chunk: what a crash of the process could lose
 CALLS = {1: "fmi2GetReal", 2: "fmi2SetReal", 3: "doStep"}
 
 _ValueRefs = ctypes.POINTER(ctypes.c_uint)

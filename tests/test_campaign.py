@@ -173,10 +173,27 @@ def test_a_run_whose_fmu_went_fatal_retires_its_worker_process(tmp_path):
     with dask_client(workers=2) as c:
         before = set(c.run(os.getpid).values())
         results = run_cases(c, cases, paths, settings, progress=False)
-        after = set(c.run(os.getpid).values())
+        after = worker_pids_once_settled(c)
     rows = [row for row, _, _ in results]
     assert [r["run"] for r in rows] == list(range(6))
     assert rows[1]["status"] == "failed" and "fmi2Fatal" in rows[1]["error"]
     assert "rotor model diverged" in rows[1]["error"]
     assert all(r["status"] == "completed" for i, r in enumerate(rows) if i != 1), rows
     assert len(after) == 2 and len(before & after) == 1       # one process replaced
+
+
+def worker_pids_once_settled(client, workers=2, seconds=60):
+    """The worker processes' pids once ``workers`` of them answer (one may be restarting)."""
+    import os
+    import time
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            client.wait_for_workers(workers, timeout=seconds)
+            pids = client.run(os.getpid)
+            if len(pids) == workers:
+                return set(pids.values())
+        except Exception:
+            if time.monotonic() > deadline:
+                raise
+        time.sleep(0.5)

@@ -95,6 +95,11 @@ CALLS_AFTER_FATAL = textwrap.dedent('''
         Component("third", path).instantiate()
     except ComponentError as error:
         print("again:", error)
+    # pythonfmu's fatal path released objects the other instance shares: the interpreter's
+    # own finalisation may trip over them, so this host exits as heli-cosim does then
+    sys.stdout.flush()
+    import os
+    os._exit(0)
 ''')
 
 
