@@ -1,14 +1,20 @@
 """Benchmark: the 200 s square mission through the four FMUs against a monolithic loop of
-the same model classes without FMI, and with the native C plant in place of the Python
-one. Prints figures; asserts nothing.
+the same model classes without FMI, side by side in one run: our master (compiled and
+Python loop; the native C plant), the whole `heli-cosim run` process, fmpy's
+simulate_ssp and Ecos on the exported archive. Prints a table; asserts nothing.
 
     python benchmarks/bench_cosim.py [--repeat N]
 """
 import argparse
+import json
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
-from heli_cosim import build
+from heli_cosim import build, cli
 from heli_cosim.fmus.attitude_ctrl.model import AttitudeControllerModel
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 from heli_cosim.fmus.position_ctrl.model import PositionControllerModel
@@ -45,13 +51,58 @@ def monolithic():
     return rows
 
 
-def cosimulation(fmus):
+def cosimulation(fmus, compiled=True):
     system = read_system(fmus=fmus)
     system.set_parameter("reference", "mission", 1)
-    master = Master(system, STEP)
+    master = Master(system, STEP, compiled=compiled)
     result = master.run(STOP, [MemoryRecorder()])
     assert result.completed, result.error
     return master.timing
+
+
+def whole_process(folder):
+    """`heli-cosim run --mission square`, process start to exit (results.csv, summary.json
+    and the figure written); the master's own time from its summary.json."""
+    a = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission", "square",
+                           "--out", str(folder)], capture_output=True, text=True)
+    seconds = time.perf_counter() - a
+    if done.returncode != 0:
+        raise SystemExit(f"heli-cosim run failed: {done.stderr.strip()}")
+    return seconds, json.loads((Path(folder) / "summary.json").read_text())
+
+
+def fmpy_ssp(archive):
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssv
+    parameters = read_ssv(str(archive), resource="resources/parameters.ssv")
+    a = time.perf_counter()
+    simulate_ssp(str(archive), stop_time=STOP, step_size=STEP, parameter_set=parameters)
+    return time.perf_counter() - a
+
+
+def ecos_binary():
+    """Ecos's command-line binary from the ecospy package, or (None, why not)."""
+    try:
+        import ecospy
+    except ImportError:
+        return None, "ecospy is not installed (pip install ecospy)"
+    binary = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    ldd = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
+    if "not found" in ldd:
+        return None, "its binary lacks a library (Debian: apt-get install libtbb12)"
+    return binary, ""
+
+
+def ecos(binary, archive, folder):
+    """Ecos on the archive, without CSV output, serial; the whole process."""
+    a = time.perf_counter()
+    done = subprocess.run([str(binary), "simulate", "--path", str(archive), "--stopTime",
+                           str(STOP), "--stepSize", str(STEP), "--noCsv", "--noParallel"],
+                          cwd=folder, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"ecos failed ({done.returncode}): {done.stderr.strip()[-300:]}")
+    return time.perf_counter() - a
 
 
 def main():
@@ -60,30 +111,57 @@ def main():
     args = p.parse_args()
     fmus = build.ensure_built()
     with_native = dict(fmus, plant=ensure_native_plant())
-    mono, cosim, native, timings = [], [], [], []
-    for _ in range(args.repeat):
-        a = time.perf_counter()
-        monolithic()
-        mono.append(time.perf_counter() - a)
-        timings.append(cosimulation(fmus))
-        cosim.append(timings[-1]["total"])
-        native.append(cosimulation(with_native)["total"])
+    binary, no_ecos = ecos_binary()
+    figures = {name: [] for name in ("monolithic", "master", "python loop", "native plant",
+                                     "process", "fmpy simulate_ssp", "ecos")}
+    timings, process_master = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = Path(tmp) / "heli.ssp"
+        if cli.main(["export-ssp", str(archive), "--mission", "square"]) != 0:
+            raise SystemExit("export-ssp failed")
+        for _ in range(args.repeat):
+            a = time.perf_counter()
+            monolithic()
+            figures["monolithic"].append(time.perf_counter() - a)
+            timings.append(cosimulation(fmus))
+            figures["master"].append(timings[-1]["total"])
+            figures["python loop"].append(cosimulation(fmus, compiled=False)["total"])
+            figures["native plant"].append(cosimulation(with_native)["total"])
+            seconds, summary = whole_process(Path(tmp) / "run")
+            figures["process"].append(seconds)
+            process_master.append(summary["wall_time_s"])
+            figures["fmpy simulate_ssp"].append(fmpy_ssp(archive))
+            if binary:
+                figures["ecos"].append(ecos(binary, archive, tmp))
     steps = int(round(STOP / STEP))
-    m, c = statistics.median(mono), statistics.median(cosim)
-    print(f"square mission, {STOP:g} s at {STEP * 1000:g} ms = {steps} steps, "
-          f"median of {args.repeat}")
-    print(f"  monolithic (model classes): {m:.3f} s  ({steps / m:,.0f} steps/s)")
-    print(f"  co-simulation (4 FMUs):     {c:.3f} s  ({steps / c:,.0f} steps/s)")
-    print(f"  ratio co-simulation / monolithic: {c / m:.2f}")
-    nat = statistics.median(native)
-    print(f"  co-simulation, native C plant: {nat:.3f} s  ({steps / nat:,.0f} steps/s), "
-          f"{100 * (1 - nat / c):.0f} % less than with the Python plant")
+    median = {k: statistics.median(v) for k, v in figures.items() if v}
+    m = median["monolithic"]
+    print(f"square mission, {STOP:g} s at {STEP * 1000:g} ms = {steps} steps, median of "
+          f"{args.repeat}, side by side in one run")
+    rows = [
+        ("monolithic loop of the model classes", "monolithic"),
+        ("our master, four Python FMUs (compiled loop)", "master"),
+        ("our master, four Python FMUs (Python loop)", "python loop"),
+        ("our master, native C plant", "native plant"),
+        ("heli-cosim run --mission square, whole process", "process"),
+        ("fmpy simulate_ssp on the exported archive", "fmpy simulate_ssp"),
+        ("Ecos --noCsv --noParallel on the archive, whole process", "ecos"),
+    ]
+    print("| what | time [s] | / monolithic |")
+    print("|---|---|---|")
+    for label, key in rows:
+        if key in median:
+            print(f"| {label} | {median[key]:.3f} | {median[key] / m:.2f} |")
+        else:
+            print(f"| {label} | skipped: {no_ecos} | |")
+    print(f"master in the process (summary.json wall_time_s): "
+          f"{statistics.median(process_master):.3f} s")
     t = min(timings, key=lambda x: x["total"])
     other = t["total"] - t["doStep"] - t["get/set"] - t["recording"]
-    print("  where the co-simulation's time goes (fastest run):")
+    print("where the master's time goes (fastest run, compiled loop, memory recorder):")
     for key, value in (("doStep", t["doStep"]), ("get/set", t["get/set"]),
                        ("recording", t["recording"]), ("set-up and bookkeeping", other)):
-        print(f"    {key:24s} {value:7.3f} s  {100 * value / t['total']:5.1f} %")
+        print(f"  {key:24s} {value:7.3f} s  {100 * value / t['total']:5.1f} %")
 
 
 if __name__ == "__main__":

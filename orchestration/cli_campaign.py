@@ -7,7 +7,6 @@ from .analysis import MISSIONS
 from .campaign import (Settings, format_percentiles, make_cases, percentiles, plot_campaign,
                        write_table)
 from .cli import UsageError, make_system, run_times
-from .cluster import dask_client, run_cases
 from .sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
 
 
@@ -26,6 +25,7 @@ def _settings(args):
 
 def _run(args, cases, settings, fmus):
     began = time.perf_counter()
+    from .cluster import dask_client, run_cases      # (Dask only where it is used)
     with dask_client(args.workers, args.scheduler) as client:
         workers = len(client.scheduler_info()["workers"])
         results = run_cases(client, cases, fmus, settings)
