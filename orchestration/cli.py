@@ -13,9 +13,10 @@ import sys
 from pathlib import Path
 
 from . import build
-from .analysis import LOOP_COLUMNS, MISSIONS, format_summary, plot_comparison, plot_responses
+from .analysis import LOOP_COLUMNS, MISSIONS, format_summary, plot_comparison
 from .component import ComponentError
 from .master import Master
+from .painter import Painter
 from .recorders import CsvRecorder, LoopRecorder
 from .ssp import Experiment, OpenedSSP, export_ssp
 from .system import SystemError_, read_system
@@ -116,18 +117,19 @@ def simulate(system, mission, stop_time, step_size, out_dir, label, record_every
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)))
     n = int(round(stop_time / step_size))
     progress, done = _progress_bar(n, label)
-    try:
-        result = master.run(stop_time, [CsvRecorder(out_dir / "results.csv"), loop],
-                            record_every=record_every, progress=progress)
-    finally:
-        done()
-    report = loop.report()
-    data = loop.series.arrays() if report else {}
-    report.update(completed=result.completed, error=result.error, steps=result.steps,
-                  wall_time_s=master.timing["total"])
-    (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
-    if data and len(data["time"]) > 1:
-        plot_responses(data, out_dir / "responses.png", label)
+    with Painter() as painter:          # its imports go on beside the run
+        try:
+            result = master.run(stop_time, [CsvRecorder(out_dir / "results.csv"), loop],
+                                record_every=record_every, progress=progress)
+        finally:
+            done()
+        report = loop.report()
+        data = loop.series.arrays() if report else {}
+        report.update(completed=result.completed, error=result.error, steps=result.steps,
+                      wall_time_s=master.timing["total"])
+        (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
+        if data and len(data["time"]) > 1:
+            painter.draw(data, out_dir / "responses.png", label)
     return result, data, report
 
 

@@ -1,6 +1,9 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
+import struct
+import subprocess
+import sys
 from operator import itemgetter
 
 import numpy as np
@@ -16,6 +19,7 @@ class CsvRecorder:
     def __init__(self, path):
         self.path = path
         self._file = None
+        self._process, self._process_failed = None, False
 
     def open(self, columns):
         self._file = open(self.path, "w", newline="")
@@ -28,15 +32,45 @@ class CsvRecorder:
         self._file.flush()
 
     def record_rows(self, rows):
-        """A block of Real rows (the compiled loop's chunk): the same text as ``record``
-        row by row, written and flushed at once."""
+        """A block of Real rows (the compiled loop's chunk), to be written with the same
+        text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
+        waits for it. Where that process cannot run, written here."""
+        if self._process is None:
+            self._file.flush()
+            self._process = _start_writer(self.path)
+        if self._process is not None and not self._process_failed:
+            try:
+                self._process.stdin.write(_FRAME.pack(*rows.shape) + rows.tobytes())
+                return
+            except OSError:                       # the writer died: it says why at close
+                self._process_failed = True
         self._file.write("".join(",".join(map(repr, row)) + "\r\n" for row in rows.tolist()))
         self._file.flush()
 
     def close(self):
+        writer, self._process = self._process, None
+        if writer is not None:
+            try:
+                writer.stdin.close()
+            except OSError:
+                pass
+            if writer.wait() != 0 or self._process_failed:
+                raise OSError(f"{self.path}: the CSV writer process failed: "
+                              f"{writer.stderr.read().decode(errors='replace').strip()}")
         if self._file:
             self._file.close()
             self._file = None
+
+
+_FRAME = struct.Struct("<qq")          # csvwriter's frame header: rows, columns
+
+
+def _start_writer(path):
+    try:
+        return subprocess.Popen([sys.executable, "-m", "heli_cosim.csvwriter", str(path)],
+                                stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+    except OSError:
+        return None
 
 
 class MemoryRecorder:

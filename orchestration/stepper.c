@@ -110,3 +110,4 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         if (out->rows == max_rows) { out->k = k + 1; return 0; }
     }
 }
+

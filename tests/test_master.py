@@ -109,3 +109,16 @@ def without_feedthrough(fmu, out):
         for item, data in items.items():
             z.writestr(item, data)
     return out
+
+
+def test_results_csv_is_the_same_text_from_either_loop(tmp_path):
+    """The compiled loop's chunks are written by the CSV writer process with the same
+    text as the Python loop's rows."""
+    from heli_cosim.recorders import CsvRecorder
+    system = make_system("square")
+    for compiled in (True, False):
+        assert Master(system, compiled=compiled).run(
+            30.0, [CsvRecorder(tmp_path / f"{compiled}.csv")]).completed
+    text = (tmp_path / "True.csv").read_bytes()
+    assert text == (tmp_path / "False.csv").read_bytes()
+    assert text.count(b"\r\n") == 3002
