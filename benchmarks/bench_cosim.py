@@ -14,7 +14,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from heli_cosim import build, cli
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from chost import ecos_binary  # noqa: E402
+from heli_cosim import build, cli  # noqa: E402
 from heli_cosim.fmus.attitude_ctrl.model import AttitudeControllerModel
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 from heli_cosim.fmus.position_ctrl.model import PositionControllerModel
@@ -81,19 +84,6 @@ def fmpy_ssp(archive):
     return time.perf_counter() - a
 
 
-def ecos_binary():
-    """Ecos's command-line binary from the ecospy package, or (None, why not)."""
-    try:
-        import ecospy
-    except ImportError:
-        return None, "ecospy is not installed (pip install ecospy)"
-    binary = Path(ecospy.__file__).parent / "binaries" / "ecos"
-    ldd = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
-    if "not found" in ldd:
-        return None, "its binary lacks a library (Debian: apt-get install libtbb12)"
-    return binary, ""
-
-
 def ecos(binary, archive, folder):
     """Ecos on the archive, without CSV output, serial; the whole process."""
     a = time.perf_counter()
@@ -111,11 +101,11 @@ def main():
     args = p.parse_args()
     fmus = build.ensure_built()
     with_native = dict(fmus, plant=ensure_native_plant())
-    binary, no_ecos = ecos_binary()
     figures = {name: [] for name in ("monolithic", "master", "python loop", "native plant",
                                      "process", "fmpy simulate_ssp", "ecos")}
     timings, process_master = [], []
     with tempfile.TemporaryDirectory() as tmp:
+        binary, no_ecos = ecos_binary(tmp)
         archive = Path(tmp) / "heli.ssp"
         if cli.main(["export-ssp", str(archive), "--mission", "square"]) != 0:
             raise SystemExit("export-ssp failed")

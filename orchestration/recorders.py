@@ -126,6 +126,7 @@ class LoopRecorder:
         self.summary = SummaryAccumulator(mission)
         self.series = FigureSeries()
         self._pick, self._rows = None, []
+        self._blocks, self._block_rows = [], 0      # arrays from record_rows
 
     def open(self, columns):
         columns = list(columns)
@@ -136,7 +137,7 @@ class LoopRecorder:
         self.analysable = all(name in columns for name in self._names)
         self._indices = [columns.index(n) for n in self._names] if self.analysable else []
         self._pick = itemgetter(*self._indices) if self.analysable else None
-        self._rows = []
+        self._rows, self._blocks, self._block_rows = [], [], 0
 
     def record(self, row):
         if self._pick is None:
@@ -147,12 +148,21 @@ class LoopRecorder:
             self._flush()
 
     def record_rows(self, rows):
-        """A block of rows (the compiled loop's chunk), in the same chunks as row by row."""
+        """A block of rows (the compiled loop's chunk), as arrays, cut into the same chunks
+        as row by row (so the figures are the same to the last bit)."""
         if self._pick is None:
             return
-        for row in rows[:, self._indices].tolist():
-            self._rows.append(row)
-            if len(self._rows) >= self.chunk:
+        picked = rows[:, self._indices]
+        while len(picked):
+            buffered = len(self._rows) + self._block_rows
+            room = self.chunk - buffered
+            if self._rows:                              # rows recorded one by one first
+                self._blocks.insert(0, np.array(self._rows, dtype=float))
+                self._block_rows, self._rows = buffered, []
+            self._blocks.append(picked[:room])
+            self._block_rows += len(picked[:room])
+            picked = picked[room:]
+            if self._block_rows >= self.chunk:
                 self._flush()
 
     def close(self):
@@ -160,9 +170,10 @@ class LoopRecorder:
             self._flush()
 
     def _flush(self):
-        if self._rows:
-            table = np.array(self._rows, dtype=float)
-            self._rows = []
+        if self._rows or self._blocks:
+            parts = self._blocks + ([np.array(self._rows, dtype=float)] if self._rows else [])
+            table = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            self._rows, self._blocks, self._block_rows = [], [], 0
             chunk = {name: table[:, i] for i, name in enumerate(self._names)}
             self.summary.update(chunk)
             self.series.update(chunk)

@@ -117,3 +117,30 @@ def fmu_argument(fmu, folder):
     identifier = md.coSimulation.modelIdentifier
     binary = Path(folder) / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}"
     return f"{binary},{identifier},{md.guid},{(Path(folder) / 'resources').as_uri()}"
+
+
+def ecos_binary(folder):
+    """Ecos's command-line binary from the ecospy package, executable (the wheel's copy may
+    have lost its execute bit: then a copy in folder), or (None, why it cannot run)."""
+    import os
+    import shutil
+    import stat
+    try:
+        import ecospy
+    except ImportError:
+        return None, "ecospy is not installed (pip install ecospy)"
+    binary = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    if not binary.is_file():
+        return None, f"ecospy has no Linux binary at {binary}"
+    missing = [line.split()[0] for line in subprocess.run(
+        ["ldd", str(binary)], capture_output=True, text=True).stdout.splitlines()
+        if "not found" in line]
+    if missing:
+        return None, (f"Ecos's binary needs {', '.join(missing)} (Debian: apt-get install "
+                      "libtbb12)")
+    if not os.access(binary, os.X_OK):
+        copy = Path(folder) / "ecos"
+        shutil.copy(binary, copy)
+        copy.chmod(copy.stat().st_mode | stat.S_IXUSR)
+        binary = copy
+    return binary, ""

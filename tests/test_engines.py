@@ -9,8 +9,6 @@ connection); OMSimulator, like our master, follows the direct feedthrough.
 """
 import csv
 import os
-import shutil
-import stat
 import subprocess
 from pathlib import Path
 
@@ -20,7 +18,7 @@ import pytest
 from heli_cosim.analysis import summary
 from heli_cosim.cli import main
 
-from chost import clean_environment
+from chost import clean_environment, ecos_binary
 
 STOP = 200.0
 
@@ -54,29 +52,11 @@ def check_flight(data, elevation_peak, travel_peak):
     return e
 
 
-def ecos_binary(tmp_path):
-    """ecospy's ecos binary, executable (the wheel may lose its execute bit)."""
-    ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed")
-    binary = Path(ecospy.__file__).parent / "binaries" / "ecos"
-    if not binary.is_file():
-        pytest.skip(f"ecospy has no Linux binary at {binary}")
-    missing = [line.split()[0] for line in subprocess.run(
-        ["ldd", str(binary)], capture_output=True, text=True).stdout.splitlines()
-        if "not found" in line]
-    if missing:
-        pytest.skip(f"Ecos's binary needs {', '.join(missing)} (Debian: apt-get install "
-                    "libtbb12)")
-    if not os.access(binary, os.X_OK):
-        copy = tmp_path / "ecos"
-        shutil.copy(binary, copy)
-        copy.chmod(copy.stat().st_mode | stat.S_IXUSR)
-        binary = copy
-    return binary
-
-
 @pytest.mark.parametrize("parallel", [True, False], ids=["parallel", "noParallel"])
 def test_ecos_runs_the_archive_and_exits_0(archive, tmp_path, parallel):
-    ecos = ecos_binary(tmp_path)
+    ecos, why_not = ecos_binary(tmp_path)
+    if ecos is None:
+        pytest.skip(why_not)
     command = [str(ecos), "simulate", "--path", str(archive), "--stopTime", str(STOP),
                "--stepSize", "0.01"] + ([] if parallel else ["--noParallel"])
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True,

@@ -122,3 +122,19 @@ def test_results_csv_is_the_same_text_from_either_loop(tmp_path):
     text = (tmp_path / "True.csv").read_bytes()
     assert text == (tmp_path / "False.csv").read_bytes()
     assert text.count(b"\r\n") == 3002
+
+
+def test_the_summary_and_figure_series_are_the_same_from_either_loop():
+    """LoopRecorder takes the compiled loop's blocks in the same 1000-row chunks as rows
+    one by one: the same summary dict and series, to the last bit."""
+    import json
+    from heli_cosim.recorders import LoopRecorder
+    system = make_system("square")
+    out = {}
+    for compiled in (True, False):
+        loop = LoopRecorder("square", (-16.55, 16.55))
+        assert Master(system, compiled=compiled).run(45.0, [loop]).completed
+        out[compiled] = (json.dumps(loop.report()), loop.series.arrays())
+    assert out[True][0] == out[False][0]
+    for name, values in out[False][1].items():
+        assert np.array_equal(out[True][1][name], values), name
