@@ -46,13 +46,13 @@ def library():
     """The compiled stepper (cached), or None without a C compiler."""
     if _LIBRARY:
         return _LIBRARY[0]
-    if compiler() is None:
+    if compiler() is None or not SOURCE.is_file():
         return None
     from .build import cached_library
     digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
     try:
         path = cached_library(f"stepper-{digest}", [SOURCE])
-    except BuildError:
+    except (BuildError, OSError):
         return None
     lib = ctypes.CDLL(str(path))
     lib.stepper_run.restype = ctypes.c_int
