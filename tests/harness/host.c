@@ -24,6 +24,7 @@
 #include <string.h>
 #include <time.h>
 #include "fmi2Functions.h"
+#include "harness.h"
 
 #define MAX_FMUS 16
 #define MAX_LINKS 256
@@ -65,19 +66,6 @@ static double now(void)
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    va_list args;
-    (void)env;
-    fprintf(stderr, "[%s] %s (status %d): ", category ? category : "", instance ? instance : "?",
-            (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
-
 static int find(const char *name)
 {
     for (int i = 0; i < n_fmus; i++)
@@ -86,15 +74,7 @@ static int find(const char *name)
     exit(2);
 }
 
-static void *symbol(Fmu *f, const char *name)
-{
-    void *s = dlsym(f->lib, name);
-    if (!s) {
-        fprintf(stderr, "host: %s: the binary has no %s\n", f->name, name);
-        exit(1);
-    }
-    return s;
-}
+static void *symbol(Fmu *f, const char *name) { return fmi_function(f->lib, f->name, name); }
 
 static int check(Fmu *f, fmi2Status status, const char *call, double t)
 {
@@ -103,8 +83,6 @@ static int check(Fmu *f, fmi2Status status, const char *call, double t)
             (int)status, t);
     return 1;
 }
-
-static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
 
 static void load(const char *name, const char *binary, const char *id, const char *guid,
                  const char *uri)

@@ -33,6 +33,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "fmi2Functions.h"
+#include "harness.h"
 
 #define MAX_FMUS 8
 #define STEP 0.01
@@ -54,32 +55,13 @@ static Fmu fmus[MAX_FMUS];
 static int n_fmus, steps;
 static pthread_mutex_t calls = PTHREAD_MUTEX_INITIALIZER;   /* one caller of an instance at a time */
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    va_list args;
-    (void)env; (void)category;
-    fprintf(stderr, "[%s status %d] ", instance ? instance : "?", (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
-
-static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-
 static void fail(const Fmu *f, const char *what)
 {
     fprintf(stderr, "%s: %s failed\n", f->identifier, what);
     exit(1);
 }
 
-static void *symbol(Fmu *f, const char *name)
-{
-    void *p = dlsym(f->lib, name);
-    if (!p) { fprintf(stderr, "%s: no %s\n", f->binary, name); exit(1); }
-    return p;
-}
+static void *symbol(Fmu *f, const char *name) { return fmi_function(f->lib, f->binary, name); }
 
 static void load(Fmu *f)
 {
