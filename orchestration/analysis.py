@@ -135,11 +135,16 @@ def format_summary(s):
 
 def plot_responses(data, path, title):
     """The three angles against their references, as in the paper's Figs. 4-7."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    responses_figure(data, title).savefig(path, dpi=120)
+
+
+def responses_figure(data, title):
+    """plot_responses' figure, returned: a matplotlib Figure made without pyplot, so that
+    neither a backend is chosen nor a window opened for a script or a notebook."""
+    from matplotlib.figure import Figure
     t = data["time"]
-    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    fig = Figure(figsize=(7, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     panels = [("Elevation", "reference.elevation_ref", "plant.elevation"),
               ("Travel", "reference.travel_ref", "plant.travel"),
               ("Pitch", "position_ctrl.pitch_ref", "plant.pitch")]
@@ -152,8 +157,7 @@ def plot_responses(data, path, title):
     axes[-1].set_xlabel("Time (s)")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig
 
 
 def plot_comparison(runs, path):

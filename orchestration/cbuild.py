@@ -7,8 +7,10 @@ from pathlib import Path
 
 import fmpy
 
+from .errors import HeliCosimError
 
-class BuildError(RuntimeError):
+
+class BuildError(HeliCosimError, RuntimeError):
     """A build step failed; the message names the block or the file."""
 
 

@@ -24,6 +24,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from . import values
+from .errors import HeliCosimError
 from .unpack import unpacked
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
@@ -36,7 +37,7 @@ _FATAL_FMUS = set()
 _KEPT_ALIVE = []
 
 
-class ComponentError(RuntimeError):
+class ComponentError(HeliCosimError, RuntimeError):
     """An FMU or its use failed; the message names the component and what failed."""
 
     def __init__(self, message, status=ERROR):

@@ -17,12 +17,13 @@ from pathlib import Path
 from fmpy.ssp.ssd import read_ssd
 
 from .component import ComponentError, load_model_description
+from .errors import HeliCosimError
 from .values import compatible
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 
 
-class SystemError_(ValueError):
+class SystemError_(HeliCosimError, ValueError):
     """The system description or its parameters are wrong; names what is."""
 
 

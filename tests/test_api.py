@@ -1,0 +1,91 @@
+"""The Python API: heli_cosim.simulate runs what ``heli-cosim run`` runs."""
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import heli_cosim
+from test_cli import cli, failing_plant  # noqa: F401  (failing_plant is a fixture)
+
+RUN = ["--mission", "square", "--stop-time", "12", "--set", "attitude_ctrl.g_e=5"]
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_arrays_equal_the_clis_results_csv(tmp_path, capsys, monkeypatch):
+    code, _, err = cli(capsys, "run", *RUN, "--out", tmp_path / "cli")
+    assert code == 0, err
+    header, table = read_csv(tmp_path / "cli" / "results.csv")
+    monkeypatch.chdir(tmp_path)
+    result = heli_cosim.simulate("square", stop_time=12, parameters={"attitude_ctrl.g_e": 5})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cli"]     # nothing written
+    assert result.completed and result.error == ""
+    assert result.columns == header
+    assert len(result.time) == 1201
+    for i, name in enumerate(header):
+        assert np.array_equal(result[name], table[:, i]), name
+    assert result.summary["errors_deg"] == json.loads(
+        (tmp_path / "cli" / "summary.json").read_text())["errors_deg"]
+    figure = result.plot()
+    assert len(figure.axes) == 3 and figure.axes[1].get_ylabel() == "Travel angle (deg)"
+
+
+def test_output_dir_gets_the_clis_files(tmp_path):
+    result = heli_cosim.simulate("hover", stop_time=2, output_dir=tmp_path)
+    assert {p.name for p in tmp_path.iterdir()} == {"results.csv", "summary.json",
+                                                     "responses.png"}
+    header, table = read_csv(tmp_path / "results.csv")
+    assert result.columns == header
+    assert np.array_equal(result["plant.elevation"], table[:, header.index("plant.elevation")])
+    assert json.loads((tmp_path / "summary.json").read_text())["steps"] == 200
+
+
+@pytest.mark.parametrize("kwargs,cli_args", [
+    ({"mission": "orbit"}, ["--mission", "orbit"]),
+    ({"parameters": {"plant.a9_e": 1}}, ["--set", "plant.a9_e=1"]),
+    ({"replace": {"autopilot": "x.fmu"}}, ["--replace", "autopilot=x.fmu"]),
+    ({"record_every": 0}, ["--record-every", "0"]),
+])
+def test_bad_input_raises_our_error_with_the_clis_message(tmp_path, capsys, kwargs,
+                                                          cli_args):
+    kwargs = {"mission": "hover", "stop_time": 0.1, **kwargs}
+    with pytest.raises(heli_cosim.HeliCosimError) as raised:
+        heli_cosim.simulate(**kwargs)
+    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "0.1", *cli_args,
+                       "--out", tmp_path)
+    assert code == 2
+    assert err.strip() == f"heli-cosim: error: {raised.value}"
+
+
+def test_unknown_column_names_the_columns():
+    result = heli_cosim.simulate("hover", stop_time=0.1)
+    with pytest.raises(heli_cosim.HeliCosimError, match="no column 'plant.yaw'.*plant.travel"):
+        result["plant.yaw"]
+
+
+def test_a_run_failing_part_way_returns_its_rows(failing_plant):  # noqa: F811
+    result = heli_cosim.simulate("hover", replace={"plant": failing_plant},
+                                 parameters={"plant.fail_at": 0.5})
+    assert not result.completed
+    assert "plant: doStep failed at t = 0.5 s" in result.error
+    assert result.time[-1] == pytest.approx(0.5) and len(result.time) == 51
+    assert len(result["plant.elevation"]) == 51
+    assert result.summary["completed"] is False
+
+
+def test_import_is_cheap():
+    """``import heli_cosim`` loads neither fmpy nor numpy nor matplotlib: the API is
+    imported on first use."""
+    loaded = subprocess.run(
+        [sys.executable, "-c", "import sys, heli_cosim; print(sorted({'fmpy', 'numpy', "
+         "'matplotlib', 'heli_cosim.api'} & set(sys.modules)))"],
+        capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "[]"
+    assert callable(heli_cosim.simulate)
