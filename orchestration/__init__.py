@@ -5,18 +5,19 @@ build step for the FMUs, the fmpy master, recorders, the command line. The FMU s
 the subpackage ``heli_cosim.fmus`` (the repository's ``fmus`` folder).
 
 For scripts and notebooks: ``heli_cosim.simulate(...)`` runs what ``heli-cosim run`` runs
-and returns its arrays and summary; bad input raises ``heli_cosim.HeliCosimError``. The
+and returns its arrays and summary, ``heli_cosim.validate(path, block)`` checks an FMU
+as ``heli-cosim validate`` does; bad input raises ``heli_cosim.HeliCosimError``. The
 API is imported on first use, so that ``import heli_cosim`` (and the CLI's start) stays
 cheap.
 """
 from .errors import HeliCosimError
 
 __version__ = "0.1.0"
-__all__ = ["HeliCosimError", "simulate"]
+__all__ = ["HeliCosimError", "simulate", "validate"]
 
 
 def __getattr__(name):
-    if name in ("simulate",):
+    if name in ("simulate", "validate"):
         from . import api
         return getattr(api, name)
     raise AttributeError(f"module 'heli_cosim' has no attribute '{name}'")

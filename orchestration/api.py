@@ -75,16 +75,30 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     switches RCITA off. With ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message."""
+    return Result(_ours(runner.run, mission, rcita, _texts(parameters, "parameters"),
+                        _texts(replace, "replace"), system, stop_time, step_size,
+                        output_dir, record_every, loop_tolerance, loop_iterations,
+                        keep_rows=True, warn=_warn))
+
+
+def validate(path, block):
+    """Check an FMU against block ``block``'s contract and behaviour, as ``heli-cosim
+    validate`` does; returns its Report: ``passed``, ``checks`` (each a status, one of ok,
+    warn, FAIL, skip, and a message) and ``text()``, the command's output. An FMU that is
+    not there, an unreadable one or an unknown block raises HeliCosimError."""
+    from .validation import validate as checked
+    return _ours(checked, path, block)
+
+
+def _ours(call, *args, **kwargs):
+    """call(...), its errors as HeliCosimError with the CLI's line (a lower layer's own
+    checks raise ValueError, RuntimeError or OSError)."""
     try:
-        done = runner.run(mission, rcita, _texts(parameters, "parameters"),
-                          _texts(replace, "replace"), system, stop_time, step_size,
-                          output_dir, record_every, loop_tolerance, loop_iterations,
-                          keep_rows=True, warn=_warn)
+        return call(*args, **kwargs)
     except HeliCosimError:
         raise
-    except (ValueError, RuntimeError, OSError) as error:   # a lower layer's own check
+    except (ValueError, RuntimeError, OSError) as error:
         raise HeliCosimError(error_line(error)) from error
-    return Result(done)
 
 
 def _warn(text):

@@ -77,12 +77,10 @@ def _cmd_export_ssp(args):
 
 
 def _cmd_validate(args):
-    from .validate import validate
-    if not Path(args.fmu).is_file():
-        raise UsageError(f"FMU not found: {args.fmu}")
+    from .validation import validate
     report = validate(args.fmu, args.block)
     print(report.text())
-    return 1 if report.failures else 0
+    return 0 if report.passed else 1
 
 
 def _cmd_compare(args):

@@ -89,3 +89,26 @@ def test_import_is_cheap():
         capture_output=True, text=True, check=True).stdout.strip()
     assert loaded == "[]"
     assert callable(heli_cosim.simulate)
+
+
+
+def test_validate_returns_the_report_the_command_prints(fmus, capsys):
+    report = heli_cosim.validate(fmus["plant"], "plant")
+    assert report.passed
+    assert [c.status for c in report.checks if c.message.startswith("behaviour:")] == \
+        ["ok", "ok"]
+    code, out, _ = cli(capsys, "validate", fmus["plant"], "--block", "plant")
+    assert code == 0 and out.strip() == report.text()
+    wrong = heli_cosim.validate(fmus["reference"], "attitude_ctrl")
+    assert not wrong.passed
+    assert ("FAIL", "input 'elevation': missing (measured elevation angle)") in wrong.checks
+    assert ("skip", "behaviour: not run, the contract does not hold") in wrong.checks
+
+
+@pytest.mark.parametrize("fmu,block,message", [
+    ("none.fmu", "plant", "FMU not found: none.fmu"),
+    (None, "rotor", "unknown block 'rotor'; known: "),
+])
+def test_validate_bad_input_raises_our_error(fmus, fmu, block, message):
+    with pytest.raises(heli_cosim.HeliCosimError, match=message):
+        heli_cosim.validate(fmu or fmus["plant"], block)

@@ -10,23 +10,42 @@ swapped sign or a unit slip shows up before a whole mission is flown.
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import fmpy
 from fmpy.validation import validate_fmu
 
 from .component import ComponentError, initialised, load_model_description
+from .build import BLOCKS
 from .contract import block_contract
+from .errors import UsageError
 from .references import STEP, drive
+
+
+class Check(NamedTuple):
+    """One line of the report: its status (ok, warn, FAIL, skip) and what it found."""
+    status: str
+    message: str
 
 
 @dataclass
 class Report:
+    """What ``validate`` found, check by check; ``passed`` if no check failed (warnings
+    do not fail: many usable FMUs miss optional structure)."""
     fmu: Path
     block: str
-    lines: list = field(default_factory=list)     # (status, text): ok, warn, FAIL, skip
+    lines: list = field(default_factory=list)     # Check(status, message)
 
     def add(self, status, text):
-        self.lines.append((status, text))
+        self.lines.append(Check(status, text))
+
+    @property
+    def checks(self):
+        return list(self.lines)
+
+    @property
+    def passed(self):
+        return not self.failures
 
     @property
     def failures(self):
@@ -164,8 +183,14 @@ def _check_contract(report, md, contract):
 
 
 def validate(path, block):
-    """Check an FMU against a block's contract and behaviour; returns the Report."""
+    """Check an FMU against a block's contract and behaviour; returns the Report. A file
+    that is not there or a block that does not exist is bad input (UsageError), not a
+    failed check."""
     path = Path(path)
+    if block not in BLOCKS:
+        raise UsageError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
+    if not path.is_file():
+        raise UsageError(f"FMU not found: {path}")
     contract = block_contract(block)
     report = Report(path, block)
     md = _check_file(report, path)
