@@ -20,6 +20,7 @@ class Result:
         self._run = done
         self.completed = done.result.completed
         self.error = done.result.error
+        self.interrupted = done.result.interrupted     # Ctrl-C, not a failure
         self.summary = done.report
         self._arrays = done.rows.arrays()
         self.columns = list(self._arrays)

@@ -14,6 +14,7 @@ from pathlib import Path
 from . import build
 from .analysis import LOOP_COLUMNS, format_summary, plot_comparison
 from .errors import HeliCosimError, UsageError, error_line
+from .interrupt import catching_sigint
 from .runner import DEFAULT_STEP, make_system, run, run_times as _run_times, simulate_system
 from .ssp import Experiment, export_ssp
 
@@ -34,6 +35,14 @@ def run_times(args, experiment=None):
 
 
 def _report_failure(result, folder, label):
+    """The one line of a run that did not complete; exit 1, or 130 (128 + SIGINT) for
+    the user's Ctrl-C."""
+    if result.interrupted:
+        kept = ("no results kept" if result.last_time is None else
+                f"results up to t = {result.last_time:g} s kept in "
+                f"{Path(folder) / 'results.csv'}")
+        print(f"heli-cosim: {label} {result.error}; {kept}", file=sys.stderr)
+        return 130
     if result.last_time is None:
         print(f"heli-cosim: {label} failed before its first step: {result.error}",
               file=sys.stderr)
@@ -49,9 +58,11 @@ def _warn(text):
 
 
 def _cmd_run(args):
-    done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
-               args.system, args.stop_time, args.step_size, args.out, args.record_every,
-               args.loop_tolerance, args.loop_iterations, warn=_warn)
+    with catching_sigint() as interrupted:
+        done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
+                   args.system, args.stop_time, args.step_size, args.out, args.record_every,
+                   args.loop_tolerance, args.loop_iterations, warn=_warn,
+                   interrupted=interrupted)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -169,6 +180,9 @@ def main(argv=None):
     except (HeliCosimError, ValueError, RuntimeError, OSError) as error:
         print(f"heli-cosim: error: {error_line(error)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:           # Ctrl-C outside a run's own handling
+        print("heli-cosim: interrupted", file=sys.stderr)
+        return 130
 
 
 def _exit_after_fatal(code):

@@ -17,10 +17,15 @@ from dataclasses import dataclass
 
 from . import stepper
 from .component import Component, ComponentError
+from .interrupt import is_interruption
 
 
 class AlgebraicLoopError(ComponentError):
     pass
+
+
+class _Interrupted(Exception):
+    """The caller's ``interrupted()`` said stop (Ctrl-C): the run ends where it is."""
 
 
 def record_rows(recorder, rows):
@@ -41,6 +46,7 @@ class RunResult:
     steps: int
     error: str = ""
     fatal: bool = False     # an FMU returned fmi2Fatal: none of its FMU may be used again
+    interrupted: bool = False   # stopped by the user (Ctrl-C), not by a failure
 
 
 def _strongly_connected(nodes, edges):
@@ -198,7 +204,8 @@ class Master:
             f"algebraic loop through {', '.join(group)} did not converge at t = {t:g} s "
             f"within {self.loop_iterations} iterations (last change {change:.3g})")
 
-    def _run_compiled(self, start_time, h, n, recorders, record_every, progress):
+    def _run_compiled(self, start_time, h, n, recorders, record_every, progress,
+                      interrupted):
         """The loop of ``run`` in C (stepper.c), chunk by chunk: the same calls in the same
         order; the rows of each chunk go to the recorders, a failed call is raised as the
         Python loop raises it. Returns (steps, last recorded time)."""
@@ -226,11 +233,16 @@ class Master:
                 progress(k, n)
             if outcome.done:
                 return k, last
+            if interrupted and interrupted():
+                raise _Interrupted
 
     # -- the run ---------------------------------------------------------------------------
-    def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0):
+    def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0,
+            interrupted=None):
         """Simulate to stop_time; returns a RunResult. A failure part way keeps what the
-        recorders got up to the failure; instances are always terminated and freed."""
+        recorders got up to the failure; instances are always terminated and freed.
+        ``interrupted()``, if given, is asked after every step (every chunk of the
+        compiled loop): True ends the run there, as an interrupted RunResult."""
         if not stop_time > start_time:
             raise ValueError(f"stop time must be after the start time, got {stop_time}")
         if record_every < 1:
@@ -251,7 +263,7 @@ class Master:
             if self.compiled and stepper.applicable(self):
                 self.loop_used = "compiled"
                 k, last = self._run_compiled(start_time, h, n, recorders, record_every,
-                                             progress)
+                                             progress, interrupted)
                 failed = False
                 return RunResult(True, stop_time, last, k)
             self.loop_used = "python"
@@ -278,11 +290,17 @@ class Master:
                 k += 1
                 if progress:
                     progress(k, n)
+                if interrupted and interrupted():
+                    raise _Interrupted
             failed = False
             return RunResult(True, stop_time, t, k)
-        except ComponentError as error:
+        except (ComponentError, _Interrupted) as error:
             if self.loop_used == "compiled":
                 k, last = self._reached
+            if isinstance(error, _Interrupted) or is_interruption(str(error)):
+                return RunResult(False, stop_time, last, k,
+                                 f"interrupted at t = {start_time + k * h:g} s",
+                                 getattr(error, "fatal", False), interrupted=True)
             return RunResult(False, stop_time, last, k, str(error), error.fatal)
         finally:
             self.timing["total"] = clock() - began

@@ -25,7 +25,8 @@ class Painter:
         try:
             self._process = subprocess.Popen(
                 [sys.executable, "-m", "heli_cosim.painter"], stdin=subprocess.PIPE,
-                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                start_new_session=True)      # Ctrl-C is the run's to handle, not its own
         except OSError:
             self._process = None
 

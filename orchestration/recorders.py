@@ -67,8 +67,11 @@ _FRAME = struct.Struct("<qq")          # csvwriter's frame header: rows, columns
 
 def _start_writer(path):
     try:
+        # a session of its own: a terminal's Ctrl-C goes to the run, which ends the
+        # writer by closing its input once every row is sent
         return subprocess.Popen([sys.executable, "-m", "heli_cosim.csvwriter", str(path)],
-                                stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+                                stdin=subprocess.PIPE, stderr=subprocess.PIPE,
+                                start_new_session=True)
     except OSError:
         return None
 

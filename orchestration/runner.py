@@ -145,12 +145,13 @@ def _progress_bar(total, label):
 
 
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
-                    loop_tolerance=1e-10, loop_iterations=50, rows=None):
+                    loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None):
     """Run the system; with an out_dir, write results.csv, the figure and summary.json
     into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
     result, the figures' decimated series of the loop (LoopRecorder; {} for a system
     without the loop's columns) and the summary. Without ``rows`` nothing kept grows with
-    the run's length: results.csv is streamed, the summary and the series are bounded."""
+    the run's length: results.csv is streamed, the summary and the series are bounded.
+    ``interrupted``: Master.run's stop request (Ctrl-C, interrupt.catching_sigint)."""
     master = Master(system, step_size, loop_tolerance, loop_iterations)
     att = system.parameters.get("attitude_ctrl", {})
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)))
@@ -168,7 +169,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
             painter = stack.enter_context(Painter())     # its imports go on beside the run
         try:
             result = master.run(stop_time, recorders, record_every=record_every,
-                                progress=progress)
+                                progress=progress, interrupted=interrupted)
         finally:
             done()
         report = loop.report()
@@ -197,11 +198,12 @@ class Run:
 
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
-        loop_iterations=50, keep_rows=False, warn=None):
+        loop_iterations=50, keep_rows=False, warn=None, interrupted=None):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
-    ``warn(text)`` is told of inputs that no connection feeds."""
+    ``warn(text)`` is told of inputs that no connection feeds; ``interrupted()`` is asked
+    during the run whether to stop (Ctrl-C)."""
     with opened_system(mission, rcita, sets, replaces, archive) as opened:
         system, mission, rcita, label, experiment = opened
         stop, step = run_times(mission, stop_time, step_size, experiment)
@@ -214,5 +216,5 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         rows = MemoryRecorder() if keep_rows else None
         result, data, report = simulate_system(system, mission, stop, step, out_dir, label,
                                                record_every, loop_tolerance,
-                                               loop_iterations, rows)
+                                               loop_iterations, rows, interrupted)
     return Run(result, report, data, rows, mission, label, out_dir)

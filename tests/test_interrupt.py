@@ -1,0 +1,68 @@
+"""Ctrl-C during a run: one line saying where the run was interrupted, the results up to
+there kept, exit 130 (128 + SIGINT), not an FMU's failure."""
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from pythonfmu import FmuBuilder
+
+import heli_cosim
+from heli_cosim import build
+
+HERE = __import__("pathlib").Path(__file__).parent
+
+
+def rows_written(path):
+    try:
+        return path.read_text().count("\n") - 1
+    except FileNotFoundError:
+        return 0
+
+
+def interrupt_a_run(folder, *options):
+    """Start ``heli-cosim run``, send SIGINT once results.csv has rows (the run is under
+    way; the stop time is long enough for it not to end first), return (exit, stderr)."""
+    run = subprocess.Popen([sys.executable, "-m", "heli_cosim.cli", "run", "--mission",
+                            "square", "--stop-time", "5000", *options, "--out", folder],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300          # a guard against a hung test only
+    while rows_written(folder / "results.csv") < 2 and run.poll() is None:
+        assert time.monotonic() < deadline, "the run wrote no rows"
+        time.sleep(0.05)
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=300)
+    return run.returncode, err
+
+
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_ctrl_c_ends_the_run_with_130_and_keeps_its_results(tmp_path, loop):
+    options = []
+    if loop == "python":        # no dependencies declared: an algebraic loop, Python's loop
+        plain = build.build_fmu("plant", tmp_path / "plain", complete_description=False)
+        options = ["--replace", f"plant={plain}"]
+    code, err = interrupt_a_run(tmp_path / "run", *options)
+    assert code == 130, err
+    assert len(err.strip().splitlines()) == 1, err
+    found = re.fullmatch(r"heli-cosim: run interrupted at t = ([\d.]+) s; results up to "
+                         r"t = ([\d.]+) s kept in (.*)", err.strip())
+    assert found, err
+    stopped, kept = float(found[1]), float(found[2])
+    times = np.loadtxt(found[3], delimiter=",", skiprows=1)[:, 0]
+    assert times[-1] == pytest.approx(kept) and 0 < kept <= stopped < 5000
+    assert np.allclose(np.diff(times), 0.01)
+    assert "doStep" not in err and "KeyboardInterrupt" not in err
+
+
+def test_keyboard_interrupt_inside_an_fmu_is_an_interruption(tmp_path):
+    """Without the command's handler (a script), Ctrl-C raises KeyboardInterrupt in the
+    FMU's Python code, which reports it as its failure: still an interruption."""
+    plant = FmuBuilder.build_FMU(HERE / "fmus" / "interrupted_plant.py", dest=tmp_path)
+    result = heli_cosim.simulate("hover", replace={"plant": plant},
+                                 parameters={"plant.interrupt_at": 0.3})
+    assert not result.completed and result.interrupted
+    assert result.error == "interrupted at t = 0.3 s"
+    assert result.time[-1] == pytest.approx(0.3) and len(result.time) == 31
