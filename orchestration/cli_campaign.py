@@ -6,14 +6,15 @@ from pathlib import Path
 from .analysis import MISSIONS
 from .campaign import (Settings, format_percentiles, make_cases, percentiles, plot_campaign,
                        write_table)
-from .cli import UsageError, make_system, run_times
+from .errors import UsageError
+from .runner import make_system, run_times
 from .sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
 
 
 def _settings(args):
     """The shared part of every run: mission, RCITA, --set, --replace, times, checked
     (the connections too) before a cluster is started."""
-    stop, step = run_times(args)
+    stop, step = run_times(args.mission, args.stop_time, args.step_size)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     system = make_system(args.mission, not args.no_rcita, args.set, args.replace)

@@ -22,7 +22,7 @@ from pathlib import Path
 from fmpy.ssp.ssd import read_ssd
 
 from . import __version__
-from .system import Connection, System, SystemError_
+from .system import Connection, System, SystemDescriptionError
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -74,8 +74,9 @@ def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
     """The SystemStructure.ssd element tree of a system whose FMUs lie at ``sources``."""
     for what in (name, *system.components):
         if not IDENTIFIER.match(what):
-            raise SystemError_(f"'{what}' is not a valid name for an SSP archive's model or "
-                               "component (a letter, then letters, digits or _)")
+            raise SystemDescriptionError(
+                f"'{what}' is not a valid name for an SSP archive's model or "
+                "component (a letter, then letters, digits or _)")
     root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=name,
                       generationTool=f"heli-cosim {__version__}")
     sys_el = _sub(root, "ssd:System", name="helicopter",
@@ -99,7 +100,7 @@ def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
                 _typed_value(connector, "ssc", var, None)
         for var_name in bound:
             if var_name not in variables:
-                raise SystemError_(f"{component}: no variable '{var_name}' to bind")
+                raise SystemDescriptionError(f"{component}: no variable '{var_name}' to bind")
     connections = _sub(sys_el, "ssd:Connections") if system.connections else None
     for c in system.connections:
         _sub(connections, "ssd:Connection", startElement=c.source, startConnector=c.output,
@@ -157,8 +158,9 @@ def export_ssp(system, out_path, experiment):
         read_ssd(str(partial), validate=True)
     except Exception as error:
         partial.unlink()
-        raise SystemError_(f"{out_path}: the archive written fails SSP validation: "
-                           f"{' '.join(str(error).split())}") from None
+        raise SystemDescriptionError(
+            f"{out_path}: the archive written fails SSP validation: "
+            f"{' '.join(str(error).split())}") from None
     partial.replace(out_path)
     return out_path
 
@@ -203,8 +205,9 @@ def _value(parameter, where):
             return text
     except (TypeError, ValueError):
         pass
-    raise SystemError_(f"{where}: parameter '{parameter.name}' has the {parameter.type} value "
-                       f"{text!r}, which cannot be used")
+    raise SystemDescriptionError(
+        f"{where}: parameter '{parameter.name}' has the {parameter.type} value "
+        f"{text!r}, which cannot be used")
 
 
 def _parameters(bindings, where, prefix=""):
@@ -216,8 +219,9 @@ def _parameters(bindings, where, prefix=""):
                 name = prefix + (binding.prefix or "") + p.name
                 component, dot, variable = name.partition(".")
                 if not dot:
-                    raise SystemError_(f"{where}: parameter '{name}' names no component "
-                                       "(expected COMPONENT.VARIABLE)")
+                    raise SystemDescriptionError(
+                        f"{where}: parameter '{name}' names no component "
+                        "(expected COMPONENT.VARIABLE)")
                 out.setdefault(component, {})[variable] = _value(p, where)
     return out
 
@@ -226,28 +230,32 @@ def read_ssp(path, workdir):
     """System and Experiment of an SSP archive, its FMUs extracted into workdir."""
     path = Path(path)
     if not path.is_file():
-        raise SystemError_(f"SSP archive not found: {path}")
+        raise SystemDescriptionError(f"SSP archive not found: {path}")
     try:
         with zipfile.ZipFile(path) as z:
             ssd_xml = z.read("SystemStructure.ssd")
             z.extractall(workdir)
         ssd = read_ssd(str(path), validate=True)
     except KeyError:
-        raise SystemError_(f"{path}: no SystemStructure.ssd in the archive") from None
+        raise SystemDescriptionError(
+            f"{path}: no SystemStructure.ssd in the archive") from None
     except zipfile.BadZipFile:
-        raise SystemError_(f"{path}: not an SSP archive (not a zip file)") from None
+        raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)") from None
     except Exception as error:
-        raise SystemError_(f"{path}: not a valid SSP 1.0 archive: "
-                           f"{' '.join(str(error).split())}") from None
+        raise SystemDescriptionError(
+            f"{path}: not a valid SSP 1.0 archive: "
+            f"{' '.join(str(error).split())}") from None
     components = {}
     parameters = _parameters(ssd.system.parameterBindings, path)
     for element in ssd.system.elements:
         if not hasattr(element, "source"):
-            raise SystemError_(f"{path}: nested systems are not supported ({element.name})")
+            raise SystemDescriptionError(
+                f"{path}: nested systems are not supported ({element.name})")
         fmu = Path(workdir) / element.source
         if not fmu.is_file():
-            raise SystemError_(f"{path}: component '{element.name}': {element.source} is "
-                               "not in the archive")
+            raise SystemDescriptionError(
+                f"{path}: component '{element.name}': {element.source} is "
+                "not in the archive")
         components[element.name] = fmu
         for component, values in _parameters(element.parameterBindings, path,
                                              f"{element.name}.").items():

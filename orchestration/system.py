@@ -23,7 +23,7 @@ from .values import compatible
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 
 
-class SystemError_(HeliCosimError, ValueError):
+class SystemDescriptionError(HeliCosimError, ValueError):
     """The system description or its parameters are wrong; names what is."""
 
 
@@ -54,14 +54,16 @@ class System:
 
     def set_parameter(self, component, variable, value):
         if component not in self.components:
-            raise SystemError_(f"unknown component '{component}'; the system has "
-                               f"{', '.join(self.components)}")
+            raise SystemDescriptionError(
+                f"unknown component '{component}'; the system has "
+                f"{', '.join(self.components)}")
         self.parameters.setdefault(component, {})[variable] = value
 
     def replace(self, component, path):
         if component not in self.components:
-            raise SystemError_(f"cannot replace '{component}': no such component; the system "
-                               f"has {', '.join(self.components)}")
+            raise SystemDescriptionError(
+                f"cannot replace '{component}': no such component; the system "
+                f"has {', '.join(self.components)}")
         self.components[component] = Path(path)
         self.description(component)          # a missing or corrupt FMU is named now
 
@@ -74,35 +76,40 @@ class System:
         def lookup(component, name, causality, role):
             var = variables[component].get(name)
             if var is None:
-                raise SystemError_(f"{component}: the FMU {self.components[component].name} "
-                                   f"has no {causality} '{name}' ({role})")
+                raise SystemDescriptionError(
+                    f"{component}: the FMU {self.components[component].name} "
+                    f"has no {causality} '{name}' ({role})")
             if var.causality != causality:
-                raise SystemError_(f"{component}.{name}: causality is '{var.causality}', "
-                                   f"'{causality}' expected ({role})")
+                raise SystemDescriptionError(
+                    f"{component}.{name}: causality is '{var.causality}', "
+                    f"'{causality}' expected ({role})")
             return var
 
         fed = {}
         for c in self.connections:
             for end in (c.source, c.target):
                 if end not in self.components:
-                    raise SystemError_(f"connection {c}: unknown component '{end}'")
+                    raise SystemDescriptionError(f"connection {c}: unknown component '{end}'")
             out = lookup(c.source, c.output, "output", f"connection {c}")
             inp = lookup(c.target, c.input, "input", f"connection {c}")
             if not compatible(out.type, inp.type):
-                raise SystemError_(f"connection {c}: types do not match: {out.type} output, "
-                                   f"{inp.type} input")
+                raise SystemDescriptionError(
+                    f"connection {c}: types do not match: {out.type} output, "
+                    f"{inp.type} input")
             if (c.target, c.input) in fed:
-                raise SystemError_(f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
-                                   f"and by {c}")
+                raise SystemDescriptionError(
+                    f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
+                    f"and by {c}")
             fed[c.target, c.input] = c
         for component, values in self.parameters.items():
             for name in values:
                 var = variables[component].get(name)
                 if var is None:
-                    raise SystemError_(f"{component}: no variable '{name}' to set")
+                    raise SystemDescriptionError(f"{component}: no variable '{name}' to set")
                 if var.causality not in ("parameter", "input") and var.initial != "exact":
-                    raise SystemError_(f"{component}.{name}: is an {var.causality}; only "
-                                       "parameters and start values can be set")
+                    raise SystemDescriptionError(
+                        f"{component}.{name}: is an {var.causality}; only "
+                        "parameters and start values can be set")
         return mds
 
     def unconnected_inputs(self):
@@ -119,7 +126,7 @@ def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
     the component's source, relative to the SSD's folder)."""
     ssd_file = Path(ssd_file)
     if not ssd_file.is_file():
-        raise SystemError_(f"system structure not found: {ssd_file}")
+        raise SystemDescriptionError(f"system structure not found: {ssd_file}")
     with tempfile.TemporaryDirectory() as tmp:
         ssp = Path(tmp) / "system.ssp"
         with zipfile.ZipFile(ssp, "w") as z:
@@ -127,12 +134,14 @@ def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
         try:
             ssd = read_ssd(str(ssp), validate=True)
         except Exception as error:
-            raise SystemError_(f"{ssd_file}: not a valid SSP 1.0 system structure: "
-                               f"{' '.join(str(error).split())}") from None
+            raise SystemDescriptionError(
+                f"{ssd_file}: not a valid SSP 1.0 system structure: "
+                f"{' '.join(str(error).split())}") from None
     components = {}
     for element in ssd.system.elements:
         if not hasattr(element, "source"):
-            raise SystemError_(f"{ssd_file}: nested systems are not supported ({element.name})")
+            raise SystemDescriptionError(
+                f"{ssd_file}: nested systems are not supported ({element.name})")
         path = (fmus or {}).get(element.name) or ssd_file.parent / element.source
         components[element.name] = Path(path)
     connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
@@ -140,4 +149,4 @@ def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
     return System(components, connections)
 
 
-__all__ = ["System", "Connection", "SystemError_", "read_system", "ComponentError"]
+__all__ = ["System", "Connection", "SystemDescriptionError", "read_system", "ComponentError"]

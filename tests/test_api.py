@@ -112,3 +112,19 @@ def test_validate_returns_the_report_the_command_prints(fmus, capsys):
 def test_validate_bad_input_raises_our_error(fmus, fmu, block, message):
     with pytest.raises(heli_cosim.HeliCosimError, match=message):
         heli_cosim.validate(fmu or fmus["plant"], block)
+
+
+def test_public_error_names_and_no_import_circle():
+    """Every error of ours is a HeliCosimError; the campaign commands need the run's
+    set-up (runner, errors), not the command line that imports them."""
+    from heli_cosim.build import BuildError
+    from heli_cosim.component import ComponentError
+    from heli_cosim.errors import UsageError
+    from heli_cosim.system import SystemDescriptionError
+    for error in (BuildError, ComponentError, UsageError, SystemDescriptionError):
+        assert issubclass(error, heli_cosim.HeliCosimError)
+    loaded = subprocess.run(
+        [sys.executable, "-c", "import sys, heli_cosim.cli_campaign; "
+         "print('heli_cosim.cli' in sys.modules)"],
+        capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "False"

@@ -16,7 +16,7 @@ from heli_cosim.cbuild import compile_shared
 from heli_cosim.master import Master
 from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.ssp import Experiment, export_ssp
-from heli_cosim.system import Connection, System, SystemError_
+from heli_cosim.system import Connection, System, SystemDescriptionError
 
 HERE = Path(__file__).parent
 STEP, STOP = 0.01, 0.2
@@ -119,7 +119,7 @@ def test_an_archive_of_typed_fmus_runs_and_records_every_type(typed_fmus, tmp_pa
 ])
 def test_incompatible_types_are_one_line_exit_2(typed_fmus, tmp_path, connection, message):
     connections = [c for c in CONNECTIONS if c.input != connection.input] + [connection]
-    with pytest.raises(SystemError_, match=message):
+    with pytest.raises(SystemDescriptionError, match=message):
         typed_system(typed_fmus, connections).check()
     archive = tmp_path / "bad.ssp"
     system = typed_system(typed_fmus, CONNECTIONS)
