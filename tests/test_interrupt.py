@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from pythonfmu import FmuBuilder
 import heli_cosim
 from heli_cosim import build
 
-HERE = __import__("pathlib").Path(__file__).parent
+HERE = Path(__file__).parent
 
 
 def rows_written(path):
@@ -59,10 +60,12 @@ def test_ctrl_c_ends_the_run_with_130_and_keeps_its_results(tmp_path, loop):
 
 def test_keyboard_interrupt_inside_an_fmu_is_an_interruption(tmp_path):
     """Without the command's handler (a script), Ctrl-C raises KeyboardInterrupt in the
-    FMU's Python code, which reports it as its failure: still an interruption."""
-    plant = FmuBuilder.build_FMU(HERE / "fmus" / "interrupted_plant.py", dest=tmp_path)
+    FMU's Python code, which reports it as its failure: still an interruption. (Its own
+    build of the plant: pythonfmu reports the exception as fmi2Fatal, which bars that FMU
+    file for the rest of the process.)"""
+    plant = FmuBuilder.build_FMU(HERE / "fmus" / "failing_plant.py", dest=tmp_path)
     result = heli_cosim.simulate("hover", replace={"plant": plant},
-                                 parameters={"plant.interrupt_at": 0.3})
+                                 parameters={"plant.interrupt_at": 0.3, "plant.fail_at": 1})
     assert not result.completed and result.interrupted
     assert result.error == "interrupted at t = 0.3 s"
     assert result.time[-1] == pytest.approx(0.3) and len(result.time) == 31
