@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from .build import BLOCKS, facade_class
 from .system import read_system
 
-# parameters the command line sets on a block (heli_cosim.cli.make_system)
+# parameters the command line sets on a block (heli_cosim.runner.make_system)
 SET_BY_THE_CLI = {"reference": ("mission",), "position_ctrl": ("rcita",)}
 _FMI_TYPE = {bool: "Boolean", int: "Integer", float: "Real"}
 
