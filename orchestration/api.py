@@ -75,7 +75,9 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     ``replace={"plant": "Other.fmu"}`` swaps a block's FMU (--replace), ``rcita=False``
     switches RCITA off. With ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
-    kept in memory. Bad input raises HeliCosimError with the CLI's message."""
+    kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
+    handler of ours here: the caller's) ends the run as KeyboardInterrupt, the instances
+    freed, or, where it struck inside a Python FMU, as a Result with ``interrupted``."""
     return Result(_ours(runner.run, mission, rcita, _texts(parameters, "parameters"),
                         _texts(replace, "replace"), system, stop_time, step_size,
                         output_dir, record_every, loop_tolerance, loop_iterations,

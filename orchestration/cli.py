@@ -14,7 +14,7 @@ from pathlib import Path
 
 from . import build
 from .analysis import LOOP_COLUMNS, format_summary, plot_comparison
-from .errors import HeliCosimError, UsageError, error_line
+from .errors import HeliCosimError, error_line
 from .interrupt import catching_sigint
 from .runner import DEFAULT_STEP, make_system, run, run_times as _run_times, simulate_system
 from .ssp import Experiment, export_ssp
