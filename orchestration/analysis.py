@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from .decimate import thinned
+from .decimate import envelope, thinned
 
 DEG = 180.0 / math.pi
 MISSIONS = {"hover": {"code": 0, "stop_time": 50.0}, "square": {"code": 1, "stop_time": 200.0}}
@@ -32,6 +32,19 @@ def errors(data):
 
 
 AXES = ("elevation", "travel", "pitch")
+REFERENCES = {"elevation": "reference.elevation_ref", "travel": "reference.travel_ref",
+              "pitch": "position_ctrl.pitch_ref"}
+# the plant's true angles, beside its encoder readings (a replacing plant may lack them)
+TRUE_ANGLES = {"elevation": "plant.elevation_true", "travel": "plant.travel_true",
+               "pitch": "plant.pitch_true"}
+
+
+def true_errors(data):
+    """Tracking errors of the true angles in degrees, for the axes whose true angle the
+    data has: the encoder reading toggles between two counts, which hides the error's
+    course in a figure (the paper's Fig. 8 reads as the true error)."""
+    return {axis: (data[column] - data[REFERENCES[axis]]) * DEG
+            for axis, column in TRUE_ANGLES.items() if column in data}
 MOTOR_COLUMNS = ("attitude_ctrl.Vf", "attitude_ctrl.Vb")
 
 
@@ -140,17 +153,22 @@ def plot_responses(data, path, title):
 
 def responses_figure(data, title):
     """plot_responses' figure, returned: a matplotlib Figure made without pyplot, so that
-    neither a backend is chosen nor a window opened for a script or a notebook."""
+    neither a backend is chosen nor a window opened for a script or a notebook. Each angle
+    is drawn as its true value where the plant gives it, with the encoder reading (what
+    the controllers see) as a thin light line behind."""
     from matplotlib.figure import Figure
     t = data["time"]
     fig = Figure(figsize=(7, 8))
     axes = fig.subplots(3, 1, sharex=True)
-    panels = [("Elevation", "reference.elevation_ref", "plant.elevation"),
-              ("Travel", "reference.travel_ref", "plant.travel"),
-              ("Pitch", "position_ctrl.pitch_ref", "plant.pitch")]
-    for ax, (label, ref, angle) in zip(axes, panels):
-        ax.plot(*thinned(t, data[ref] * DEG), "r--", label="Reference signal")
-        ax.plot(*thinned(t, data[angle] * DEG), "b-", lw=0.9, label=f"{label} angle")
+    for ax, axis in zip(axes, AXES):
+        label, reading, true = axis.capitalize(), f"plant.{axis}", TRUE_ANGLES[axis]
+        ax.plot(*thinned(t, data[REFERENCES[axis]] * DEG), "r--", label="Reference signal")
+        if true in data:
+            ax.plot(*thinned(t, data[reading] * DEG), color="0.55", lw=0.6, alpha=0.6,
+                    label="encoder reading")
+            ax.plot(*thinned(t, data[true] * DEG), "b-", lw=0.9, label=f"{label} angle (true)")
+        else:
+            ax.plot(*thinned(t, data[reading] * DEG), "b-", lw=0.9, label=f"{label} angle")
         ax.set_ylabel(f"{label} angle (deg)")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
@@ -160,22 +178,34 @@ def responses_figure(data, title):
     return fig
 
 
-def plot_comparison(runs, path):
-    """Tracking errors of elevation and travel with and without RCITA (the paper's Fig. 8)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for label, data in runs.items():
-        e = errors(data)
+def comparison_figure(runs):
+    """Tracking errors of elevation and travel with and without RCITA (the paper's Fig. 8):
+    the true angle's error as the line where the plant gives it, and the encoder reading's
+    error, which moves in whole counts (0.088° for 4096 counts a turn), as a light band of
+    its range per time bin behind it."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(7, 6))
+    axes = fig.subplots(2, 1, sharex=True)
+    colours = ["C0", "C1", "C2", "C3"]
+    for (label, data), colour in zip(runs.items(), colours):
+        t, reading, true = data["time"], errors(data), true_errors(data)
         for ax, axis in zip(axes, ("elevation", "travel")):
-            ax.plot(*thinned(data["time"], e[axis]), lw=0.9, label=label)
+            if axis in true:
+                ax.fill_between(*envelope(t, reading[axis]), color=colour, alpha=0.18, lw=0,
+                                label=f"{label}: encoder reading")
+                ax.plot(*thinned(t, true[axis]), color=colour, lw=0.9,
+                        label=f"{label}: true angle")
+            else:
+                ax.plot(*thinned(t, reading[axis]), color=colour, lw=0.9, label=label)
     for ax, axis in zip(axes, ("Elevation", "Travel")):
         ax.set_ylabel(f"{axis} error (deg)")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+        ax.legend(loc="best", fontsize=7)
     axes[-1].set_xlabel("Time (s)")
     fig.suptitle("Tracking errors with and without RCITA")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig
+
+
+def plot_comparison(runs, path):
+    comparison_figure(runs).savefig(path, dpi=120)

@@ -33,3 +33,13 @@ def thinned(t, v, bins=PLOT_BINS):
     bin_of = np.minimum(((t - t[0]) * (bins / (t[-1] - t[0]))).astype(np.int64), bins - 1)
     keep = extremes(bin_of, [v])
     return t[keep], v[keep]
+
+
+def envelope(t, v, bins=PLOT_BINS):
+    """(times, lows, highs): the range of v in each of ``bins`` equal-time bins, for a band
+    that shows a quantised signal's extent without drawing every toggle."""
+    if len(t) < 2 or not t[-1] > t[0]:
+        return t, v, v
+    bin_of = np.minimum(((t - t[0]) * (bins / (t[-1] - t[0]))).astype(np.int64), bins - 1)
+    first = np.flatnonzero(np.r_[True, bin_of[1:] != bin_of[:-1]])
+    return t[first], np.minimum.reduceat(v, first), np.maximum.reduceat(v, first)

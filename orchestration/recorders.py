@@ -9,7 +9,7 @@ from operator import itemgetter
 import numpy as np
 
 from .analysis import MOTOR_COLUMNS, SummaryAccumulator
-from .series import COLUMNS as SERIES_COLUMNS, FigureSeries
+from .series import OPTIONAL_COLUMNS, FigureSeries
 
 
 class CsvRecorder:
@@ -135,8 +135,8 @@ class LoopRecorder:
         columns = list(columns)
         limits = self.v_limits if all(c in columns for c in MOTOR_COLUMNS) else None
         self.summary = SummaryAccumulator(self.mission, limits)
-        self.series = FigureSeries()
-        self._names = list(dict.fromkeys(self.summary.columns + SERIES_COLUMNS))
+        self.series = FigureSeries(extra=[c for c in OPTIONAL_COLUMNS if c in columns])
+        self._names = list(dict.fromkeys(self.summary.columns + self.series.columns))
         self.analysable = all(name in columns for name in self._names)
         self._indices = [columns.index(n) for n in self._names] if self.analysable else []
         self._pick = itemgetter(*self._indices) if self.analysable else None

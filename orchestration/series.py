@@ -2,10 +2,11 @@
 loop's rows that keeps every bucket's peaks, so a figure of a 24 h run still shows them."""
 import numpy as np
 
-from .analysis import LOOP_COLUMNS, errors
+from .analysis import LOOP_COLUMNS, TRUE_ANGLES, errors, true_errors
 from .decimate import PLOT_BINS, extremes
 
 COLUMNS = ("time",) + LOOP_COLUMNS
+OPTIONAL_COLUMNS = tuple(TRUE_ANGLES.values())   # kept too where the run has them
 MAX_BUCKETS = 2 * PLOT_BINS   # after a doubling at least PLOT_BINS: as fine as a figure's bins
 CONSOLIDATE = 32          # closed blocks kept apart before they are joined into one
 
@@ -19,18 +20,21 @@ class FigureSeries:
     The bucket size starts at one row (a short run keeps every row) and doubles whenever
     there would be more than ``max_buckets`` buckets, so the stop time need not be known.
 
-    update() takes chunks (dicts of equal-length arrays with ``COLUMNS``, in time order);
-    arrays() gives the kept rows as a dict of arrays, as the figures take them."""
+    update() takes chunks (dicts of equal-length arrays with ``COLUMNS`` and the ``extra``
+    columns, in time order); arrays() gives the kept rows as a dict of arrays, as the
+    figures take them. ``extra`` are those of OPTIONAL_COLUMNS (the true angles) a run
+    has: their extremes and errors are kept as well."""
 
-    def __init__(self, max_buckets=MAX_BUCKETS):
+    def __init__(self, max_buckets=MAX_BUCKETS, extra=()):
+        self.columns = COLUMNS + tuple(extra)
         self.max_buckets = max_buckets
         self.bucket_size = 1
         self.count = 0                                   # rows seen
         self._closed = []                                # (row numbers, values) blocks
-        self._open = (np.zeros(0, dtype=np.int64), np.zeros((0, len(COLUMNS))))
+        self._open = (np.zeros(0, dtype=np.int64), np.zeros((0, len(self.columns))))
 
     def update(self, chunk):
-        values = np.column_stack([np.asarray(chunk[c], dtype=float) for c in COLUMNS])
+        values = np.column_stack([np.asarray(chunk[c], dtype=float) for c in self.columns])
         if not len(values):
             return
         rows = np.arange(self.count, self.count + len(values))
@@ -48,7 +52,7 @@ class FigureSeries:
 
     def arrays(self):
         _, values = self._kept()
-        return {name: values[:, i] for i, name in enumerate(COLUMNS)}
+        return {name: values[:, i] for i, name in enumerate(self.columns)}
 
     def _kept(self):
         """All kept rows (row numbers, values), in time order."""
@@ -59,8 +63,9 @@ class FigureSeries:
     def _reduce(self, rows, values):
         """Keep each bucket's extremes of rows, which follow the closed blocks; all buckets
         but the last are closed."""
-        table = dict(zip(COLUMNS, values.T))
-        signals = [table[c] for c in LOOP_COLUMNS] + list(errors(table).values())
+        table = dict(zip(self.columns, values.T))
+        signals = ([table[c] for c in self.columns[1:]] + list(errors(table).values())
+                   + list(true_errors(table).values()))
         keep = extremes(rows // self.bucket_size, signals)
         rows, values = rows[keep], values[keep]
         last = np.searchsorted(rows, rows[-1] // self.bucket_size * self.bucket_size)
