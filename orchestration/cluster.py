@@ -62,9 +62,11 @@ def fmu_payload(paths):
     return blobs, digest.hexdigest()[:16]
 
 
-def run_cases(client, cases, fmu_paths, settings, progress=True):
+def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=None):
     """Run every case on the cluster; returns [(row, trajectory, seconds)] in run order.
-    A case that fails is a row with status 'failed' and its message; the others go on."""
+    A case that fails is a row with status 'failed' and its message; the others go on.
+    ``interrupted()``, if given, is asked after every finished run: True cancels the runs
+    not yet done, and only the runs done are returned (in run order)."""
     from dask.distributed import as_completed
     blobs, key = fmu_payload(fmu_paths)
     client.register_plugin(FmuPlugin(blobs, key))
@@ -87,10 +89,13 @@ def run_cases(client, cases, fmu_paths, settings, progress=True):
                 results[case.run] = (row, None, float("nan"))
             if bar is not None:
                 bar.update(1)
+            if interrupted is not None and interrupted():
+                client.cancel(list(futures))
+                break
     finally:
         if bar is not None:
             bar.close()
-    return [results[case.run] for case in cases]
+    return [results[case.run] for case in cases if case.run in results]
 
 
 async def _end_process():
