@@ -63,7 +63,7 @@ def _cmd_run(args):
         done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
                    args.system, args.stop_time, args.step_size, args.out, args.record_every,
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
-                   interrupted=interrupted)
+                   interrupted=interrupted, real_time=args.real_time)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -154,6 +154,9 @@ def parser():
                    help="iteration cap of algebraic loops (default: 50)")
     r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 archive (ours, from "
                    "export-ssp, or any with FMI 2.0 co-simulation FMUs)")
+    r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",
+                   help="pace the run to the wall clock, FACTOR times faster (default 1: "
+                   "real time; for hardware- or operator-in-the-loop sessions)")
     r.set_defaults(run=_cmd_run)
     e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
     e.add_argument("archive", metavar="OUT.ssp")

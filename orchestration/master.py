@@ -238,11 +238,13 @@ class Master:
 
     # -- the run ---------------------------------------------------------------------------
     def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0,
-            interrupted=None):
+            interrupted=None, pacer=None):
         """Simulate to stop_time; returns a RunResult. A failure part way keeps what the
         recorders got up to the failure; instances are always terminated and freed.
         ``interrupted()``, if given, is asked after every step (every chunk of the
-        compiled loop): True ends the run there, as an interrupted RunResult."""
+        compiled loop): True ends the run there, as an interrupted RunResult. A ``pacer``
+        (pacing.Pacer) holds each point to the wall clock; paced runs take the Python
+        loop, whose points are one step apart (the compiled loop's chunks are 500)."""
         if not stop_time > start_time:
             raise ValueError(f"stop time must be after the start time, got {stop_time}")
         if record_every < 1:
@@ -260,7 +262,7 @@ class Master:
             self._open(start_time, stop_time)
             for r in recorders:
                 r.open(self.columns)
-            if self.compiled and stepper.applicable(self):
+            if self.compiled and pacer is None and stepper.applicable(self):
                 self.loop_used = "compiled"
                 k, last = self._run_compiled(start_time, h, n, recorders, record_every,
                                              progress, interrupted)
@@ -269,6 +271,8 @@ class Master:
             self.loop_used = "python"
             while True:
                 t = start_time + k * h
+                if pacer is not None:
+                    pacer.wait(k)
                 a = clock()
                 values = self._propagate(t)
                 b = clock()

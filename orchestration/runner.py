@@ -17,6 +17,7 @@ from . import build
 from .analysis import MISSIONS
 from .errors import UsageError
 from .master import Master
+from .pacing import Pacer, checked_factor
 from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
 from .ssp import OpenedSSP
 from .system import read_system
@@ -145,13 +146,17 @@ def _progress_bar(total, label):
 
 
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
-                    loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None):
+                    loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
+                    real_time=None, warn=None):
     """Run the system; with an out_dir, write results.csv, the figure and summary.json
     into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
     result, the figures' decimated series of the loop (LoopRecorder; {} for a system
     without the loop's columns) and the summary. Without ``rows`` nothing kept grows with
     the run's length: results.csv is streamed, the summary and the series are bounded.
-    ``interrupted``: Master.run's stop request (Ctrl-C, interrupt.catching_sigint)."""
+    ``interrupted``: Master.run's stop request (Ctrl-C, interrupt.catching_sigint).
+    ``real_time``: a factor (1 = wall clock) paces the run (pacing.py); the summary's
+    ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up."""
+    pacer = Pacer(real_time, step_size) if real_time is not None else None
     master = Master(system, step_size, loop_tolerance, loop_iterations)
     att = system.parameters.get("attitude_ctrl", {})
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)))
@@ -169,13 +174,18 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
             painter = stack.enter_context(Painter())     # its imports go on beside the run
         try:
             result = master.run(stop_time, recorders, record_every=record_every,
-                                progress=progress, interrupted=interrupted)
+                                progress=progress, interrupted=interrupted, pacer=pacer)
         finally:
             done()
         report = loop.report()
         data = loop.series.arrays() if report else {}
         report.update(completed=result.completed, error=result.error, steps=result.steps,
                       wall_time_s=master.timing["total"])
+        if pacer is not None:
+            report["real_time"] = pacer.figures()
+            shortfall = pacer.shortfall()
+            if shortfall and warn:
+                warn(shortfall)
         if out_dir is not None:
             (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
             if data and len(data["time"]) > 1:
@@ -198,12 +208,15 @@ class Run:
 
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
-        loop_iterations=50, keep_rows=False, warn=None, interrupted=None):
+        loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
-    ``warn(text)`` is told of inputs that no connection feeds; ``interrupted()`` is asked
-    during the run whether to stop (Ctrl-C)."""
+    ``warn(text)`` is told of inputs that no connection feeds and of a paced run that did
+    not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
+    ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes)."""
+    if real_time is not None:
+        checked_factor(real_time)            # before any FMU is built or loaded
     with opened_system(mission, rcita, sets, replaces, archive) as opened:
         system, mission, rcita, label, experiment = opened
         stop, step = run_times(mission, stop_time, step_size, experiment)
@@ -216,5 +229,6 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         rows = MemoryRecorder() if keep_rows else None
         result, data, report = simulate_system(system, mission, stop, step, out_dir, label,
                                                record_every, loop_tolerance,
-                                               loop_iterations, rows, interrupted)
+                                               loop_iterations, rows, interrupted,
+                                               real_time, warn)
     return Run(result, report, data, rows, mission, label, out_dir)
