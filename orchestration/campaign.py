@@ -231,11 +231,16 @@ FIGURE_COLUMNS = ["status", "error", "within_paper_envelope",
                   "saturation_time_s", "elevation_stop_time_s", "pitch_stop_time_s"]
 
 
-def write_table(rows, path):
-    """One row per run, ordered by run: the drawn parameters, then the figures."""
-    rows = sorted(rows, key=lambda r: r["run"])
+def table_columns(rows):
+    """The table's columns: the run, the drawn parameters, then the figures."""
     drawn = sorted({k for r in rows for k in r if "." in k})
-    columns = ["run", *drawn, *FIGURE_COLUMNS]
+    return ["run", *drawn, *FIGURE_COLUMNS]
+
+
+def write_table(rows, path):
+    """One row per run, ordered by run."""
+    rows = sorted(rows, key=lambda r: r["run"])
+    columns = table_columns(rows)
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, columns, extrasaction="ignore")
         writer.writeheader()

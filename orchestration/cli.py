@@ -7,16 +7,15 @@ part way (its results up to the failure are kept), 130 for a run stopped by Ctrl
 (interrupt.py). The runs themselves are runner.py's, shared with the Python API (api.py).
 """
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
 
 from . import build
-from .analysis import LOOP_COLUMNS, format_summary, plot_comparison
+from .analysis import LOOP_COLUMNS, format_summary
 from .errors import HeliCosimError, error_line
 from .interrupt import catching_sigint
-from .runner import DEFAULT_STEP, make_system, run, run_times as _run_times, simulate_system
+from .runner import DEFAULT_STEP, make_system, run, run_times as _run_times
 from .ssp import Experiment, export_ssp
 
 
@@ -96,27 +95,13 @@ def _cmd_validate(args):
 
 
 def _cmd_compare(args):
-    args.mission = args.mission or "square"
-    stop, step = run_times(args)
-    runs, reports = {}, {}
-    for label, rcita in (("with RCITA", True), ("without RCITA", False)):
-        system = make_system(args.mission, rcita, args.set, args.replace)
-        folder = Path(args.out) / ("rcita" if rcita else "no_rcita")
-        result, data, report = simulate_system(system, args.mission, stop, step, folder,
-                                               f"{args.mission}, {label}")
-        if not result.completed:
-            return _report_failure(result, folder, f"run '{label}'")
-        runs[label], reports[label] = data, report
-    plot_comparison(runs, Path(args.out) / "tracking_errors.png")
-    table = ["quantity [deg]                  with RCITA   without RCITA"]
-    for axis in ("elevation", "travel"):
-        for key in ("peak", "steady_max", "steady_rms"):
-            a, b = (reports[label]["errors_deg"][axis][key] for label in runs)
-            table.append(f"{axis + ' ' + key:30s} {a:10.4f}   {b:10.4f}")
-    text = "\n".join(table)
-    (Path(args.out) / "comparison.txt").write_text(text + "\n")
-    (Path(args.out) / "comparison.json").write_text(json.dumps(reports, indent=2))
-    print(text)
+    from .comparison import compare
+    done = compare(args.mission or "square", args.stop_time, args.step_size, args.set,
+                   args.replace, args.out)
+    if done.failed:
+        result, folder, label = done.failed
+        return _report_failure(result, folder, f"run '{label}'")
+    print(done.text)
     print(f"figure: {Path(args.out) / 'tracking_errors.png'}")
     return 0
 

@@ -8,7 +8,7 @@ from .campaign import (Settings, format_percentiles, make_cases, percentiles, pl
                        write_table)
 from .errors import UsageError
 from .runner import make_system, run_times
-from .sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
+from .gain_sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
 
 
 def _settings(args):
@@ -41,7 +41,11 @@ def _mean(values):
     return sum(values) / len(values) if values else None
 
 
-def cmd_montecarlo(args):
+def montecarlo_campaign(args):
+    """Run the campaign of ``args`` (the montecarlo command's options) and write runs.csv,
+    campaign.png and campaign.json into args.out; returns (rows in run order, the
+    percentiles' text, campaign.json's dict). The command and heli_cosim.montecarlo both
+    call this, so that they run and report the same."""
     if args.runs < 1:
         raise UsageError(f"--runs must be at least 1, got {args.runs}")
     cases = make_cases(args.runs, args.seed, args.spread)      # a bad spread fails first
@@ -50,30 +54,39 @@ def cmd_montecarlo(args):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = [r[0] for r in results]
-    table = write_table(rows, out / "runs.csv")
+    write_table(rows, out / "runs.csv")
     stats = percentiles(rows)
     text = format_percentiles(rows, stats)
-    figure = plot_campaign(rows, [r[1] for r in results if r[1] is not None],
-                           out / "campaign.png",
-                           f"{args.runs} {args.mission} missions, spread ±{args.spread:g}, "
-                           f"seed {args.seed}")
+    plot_campaign(rows, [r[1] for r in results if r[1] is not None], out / "campaign.png",
+                  f"{args.runs} {args.mission} missions, spread ±{args.spread:g}, "
+                  f"seed {args.seed}")
     report = {"runs": args.runs, "seed": args.seed, "spread": args.spread,
               "mission": args.mission, "rcita": not args.no_rcita,
               "completed": sum(r["status"] == "completed" for r in rows),
               "within_paper_envelope": sum(bool(r.get("within_paper_envelope")) for r in rows),
               "percentiles": stats, **timing}
     (out / "campaign.json").write_text(json.dumps(report, indent=2))
+    return rows, text, report
+
+
+def cmd_montecarlo(args):
+    _, text, report = montecarlo_campaign(args)
+    out = Path(args.out)
     print(text)
-    print(f"{timing['workers']} workers, {timing['wall_time_s']:.1f} s, "
-          f"{timing['runs_per_minute']:.1f} runs/min")
-    print(f"table: {table}, figure: {figure}, summary: {out / 'campaign.json'}")
+    print(f"{report['workers']} workers, {report['wall_time_s']:.1f} s, "
+          f"{report['runs_per_minute']:.1f} runs/min")
+    print(f"table: {out / 'runs.csv'}, figure: {out / 'campaign.png'}, "
+          f"summary: {out / 'campaign.json'}")
     return 0
 
 
-def cmd_sweep(args):
+def sweep_campaign(args):
+    """Run the sweep of ``args`` (the sweep command's options) and write sweep.csv,
+    sweep.png and sweep.json into args.out; returns (rows in value order, sweep.json's
+    dict). The command and heli_cosim.sweep both call this."""
     if args.parameter not in CHANNELS:
         raise UsageError(f"--parameter {args.parameter}: the sweep knows "
-                                 f"{', '.join(CHANNELS)}")
+                         f"{', '.join(CHANNELS)}")
     values = parse_values(args.values)
     couples = [parse_couple(text, args.parameter) for text in args.couple]
     settings, fmus = _settings(args)
@@ -87,16 +100,23 @@ def cmd_sweep(args):
     errors = [r.get(f"{channel}_steady_max_deg") for r in rows]
     slope = fitted_slope(values, errors)
     plot_sweep(values, errors, args.parameter, channel, slope, out / "sweep.png")
-    coupled = ", ".join(f"{t} = {f:g}·{args.parameter.split('.')[1]}" for t, f in couples)
-    print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")
-    print(f"  {'value':>8s}  {'ultimate ' + channel + ' error [deg]':>28s}  status")
-    for value, row, error in zip(values, rows, errors):
-        shown = f"{error:.5f}" if error is not None else "-"
-        print(f"  {value:8g}  {shown:>28s}  {row['status']} {row.get('error', '')}")
-    print(f"  log-log slope {slope:.3f} (Lemma 1 with f ∝ g: -1)")
     report = {"parameter": args.parameter, "values": values, "couple": couples,
               "channel": channel, "ultimate_error_deg": errors, "slope": slope, **timing}
     (out / "sweep.json").write_text(json.dumps(report, indent=2))
+    return rows, report
+
+
+def cmd_sweep(args):
+    rows, report = sweep_campaign(args)
+    out, channel = Path(args.out), report["channel"]
+    coupled = ", ".join(f"{t} = {f:g}·{args.parameter.split('.')[1]}"
+                        for t, f in report["couple"])
+    print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")
+    print(f"  {'value':>8s}  {'ultimate ' + channel + ' error [deg]':>28s}  status")
+    for value, row, error in zip(report["values"], rows, report["ultimate_error_deg"]):
+        shown = f"{error:.5f}" if error is not None else "-"
+        print(f"  {value:8g}  {shown:>28s}  {row['status']} {row.get('error', '')}")
+    print(f"  log-log slope {report['slope']:.3f} (Lemma 1 with f ∝ g: -1)")
     print(f"table: {out / 'sweep.csv'}, figure: {out / 'sweep.png'}")
     return 0 if all(r["status"] == "completed" for r in rows) else 1
 

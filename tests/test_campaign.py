@@ -8,7 +8,7 @@ import pytest
 from heli_cosim.campaign import ASSUMPTION_MARGIN, GAINS, Settings, draw, make_cases
 from heli_cosim.cli import make_system
 from heli_cosim.cluster import dask_client, run_cases
-from heli_cosim.sweep import fitted_slope, parse_couple
+from heli_cosim.gain_sweep import fitted_slope, parse_couple
 
 from test_cli import cli
 

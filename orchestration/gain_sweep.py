@@ -1,4 +1,5 @@
-"""The bound-versus-g check of Lemma 1: the ultimate tracking error against the
+"""The bound-versus-g check of Lemma 1 (``heli-cosim sweep``; not named sweep.py, which
+would shadow ``heli_cosim.sweep``, the API function): the ultimate tracking error against the
 compensator gain g.
 
 Lemma 1 bounds the robust compensator's residual by delta <= lambda / g: with the filter

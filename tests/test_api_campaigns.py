@@ -1,0 +1,123 @@
+"""heli_cosim.compare, .montecarlo and .sweep: the tables the commands write, as arrays."""
+import csv
+import json
+import math
+import sys
+
+import numpy as np
+import pytest
+
+import heli_cosim
+from heli_cosim.tables import Table, structured
+from test_cli import cli
+
+CAMPAIGN = {"mission": "square", "runs": 2, "workers": 1, "stop_time": 3, "seed": 4}
+SWEEP = {"parameter": "attitude_ctrl.g_e", "values": [2, 5], "couple": ["f=5g"],
+         "mission": "hover", "workers": 1, "stop_time": 2}
+
+
+def assert_table_is_csv(table, path):
+    """The structured array holds the CSV's columns and cells, typed ("" is NaN)."""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert list(table.dtype.names) == list(rows[0])
+    assert len(table) == len(rows)
+    for name in table.dtype.names:
+        cells, kind = [r[name] for r in rows], table.dtype[name].kind
+        if kind == "f":
+            expected = np.array([float(c) if c else math.nan for c in cells])
+            assert np.array_equal(table[name], expected, equal_nan=True), name
+        elif kind == "b":
+            assert list(table[name]) == [c == "True" for c in cells], name
+        elif kind == "i":
+            assert list(table[name]) == [int(c) for c in cells], name
+        else:
+            assert list(table[name]) == cells, name
+
+
+def test_montecarlo_table_is_the_clis_runs_csv(tmp_path, capsys, monkeypatch):
+    code, _, err = cli(capsys, "montecarlo", "--runs", 2, "--workers", 1, "--stop-time", 3,
+                       "--seed", 4, "--out", tmp_path / "cli")
+    assert code == 0, err
+    monkeypatch.chdir(tmp_path)
+    result = heli_cosim.montecarlo(**CAMPAIGN)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cli"]     # nothing written
+    assert list(result.table["status"]) == ["completed", "completed"]
+    assert "plant.a1_e" in result.table.dtype.names
+    assert_table_is_csv(result.table, tmp_path / "cli" / "runs.csv")
+    assert result.summary["completed"] == 2 and result.summary["seed"] == 4
+
+
+def test_sweep_table_is_the_clis_sweep_csv(tmp_path, capsys):
+    code, _, err = cli(capsys, "sweep", "--parameter", "attitude_ctrl.g_e", "--values", "2,5",
+                       "--couple", "f=5g", "--mission", "hover", "--workers", 1,
+                       "--stop-time", 2, "--out", tmp_path / "cli")
+    assert code == 0, err
+    result = heli_cosim.sweep(**SWEEP, output_dir=tmp_path / "api")
+    assert list(result.table["attitude_ctrl.f_e"]) == [10.0, 25.0]
+    assert_table_is_csv(result.table, tmp_path / "cli" / "sweep.csv")
+    assert_table_is_csv(result.table, tmp_path / "api" / "sweep.csv")
+    assert result.summary["values"] == [2.0, 5.0]
+    assert (tmp_path / "api" / "sweep.png").is_file()
+
+
+def test_compare_gives_the_clis_comparison(tmp_path, capsys):
+    code, out, err = cli(capsys, "compare", "--mission", "hover", "--stop-time", 40,
+                         "--out", tmp_path / "cli")
+    assert code == 0, err
+    written = json.loads((tmp_path / "cli" / "comparison.json").read_text())
+    result = heli_cosim.compare("hover", stop_time=40)
+    assert result.text in out
+    assert set(result.summaries) == {"with RCITA", "without RCITA"}
+    for label, summary in written.items():
+        assert result.summaries[label]["errors_deg"] == summary["errors_deg"]
+    row = result.table[result.table["quantity"] == "travel steady_max"][0]
+    assert row["with_rcita"] == written["with RCITA"]["errors_deg"]["travel"]["steady_max"]
+    assert row["without_rcita"] == \
+        written["without RCITA"]["errors_deg"]["travel"]["steady_max"]
+    assert len(result.table) == 6
+
+
+@pytest.mark.parametrize("call, cli_args", [
+    (lambda: heli_cosim.compare("orbit", stop_time=1),
+     ["compare", "--mission", "orbit", "--stop-time", "1"]),
+    (lambda: heli_cosim.montecarlo(**{**CAMPAIGN, "runs": 0}),
+     ["montecarlo", "--runs", "0", "--stop-time", "3"]),
+    (lambda: heli_cosim.sweep(**{**SWEEP, "parameter": "plant.a1_e"}),
+     ["sweep", "--parameter", "plant.a1_e", "--values", "2,5"]),
+    (lambda: heli_cosim.sweep(**{**SWEEP, "values": [2]}),
+     ["sweep", "--parameter", "attitude_ctrl.g_e", "--values", "2"]),
+])
+def test_bad_input_raises_our_error_with_the_clis_message(tmp_path, capsys, call, cli_args):
+    with pytest.raises(heli_cosim.HeliCosimError) as raised:
+        call()
+    code, _, err = cli(capsys, *cli_args, "--out", tmp_path)
+    assert code == 2
+    assert err.strip() == f"heli-cosim: error: {raised.value}"
+
+
+def test_structured_types_columns_and_fills_what_a_failed_row_lacks():
+    rows = [{"run": 0, "x": 1.5, "ok": True, "status": "completed"},
+            {"run": 1, "status": "failed"}]
+    table = structured(rows, ["run", "x", "ok", "status"])
+    assert [table.dtype[n].kind for n in table.dtype.names] == ["i", "f", "b", "U"]
+    assert math.isnan(table["x"][1]) and not table["ok"][1]
+    assert list(table["status"]) == ["completed", "failed"]
+
+
+def test_frame_without_pandas_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)         # import pandas fails
+    with pytest.raises(heli_cosim.HeliCosimError, match="pip install pandas"):
+        Table(structured([{"run": 0}], ["run"])).frame()
+
+
+def test_frame_is_the_table_as_a_dataframe():
+    pytest.importorskip("pandas")
+    frame = Table(structured([{"run": 0, "x": 2.0}], ["run", "x"])).frame()
+    assert list(frame.columns) == ["run", "x"] and frame["x"][0] == 2.0
+
+
+def test_api_names_are_the_functions_after_the_cli_is_imported():
+    """A submodule of the same name would replace the package attribute on import."""
+    import heli_cosim.cli_campaign  # noqa: F401
+    assert all(callable(getattr(heli_cosim, name)) for name in heli_cosim.__all__)
