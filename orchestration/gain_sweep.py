@@ -79,10 +79,13 @@ def plot_sweep(values, errors, parameter, channel, slope, path):
         g, e = np.array(ok).T
         ax.loglog(g, e, "o-", label=f"steady max |{channel} error| (slope {slope:.2f})")
         ax.loglog(g, e[0] * g[0] / g, "k--", lw=1, label="λ/g (slope −1, through the first)")
+        ax.legend(fontsize=8)
+    else:                               # runs too short for a steady window, or all failed
+        ax.text(0.5, 0.5, "no steady-state error to plot", ha="center",
+                transform=ax.transAxes)
     ax.set_xlabel(parameter)
     ax.set_ylabel(f"ultimate {channel} error [°]")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
     ax.set_title("Lemma 1: ultimate error against the compensator gain")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
