@@ -1,5 +1,6 @@
 """``heli-cosim montecarlo`` and ``heli-cosim sweep``: many runs on Dask (cluster.py)."""
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -7,6 +8,7 @@ from .analysis import MISSIONS
 from .campaign import (Settings, format_percentiles, make_cases, percentiles, plot_campaign,
                        write_table)
 from .errors import UsageError
+from .interrupt import catching_sigint
 from .runner import make_system, run_times
 from .gain_sweep import CHANNELS, fitted_slope, parse_couple, parse_values, plot_sweep, sweep_cases
 
@@ -25,15 +27,28 @@ def _settings(args):
 
 
 def _run(args, cases, settings, fmus):
+    """The cases on the cluster. Ctrl-C (from the command line) cancels the runs not yet
+    done: the runs done are returned and kept, and the cluster is shut down as always;
+    ``interrupted`` in the timing says so."""
     began = time.perf_counter()
     from .cluster import dask_client, run_cases      # (Dask only where it is used)
-    with dask_client(args.workers, args.scheduler) as client:
-        workers = len(client.scheduler_info()["workers"])
-        results = run_cases(client, cases, fmus, settings)
+    with catching_sigint() as interrupted:
+        with dask_client(args.workers, args.scheduler) as client:
+            workers = len(client.scheduler_info()["workers"])
+            results = run_cases(client, cases, fmus, settings, interrupted=interrupted)
+        stopped = interrupted()
     wall = time.perf_counter() - began
     return results, {"workers": workers, "wall_time_s": wall,
-                     "runs_per_minute": 60 * len(cases) / wall if wall else None,
-                     "run_cpu_s_mean": _mean([r[2] for r in results])}
+                     "runs_per_minute": 60 * len(results) / wall if wall else None,
+                     "run_cpu_s_mean": _mean([r[2] for r in results]),
+                     "interrupted": stopped, "runs_done": len(results)}
+
+
+def _interrupted(report, total, table):
+    """The line of a campaign stopped by Ctrl-C; exit 130 as for an interrupted run."""
+    print(f"heli-cosim: campaign interrupted after {report['runs_done']} of {total} runs; "
+          f"their rows kept in {table}", file=sys.stderr)
+    return 130
 
 
 def _mean(values):
@@ -72,6 +87,8 @@ def montecarlo_campaign(args):
 def cmd_montecarlo(args):
     _, text, report = montecarlo_campaign(args)
     out = Path(args.out)
+    if report["interrupted"]:
+        return _interrupted(report, args.runs, out / "runs.csv")
     print(text)
     print(f"{report['workers']} workers, {report['wall_time_s']:.1f} s, "
           f"{report['runs_per_minute']:.1f} runs/min")
@@ -97,7 +114,9 @@ def sweep_campaign(args):
     out.mkdir(parents=True, exist_ok=True)
     rows = [r[0] for r in results]
     write_table(rows, out / "sweep.csv")
-    errors = [r.get(f"{channel}_steady_max_deg") for r in rows]
+    done = {r["run"]: r for r in rows}             # (all of them unless interrupted)
+    errors = [done[i].get(f"{channel}_steady_max_deg") if i in done else None
+              for i in range(len(values))]
     slope = fitted_slope(values, errors)
     plot_sweep(values, errors, args.parameter, channel, slope, out / "sweep.png")
     report = {"parameter": args.parameter, "values": values, "couple": couples,
@@ -109,6 +128,8 @@ def sweep_campaign(args):
 def cmd_sweep(args):
     rows, report = sweep_campaign(args)
     out, channel = Path(args.out), report["channel"]
+    if report["interrupted"]:
+        return _interrupted(report, len(report["values"]), out / "sweep.csv")
     coupled = ", ".join(f"{t} = {f:g}·{args.parameter.split('.')[1]}"
                         for t, f in report["couple"])
     print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")

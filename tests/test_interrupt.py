@@ -69,3 +69,24 @@ def test_keyboard_interrupt_inside_an_fmu_is_an_interruption(tmp_path):
     assert not result.completed and result.interrupted
     assert result.error == "interrupted at t = 0.3 s"
     assert result.time[-1] == pytest.approx(0.3) and len(result.time) == 31
+
+
+def test_an_interrupted_campaign_keeps_the_runs_done_and_exits_130(tmp_path):
+    """Ctrl-C during a Monte-Carlo campaign: the runs not yet done are cancelled, the rows
+    of those done are written, the cluster is shut down, exit 130 with one line."""
+    import csv
+    campaign = subprocess.Popen(
+        [sys.executable, "-m", "heli_cosim.cli", "montecarlo", "--runs", "400", "--workers",
+         "2", "--stop-time", "200", "--out", tmp_path], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True)
+    time.sleep(20)                       # the cluster up and some runs done, not 400
+    campaign.send_signal(signal.SIGINT)
+    _, err = campaign.communicate(timeout=300)
+    assert campaign.returncode == 130, err
+    line = [l for l in err.splitlines() if "interrupted" in l]
+    assert len(line) == 1, err
+    done = int(re.search(r"after (\d+) of 400 runs", line[0]).group(1))
+    assert done < 400
+    with open(tmp_path / "runs.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == done and all(r["status"] == "completed" for r in rows)
