@@ -12,6 +12,7 @@ workers' transfers here, in a process that had run a cluster before.)
 import hashlib
 import os
 import sys
+import time
 from contextlib import contextmanager
 
 from distributed.diagnostics.plugin import WorkerPlugin
@@ -82,6 +83,7 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
                 results[case.run] = (row, trajectory, seconds)
                 future.release()              # held here now: no recomputation if lost
                 if retire:                    # an FMU went fatal in that process: end it
+                    _forgotten(client, future.key)
                     client.run(_end_process, workers=[retire], wait=False)
             except Exception as error:        # the worker itself died or the task broke
                 row = dict(case.row(), status="failed",
@@ -96,6 +98,21 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
         if bar is not None:
             bar.close()
     return [results[case.run] for case in cases if case.run in results]
+
+
+def _forgotten(client, key, seconds=10.0):
+    """Wait until the scheduler has forgotten ``key`` (released above): a worker that ends
+    while it still holds the key would make the scheduler compute it again elsewhere,
+    and so run the fatal case on a second process."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if not client.run_on_scheduler(_knows, key):
+            return
+        time.sleep(0.02)
+
+
+def _knows(key, dask_scheduler=None):
+    return key in dask_scheduler.tasks
 
 
 async def _end_process():
