@@ -102,6 +102,15 @@ def fmus_to_load(launcher, folder):
     return {block: build.build_fmu(block, folder, launcher=False) for block in build.BLOCKS}
 
 
+def report(way, figures, ms_per_cycle, failed=""):
+    """One line: RSS after the marked cycles [(cycle, MB)], the growth after cycle 1."""
+    done, growth = figures[-1][0], figures[-1][1] - figures[0][1]
+    cells = "  ".join(f"{k}: {mb:6.1f}" for k, mb in figures)
+    print(f"{way:13s} RSS [MB] after cycle {cells}   growth after cycle 1: {growth:+.1f} MB "
+          f"({1e3 * growth / max(done - 1, 1):.1f} kB/cycle), {ms_per_cycle:.0f} ms/cycle"
+          f"{failed}", flush=True)
+
+
 def measure(way, cycles, trace, fmus):
     """Run in this process; print one line of figures."""
     cycle = cycler(way, fmus)
@@ -121,13 +130,7 @@ def measure(way, cycles, trace, fmus):
             first = tracemalloc.take_snapshot()
         if k in marks:
             figures.append((k, rss_mb()))
-    done = figures[-1][0]
-    per_cycle_ms = 1e3 * (time.perf_counter() - began) / max(done, 1)
-    base, growth = figures[0][1], figures[-1][1] - figures[0][1]
-    cells = "  ".join(f"{k}: {mb:6.1f}" for k, mb in figures)
-    print(f"{way:13s} RSS [MB] after cycle {cells}   growth after cycle 1: {growth:+.1f} MB "
-          f"({1e3 * growth / max(done - 1, 1):.1f} kB/cycle), {per_cycle_ms:.0f} ms/cycle"
-          f"{failed}", flush=True)
+    report(way, figures, 1e3 * (time.perf_counter() - began) / max(figures[-1][0], 1), failed)
     if trace and first is not None:
         gc.collect()
         stats = tracemalloc.take_snapshot().compare_to(first, "traceback")
@@ -153,11 +156,7 @@ def measure_c_host(way, cycles, fmus, folder):
     if done.returncode != 0 or not figures:
         print(f"{way:13s} FAILED (exit {done.returncode}): {done.stderr.strip()[-300:]}")
         return
-    growth = figures[-1][1] - figures[0][1]
-    cells = "  ".join(f"{k}: {mb:6.1f}" for k, mb in figures)
-    print(f"{way:13s} RSS [MB] after cycle {cells}   growth after cycle 1: {growth:+.1f} MB "
-          f"({1e3 * growth / max(figures[-1][0] - 1, 1):.1f} kB/cycle), "
-          f"{1e3 * (time.perf_counter() - began) / cycles:.0f} ms/cycle", flush=True)
+    report(way, figures, 1e3 * (time.perf_counter() - began) / cycles)
 
 
 def main():

@@ -20,6 +20,12 @@ from array import array
 HEADER = struct.Struct("<qq")
 
 
+def csv_text(rows):
+    """Rows of doubles (lists) as CSV text: the text ``CsvRecorder.record`` writes for
+    them, a float's repr, "\r\n" line ends as Python's csv module writes them."""
+    return "".join(",".join(map(repr, row)) + "\r\n" for row in rows)
+
+
 def _read_frames(stream, frames):
     while True:
         head = stream.read(HEADER.size)
@@ -42,8 +48,7 @@ def main(path):
             values = array("d")
             values.frombytes(raw)
             values = values.tolist()
-            out.write("".join(",".join(map(repr, values[i * columns:(i + 1) * columns]))
-                              + "\r\n" for i in range(rows)))
+            out.write(csv_text(values[i * columns:(i + 1) * columns] for i in range(rows)))
             out.flush()
 
 

@@ -1,7 +1,6 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
-import struct
 import subprocess
 import sys
 from operator import itemgetter
@@ -9,6 +8,7 @@ from operator import itemgetter
 import numpy as np
 
 from .analysis import MOTOR_COLUMNS, SummaryAccumulator
+from .csvwriter import HEADER as FRAME_HEADER, csv_text
 from .series import OPTIONAL_COLUMNS, FigureSeries
 
 
@@ -40,11 +40,11 @@ class CsvRecorder:
             self._process = _start_writer(self.path)
         if self._process is not None and not self._process_failed:
             try:
-                self._process.stdin.write(_FRAME.pack(*rows.shape) + rows.tobytes())
+                self._process.stdin.write(FRAME_HEADER.pack(*rows.shape) + rows.tobytes())
                 return
             except OSError:                       # the writer died: it says why at close
                 self._process_failed = True
-        self._file.write("".join(",".join(map(repr, row)) + "\r\n" for row in rows.tolist()))
+        self._file.write(csv_text(rows.tolist()))
         self._file.flush()
 
     def close(self):
@@ -60,9 +60,6 @@ class CsvRecorder:
         if self._file:
             self._file.close()
             self._file = None
-
-
-_FRAME = struct.Struct("<qq")          # csvwriter's frame header: rows, columns
 
 
 def _start_writer(path):

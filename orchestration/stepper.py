@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cbuild import BuildError, compile_shared, compiler
+from .cbuild import BuildError, compiler
 
 SOURCE = Path(__file__).with_name("stepper.c")
 CHUNK_ROWS = 500          # rows a chunk: what a crash of the process could lose

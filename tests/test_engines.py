@@ -10,7 +10,6 @@ connection); OMSimulator, like our master, follows the direct feedthrough.
 import csv
 import os
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -171,9 +171,6 @@ def test_instantiation_leaves_no_class_or_path_entry_behind(fmus):
     what it finds there alive; a new class per instance (a few kB) and a new sys.path entry
     per instance added up to megabytes in a process that reloads (RSS vs cycles:
     benchmarks/bench_cycles.py). The entry class is made once, sys.path kept as it was."""
-    import gc
-    import sys
-
     def census():
         gc.collect()
         classes = sum(1 for o in gc.get_objects()
