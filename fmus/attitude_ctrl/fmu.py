@@ -1,12 +1,12 @@
 """FMI facade of the attitude controller (SPEC §3, §7): declarations only."""
-from ..common.slave import BlockSlave, Input, Output, Param
+from ..common.facade import BlockFacade, Input, Output, Param
 from .model import AttitudeControllerModel
 
 _INPUTS = ("elevation", "pitch", "elevation_ref", "elevation_ref_dot", "pitch_ref",
            "pitch_ref_dot")
 
 
-class AttitudeController(BlockSlave):
+class AttitudeController(BlockFacade):
     """Elevation and pitch tracking -> front and back motor voltages (direct feedthrough)."""
 
     description = ("Attitude controller of the robust hierarchical controller (Liu, Xi, "

@@ -1,70 +1,26 @@
-"""The FMI plumbing every block facade shares, written once.
+"""The FMI 2.0 plumbing of the four blocks, on pythonfmu, written once.
 
-A facade declares its model class, its inputs, outputs and parameters (with units,
-descriptions and output dependencies); ``BlockSlave`` registers them with pythonfmu,
-checks every value that comes in, validates the parameters at the end of initialisation
-and saves/restores the model's full internal state for fmi2Get/SetFMUstate.
+``BlockSlave`` registers a facade's declarations (common/facade.py) with pythonfmu and
+gives the launcher's fast path its readers and writers; the checks and the FMU state are
+the facade's, shared with the FMI 3.0 slave (slave3.py).
 
 Errors are raised as exceptions whose message names the instance, the block and the
 variable: pythonfmu turns them into an fmi2Fatal status and hands the message to the
 FMI logger; the launcher in front of pythonfmu's binary (common/launcher) returns
-fmi2Error instead, which ``_guarded`` below makes true: the instance stays usable.
+fmi2Error instead, which ``guarded`` makes true: the instance stays usable.
 The build step (heli_cosim.build) reads the same declarations to write units,
 descriptions and the ModelStructure into modelDescription.xml.
 """
 import functools
 import math
 import operator
-import sys
 import threading
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
-from .model import ParameterError
-
-
-class Input:
-    def __init__(self, name, unit, description):
-        self.name, self.unit, self.description = name, unit, description
-
-
-class Output:
-    """An output; ``depends_on`` lists the inputs it depends on directly (FMI 2.0
-    ModelStructure): empty for an output computed from states alone."""
-
-    def __init__(self, name, unit, description, depends_on=()):
-        self.name, self.unit, self.description = name, unit, description
-        self.depends_on = tuple(depends_on)
-
-
-class Param:
-    def __init__(self, name, unit, description):
-        self.name, self.unit, self.description = name, unit, description
-
+from .facade import BlockFacade, forget_path_entry, guard
 
 _FMI_TYPES = {bool: Boolean, int: Integer, float: Real}
-
-# pythonfmu 0.7's C++ wrapper releases its references to the instance, its class and its
-# log queue when a call raises, and releases them again in fmi2FreeInstance: without a
-# counterweight the second release frees live objects and the host crashes later (seen
-# as a segfault in the garbage collector). ``_guarded`` adds the references that those
-# releases take. The cost is that a failed instance is never reclaimed, a small leak.
-_RELEASED_BY_PYTHONFMU = []
-
-
-def _guarded(method):
-    @functools.wraps(method)
-    def call(self, *args):
-        try:
-            return method(self, *args)
-        except BaseException:
-            refs = (self, type(self), self.log_queue)
-            _RELEASED_BY_PYTHONFMU.extend(refs)          # the release in the error handler
-            if not self.__dict__.get("_failed"):
-                self._failed = True
-                _RELEASED_BY_PYTHONFMU.extend(refs)      # the one in fmi2FreeInstance
-            raise
-    return call
 
 
 # The launcher's fast path (common/launcher/bridge.c) takes each slave right after
@@ -79,29 +35,14 @@ def take_new_instance():
     return slave
 
 
-def _forget_path_entry(resources):
-    """pythonfmu 0.7 inserts the FMU's resources folder at the front of sys.path on every
-    instantiation, only to import the FMU's module, which is imported by now. Taken out
-    again, so that sys.path does not grow with every instance (nor keep folders a host
-    has since deleted)."""
-    if resources:
-        sys.path[:] = [p for p in sys.path if p != resources]
-
-
-class BlockSlave(Fmi2Slave):
-    """Base of the four facades: a pythonfmu slave over one plain block model."""
-
-    model_class = None
-    inputs = ()
-    outputs = ()
-    parameters = ()
+class BlockSlave(BlockFacade, Fmi2Slave):
+    """A facade's FMI 2.0 slave: the entry class of an FMU is (facade, BlockSlave)."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         if "logger" in kwargs:            # made by pythonfmu's binary, not by its builder
-            _forget_path_entry(self.resources)
-        self.model = self.model_class()
-        self.initialized = False
+            forget_path_entry(self.resources)
+        self._make_model()
         for par in self.parameters:
             kind = type(getattr(self.model.p, par.name))
             self.register_variable(_FMI_TYPES[kind](
@@ -152,66 +93,14 @@ class BlockSlave(Fmi2Slave):
                 set_input(name, value)
         return write
 
-    def _where(self):
-        return f"{self.instance_name} ({type(self).__name__})"
-
-    def _attribute_getter(self, name):
-        model = self.model
-        return lambda: getattr(model, name)
-
-    def _parameter_getter(self, name):
-        return lambda: getattr(self.model.p, name)
-
-    def _input_setter(self, name):
-        set_input = self.model.set_input
-
-        def setter(value):
-            if not math.isfinite(value):
-                raise ValueError(f"{self._where()}: input '{name}' = {value!r} is not finite")
-            set_input(name, value)
-        return setter
-
-    def _parameter_setter(self, name, kind):
-        def setter(value):
-            if self.initialized:
-                raise ValueError(f"{self._where()}: parameter '{name}' is fixed; "
-                                 "set it before the end of initialisation")
-            if kind is float and not math.isfinite(value):
-                raise ValueError(f"{self._where()}: parameter '{name}' = {value!r} "
-                                 "is not finite")
-            setattr(self.model.p, name, kind(value))
-            self.model.initialize()   # outputs reflect the parameters in initialisation mode
-        return setter
-
-    def exit_initialization_mode(self):
-        try:
-            self.model.validate()
-        except ParameterError as error:
-            raise ValueError(f"{self._where()}: {error}") from None
-        self.model.initialize()
-        self.initialized = True
-
     def do_step(self, current_time, step_size):
-        if not self.initialized:
-            raise ValueError(f"{self._where()}: doStep called before the end of initialisation")
-        if not (math.isfinite(step_size) and step_size > 0):
-            raise ValueError(f"{self._where()}: communication step {step_size!r} "
-                             f"at t = {current_time} must be positive")
+        self._check_step(current_time, step_size)
         self.model.step(current_time, step_size)
         return True
 
-    # FMU state: the model's whole object graph, not only the registered variables.
-    def _get_fmu_state(self):
-        return {"model": self.model.snapshot(), "initialized": self.initialized}
 
-    def _set_fmu_state(self, state):
-        self.model.restore(state["model"])
-        self.initialized = state["initialized"]
-
-
-# Every method pythonfmu's wrapper calls on an instance is guarded (see _guarded).
-for _name in ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode",
-              "do_step", "terminate", "get_real", "get_integer", "get_boolean", "get_string",
-              "set_real", "set_integer", "set_boolean", "set_string", "_get_fmu_state",
-              "_set_fmu_state"):
-    setattr(BlockSlave, _name, _guarded(getattr(BlockSlave, _name)))
+# Every method pythonfmu's wrapper calls on an instance is guarded (facade.guarded).
+guard(BlockSlave, ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode",
+                   "do_step", "terminate", "get_real", "get_integer", "get_boolean",
+                   "get_string", "set_real", "set_integer", "set_boolean", "set_string",
+                   "_get_fmu_state", "_set_fmu_state"))

@@ -1,5 +1,5 @@
 """FMI facade of the helicopter plant (SPEC §1, §7): declarations only, math in model.py."""
-from ..common.slave import BlockSlave, Input, Output, Param
+from ..common.facade import BlockFacade, Input, Output, Param
 from .model import HelicopterPlantModel
 
 _AXES = {"e": "elevation", "p": "pitch", "t": "travel"}
@@ -13,7 +13,7 @@ def _disturbance_params():
         yield Param(f"d_{axis}_phase", "rad", f"{name} disturbance: phase")
 
 
-class HelicopterPlant(BlockSlave):
+class HelicopterPlant(BlockFacade):
     """Nonlinear 3-DOF laboratory helicopter (Liu, Xi, Zhong 2014, eq. 1)."""
 
     description = ("Nonlinear 3-DOF laboratory helicopter (Liu, Xi, Zhong 2014, eq. 1) "

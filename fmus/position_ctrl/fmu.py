@@ -1,9 +1,9 @@
 """FMI facade of the position controller (SPEC §2, §7): declarations only."""
-from ..common.slave import BlockSlave, Input, Output, Param
+from ..common.facade import BlockFacade, Input, Output, Param
 from .model import PositionControllerModel
 
 
-class PositionController(BlockSlave):
+class PositionController(BlockFacade):
     """Travel error -> pitch reference: nominal PD law plus robust compensator (RCITA)."""
 
     description = ("Position controller of the robust hierarchical controller (Liu, Xi, "

@@ -1,9 +1,9 @@
 """FMI facade of the mission reference generator (SPEC §5, §7): declarations only."""
-from ..common.slave import BlockSlave, Output, Param
+from ..common.facade import BlockFacade, Output, Param
 from .model import MissionReferenceModel
 
 
-class MissionReference(BlockSlave):
+class MissionReference(BlockFacade):
     """Elevation and travel references of the paper's missions (hover, square wave)."""
 
     description = ("Mission references of Liu, Xi, Zhong 2014, Section 5: hover, or a "

@@ -1,0 +1,144 @@
+"""What a block's FMU facade declares and checks, whatever the FMI version.
+
+A facade (``fmus/<block>/fmu.py``) is a plain class: its model class, its inputs,
+outputs and parameters with units, descriptions and output dependencies. It imports no
+FMI package, so one declaration serves every standard: ``slave.py`` registers it with
+pythonfmu (FMI 2.0), ``slave3.py`` with pythonfmu3 (FMI 3.0), and the build step writes
+units, descriptions and the ModelStructure of either modelDescription.xml from it.
+
+``BlockFacade`` holds what both slaves do alike: the model instance, the checks of every
+value that comes in (errors name the instance, the block and the variable), the
+parameters' validation at the end of initialisation, and the model's full internal state
+for the FMU state functions.
+"""
+import functools
+import math
+
+from .model import ParameterError
+
+
+class Input:
+    def __init__(self, name, unit, description):
+        self.name, self.unit, self.description = name, unit, description
+
+
+class Output:
+    """An output; ``depends_on`` lists the inputs it depends on directly (ModelStructure):
+    empty for an output computed from states alone."""
+
+    def __init__(self, name, unit, description, depends_on=()):
+        self.name, self.unit, self.description = name, unit, description
+        self.depends_on = tuple(depends_on)
+
+
+class Param:
+    def __init__(self, name, unit, description):
+        self.name, self.unit, self.description = name, unit, description
+
+
+# pythonfmu 0.7's and pythonfmu3 0.3's C++ wrappers release their references to the
+# instance, its class and its log queue when a call raises, and release them again when
+# the instance is freed: without a counterweight the second release frees live objects
+# and the host crashes later (seen as a segfault in the garbage collector). ``guarded``
+# adds the references that those releases take. The cost is that a failed instance is
+# never reclaimed, a small leak.
+_RELEASED_BY_PYTHONFMU = []
+
+
+def guarded(method):
+    @functools.wraps(method)
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except BaseException:
+            refs = (self, type(self), self.log_queue)
+            _RELEASED_BY_PYTHONFMU.extend(refs)          # the release in the error handler
+            if not self.__dict__.get("_failed"):
+                self._failed = True
+                _RELEASED_BY_PYTHONFMU.extend(refs)      # the one in the free function
+            raise
+    return call
+
+
+def guard(cls, names):
+    """Guard the methods ``names`` of ``cls`` (those a wrapper calls on an instance)."""
+    for name in names:
+        setattr(cls, name, guarded(getattr(cls, name)))
+
+
+def forget_path_entry(resources):
+    """pythonfmu (both) inserts the FMU's resources folder at the front of sys.path on
+    every instantiation, only to import the FMU's module, which is imported by now. Taken
+    out again, so that sys.path does not grow with every instance (nor keep folders a host
+    has since deleted)."""
+    import sys
+    if resources:
+        sys.path[:] = [p for p in sys.path if p != resources]
+
+
+class BlockFacade:
+    """Base of the four facades' declarations, and what their slaves share."""
+
+    description = None
+    model_class = None
+    inputs = ()
+    outputs = ()
+    parameters = ()
+
+    def _make_model(self):
+        self.model = self.model_class()
+        self.initialized = False
+
+    def _where(self):
+        return f"{self.instance_name} ({type(self).__name__})"
+
+    def _attribute_getter(self, name):
+        model = self.model
+        return lambda: getattr(model, name)
+
+    def _parameter_getter(self, name):
+        return lambda: getattr(self.model.p, name)
+
+    def _input_setter(self, name):
+        set_input = self.model.set_input
+
+        def setter(value):
+            if not math.isfinite(value):
+                raise ValueError(f"{self._where()}: input '{name}' = {value!r} is not finite")
+            set_input(name, value)
+        return setter
+
+    def _parameter_setter(self, name, kind):
+        def setter(value):
+            if self.initialized:
+                raise ValueError(f"{self._where()}: parameter '{name}' is fixed; "
+                                 "set it before the end of initialisation")
+            if kind is float and not math.isfinite(value):
+                raise ValueError(f"{self._where()}: parameter '{name}' = {value!r} "
+                                 "is not finite")
+            setattr(self.model.p, name, kind(value))
+            self.model.initialize()   # outputs reflect the parameters in initialisation mode
+        return setter
+
+    def exit_initialization_mode(self):
+        try:
+            self.model.validate()
+        except ParameterError as error:
+            raise ValueError(f"{self._where()}: {error}") from None
+        self.model.initialize()
+        self.initialized = True
+
+    def _check_step(self, current_time, step_size):
+        if not self.initialized:
+            raise ValueError(f"{self._where()}: doStep called before the end of initialisation")
+        if not (math.isfinite(step_size) and step_size > 0):
+            raise ValueError(f"{self._where()}: communication step {step_size!r} "
+                             f"at t = {current_time} must be positive")
+
+    # FMU state: the model's whole object graph, not only the registered variables.
+    def _get_fmu_state(self):
+        return {"model": self.model.snapshot(), "initialized": self.initialized}
+
+    def _set_fmu_state(self, state):
+        self.model.restore(state["model"])
+        self.initialized = state["initialized"]
