@@ -1,0 +1,70 @@
+"""The FMI 3.0 plumbing of the four blocks, on pythonfmu3, written once.
+
+``BlockSlave3`` registers a facade's declarations (common/facade.py) with pythonfmu3 as
+Float64/Int32/Boolean variables in the order the FMI 2.0 slave uses, so both builds of a
+block have the same value references; ``time``, the independent variable FMI 3.0 asks
+for, comes last. Checks, errors and the FMU state are the facade's. pythonfmu3's binary
+turns an exception into fmi3Fatal; the launcher in front of it (common/launcher,
+launcher3.c) returns fmi3Error, which ``guarded`` makes true.
+"""
+from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32
+
+from .facade import BlockFacade, forget_path_entry, guard
+
+_FMI_TYPES = {bool: Boolean, int: Int32, float: Float64}
+
+
+class BlockSlave3(BlockFacade, Fmi3Slave):
+    """A facade's FMI 3.0 slave: the entry class of an FMU is (facade, BlockSlave3)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        if "logger" in kwargs:            # made by pythonfmu3's binary, not by its builder
+            forget_path_entry(self.resources)
+        self._make_model()
+        self.time = 0.0
+        for par in self.parameters:
+            kind = type(getattr(self.model.p, par.name))
+            self.register_variable(_FMI_TYPES[kind](
+                par.name, causality=Fmi3Causality.parameter,
+                variability=Fmi3Variability.fixed, description=par.description,
+                getter=self._parameter_getter(par.name),
+                setter=self._parameter_setter(par.name, kind)))
+        for var in self.inputs:
+            self.register_variable(Float64(
+                var.name, causality=Fmi3Causality.input,
+                variability=Fmi3Variability.continuous, description=var.description,
+                getter=self._attribute_getter(var.name), setter=self._input_setter(var.name)))
+        for var in self.outputs:
+            self.register_variable(Float64(
+                var.name, causality=Fmi3Causality.output,
+                variability=Fmi3Variability.continuous, description=var.description,
+                getter=self._attribute_getter(var.name)))
+        self.register_variable(Float64(
+            "time", causality=Fmi3Causality.independent,
+            variability=Fmi3Variability.continuous, description="simulation time",
+            getter=lambda: self.time))
+
+    def setup_experiment(self, start_time):
+        self.time = start_time
+
+    def do_step(self, current_time, step_size):
+        self._check_step(current_time, step_size)
+        self.model.step(current_time, step_size)
+        self.time = current_time + step_size
+        return True
+
+    def _get_fmu_state(self):
+        return {**BlockFacade._get_fmu_state(self), "time": self.time}
+
+    def _set_fmu_state(self, state):
+        BlockFacade._set_fmu_state(self, state)
+        self.time = state["time"]
+
+
+# Every method pythonfmu3's wrapper calls on an instance is guarded (facade.guarded).
+guard(BlockSlave3, ("setup_experiment", "enter_initialization_mode",
+                    "exit_initialization_mode", "do_step", "terminate", "get_float64",
+                    "get_int32", "get_int64", "get_uint64", "get_boolean", "get_string",
+                    "set_float64", "set_int32", "set_int64", "set_uint64", "set_boolean",
+                    "set_string", "_get_fmu_state", "_set_fmu_state"))
