@@ -93,7 +93,9 @@ _OTHER_STANDARD = {2: "slave3.py", 3: "slave.py"}
 
 LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
 LAUNCHER_SOURCES = [LAUNCHER_SOURCE, LAUNCHER_SOURCE.with_name("bridge.c"),
-                    LAUNCHER_SOURCE.with_name("bridge.h")]
+                    LAUNCHER_SOURCE.with_name("bridge.h"),
+                    LAUNCHER_SOURCE.with_name("python_host.c"),
+                    LAUNCHER_SOURCE.with_name("python_host.h")]
 LAUNCHER_PLATFORM = "linux64"
 CBUILD_SOURCE = Path(cbuild.__file__)        # how the binaries are compiled
 DESCRIPTION_SOURCE = Path(complete_model_description.__code__.co_filename)

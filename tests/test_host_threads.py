@@ -57,12 +57,14 @@ def test_the_patterns_reach_a_defect(threads_host, fmu_arguments, tmp_path):
     (as ours did) aborts in the pool pattern."""
     import heli_cosim.build as build
     from heli_cosim.cbuild import compile_shared
-    source = build.LAUNCHER_SOURCE.read_text()
+    host_source = build.LAUNCHER_SOURCE.with_name("python_host.c")
+    source = host_source.read_text()
     old = source.replace("py.ThreadStateClear(tstate);\n    py.ThreadStateDeleteCurrent();",
                          "((void (*)(int))dlsym(RTLD_DEFAULT, \"PyGILState_Release\"))(1);")
     assert old != source
     (tmp_path / "old.c").write_text(old)
-    compile_shared([tmp_path / "old.c", build.LAUNCHER_SOURCE.with_name("bridge.c")],
+    compile_shared([build.LAUNCHER_SOURCE, tmp_path / "old.c",
+                    build.LAUNCHER_SOURCE.with_name("bridge.c")],
                    tmp_path / "old.so", include_dirs=[build.LAUNCHER_SOURCE.parent],
                    libraries=["dl", "pthread"])
     plant = fmu_arguments[list(build.BLOCKS).index("plant")]

@@ -56,6 +56,7 @@
 #include <unistd.h>
 #include "fmi2Functions.h"
 #include "bridge.h"
+#include "python_host.h"
 
 /* -- pythonfmu's binary: the FMI functions we forward to --------------------------------- */
 
@@ -75,29 +76,6 @@ static struct {
 #undef FIELD
 } inner;
 
-/* -- the Python C API, resolved at run time ---------------------------------------------- */
-
-static struct {
-    int (*IsInitialized)(void);
-    void (*InitializeEx)(int);
-    void *(*SaveThread)(void);
-    void (*RestoreThread)(void *);
-    int (*GILStateEnsure)(void);
-    void *(*GILStateThisThread)(void);
-    void (*ThreadStateClear)(void *);
-    void (*ThreadStateDeleteCurrent)(void);
-} py;
-
-static void (*release_keeper)(void);   /* pythonfmu's finalizePythonInterpreter */
-
-static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
-static int ready;                   /* Python up and pythonfmu's binary loaded */
-static int live_instances;
-static pthread_key_t thread_key;
-static int thread_key_made;
-static void *inner_handle;          /* pythonfmu's binary */
-static __thread int thread_attached;
-
 static void report(const fmi2CallbackFunctions *cb, fmi2String instance, const char *fmt, ...)
 {
     char text[1024];
@@ -111,187 +89,14 @@ static void report(const fmi2CallbackFunctions *cb, fmi2String instance, const c
         fprintf(stderr, "%s: %s\n", instance ? instance : "FMU", text);
 }
 
-/* This binary's folder and file name without ".so" (dladdr on a function of ours). */
-static int own_path(char *dir, size_t dir_size, char *stem, size_t stem_size)
+static int load_functions(void *handle, const char *path, char *error, size_t size)
 {
-    Dl_info info;
-    if (!dladdr((void *)own_path, &info) || !info.dli_fname) return 0;
-    const char *slash = strrchr(info.dli_fname, '/');
-    const char *name = slash ? slash + 1 : info.dli_fname;
-    snprintf(dir, dir_size, "%.*s", slash ? (int)(slash - info.dli_fname) : 1,
-             slash ? info.dli_fname : ".");
-    snprintf(stem, stem_size, "%s", name);
-    char *dot = strstr(stem, ".so");
-    if (dot) *dot = '\0';
-    return 1;
-}
-
-/* "key=value" from the build's record beside the binary. */
-static int recorded(const char *dir, const char *stem, const char *key, char *out, size_t size)
-{
-    char path[PATH_MAX], line[PATH_MAX + 64];
-    size_t n = strlen(key);
-    snprintf(path, sizeof path, "%s/%s.python.cfg", dir, stem);
-    FILE *f = fopen(path, "r");
-    if (!f) return 0;
-    int found = 0;
-    while (!found && fgets(line, sizeof line, f)) {
-        if (strncmp(line, key, n) == 0 && line[n] == '=') {
-            line[strcspn(line, "\r\n")] = '\0';
-            snprintf(out, size, "%s", line + n + 1);
-            found = 1;
-        }
-    }
-    fclose(f);
-    return found;
-}
-
-static void *python_handle = RTLD_DEFAULT;
-
-static void *python_symbol(const char *name) { return dlsym(python_handle, name); }
-
-static int resolve_python(void *handle)
-{
-    void *h = python_handle = handle ? handle : RTLD_DEFAULT;
-#define RESOLVE(field, symbol) if (!(*(void **)&py.field = dlsym(h, symbol))) return 0;
-    RESOLVE(IsInitialized, "Py_IsInitialized")
-    RESOLVE(InitializeEx, "Py_InitializeEx")
-    RESOLVE(SaveThread, "PyEval_SaveThread")
-    RESOLVE(RestoreThread, "PyEval_RestoreThread")
-    RESOLVE(GILStateEnsure, "PyGILState_Ensure")
-    RESOLVE(GILStateThisThread, "PyGILState_GetThisThreadState")
-    RESOLVE(ThreadStateClear, "PyThreadState_Clear")
-    RESOLVE(ThreadStateDeleteCurrent, "PyThreadState_DeleteCurrent")
-#undef RESOLVE
-    bridge_resolve(python_symbol);            /* without it, pythonfmu's path serves all */
-    return 1;
-}
-
-static void thread_ends(void *tstate)
-{
-    /* The thread state kept by attach_thread: take the GIL with it, clear and delete it
-     * (which releases the GIL). Unlike PyGILState_Release this does not look the state up
-     * in Python's per-thread slot, which glibc may already have emptied. */
-    py.RestoreThread(tstate);
-    py.ThreadStateClear(tstate);
-    py.ThreadStateDeleteCurrent();
-}
-
-static void release_at_exit(void)
-{
-    if (release_keeper) release_keeper();
-}
-
-/* Runs when the host unloads this library (dlclose), and at exit. */
-__attribute__((destructor)) static void unloading(void)
-{
-    pthread_mutex_lock(&lock);
-    if (thread_key_made) pthread_key_delete(thread_key);   /* no destructor into unmapped code */
-    thread_key_made = 0;
-    if (inner_handle && live_instances == 0) {
-        release_at_exit();
-        dlclose(inner_handle);              /* (a no-op at exit: glibc keeps it mapped) */
-        inner_handle = NULL;
-    }
-    ready = 0;
-    pthread_mutex_unlock(&lock);
-}
-
-/* Start Python if nobody has, load pythonfmu's binary. Returns NULL or an error message. */
-static const char *prepare(char *error, size_t size)
-{
-    char dir[PATH_MAX], stem[256], lib[PATH_MAX], home[PATH_MAX], inner_path[PATH_MAX];
-    if (!own_path(dir, sizeof dir, stem, sizeof stem))
-        return "cannot find the FMU binary's own folder (dladdr)";
-    if (!resolve_python(NULL)) {               /* the host has no libpython: load one */
-        /* $HELI_COSIM_LIBPYTHON, else the build's libpython, else its soname on the
-         * library path (the same Python version installed elsewhere) */
-        const char *env = getenv("HELI_COSIM_LIBPYTHON");
-        void *handle = NULL;
-        if (env && *env) {
-            snprintf(lib, sizeof lib, "%s", env);
-            handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
-        } else {
-            if (recorded(dir, stem, "libpython", lib, sizeof lib))
-                handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
-            if (!handle && recorded(dir, stem, "soname", lib, sizeof lib))
-                handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
-        }
-        if (!handle) {
-            snprintf(error, size, "cannot load libpython (%s; set HELI_COSIM_LIBPYTHON to the "
-                     "Python 3 shared library to use): %s", lib, dlerror());
-            return error;
-        }
-        if (!resolve_python(handle)) {
-            snprintf(error, size, "%s is not a Python 3 library", lib);
-            return error;
-        }
-    }
-    if (!py.IsInitialized()) {
-        if (!getenv("PYTHONHOME") && recorded(dir, stem, "home", home, sizeof home)
-            && access(home, R_OK) == 0)
-            setenv("PYTHONHOME", home, 0);
-        py.InitializeEx(0);                    /* no signal handlers in a foreign host */
-        if (!py.IsInitialized()) return "the Python interpreter did not start (PYTHONHOME?)";
-        py.SaveThread();                       /* release the GIL; this thread keeps its state */
-    }
-    if (pthread_key_create(&thread_key, thread_ends) != 0) return "pthread_key_create failed";
-    thread_key_made = 1;
-    snprintf(inner_path, sizeof inner_path, "%s/%s.pythonfmu.so", dir, stem);
-    void *handle = inner_handle = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
-    if (!handle) {
-        snprintf(error, size, "cannot load pythonfmu's binary %s: %s", inner_path, dlerror());
-        return error;
-    }
 #define LOAD(name) \
     if (!(*(void **)&inner.name = dlsym(handle, "fmi2" #name))) { \
-        snprintf(error, size, "%s has no fmi2" #name, inner_path); return error; }
+        snprintf(error, size, "%s has no fmi2" #name, path); return 0; }
     FMI2_FUNCTIONS(LOAD)
 #undef LOAD
-    *(void **)&release_keeper = dlsym(handle, "finalizePythonInterpreter");
-    /* Registered after pythonfmu's binary was loaded, so it runs before that binary's
-     * static destructors, also when the host exits without freeing its instances. */
-    atexit(release_at_exit);
-    return NULL;
-}
-
-/* Give the calling thread one Python thread state for its lifetime. */
-static void attach_thread(void)
-{
-    if (thread_attached) return;
-    thread_attached = 1;
-    if (py.GILStateThisThread()) return;       /* a Python thread, or the one that started it */
-    py.GILStateEnsure();
-    pthread_setspecific(thread_key, py.SaveThread());
-}
-
-/* file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded, or a bare path -> /a/b */
-static int resource_path(const char *uri, char *out, size_t size)
-{
-    const char *p = uri;
-    if (!uri || !*uri) return 0;
-    if (strncmp(p, "file:", 5) == 0) {
-        p += 5;
-        if (strncmp(p, "//", 2) == 0) {
-            p += 2;
-            if (strncmp(p, "localhost/", 10) == 0) p += 9;
-            else if (*p != '/') return 0;      /* a remote host */
-        }
-    } else if (strstr(p, "://")) {
-        return 0;                              /* http:// and the like */
-    }
-    size_t n = 0;
-    for (; *p && n + 1 < size; p++) {
-        unsigned hex;
-        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &hex) == 1) {
-            out[n++] = (char)hex;
-            p += 2;
-        } else {
-            out[n++] = *p;
-        }
-    }
-    out[n] = '\0';
-    return *p == '\0' && out[0] == '/';
+    return 1;
 }
 
 /* -- the FMI 2.0 functions ----------------------------------------------------------------- */
@@ -307,44 +112,28 @@ typedef struct {
 
 #define INNER(c) (((Instance *)(c))->inner)
 
-/* The FMU's entry module, named in resources/slavemodule.txt. */
-static int entry_module(const char *resources, char *out, size_t size)
-{
-    char path[PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
-    FILE *f = fopen(path, "r");
-    if (!f) return 0;
-    int ok = fgets(out, (int)size, f) != NULL;
-    fclose(f);
-    out[strcspn(out, "\r\n")] = '\0';
-    return ok && *out;
-}
-
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String uri, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging)
 {
     char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
-    if (!resource_path(uri, path, sizeof path)) {
+    if (!host_resource_path(uri, path, sizeof path)) {
         report(cb, name, "fmi2Instantiate: resource location '%s' is not a local file URI "
                "or absolute path", uri ? uri : "(null)");
         return NULL;
     }
     snprintf(check, sizeof check, "%s/slavemodule.txt", path);
-    if (access(check, R_OK) != 0 || !entry_module(path, module, sizeof module)) {
+    if (access(check, R_OK) != 0 || !host_entry_module(path, module, sizeof module)) {
         report(cb, name, "fmi2Instantiate: resource location '%s' (%s) does not hold this "
                "FMU's resources (no slavemodule.txt)", uri, path);
         return NULL;
     }
-    pthread_mutex_lock(&lock);
-    const char *problem = ready ? NULL : prepare(error, sizeof error);
-    if (!problem) ready = 1;
-    pthread_mutex_unlock(&lock);
-    if (problem) {
-        report(cb, name, "fmi2Instantiate: %s", problem);
+    if (!host_prepare(load_functions, error, sizeof error)) {
+        report(cb, name, "fmi2Instantiate: %s", error);
         return NULL;
     }
-    attach_thread();
+    bridge_resolve(host_python_symbol);       /* without it, pythonfmu's path serves all */
+    host_attach_thread();
     Instance *instance = calloc(1, sizeof *instance);
     if (!instance) {
         report(cb, name, "fmi2Instantiate: out of memory");
@@ -356,26 +145,19 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         return NULL;
     }
     instance->bridge = bridge_attach(module, name, cb, logging);
-    pthread_mutex_lock(&lock);
-    live_instances++;
-    pthread_mutex_unlock(&lock);
+    host_instance_made();
     return instance;
 }
 
 void fmi2FreeInstance(fmi2Component c)
 {
     if (!c) return;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     bridge_free(instance->bridge);
     inner.FreeInstance(instance->inner);
     free(instance);
-    pthread_mutex_lock(&lock);
-    /* The last instance gone: empty pythonfmu's interpreter keeper now (it holds no
-     * interpreter, ours runs on), so that neither exit path can free it twice. A new
-     * instance makes a new keeper. */
-    if (--live_instances == 0 && release_keeper) release_keeper();
-    pthread_mutex_unlock(&lock);
+    host_instance_freed();
 }
 
 /* A failed call of one instance is fmi2Error, not pythonfmu's fmi2Fatal (see above). */
@@ -387,7 +169,7 @@ static fmi2Status instance_status(fmi2Status status)
 #define FORWARD(name, params, args) \
     fmi2Status fmi2##name params { \
         if (!c) return fmi2Error; \
-        attach_thread(); \
+        host_attach_thread(); \
         return instance_status(inner.name args); \
     }
 
@@ -396,7 +178,7 @@ static fmi2Status instance_status(fmi2Status status)
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np)
 {
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     if (instance->bridge) return bridge_do_step(instance->bridge, t, h);
     return instance_status(inner.DoStep(instance->inner, t, h, np));
@@ -406,7 +188,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 {
     fmi2Status status;
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     if (instance->bridge && bridge_get_real(instance->bridge, vr, n, v, &status)) return status;
     return instance_status(inner.GetReal(instance->inner, vr, n, v));
@@ -417,7 +199,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 {
     fmi2Status status;
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     if (instance->bridge && bridge_set_real(instance->bridge, vr, n, v, &status)) return status;
     return instance_status(inner.SetReal(instance->inner, vr, n, v));
@@ -427,7 +209,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 fmi2Status fmi2Reset(fmi2Component c)
 {
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     fmi2Status status = instance_status(inner.Reset(instance->inner));
     if (instance->bridge && !bridge_reattach(instance->bridge)) {
@@ -441,7 +223,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
                                const fmi2String categories[])
 {
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     if (instance->bridge) bridge_set_logging(instance->bridge, on);
     return instance_status(inner.SetDebugLogging(instance->inner, on, n, categories));
@@ -451,7 +233,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)
 {
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     if (instance->bridge && k == fmi2LastSuccessfulTime) {
         *v = bridge_last_successful_time(instance->bridge);
@@ -463,7 +245,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v)
 {
     if (!c) return fmi2Error;
-    attach_thread();
+    host_attach_thread();
     Instance *instance = c;
     if (instance->bridge && k == fmi2Terminated) {
         *v = bridge_terminated(instance->bridge) ? fmi2True : fmi2False;

@@ -1,0 +1,24 @@
+/* What the FMI 2.0 and FMI 3.0 launchers share (python_host.c). */
+#ifndef HELI_PYTHON_HOST_H
+#define HELI_PYTHON_HOST_H
+#include <stddef.h>
+
+/* Python running and pythonfmu's binary (<identifier>.pythonfmu.so beside ours) loaded,
+ * once per process; load(handle, path, error, size) takes the FMI functions from it and
+ * returns 0 with a message in error if one is missing. Returns the binary's handle, or
+ * NULL with the reason in error. */
+void *host_prepare(int (*load)(void *, const char *, char *, size_t), char *error,
+                   size_t size);
+/* A Python C API symbol, from the host's libpython or the one loaded (after prepare). */
+void *host_python_symbol(const char *name);
+/* Give the calling thread one Python thread state for its lifetime. */
+void host_attach_thread(void);
+/* Count the instances; the last one freed empties pythonfmu's interpreter keeper. */
+void host_instance_made(void);
+void host_instance_freed(void);
+/* file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded, or a bare path -> /a/b;
+ * 0 if uri is none of them. */
+int host_resource_path(const char *uri, char *out, size_t size);
+/* The FMU's entry module, named in <resources>/slavemodule.txt; 0 if there is none. */
+int host_entry_module(const char *resources, char *out, size_t size);
+#endif
