@@ -95,8 +95,14 @@ LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
 LAUNCHER_SOURCES = [LAUNCHER_SOURCE, LAUNCHER_SOURCE.with_name("bridge.c"),
                     LAUNCHER_SOURCE.with_name("bridge.h"),
                     LAUNCHER_SOURCE.with_name("python_host.c"),
-                    LAUNCHER_SOURCE.with_name("python_host.h")]
+                    LAUNCHER_SOURCE.with_name("python_host.h"),
+                    LAUNCHER_SOURCE.with_name("launcher3.c")]
+# each standard's launcher: its API file, and what it is compiled with
+LAUNCHER_FILES = {2: ("launcher.c", "bridge.c", "python_host.c"),
+                  3: ("launcher3.c", "python_host.c")}
 LAUNCHER_PLATFORM = "linux64"
+# the folder of that platform's binaries in each standard's FMU
+BINARY_FOLDERS = {2: "binaries/linux64", 3: "binaries/x86_64-linux"}
 CBUILD_SOURCE = Path(cbuild.__file__)        # how the binaries are compiled
 DESCRIPTION_SOURCE = Path(complete_model_description.__code__.co_filename)
 
@@ -194,16 +200,18 @@ def write_fmu(block, path, complete_description=True, launcher=None, fmi_version
                     del sys.modules[module]
         facade = facade_class(block) if complete_description else None
         if launcher is None:
-            launcher = launcher_wanted() and fmi_version == 2
-        _rewrite(Path(built), path, facade, launcher_binary() if launcher else None)
+            launcher = launcher_wanted()
+        _rewrite(Path(built), path, facade,
+                 launcher_binary(fmi_version) if launcher else None, BINARY_FOLDERS[fmi_version])
 
 
-def launcher_binary():
-    """The compiled launcher, built once per source version into the cache."""
+def launcher_binary(fmi_version=2):
+    """The compiled launcher of a standard, built once per source version into the cache."""
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in LAUNCHER_SOURCES)
                             + CBUILD_SOURCE.read_bytes()).hexdigest()[:12]
-    return cached_library(f"launcher-{digest}", [p for p in LAUNCHER_SOURCES if p.suffix == ".c"],
-                          ["dl", "pthread"], "launcher.so")
+    suffix = "" if fmi_version == 2 else f"-fmi{fmi_version}"
+    files = [LAUNCHER_SOURCE.with_name(name) for name in LAUNCHER_FILES[fmi_version]]
+    return cached_library(f"launcher{suffix}-{digest}", files, ["dl", "pthread"], "launcher.so")
 
 
 def cached_library(name, sources, libraries=(), file_name="lib.so"):
@@ -228,7 +236,7 @@ def build_all(out_dir, blocks=tuple(BLOCKS), fmi_version=2):
     return {block: build_fmu(block, out_dir, fmi_version=fmi_version) for block in blocks}
 
 
-def _rewrite(src, dst, facade=None, launcher=None):
+def _rewrite(src, dst, facade=None, launcher=None, binary_folder=BINARY_FOLDERS[2]):
     """Copy the FMU, with the completed modelDescription.xml (if a facade is given) and
     the launcher in front of pythonfmu's Linux binary (if one is given)."""
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
@@ -237,7 +245,7 @@ def _rewrite(src, dst, facade=None, launcher=None):
             if item.filename == "modelDescription.xml" and facade is not None:
                 data = complete_model_description(data, facade)
             folder, _, file = item.filename.rpartition("/")
-            if launcher and folder == f"binaries/{LAUNCHER_PLATFORM}" and file.endswith(".so"):
+            if launcher and folder == binary_folder and file.endswith(".so"):
                 stem = file[:-3]
                 zout.writestr(f"{folder}/{stem}.pythonfmu.so", data)
                 zout.writestr(f"{folder}/{stem}.python.cfg", _python_record())

@@ -1,0 +1,378 @@
+/* The FMU binary of our FMI 3.0 Python FMUs on Linux: a launcher in front of pythonfmu3's.
+ *
+ * pythonfmu3 0.3.4 has pythonfmu 0.7's design and its defects (see launcher.c): its binary
+ * does not link libpython, so a C host cannot load it; it starts and finalises its own
+ * interpreter and keeps it in a static shared_ptr; it takes a new Python thread state on
+ * every call from a thread Python does not know; and it returns fmi3Fatal for every Python
+ * exception, which by FMI 3.0 means the FMU can no longer be used at all. The remedies are
+ * the FMI 2.0 launcher's, shared with it in python_host.c: libpython loaded if the host
+ * has none, the interpreter started here, one thread state per calling thread, unloading
+ * that neither runs code of an unmapped library nor frees the keeper twice. An exception
+ * is one instance's bad input or parameter (fmus/common/slave3.py keeps that instance's
+ * objects alive through pythonfmu3's releases), so it is returned as fmi3Error: the
+ * instance can be reset, set to a saved state or freed, the others go on.
+ *
+ * Here pythonfmu3's binary beside this one (<identifier>.pythonfmu.so) gets every call
+ * after those checks; there is no fast path as the FMI 2.0 launcher has (bridge.c), so a
+ * call costs what pythonfmu3 spends on it. Only co-simulation is offered, without event
+ * mode (the blocks have no events), as the modelDescription says. */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "fmi3Functions.h"
+#include "python_host.h"
+
+/* -- pythonfmu3's binary: the FMI functions we forward to ---------------------------------- */
+
+#define FMI3_FUNCTIONS(X) \
+    X(InstantiateCoSimulation) X(FreeInstance) X(SetDebugLogging) \
+    X(EnterInitializationMode) X(ExitInitializationMode) X(EnterEventMode) X(Terminate) \
+    X(Reset) X(GetFloat32) X(GetFloat64) X(GetInt8) X(GetUInt8) X(GetInt16) X(GetUInt16) \
+    X(GetInt32) X(GetUInt32) X(GetInt64) X(GetUInt64) X(GetBoolean) X(GetString) \
+    X(GetBinary) X(GetClock) X(SetFloat32) X(SetFloat64) X(SetInt8) X(SetUInt8) \
+    X(SetInt16) X(SetUInt16) X(SetInt32) X(SetUInt32) X(SetInt64) X(SetUInt64) \
+    X(SetBoolean) X(SetString) X(SetBinary) X(SetClock) \
+    X(GetNumberOfVariableDependencies) X(GetVariableDependencies) X(GetFMUState) \
+    X(SetFMUState) X(FreeFMUState) X(SerializedFMUStateSize) X(SerializeFMUState) \
+    X(DeserializeFMUState) X(GetDirectionalDerivative) X(GetAdjointDerivative) \
+    X(EnterConfigurationMode) X(ExitConfigurationMode) X(GetIntervalDecimal) \
+    X(GetIntervalFraction) X(GetShiftDecimal) X(GetShiftFraction) X(SetIntervalDecimal) \
+    X(SetIntervalFraction) X(SetShiftDecimal) X(SetShiftFraction) \
+    X(EvaluateDiscreteStates) X(UpdateDiscreteStates) X(EnterContinuousTimeMode) \
+    X(CompletedIntegratorStep) X(SetTime) X(SetContinuousStates) \
+    X(GetContinuousStateDerivatives) X(GetEventIndicators) X(GetContinuousStates) \
+    X(GetNominalsOfContinuousStates) X(GetNumberOfEventIndicators) \
+    X(GetNumberOfContinuousStates) X(EnterStepMode) X(GetOutputDerivatives) X(DoStep) \
+    X(ActivateModelPartition)
+
+static struct {
+#define FIELD(name) fmi3##name##TYPE *name;
+    FMI3_FUNCTIONS(FIELD)
+#undef FIELD
+} inner;
+
+static int load_functions(void *handle, const char *path, char *error, size_t size)
+{
+#define LOAD(name) \
+    if (!(*(void **)&inner.name = dlsym(handle, "fmi3" #name))) { \
+        snprintf(error, size, "%s has no fmi3" #name, path); return 0; }
+    FMI3_FUNCTIONS(LOAD)
+#undef LOAD
+    return 1;
+}
+
+static void report(fmi3InstanceEnvironment env, fmi3LogMessageCallback log, fmi3String name,
+                   const char *fmt, ...)
+{
+    char text[1024];
+    int n = snprintf(text, sizeof text, "%s: ", name ? name : "FMU");
+    va_list args;
+    va_start(args, fmt);
+    vsnprintf(text + n, sizeof text - (size_t)n, fmt, args);
+    va_end(args);
+    if (log) log(env, fmi3Error, "logStatusError", text);
+    else fprintf(stderr, "%s\n", text);
+}
+
+/* -- the FMI 3.0 functions ----------------------------------------------------------------- */
+
+/* What the host holds: pythonfmu3's instance, and the host's logger, which hears the
+ * instance's errors as fmi3Error (pythonfmu3 logs them as fmi3Fatal). */
+typedef struct {
+    fmi3Instance inner;
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+} Instance;
+
+#define INNER(c) (((Instance *)(c))->inner)
+
+static void relabel(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
+                    fmi3String message)
+{
+    const Instance *instance = env;
+    if (status == fmi3Fatal) {
+        status = fmi3Error;
+        category = "logStatusError";
+    }
+    instance->log(instance->env, status, category, message);
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
+    fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
+    fmi3LogMessageCallback log, fmi3IntermediateUpdateCallback update)
+{
+    char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
+    if (eventModeUsed) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: this FMU has no event mode "
+               "(hasEventMode is false); instantiate it with eventModeUsed = false");
+        return NULL;
+    }
+    if (!host_resource_path(resourcePath, path, sizeof path)) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: resource path '%s' is not an "
+               "absolute path (or a local file URI)", resourcePath ? resourcePath : "(null)");
+        return NULL;
+    }
+    snprintf(check, sizeof check, "%s/slavemodule.txt", path);
+    if (access(check, R_OK) != 0 || !host_entry_module(path, module, sizeof module)) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: resource path '%s' does not "
+               "hold this FMU's resources (no slavemodule.txt)", resourcePath);
+        return NULL;
+    }
+    if (!host_prepare(load_functions, error, sizeof error)) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: %s", error);
+        return NULL;
+    }
+    host_attach_thread();
+    Instance *instance = calloc(1, sizeof *instance);
+    if (!instance) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: out of memory");
+        return NULL;
+    }
+    instance->env = env;
+    instance->log = log;
+    instance->inner = inner.InstantiateCoSimulation(
+        name, token, path, visible, loggingOn, fmi3False, earlyReturnAllowed, required,
+        nRequired, log ? instance : env, log ? relabel : NULL, update);
+    if (!instance->inner) {
+        free(instance);
+        return NULL;
+    }
+    host_instance_made();
+    return instance;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
+                                          fmi3String resourcePath, fmi3Boolean visible,
+                                          fmi3Boolean loggingOn, fmi3InstanceEnvironment env,
+                                          fmi3LogMessageCallback log)
+{
+    report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers co-simulation only");
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(
+    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
+    fmi3Boolean loggingOn, fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+    fmi3ClockUpdateCallback clockUpdate, fmi3LockPreemptionCallback lock,
+    fmi3UnlockPreemptionCallback unlock)
+{
+    report(env, log, name, "fmi3InstantiateScheduledExecution: this FMU offers "
+           "co-simulation only");
+    return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance c)
+{
+    if (!c) return;
+    host_attach_thread();
+    inner.FreeInstance(INNER(c));
+    free(c);
+    host_instance_freed();
+}
+
+/* A failed call of one instance is fmi3Error, not pythonfmu3's fmi3Fatal (see above). */
+static fmi3Status instance_status(fmi3Status status)
+{
+    return status == fmi3Fatal ? fmi3Error : status;
+}
+
+#define FORWARD(name, params, args) \
+    fmi3Status fmi3##name params { \
+        if (!c) return fmi3Error; \
+        host_attach_thread(); \
+        return instance_status(inner.name args); \
+    }
+
+/* -- every other function: pythonfmu3's binary (the list of fmi3FunctionTypes.h) ---------- */
+
+FORWARD(SetDebugLogging, (fmi3Instance c, fmi3Boolean loggingOn, size_t nCategories, const
+        fmi3String categories[]), (INNER(c), loggingOn, nCategories, categories))
+FORWARD(EnterInitializationMode, (fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64
+        tolerance, fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime),
+        (INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime))
+FORWARD(ExitInitializationMode, (fmi3Instance c), (INNER(c)))
+FORWARD(EnterEventMode, (fmi3Instance c), (INNER(c)))
+FORWARD(Terminate, (fmi3Instance c), (INNER(c)))
+FORWARD(Reset, (fmi3Instance c), (INNER(c)))
+FORWARD(GetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetFloat64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Float64 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Int8 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetUInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3UInt8 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Int16 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetUInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3UInt16 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Int32 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetUInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3UInt32 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Int64 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetUInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3UInt64 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetBoolean, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Boolean values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetString, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3String values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(GetBinary, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues), (INNER(c),
+        valueReferences, nValueReferences, valueSizes, values, nValues))
+FORWARD(GetClock, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Clock values[]), (INNER(c), valueReferences, nValueReferences, values))
+FORWARD(SetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetFloat64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Float64 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Int8 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetUInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3UInt8 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Int16 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetUInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3UInt16 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Int32 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetUInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3UInt32 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Int64 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetUInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3UInt64 values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetBoolean, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Boolean values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetString, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3String values[], size_t nValues), (INNER(c), valueReferences,
+        nValueReferences, values, nValues))
+FORWARD(SetBinary, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const size_t valueSizes[], const fmi3Binary values[], size_t
+        nValues), (INNER(c), valueReferences, nValueReferences, valueSizes, values, nValues))
+FORWARD(SetClock, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Clock values[]), (INNER(c), valueReferences, nValueReferences,
+        values))
+FORWARD(GetNumberOfVariableDependencies, (fmi3Instance c, fmi3ValueReference valueReference,
+        size_t* nDependencies), (INNER(c), valueReference, nDependencies))
+FORWARD(GetVariableDependencies, (fmi3Instance c, fmi3ValueReference dependent, size_t
+        elementIndicesOfDependent[], fmi3ValueReference independents[], size_t
+        elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[], size_t
+        nDependencies), (INNER(c), dependent, elementIndicesOfDependent, independents,
+        elementIndicesOfIndependents, dependencyKinds, nDependencies))
+FORWARD(GetFMUState, (fmi3Instance c, fmi3FMUState* FMUState), (INNER(c), FMUState))
+FORWARD(SetFMUState, (fmi3Instance c, fmi3FMUState FMUState), (INNER(c), FMUState))
+FORWARD(FreeFMUState, (fmi3Instance c, fmi3FMUState* FMUState), (INNER(c), FMUState))
+FORWARD(SerializedFMUStateSize, (fmi3Instance c, fmi3FMUState FMUState, size_t* size), (INNER(c),
+        FMUState, size))
+FORWARD(SerializeFMUState, (fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[],
+        size_t size), (INNER(c), FMUState, serializedState, size))
+FORWARD(DeserializeFMUState, (fmi3Instance c, const fmi3Byte serializedState[], size_t size,
+        fmi3FMUState* FMUState), (INNER(c), serializedState, size, FMUState))
+FORWARD(GetDirectionalDerivative, (fmi3Instance c, const fmi3ValueReference unknowns[], size_t
+        nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64
+        seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity), (INNER(c), unknowns,
+        nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity, nSensitivity))
+FORWARD(GetAdjointDerivative, (fmi3Instance c, const fmi3ValueReference unknowns[], size_t
+        nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64
+        seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity), (INNER(c), unknowns,
+        nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity, nSensitivity))
+FORWARD(EnterConfigurationMode, (fmi3Instance c), (INNER(c)))
+FORWARD(ExitConfigurationMode, (fmi3Instance c), (INNER(c)))
+FORWARD(GetIntervalDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[],
+        size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]),
+        (INNER(c), valueReferences, nValueReferences, intervals, qualifiers))
+FORWARD(GetIntervalFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[],
+        size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+        fmi3IntervalQualifier qualifiers[]), (INNER(c), valueReferences, nValueReferences, counters,
+        resolutions, qualifiers))
+FORWARD(GetShiftDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3Float64 shifts[]), (INNER(c), valueReferences, nValueReferences,
+        shifts))
+FORWARD(GetShiftFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]), (INNER(c),
+        valueReferences, nValueReferences, counters, resolutions))
+FORWARD(SetIntervalDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[],
+        size_t nValueReferences, const fmi3Float64 intervals[]), (INNER(c), valueReferences,
+        nValueReferences, intervals))
+FORWARD(SetIntervalFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[],
+        size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]),
+        (INNER(c), valueReferences, nValueReferences, counters, resolutions))
+FORWARD(SetShiftDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3Float64 shifts[]), (INNER(c), valueReferences, nValueReferences,
+        shifts))
+FORWARD(SetShiftFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
+        nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]), (INNER(c),
+        valueReferences, nValueReferences, counters, resolutions))
+FORWARD(EvaluateDiscreteStates, (fmi3Instance c), (INNER(c)))
+FORWARD(UpdateDiscreteStates, (fmi3Instance c, fmi3Boolean* discreteStatesNeedUpdate,
+        fmi3Boolean* terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged,
+        fmi3Boolean* valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined,
+        fmi3Float64* nextEventTime), (INNER(c), discreteStatesNeedUpdate, terminateSimulation,
+        nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged,
+        nextEventTimeDefined, nextEventTime))
+FORWARD(EnterContinuousTimeMode, (fmi3Instance c), (INNER(c)))
+FORWARD(CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean
+        noSetFMUStatePriorToCurrentPoint, fmi3Boolean* enterEventMode, fmi3Boolean*
+        terminateSimulation), (INNER(c), noSetFMUStatePriorToCurrentPoint, enterEventMode,
+        terminateSimulation))
+FORWARD(SetTime, (fmi3Instance c, fmi3Float64 time), (INNER(c), time))
+FORWARD(SetContinuousStates, (fmi3Instance c, const fmi3Float64 continuousStates[], size_t
+        nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
+FORWARD(GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 derivatives[], size_t
+        nContinuousStates), (INNER(c), derivatives, nContinuousStates))
+FORWARD(GetEventIndicators, (fmi3Instance c, fmi3Float64 eventIndicators[], size_t
+        nEventIndicators), (INNER(c), eventIndicators, nEventIndicators))
+FORWARD(GetContinuousStates, (fmi3Instance c, fmi3Float64 continuousStates[], size_t
+        nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
+FORWARD(GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 nominals[], size_t
+        nContinuousStates), (INNER(c), nominals, nContinuousStates))
+FORWARD(GetNumberOfEventIndicators, (fmi3Instance c, size_t* nEventIndicators), (INNER(c),
+        nEventIndicators))
+FORWARD(GetNumberOfContinuousStates, (fmi3Instance c, size_t* nContinuousStates), (INNER(c),
+        nContinuousStates))
+FORWARD(EnterStepMode, (fmi3Instance c), (INNER(c)))
+FORWARD(GetOutputDerivatives, (fmi3Instance c, const fmi3ValueReference valueReferences[],
+        size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t
+        nValues), (INNER(c), valueReferences, nValueReferences, orders, values, nValues))
+FORWARD(DoStep, (fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64
+        communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean*
+        eventHandlingNeeded, fmi3Boolean* terminateSimulation, fmi3Boolean* earlyReturn,
+        fmi3Float64* lastSuccessfulTime), (INNER(c), currentCommunicationPoint,
+        communicationStepSize, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded,
+        terminateSimulation, earlyReturn, lastSuccessfulTime))
+FORWARD(ActivateModelPartition, (fmi3Instance c, fmi3ValueReference clockReference,
+        fmi3Float64 activationTime), (INNER(c), clockReference, activationTime))
