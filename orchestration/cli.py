@@ -24,7 +24,7 @@ def _cmd_build(args):
         from .native import build_native_plant
         print(f"plant (native): {build_native_plant(args.out)}")
         return 0
-    for block, path in build.build_all(args.out).items():
+    for block, path in build.build_all(args.out, fmi_version=args.fmi_version).items():
         print(f"{block}: {path}")
     return 0
 
@@ -62,7 +62,8 @@ def _cmd_run(args):
         done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
                    args.system, args.stop_time, args.step_size, args.out, args.record_every,
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
-                   interrupted=interrupted, real_time=args.real_time)
+                   interrupted=interrupted, real_time=args.real_time,
+                   fmi_version=args.fmi_version)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -80,7 +81,8 @@ def _cmd_run(args):
 def _cmd_export_ssp(args):
     args.mission = args.mission or "square"
     stop, step = run_times(args)
-    system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace,
+                         args.fmi_version)
     path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
     print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
           f"{len(system.components)} FMUs)")
@@ -114,9 +116,15 @@ def _add_run_options(p, out=True):
     p.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                    help="a parameter or start value; repeatable")
     p.add_argument("--replace", action="append", default=[], metavar="COMPONENT=PATH.fmu",
-                   help="use another FMI 2.0 co-simulation FMU for a block; repeatable")
+                   help="use another co-simulation FMU (FMI 2.0 or 3.0) for a block; "
+                   "repeatable")
     if out:
         p.add_argument("--out", required=True, help="output folder")
+
+
+def _add_fmi_version(p, verb):
+    p.add_argument("--fmi-version", type=int, choices=build.FMI_VERSIONS, default=2,
+                   help=f"the FMI version of our blocks to {verb} (default: 2)")
 
 
 def parser():
@@ -126,6 +134,7 @@ def parser():
     b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
     b.add_argument("--native", action="store_true",
                    help="build the native C plant (fmus/plant/native) instead")
+    _add_fmi_version(b, "build")
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
     _add_run_options(r)
@@ -142,11 +151,13 @@ def parser():
     r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",
                    help="pace the run to the wall clock, FACTOR times faster (default 1: "
                    "real time; for hardware- or operator-in-the-loop sessions)")
+    _add_fmi_version(r, "use")
     r.set_defaults(run=_cmd_run)
     e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
     e.add_argument("archive", metavar="OUT.ssp")
     _add_run_options(e, out=False)
     e.add_argument("--no-rcita", action="store_true", help="switch RCITA off in the archive")
+    _add_fmi_version(e, "put in the archive")
     e.set_defaults(run=_cmd_export_ssp)
     v = sub.add_parser("validate", help="check an FMU against a block's contract and "
                        "behaviour before using it with --replace")

@@ -60,11 +60,15 @@ def _typed(system, component, variable, text):
                          f"{var.type} value") from None
 
 
-def make_system(mission, rcita=True, sets=(), replaces=()):
-    """The paper's loop with our FMUs (built on first use), a mission and overrides."""
+def make_system(mission, rcita=True, sets=(), replaces=(), fmi_version=2):
+    """The paper's loop with our FMUs of that FMI version (built on first use), a mission
+    and overrides; a replacement FMU may be of either version."""
     if mission not in MISSIONS:
         raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
-    system = read_system(fmus={block: path for block, path in build.ensure_built().items()})
+    if fmi_version not in build.FMI_VERSIONS:
+        raise UsageError(f"--fmi-version {fmi_version}: our blocks are built as FMI "
+                         f"{' or '.join(map(str, build.FMI_VERSIONS))}")
+    system = read_system(fmus=build.ensure_built(fmi_version=fmi_version))
     _replace(system, replaces)
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
     system.set_parameter("position_ctrl", "rcita", rcita)
@@ -95,17 +99,19 @@ def _mission_of(system, default):
 
 
 @contextlib.contextmanager
-def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None):
+def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None,
+                  fmi_version=2):
     """``with opened_system(...) as (system, mission, rcita, label, experiment):`` our loop
     flying ``mission`` (default square), or an SSP archive's system (its FMUs extracted
     for the run, its mission by default); ``rcita`` None keeps the default (on, or the
     archive's). ``sets`` and ``replaces`` are the CLI's texts (COMPONENT.VARIABLE=VALUE,
-    COMPONENT=PATH.fmu)."""
+    COMPONENT=PATH.fmu). ``fmi_version``: the standard of our FMUs (not an archive's)."""
     if archive is None:
         mission = mission or "square"
         rcita = True if rcita is None else rcita
-        yield make_system(mission, rcita, sets, replaces), mission, rcita, \
-            f"{mission} mission", None
+        label = f"{mission} mission" + ("" if fmi_version == 2 else f", FMI {fmi_version}")
+        yield make_system(mission, rcita, sets, replaces, fmi_version), mission, rcita, \
+            label, None
         return
     with OpenedSSP(archive) as (system, experiment):
         _replace(system, replaces)
@@ -208,16 +214,18 @@ class Run:
 
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
-        loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None):
+        loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
+        fmi_version=2):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
     ``warn(text)`` is told of inputs that no connection feeds and of a paced run that did
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
-    ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes)."""
+    ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
+    ``fmi_version`` chooses the build of our blocks (2 or 3)."""
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
-    with opened_system(mission, rcita, sets, replaces, archive) as opened:
+    with opened_system(mission, rcita, sets, replaces, archive, fmi_version) as opened:
         system, mission, rcita, label, experiment = opened
         stop, step = run_times(mission, stop_time, step_size, experiment)
         system.check()
