@@ -13,6 +13,8 @@ for the FMU state functions.
 """
 import functools
 import math
+import operator
+import threading
 
 from .model import ParameterError
 
@@ -76,6 +78,18 @@ def forget_path_entry(resources):
         sys.path[:] = [p for p in sys.path if p != resources]
 
 
+# The launchers' fast path (common/launcher/bridge.c) takes each slave right after
+# pythonfmu or pythonfmu3 made it, on the same thread, from here.
+_NEW = threading.local()
+
+
+def take_new_instance():
+    """The slave made last on this thread, once (None if there is none)."""
+    slave = getattr(_NEW, "slave", None)
+    _NEW.slave = None
+    return slave
+
+
 class BlockFacade:
     """Base of the four facades' declarations, and what their slaves share."""
 
@@ -84,6 +98,45 @@ class BlockFacade:
     inputs = ()
     outputs = ()
     parameters = ()
+    _REAL = None             # the slave's class of real variables (Real, Float64)
+
+    def _announce(self):
+        """Leave this new slave for the launcher's fast path to take."""
+        _NEW.slave = self
+
+    # -- the launchers' fast path: one callable per array of value references -------------
+    def _bridge_reader(self, refs):
+        """A callable returning the values of the real variables ``refs`` (a tuple, or the
+        value for one), the same values the getters give; None if one is not a real
+        parameter, input or output."""
+        names = []
+        for vr in refs:
+            var = self.vars.get(vr)
+            kind = var.causality.name if var is not None else None
+            if not isinstance(var, self._REAL) or kind not in ("parameter", "input", "output"):
+                return None
+            names.append(f"p.{var.name}" if kind == "parameter" else var.name)
+        return functools.partial(operator.attrgetter(*names), self.model)
+
+    def _bridge_writer(self, refs):
+        """A callable setting the inputs ``refs`` from a sequence of values, checked as
+        the inputs' setters check them; None if one is not an input (parameters keep
+        pythonfmu's path and its checks)."""
+        names = []
+        for vr in refs:
+            var = self.vars.get(vr)
+            if var is None or var.causality.name != "input":
+                return None
+            names.append(var.name)
+        set_input, isfinite = self.model.set_input, math.isfinite
+
+        def write(values):         # (called by the launcher only: no pythonfmu release)
+            for name, value in zip(names, values):
+                if not isfinite(value):
+                    raise ValueError(f"{self._where()}: input '{name}' = {value!r} is not "
+                                     "finite")
+                set_input(name, value)
+        return write
 
     def _make_model(self):
         self.model = self.model_class()

@@ -11,11 +11,6 @@ fmi2Error instead, which ``guarded`` makes true: the instance stays usable.
 The build step (heli_cosim.build) reads the same declarations to write units,
 descriptions and the ModelStructure into modelDescription.xml.
 """
-import functools
-import math
-import operator
-import threading
-
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
 from .facade import BlockFacade, forget_path_entry, guard
@@ -23,20 +18,10 @@ from .facade import BlockFacade, forget_path_entry, guard
 _FMI_TYPES = {bool: Boolean, int: Integer, float: Real}
 
 
-# The launcher's fast path (common/launcher/bridge.c) takes each slave right after
-# pythonfmu made it, on the same thread, from here.
-_NEW = threading.local()
-
-
-def take_new_instance():
-    """The slave made last on this thread, once (None if there is none)."""
-    slave = getattr(_NEW, "slave", None)
-    _NEW.slave = None
-    return slave
-
-
 class BlockSlave(BlockFacade, Fmi2Slave):
     """A facade's FMI 2.0 slave: the entry class of an FMU is (facade, BlockSlave)."""
+
+    _REAL = Real
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -58,40 +43,7 @@ class BlockSlave(BlockFacade, Fmi2Slave):
             self.register_variable(Real(
                 var.name, causality=Fmi2Causality.output, description=var.description,
                 getter=self._attribute_getter(var.name)))
-        _NEW.slave = self
-
-    # -- the launcher's fast path: one callable per array of value references -------------
-    def _bridge_reader(self, refs):
-        """A callable returning the values of the Real variables ``refs`` (a tuple, or the
-        value for one), the same values the getters give; None if one is not Real."""
-        names = []
-        for vr in refs:
-            var = self.vars.get(vr)
-            if not isinstance(var, Real):
-                return None
-            parameter = var.causality == Fmi2Causality.parameter
-            names.append(f"p.{var.name}" if parameter else var.name)
-        return functools.partial(operator.attrgetter(*names), self.model)
-
-    def _bridge_writer(self, refs):
-        """A callable setting the inputs ``refs`` from a sequence of values, checked as
-        the inputs' setters check them; None if one is not an input (parameters keep
-        pythonfmu's path and its checks)."""
-        names = []
-        for vr in refs:
-            var = self.vars.get(vr)
-            if var is None or var.causality != Fmi2Causality.input:
-                return None
-            names.append(var.name)
-        set_input, isfinite = self.model.set_input, math.isfinite
-
-        def write(values):         # (called by the launcher only: no pythonfmu release)
-            for name, value in zip(names, values):
-                if not isfinite(value):
-                    raise ValueError(f"{self._where()}: input '{name}' = {value!r} is not "
-                                     "finite")
-                set_input(name, value)
-        return write
+        self._announce()
 
     def do_step(self, current_time, step_size):
         self._check_step(current_time, step_size)

@@ -5,7 +5,8 @@ Float64/Int32/Boolean variables in the order the FMI 2.0 slave uses, so both bui
 block have the same value references; ``time``, the independent variable FMI 3.0 asks
 for, comes last. Checks, errors and the FMU state are the facade's. pythonfmu3's binary
 turns an exception into fmi3Fatal; the launcher in front of it (common/launcher,
-launcher3.c) returns fmi3Error, which ``guarded`` makes true.
+launcher3.c) returns fmi3Error, which ``guarded`` makes true, and takes the same fast
+path into the slave as the FMI 2.0 launcher (facade.BlockFacade._bridge_reader).
 """
 from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32
 
@@ -16,6 +17,8 @@ _FMI_TYPES = {bool: Boolean, int: Int32, float: Float64}
 
 class BlockSlave3(BlockFacade, Fmi3Slave):
     """A facade's FMI 3.0 slave: the entry class of an FMU is (facade, BlockSlave3)."""
+
+    _REAL = Float64
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -44,6 +47,7 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
             "time", causality=Fmi3Causality.independent,
             variability=Fmi3Variability.continuous, description="simulation time",
             getter=lambda: self.time))
+        self._announce()
 
     def setup_experiment(self, start_time):
         self.time = start_time

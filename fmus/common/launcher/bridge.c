@@ -1,22 +1,23 @@
-/* The launcher's fast path into our Python slaves, for the calls a master makes at every
- * communication point: fmi2DoStep, fmi2GetReal, fmi2SetReal.
+/* The launchers' fast path into our Python slaves, for the calls a master makes at every
+ * communication point: fmi2DoStep, fmi2GetReal, fmi2SetReal, and their FMI 3.0 namesakes
+ * fmi3DoStep, fmi3GetFloat64, fmi3SetFloat64 (pythonfmu3 has pythonfmu's design).
  *
  * pythonfmu's binary spends 4-7 us a call between the host and the slave's Python method:
  * it builds Python lists of value references and values element by element, looks up the
  * method by name, takes the GIL through a std::function, and drains the log queue after
  * every call. Here, per instance:
- *  - the slave object is taken once, right after pythonfmu made it (fmi2Instantiate,
- *    fmi2Reset): our BlockSlave leaves itself in a per-thread slot that the entry module's
+ *  - the slave object is taken once, right after pythonfmu made it (instantiation,
+ *    reset): our slave (common/facade.py) leaves itself in a per-thread slot that the entry module's
  *    _heli_take_new_instance() empties;
  *  - do_step is a bound method cached once and called with vectorcall;
- *  - for each array of value references a host passes to fmi2GetReal/fmi2SetReal (a master
+ *  - for each array of value references a host passes to get or set Reals (a master
  *    passes the same few arrays at every step) the slave makes one Python callable once,
  *    an operator.attrgetter over the model for reads, one checked setter for the inputs;
  *    an array it has no fast callable for (parameters set, other types) goes to pythonfmu;
  *  - log messages are passed to the FMI logger only when the slave queued some, as
  *    pythonfmu does: only with debug logging on; an error is always reported.
- * A Python exception is fmi2Error with the exception's message (the instance stays usable,
- * see fmus/common/slave.py); a do_step that returns False is fmi2Discard.
+ * A Python exception is an error status with the exception's message (the instance stays
+ * usable, see fmus/common/facade.py); a do_step that returns False is a discard.
  *
  * Values pass unchanged (C double <-> Python float), so results are bit-identical to
  * pythonfmu's path. */
@@ -95,14 +96,14 @@ int bridge_resolve(void *(*lookup)(const char *))
 
 typedef struct {
     size_t n;
-    fmi2ValueReference *vr;     /* the host's array, copied */
+    unsigned int *vr;           /* the host's array, copied */
     PyObject *call;             /* the fast callable, or NULL: pythonfmu's path */
 } Access;
 
 struct Bridge {
     char module[256];           /* the FMU's entry module */
-    char name[256];             /* instance name, for the logger */
-    const fmi2CallbackFunctions *cb;
+    BridgeLogger *logger;       /* the launcher's adapter to the host's logger */
+    void *context;
     int logging;
     PyObject *slave, *do_step, *log_queue;
     Access get[ACCESS_SLOTS], set[ACCESS_SLOTS];
@@ -161,15 +162,14 @@ static int take_slave(Bridge *b)
     return 1;
 }
 
-Bridge *bridge_attach(const char *module, fmi2String name, const fmi2CallbackFunctions *cb,
-                      int logging)
+Bridge *bridge_attach(const char *module, BridgeLogger *logger, void *context, int logging)
 {
     if (!api_ready) return NULL;
     Bridge *b = calloc(1, sizeof *b);
     if (!b) return NULL;
     snprintf(b->module, sizeof b->module, "%s", module);
-    snprintf(b->name, sizeof b->name, "%s", name ? name : "");
-    b->cb = cb;
+    b->logger = logger;
+    b->context = context;
     b->logging = logging;
     int g = api.GILStateEnsure();
     int ok = take_slave(b);
@@ -203,10 +203,9 @@ void bridge_set_logging(Bridge *b, int on) { b->logging = on; }
 
 /* -- messages -------------------------------------------------------------------------------- */
 
-static void log_text(Bridge *b, fmi2Status status, const char *category, const char *text)
+static void log_text(Bridge *b, int status, const char *category, const char *text)
 {
-    if (b->cb && b->cb->logger)
-        b->cb->logger(b->cb->componentEnvironment, b->name, status, category, "%s", text);
+    if (b->logger) b->logger(b->context, status, category, text);
 }
 
 /* What the slave queued (pythonfmu's LogMsg: status, category, msg), as pythonfmu's
@@ -223,7 +222,7 @@ static void drain_log(Bridge *b)
         const char *text = msg ? api.UnicodeAsUTF8(msg) : NULL;
         const char *cat = category && category != api.None ? api.UnicodeAsUTF8(category) : "";
         long level = status ? api.LongAsLong(status) : 0;
-        if (text) log_text(b, (fmi2Status)level, cat ? cat : "", text);
+        if (text) log_text(b, (int)level, cat ? cat : "", text);
         if (msg) api.DecRef(msg);
         if (category) api.DecRef(category);
         if (status) api.DecRef(status);
@@ -232,9 +231,9 @@ static void drain_log(Bridge *b)
     api.ListSetSlice(b->log_queue, 0, n, NULL);
 }
 
-/* The pending Python exception as fmi2Error, its message to the logger: a ValueError's
+/* The pending Python exception as an error, its message to the logger: a ValueError's
  * text as it is (ours name instance, block and variable), others with their type. */
-static fmi2Status python_error(Bridge *b, const char *call)
+static int python_error(Bridge *b, const char *call)
 {
     PyObject *type = NULL, *value = NULL, *traceback = NULL;
     char text[2048];
@@ -255,38 +254,38 @@ static fmi2Status python_error(Bridge *b, const char *call)
     if (traceback) api.DecRef(traceback);
     api.ErrClear();
     drain_log(b);
-    log_text(b, fmi2Error, "logStatusError", text);
+    log_text(b, BRIDGE_ERROR, "logStatusError", text);
     (void)call;
-    return fmi2Error;
+    return BRIDGE_ERROR;
 }
 
 /* -- the calls -------------------------------------------------------------------------------- */
 
-fmi2Status bridge_do_step(Bridge *b, double t, double h)
+int bridge_do_step(Bridge *b, double t, double h)
 {
     int g = api.GILStateEnsure();
     PyObject *args[2] = {api.FloatFromDouble(t), api.FloatFromDouble(h)};
     PyObject *result = api.Vectorcall(b->do_step, args, 2, NULL);
     api.DecRef(args[0]);
     api.DecRef(args[1]);
-    fmi2Status status;
+    int status;
     if (!result) {
         status = python_error(b, "doStep");
     } else {
-        status = api.IsTrue(result) ? fmi2OK : fmi2Discard;
+        status = api.IsTrue(result) ? BRIDGE_OK : BRIDGE_DISCARD;
         api.DecRef(result);
         drain_log(b);
     }
     api.GILStateRelease(g);
-    if (status == fmi2OK) b->last_successful_time = t + h;
-    else if (status == fmi2Discard) { b->last_successful_time = t; b->terminated = 1; }
+    if (status == BRIDGE_OK) b->last_successful_time = t + h;
+    else if (status == BRIDGE_DISCARD) { b->last_successful_time = t; b->terminated = 1; }
     return status;
 }
 
 /* The fast callable of a value-reference array, made once by the slave's
  * _bridge_reader/_bridge_writer (GIL held); NULL where pythonfmu's path serves it. */
 static Access *access_for(Bridge *b, Access *slots, const char *maker,
-                          const fmi2ValueReference vr[], size_t n)
+                          const unsigned int vr[], size_t n)
 {
     for (int i = 0; i < ACCESS_SLOTS; i++) {
         Access *a = &slots[i];
@@ -317,8 +316,7 @@ static Access *access_for(Bridge *b, Access *slots, const char *maker,
     return a;
 }
 
-int bridge_get_real(Bridge *b, const fmi2ValueReference vr[], size_t n, fmi2Real value[],
-                    fmi2Status *status)
+int bridge_get_real(Bridge *b, const unsigned int vr[], size_t n, double value[], int *status)
 {
     int g = api.GILStateEnsure();
     Access *a = access_for(b, b->get, "_bridge_reader", vr, n);
@@ -327,7 +325,7 @@ int bridge_get_real(Bridge *b, const fmi2ValueReference vr[], size_t n, fmi2Real
         return 0;
     }
     PyObject *result = api.Vectorcall(a->call, NULL, 0, NULL);
-    *status = fmi2OK;
+    *status = BRIDGE_OK;
     if (!result) {
         *status = python_error(b, "getReal");
     } else if (n == 1) {                   /* attrgetter of one name: the value itself */
@@ -338,14 +336,14 @@ int bridge_get_real(Bridge *b, const fmi2ValueReference vr[], size_t n, fmi2Real
     }
     if (result) {
         api.DecRef(result);
-        *status = api.ErrOccurred() ? python_error(b, "getReal") : fmi2OK;
+        *status = api.ErrOccurred() ? python_error(b, "getReal") : BRIDGE_OK;
     }
     api.GILStateRelease(g);
     return 1;
 }
 
-int bridge_set_real(Bridge *b, const fmi2ValueReference vr[], size_t n, const fmi2Real value[],
-                    fmi2Status *status)
+int bridge_set_real(Bridge *b, const unsigned int vr[], size_t n, const double value[],
+                    int *status)
 {
     int g = api.GILStateEnsure();
     Access *a = access_for(b, b->set, "_bridge_writer", vr, n);
@@ -363,7 +361,7 @@ int bridge_set_real(Bridge *b, const fmi2ValueReference vr[], size_t n, const fm
     } else {
         api.DecRef(result);
         drain_log(b);
-        *status = fmi2OK;
+        *status = BRIDGE_OK;
     }
     api.GILStateRelease(g);
     return 1;

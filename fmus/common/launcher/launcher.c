@@ -108,7 +108,18 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 typedef struct {
     fmi2Component inner;
     Bridge *bridge;          /* NULL: every call goes to pythonfmu */
+    fmi2CallbackFunctions cb;
+    char name[256];
 } Instance;
+
+/* The fast path's messages to the host's logger. */
+static void log_to_host(void *context, int status, const char *category, const char *text)
+{
+    const Instance *instance = context;
+    if (instance->cb.logger)
+        instance->cb.logger(instance->cb.componentEnvironment, instance->name,
+                            (fmi2Status)status, category, "%s", text);
+}
 
 #define INNER(c) (((Instance *)(c))->inner)
 
@@ -144,7 +155,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         free(instance);
         return NULL;
     }
-    instance->bridge = bridge_attach(module, name, cb, logging);
+    if (cb) instance->cb = *cb;
+    snprintf(instance->name, sizeof instance->name, "%s", name ? name : "");
+    instance->bridge = bridge_attach(module, log_to_host, instance, logging);
     host_instance_made();
     return instance;
 }
@@ -180,28 +193,30 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np)
     if (!c) return fmi2Error;
     host_attach_thread();
     Instance *instance = c;
-    if (instance->bridge) return bridge_do_step(instance->bridge, t, h);
+    if (instance->bridge) return (fmi2Status)bridge_do_step(instance->bridge, t, h);
     return instance_status(inner.DoStep(instance->inner, t, h, np));
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
-    fmi2Status status;
+    int status;
     if (!c) return fmi2Error;
     host_attach_thread();
     Instance *instance = c;
-    if (instance->bridge && bridge_get_real(instance->bridge, vr, n, v, &status)) return status;
+    if (instance->bridge && bridge_get_real(instance->bridge, vr, n, v, &status))
+        return (fmi2Status)status;
     return instance_status(inner.GetReal(instance->inner, vr, n, v));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real v[])
 {
-    fmi2Status status;
+    int status;
     if (!c) return fmi2Error;
     host_attach_thread();
     Instance *instance = c;
-    if (instance->bridge && bridge_set_real(instance->bridge, vr, n, v, &status)) return status;
+    if (instance->bridge && bridge_set_real(instance->bridge, vr, n, v, &status))
+        return (fmi2Status)status;
     return instance_status(inner.SetReal(instance->inner, vr, n, v));
 }
 

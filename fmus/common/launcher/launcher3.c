@@ -12,10 +12,12 @@
  * objects alive through pythonfmu3's releases), so it is returned as fmi3Error: the
  * instance can be reset, set to a saved state or freed, the others go on.
  *
- * Here pythonfmu3's binary beside this one (<identifier>.pythonfmu.so) gets every call
- * after those checks; there is no fast path as the FMI 2.0 launcher has (bridge.c), so a
- * call costs what pythonfmu3 spends on it. Only co-simulation is offered, without event
- * mode (the blocks have no events), as the modelDescription says. */
+ * The calls of every communication point (fmi3DoStep, fmi3GetFloat64, fmi3SetFloat64)
+ * take the FMI 2.0 launcher's fast path into the Python slave (bridge.c); pythonfmu3's
+ * binary beside this one (<identifier>.pythonfmu.so) gets every other call. Its fmi3DoStep
+ * leaves eventHandlingNeeded and earlyReturn unwritten; they are written here (false).
+ * Only co-simulation is offered, without event mode (the blocks have no events), as the
+ * modelDescription says. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
@@ -25,6 +27,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "fmi3Functions.h"
+#include "bridge.h"
 #include "python_host.h"
 
 /* -- pythonfmu3's binary: the FMI functions we forward to ---------------------------------- */
@@ -85,6 +88,7 @@ static void report(fmi3InstanceEnvironment env, fmi3LogMessageCallback log, fmi3
  * instance's errors as fmi3Error (pythonfmu3 logs them as fmi3Fatal). */
 typedef struct {
     fmi3Instance inner;
+    Bridge *bridge;          /* NULL: every call goes to pythonfmu3 */
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
 } Instance;
@@ -100,6 +104,13 @@ static void relabel(fmi3InstanceEnvironment env, fmi3Status status, fmi3String c
         category = "logStatusError";
     }
     instance->log(instance->env, status, category, message);
+}
+
+/* The fast path's messages to the host's logger. */
+static void log_to_host(void *context, int status, const char *category, const char *text)
+{
+    const Instance *instance = context;
+    if (instance->log) instance->log(instance->env, (fmi3Status)status, category, text);
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -146,6 +157,8 @@ fmi3Instance fmi3InstantiateCoSimulation(
         free(instance);
         return NULL;
     }
+    bridge_resolve(host_python_symbol);       /* without it, pythonfmu3's path serves all */
+    instance->bridge = bridge_attach(module, log_to_host, instance, loggingOn);
     host_instance_made();
     return instance;
 }
@@ -174,6 +187,7 @@ void fmi3FreeInstance(fmi3Instance c)
 {
     if (!c) return;
     host_attach_thread();
+    bridge_free(((Instance *)c)->bridge);
     inner.FreeInstance(INNER(c));
     free(c);
     host_instance_freed();
@@ -194,20 +208,14 @@ static fmi3Status instance_status(fmi3Status status)
 
 /* -- every other function: pythonfmu3's binary (the list of fmi3FunctionTypes.h) ---------- */
 
-FORWARD(SetDebugLogging, (fmi3Instance c, fmi3Boolean loggingOn, size_t nCategories, const
-        fmi3String categories[]), (INNER(c), loggingOn, nCategories, categories))
 FORWARD(EnterInitializationMode, (fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64
         tolerance, fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime),
         (INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime))
 FORWARD(ExitInitializationMode, (fmi3Instance c), (INNER(c)))
 FORWARD(EnterEventMode, (fmi3Instance c), (INNER(c)))
 FORWARD(Terminate, (fmi3Instance c), (INNER(c)))
-FORWARD(Reset, (fmi3Instance c), (INNER(c)))
 FORWARD(GetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
         nValueReferences, fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetFloat64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Float64 values[], size_t nValues), (INNER(c), valueReferences,
         nValueReferences, values, nValues))
 FORWARD(GetInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
         nValueReferences, fmi3Int8 values[], size_t nValues), (INNER(c), valueReferences,
@@ -246,9 +254,6 @@ FORWARD(GetClock, (fmi3Instance c, const fmi3ValueReference valueReferences[], s
         nValueReferences, fmi3Clock values[]), (INNER(c), valueReferences, nValueReferences, values))
 FORWARD(SetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
         nValueReferences, const fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetFloat64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Float64 values[], size_t nValues), (INNER(c), valueReferences,
         nValueReferences, values, nValues))
 FORWARD(SetInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
         nValueReferences, const fmi3Int8 values[], size_t nValues), (INNER(c), valueReferences,
@@ -368,11 +373,76 @@ FORWARD(EnterStepMode, (fmi3Instance c), (INNER(c)))
 FORWARD(GetOutputDerivatives, (fmi3Instance c, const fmi3ValueReference valueReferences[],
         size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t
         nValues), (INNER(c), valueReferences, nValueReferences, orders, values, nValues))
-FORWARD(DoStep, (fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64
-        communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean*
-        eventHandlingNeeded, fmi3Boolean* terminateSimulation, fmi3Boolean* earlyReturn,
-        fmi3Float64* lastSuccessfulTime), (INNER(c), currentCommunicationPoint,
-        communicationStepSize, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded,
-        terminateSimulation, earlyReturn, lastSuccessfulTime))
 FORWARD(ActivateModelPartition, (fmi3Instance c, fmi3ValueReference clockReference,
         fmi3Float64 activationTime), (INNER(c), clockReference, activationTime))
+
+/* -- the fast path: every communication point ------------------------------------------------ */
+
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean noSetPrior,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
+                      fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
+{
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    Instance *instance = c;
+    *eventHandlingNeeded = *terminateSimulation = *earlyReturn = fmi3False;
+    if (instance->bridge) {
+        fmi3Status status = (fmi3Status)bridge_do_step(instance->bridge, t, h);
+        *lastSuccessfulTime = bridge_last_successful_time(instance->bridge);
+        if (status == fmi3Discard) *terminateSimulation = fmi3True;
+        return status;
+    }
+    return instance_status(inner.DoStep(INNER(c), t, h, noSetPrior, eventHandlingNeeded,
+                                        terminateSimulation, earlyReturn, lastSuccessfulTime));
+}
+
+/* Scalars only (our connectors are): nValues is the number of value references. */
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                          fmi3Float64 values[], size_t nValues)
+{
+    int status;
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    Instance *instance = c;
+    if (instance->bridge && nValues == nvr
+        && bridge_get_real(instance->bridge, vr, nvr, values, &status))
+        return (fmi3Status)status;
+    return instance_status(inner.GetFloat64(INNER(c), vr, nvr, values, nValues));
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                          const fmi3Float64 values[], size_t nValues)
+{
+    int status;
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    Instance *instance = c;
+    if (instance->bridge && nValues == nvr
+        && bridge_set_real(instance->bridge, vr, nvr, values, &status))
+        return (fmi3Status)status;
+    return instance_status(inner.SetFloat64(INNER(c), vr, nvr, values, nValues));
+}
+
+/* fmi3Reset makes a new slave (pythonfmu3), which the fast path takes up. */
+fmi3Status fmi3Reset(fmi3Instance c)
+{
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    Instance *instance = c;
+    fmi3Status status = instance_status(inner.Reset(INNER(c)));
+    if (instance->bridge && !bridge_reattach(instance->bridge)) {
+        bridge_free(instance->bridge);
+        instance->bridge = NULL;
+    }
+    return status;
+}
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n,
+                               const fmi3String categories[])
+{
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    Instance *instance = c;
+    if (instance->bridge) bridge_set_logging(instance->bridge, on);
+    return instance_status(inner.SetDebugLogging(INNER(c), on, n, categories));
+}
