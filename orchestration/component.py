@@ -1,14 +1,19 @@
-"""One FMU instance in the system, on fmpy's FMI 2.0 co-simulation classes.
+"""One FMU instance in the system, on fmpy's FMI 2.0 or 3.0 co-simulation classes.
 
 A ``Component`` knows its FMU's variables by name, sets and gets them by name (and, on
 the master's hot path, in batches on preallocated arrays, ``values``), keeps what the FMU
 logs, and turns every failed FMI call into a ``ComponentError`` that names the component,
 the call, the variable (where there is one), the time and the FMU's own message.
 
-It follows FMI 2.0's error states (§2.1.3): after fmi2Discard the instance may still be
-terminated, reset and freed; after fmi2Error only fmi2Reset or fmi2FreeInstance may be
-called; after fmi2Fatal no function of that FMU may be called again, not even
-fmi2FreeInstance on any of its instances, so its library stays loaded and its callbacks
+The standard is read from the model description (``fmiVersion``), never assumed: what
+differs between FMI 2.0 and 3.0 in an instance's life (instantiation and its callbacks,
+the start of initialisation, doStep's results, the status names) is in ``standards``;
+everything else here is the same code for both.
+
+It follows the standards' error states (FMI 2.0 §2.1.3, FMI 3.0 §2.2.3/§2.3): after
+Discard the instance may still be terminated, reset and freed; after Error only Reset or
+FreeInstance may be called; after Fatal no function of that FMU may be called again, not
+even FreeInstance on any of its instances, so its library stays loaded and its callbacks
 alive for the rest of the process. ``close`` ends every instance as its state allows.
 """
 import contextlib
@@ -16,21 +21,18 @@ import re
 import zipfile
 from pathlib import Path
 
-from ctypes import byref
-
-from fmpy import calloc, free, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from . import values
 from .errors import HeliCosimError
+from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
 from .unpack import unpacked
 
-OK, WARNING, DISCARD, ERROR, FATAL = range(5)
-STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal"]
+__all__ = ["Component", "ComponentError", "initialised", "load_model_description",
+           "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
-# FMU files (resolved paths) that returned fmi2Fatal in this process, and the objects of
+# FMU files (resolved paths) that returned fmi2Fatal or fmi3Fatal in this process, and the objects of
 # their instances, which must outlive the process's use of them (the FMU may still call
 # its logger or hold the memory it was given).
 _FATAL_FMUS = set()
@@ -77,10 +79,15 @@ def load_model_description(path, component="FMU"):
     except Exception as error:   # fmpy raises a variety of parse errors
         raise ComponentError(f"{component}: cannot read the modelDescription.xml of "
                              f"{path}: {error}") from None
-    if md.fmiVersion != "2.0":
-        raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 is needed")
+    if md.fmiVersion != "2.0" and not str(md.fmiVersion).startswith("3."):
+        raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 or 3.0 "
+                             "is needed")
     if md.coSimulation is None:
-        raise ComponentError(f"{component}: {path} offers no co-simulation interface")
+        offered = [what for what, interface in (
+            ("model exchange", md.modelExchange),
+            ("scheduled execution", getattr(md, "scheduledExecution", None))) if interface]
+        only = f" (FMI {md.fmiVersion} {' and '.join(offered)} only)" if offered else ""
+        raise ComponentError(f"{component}: {path} offers no co-simulation interface{only}")
     return md
 
 
@@ -89,6 +96,7 @@ class Component:
         self.name = name
         self.path = Path(path)
         self.md = model_description or load_model_description(self.path, name)
+        self.standard = standard(self.md)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages = []
         self._fmu = None
@@ -98,6 +106,7 @@ class Component:
         self.status = OK          # the worst status an FMI call of this instance returned
         self.time = None
         self._key = str(self.path.resolve())
+        self._accessors = {}      # (variable, "Get"/"Set") -> values.reader/writer
 
     # -- what the FMU declares -------------------------------------------------------
     def variable(self, name):
@@ -111,7 +120,8 @@ class Component:
 
     def output_dependencies(self):
         """Output name -> input names it depends on directly. An output without a declared
-        ``dependencies`` attribute depends on every input (FMI 2.0, 2.2.8)."""
+        ``dependencies`` attribute depends on every input (FMI 2.0 §2.2.8, FMI 3.0
+        §2.4.8; fmpy resolves FMI 3.0's value references and FMI 2.0's indices)."""
         inputs = self.names("input")
         deps = {}
         for unknown in self.md.outputs:
@@ -125,7 +135,7 @@ class Component:
         return deps
 
     # -- life cycle --------------------------------------------------------------------
-    def _log(self, env, instance, status, category, message):
+    def _log(self, status, category, message):
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
         self.messages.append((status, text.strip()))
 
@@ -148,7 +158,7 @@ class Component:
         where = f"{self.name}.{variable}" if variable else self.name
         at = f" at t = {self.time:g} s" if self.time is not None else ""
         detail = fmu_message(self.last_message()) or (str(error) if error else "")
-        returned = "" if status == ERROR else f" ({STATUS_NAMES[status]})"
+        returned = "" if status == ERROR else f" ({self.standard.status_name(status)})"
         raise ComponentError(f"{where}: {what} failed{at}{returned}: {detail}", status)
 
     def check_status(self, what, status):
@@ -157,50 +167,62 @@ class Component:
             self._fail(what, status)
 
     def instantiate(self):
+        std = self.standard
         if self._key in _FATAL_FMUS:
-            raise ComponentError(f"{self.name}: {self.path.name} reported fmi2Fatal earlier "
-                                 "in this process; FMI 2.0 allows no further call to it",
-                                 FATAL)
+            raise ComponentError(f"{self.name}: {self.path.name} reported "
+                                 f"{std.status_name(FATAL)} earlier in this process; "
+                                 f"FMI {std.version}.0 allows no further call to it", FATAL)
         self._unzipped = unpacked(self.path)
-        self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipped,
+        self._fmu = std.slave(guid=self.md.guid, unzipDirectory=self._unzipped,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName=self.name)
-        self._callbacks = _callbacks(self._log)
-        self._call("instantiate", self._fmu.instantiate, False, self._callbacks, True)
+        self._callbacks = std.callbacks(self._log)
+        self._call("instantiate", std.instantiate, self._fmu, self._callbacks)
         self._instantiated = True
 
     @property
     def reusable(self):
-        """Instantiated and never failed: fmi2Reset can bring it back to its start."""
+        """Instantiated and never failed: a Reset can bring it back to its start."""
         return self._instantiated and self.status <= WARNING and self._key not in _FATAL_FMUS
 
     def reset(self):
-        """fmi2Reset: back to the state right after fmi2Instantiate (FMI 2.0 §2.1.6),
-        without unzipping and loading the FMU again."""
+        """Reset: back to the state right after instantiation (FMI 2.0 §2.1.6, FMI 3.0
+        §2.3.1), without unzipping and loading the FMU again."""
         self.time = None
         self._initialised = False
         self._call("reset", self._fmu.reset)
 
     def setup(self, start_time, stop_time):
-        self._call("setupExperiment", lambda: self._fmu.setupExperiment(
-            startTime=start_time, stopTime=stop_time))
-        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
+        """Up to initialisation mode (FMI 2.0: fmi2SetupExperiment first)."""
+        for what, call in self.standard.setup(self._fmu, start_time, stop_time):
+            self._call(what, call)
 
     def exit_initialization(self):
-        self._initialised = True         # (fmi2Terminate is allowed from here on)
+        self._initialised = True         # (Terminate is allowed from here on)
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
 
     def do_step(self, t, h):
         self.time = t
-        self._call("doStep", self._fmu.doStep, t, h)
+        if self._call("doStep", self.standard.do_step, self._fmu, t, h):
+            self.ended(t)
+
+    def ended(self, t):
+        """The FMU asked to end the simulation in its doStep from t (FMI 3.0's
+        terminateSimulation): the run stops there as after a Discard, results kept, the
+        instance terminated and freed."""
+        self.time = t
+        self.status = max(self.status, DISCARD)
+        raise ComponentError(f"{self.name}: the FMU ended the simulation in its doStep at "
+                             f"t = {t:g} s (terminateSimulation)", DISCARD)
 
     def close(self):
-        """End the instance as its state allows (FMI 2.0 §2.1.3); never raises. Terminated
-        and freed unless it failed: after fmi2Error only freed; after fmi2Fatal of this
-        FMU (in any of its instances) nothing is called, and the library, its files and
-        the callbacks it was given are kept for the rest of the process."""
+        """End the instance as its state allows (FMI 2.0 §2.1.3, FMI 3.0 §2.3); never
+        raises. Terminated and freed unless it failed: after Error only freed; after Fatal
+        of this FMU (in any of its instances) nothing is called, and the library, its
+        files and the callbacks it was given are kept for the rest of the process."""
         fmu, self._fmu = self._fmu, None
         callbacks, self._callbacks = getattr(self, "_callbacks", None), None
+        self._accessors = {}
         if fmu is not None and self._key in _FATAL_FMUS:
             _KEPT_ALIVE.append((fmu, callbacks, self._log))
             self._instantiated = False
@@ -219,11 +241,11 @@ class Component:
                     pass
             self._instantiated = False
         self._unzipped = None          # shared by all instances of the FMU: kept
-        _forget_callbacks(callbacks)
+        self.standard.forget(callbacks)
 
     @property
     def instance(self):
-        """The fmpy FMU2Slave, for calls this class does not wrap."""
+        """The fmpy FMU2Slave or FMU3Slave, for calls this class does not wrap."""
         return self._fmu
 
     def __enter__(self):
@@ -233,96 +255,56 @@ class Component:
         self.close()
 
     # -- values --------------------------------------------------------------------------
+    def _accessor(self, name, direction):
+        """A cached one-variable reader or writer (``values``), any type, any standard."""
+        key = (name, direction)
+        if key not in self._accessors:
+            var = self.variable(name)
+            problem = values.unsupported(var)
+            if problem:
+                raise ComponentError(f"{self.name}.{name}: cannot be set or read: it is "
+                                     f"{problem}")
+            make = values.writer if direction == "Set" else values.reader
+            self._accessors[key] = make(self._fmu.dll, self._fmu.component, [var],
+                                        self._checker(name), self.standard.version)
+        return self._accessors[key]
+
+    def _checker(self, variable):
+        def check(what, status):
+            if status > WARNING:
+                self._fail(what, status, variable)
+        return check
+
     def set(self, name, value):
-        var = self.variable(name)
-        kind = var.type
-        if kind == "Real":
-            value = float(value)
-            self._call("fmi2SetReal", self._fmu.setReal, [var.valueReference], [value],
-                       variable=name)
-        elif kind in ("Integer", "Enumeration"):
-            self._call("fmi2SetInteger", self._fmu.setInteger, [var.valueReference],
-                       [int(value)], variable=name)
-        elif kind == "Boolean":
-            self._call("fmi2SetBoolean", self._fmu.setBoolean, [var.valueReference],
-                       [bool(value)], variable=name)
-        else:
-            self._call("fmi2SetString", self._fmu.setString, [var.valueReference],
-                       [str(value).encode()], variable=name)
+        write = self._accessor(name, "Set")
+        try:
+            write([value])
+        except (TypeError, ValueError) as error:    # a value its type cannot take
+            raise ComponentError(f"{self.name}.{name}: cannot set {value!r}: {error}") from None
 
     def get(self, name):
-        var = self.variable(name)
-        if var.type == "Real":
-            return self._call("fmi2GetReal", self._fmu.getReal, [var.valueReference],
-                              variable=name)[0]
-        if var.type in ("Integer", "Enumeration"):
-            return self._call("fmi2GetInteger", self._fmu.getInteger, [var.valueReference],
-                              variable=name)[0]
-        if var.type == "Boolean":
-            return self._call("fmi2GetBoolean", self._fmu.getBoolean, [var.valueReference],
-                              variable=name)[0]
-        return self._call("fmi2GetString", self._fmu.getString, [var.valueReference],
-                          variable=name)[0].decode()
+        return self._accessor(name, "Get")()[0]
 
     def reader(self, names):
         """A function returning the current values of the variables ``names``, any type."""
         return values.reader(self._fmu.dll, self._fmu.component,
-                             [self.variable(n) for n in names], self.check_status)
+                             [self.variable(n) for n in names], self.check_status,
+                             self.standard.version)
 
     def writer(self, names):
         """A function setting the variables ``names`` from a sequence of values."""
         return values.writer(self._fmu.dll, self._fmu.component,
-                             [self.variable(n) for n in names], self.check_status)
+                             [self.variable(n) for n in names], self.check_status,
+                             self.standard.version)
 
     def get_state(self):
-        return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
+        return self._call(*self.standard.state_call("Get", self._fmu))
 
     def set_state(self, state):
-        self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+        self._call(*self.standard.state_call("Set", self._fmu), state)
 
     def free_state(self, state):
-        self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
-
-
-# fmpy's logger proxy (which formats the variadic message in C) keeps one Python logger
-# per process: the last one registered. So every instance gets the same logger, which
-# hands each message to its own component by the componentEnvironment key the instance
-# was given. (A logger per instance sent all messages to the last instantiated one: an
-# error in the attitude controller lost its message to the plant's log.)
-_LOGS = {}                    # componentEnvironment key -> Component._log
-_next_key = [0]
-
-
-def _dispatch(env, instance, status, category, message):
-    log = _LOGS.get(env)
-    if log is not None:
-        log(env, instance, status, category, message)
-
-
-_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
-
-
-def _callbacks(log):
-    """FMI callbacks that route the FMU's log messages to ``log`` (fmpy formats them)."""
-    _next_key[0] += 1
-    key = _next_key[0]
-    _LOGS[key] = log
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _DISPATCH
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    callbacks.componentEnvironment = key
-    try:
-        from fmpy.logging import addLoggerProxy
-        addLoggerProxy(byref(callbacks))
-    except Exception:   # fmpy without its logging helper: messages arrive unformatted
-        pass
-    return callbacks
-
-
-def _forget_callbacks(callbacks):
-    if callbacks is not None:
-        _LOGS.pop(callbacks.componentEnvironment, None)
+        self._call(*self.standard.state_call("Free", self._fmu), state)
 
 
 # pythonfmu 0.7 logs a Python exception as "Fatal py exception encountered: [doStep]

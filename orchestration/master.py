@@ -228,7 +228,10 @@ class Master:
             if outcome.component >= 0:
                 component = self.components[loop.names[outcome.component]]
                 component.time = start_time + k * h
-                component.check_status(stepper.CALLS[outcome.call], outcome.status)
+                if outcome.call == stepper.CALL_END:
+                    component.ended(component.time)
+                component.check_status(stepper.call_name(component, outcome.call),
+                                       outcome.status)
             if progress:
                 progress(k, n)
             if outcome.done:

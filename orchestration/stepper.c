@@ -8,30 +8,41 @@
  * with algebraic loops or values of other types. Called through ctypes, which releases
  * the GIL: the FMUs' own Python takes it as any host's call would.
  *
+ * FMI 2.0 and FMI 3.0 components alike: a component's `fmi3` flag selects the FMI 3.0
+ * signatures (fmi3GetFloat64/fmi3SetFloat64 take nValues too, fmi3DoStep returns
+ * eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime); a
+ * terminateSimulation ends the chunk as CALL_END, which the master reports as the
+ * Python loop does.
+ *
  * Compiled once per source version into the cache with the system C compiler; no FMI or
  * Python headers are needed. */
 #define _POSIX_C_SOURCE 199309L
+#include <stdbool.h>
 #include <stddef.h>
 #include <time.h>
 
-typedef unsigned int fmi2ValueReference;
-typedef int (*GetReal)(void *, const fmi2ValueReference *, size_t, double *);
-typedef int (*SetReal)(void *, const fmi2ValueReference *, size_t, const double *);
-typedef int (*DoStep)(void *, double, double, int);
+typedef unsigned int ValueReference;      /* fmi2ValueReference, fmi3ValueReference */
+typedef int (*GetReal2)(void *, const ValueReference *, size_t, double *);
+typedef int (*SetReal2)(void *, const ValueReference *, size_t, const double *);
+typedef int (*DoStep2)(void *, double, double, int);
+typedef int (*GetReal3)(void *, const ValueReference *, size_t, double *, size_t);
+typedef int (*SetReal3)(void *, const ValueReference *, size_t, const double *, size_t);
+typedef int (*DoStep3)(void *, double, double, bool, bool *, bool *, bool *, double *);
 
 typedef struct {
     void *instance;
-    GetReal get_real;
-    SetReal set_real;
-    DoStep do_step;
+    void *get_real;                        /* fmi2GetReal or fmi3GetFloat64 */
+    void *set_real;                        /* fmi2SetReal or fmi3SetFloat64 */
+    void *do_step;                         /* fmi2DoStep or fmi3DoStep */
+    int fmi3;                              /* the FMI 3.0 signatures */
     int feedthrough;                       /* re-read after its inputs are set */
     int n_outputs;
-    const fmi2ValueReference *output_vr;
+    const ValueReference *output_vr;
     double *outputs;                       /* this component's current output values */
     int n_inputs;
-    const fmi2ValueReference *input_vr;
+    const ValueReference *input_vr;
     const double **input_source;           /* per input: the output value that feeds it */
-    double *inputs;                        /* scratch for fmi2SetReal */
+    double *inputs;                        /* scratch for the setter */
 } Component;
 
 typedef struct {                           /* where the chunk stopped, and why */
@@ -42,7 +53,7 @@ typedef struct {                           /* where the chunk stopped, and why *
     double seconds[3];                     /* doStep, get/set, recording */
 } Outcome;
 
-enum { CALL_NONE, CALL_GET, CALL_SET, CALL_STEP };
+enum { CALL_NONE, CALL_GET, CALL_SET, CALL_STEP, CALL_END };
 
 static double now(void)
 {
@@ -57,9 +68,27 @@ static double now(void)
 static int read_outputs(Component *c, int i, Outcome *out)
 {
     if (c->n_outputs == 0) return 0;
-    int s = c->get_real(c->instance, c->output_vr, (size_t)c->n_outputs, c->outputs);
+    size_t n = (size_t)c->n_outputs;
+    int s = c->fmi3 ? ((GetReal3)c->get_real)(c->instance, c->output_vr, n, c->outputs, n)
+                    : ((GetReal2)c->get_real)(c->instance, c->output_vr, n, c->outputs);
     if (s > 1) FAIL(i, CALL_GET, s);
     return 0;
+}
+
+static int write_inputs(Component *c)
+{
+    size_t n = (size_t)c->n_inputs;
+    return c->fmi3 ? ((SetReal3)c->set_real)(c->instance, c->input_vr, n, c->inputs, n)
+                   : ((SetReal2)c->set_real)(c->instance, c->input_vr, n, c->inputs);
+}
+
+/* doStep from t; *end is set if the FMU asked to end the simulation (FMI 3.0). */
+static int do_step(Component *c, double t, double h, bool *end)
+{
+    if (!c->fmi3) return ((DoStep2)c->do_step)(c->instance, t, h, 1);
+    bool event = false, early = false;
+    double last = t;
+    return ((DoStep3)c->do_step)(c->instance, t, h, true, &event, end, &early, &last);
 }
 
 /* Points k .. k_end (inclusive) of n: propagate, record every record_every-th point and
@@ -85,7 +114,7 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
             Component *c = &comps[i];
             if (c->n_inputs) {
                 for (int m = 0; m < c->n_inputs; m++) c->inputs[m] = *c->input_source[m];
-                int s = c->set_real(c->instance, c->input_vr, (size_t)c->n_inputs, c->inputs);
+                int s = write_inputs(c);
                 if (s > 1) FAIL(i, CALL_SET, s);
             }
             if (c->feedthrough && read_outputs(c, i, out)) return 1;
@@ -103,8 +132,10 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         out->seconds[2] += c0 - b;
         if (k == n) { out->done = 1; return 0; }
         for (int i = 0; i < n_comps; i++) {
-            int s = comps[i].do_step(comps[i].instance, t, h, 1);
+            bool end = false;
+            int s = do_step(&comps[i], t, h, &end);
             if (s > 1) { out->seconds[0] += now() - c0; FAIL(i, CALL_STEP, s); }
+            if (end) { out->seconds[0] += now() - c0; FAIL(i, CALL_END, s); }
         }
         out->seconds[0] += now() - c0;
         if (out->rows == max_rows) { out->k = k + 1; return 0; }

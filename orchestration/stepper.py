@@ -3,7 +3,7 @@
 
 Used where it gives the same results by construction: every output read and every
 connection Real, no algebraic loop, each FMU's functions reachable as C pointers (fmpy's
-FMU2Slave). Anything else runs in the Python loop, which remains the reference (the
+FMU2Slave or FMU3Slave: FMI 2.0 and 3.0 components alike, mixed in one system). Anything else runs in the Python loop, which remains the reference (the
 tests compare the two bit for bit). The library is compiled once per source version into
 the cache; without a C compiler the Python loop runs.
 """
@@ -14,10 +14,18 @@ from pathlib import Path
 import numpy as np
 
 from .cbuild import BuildError, compiler
+from .values import kind
 
 SOURCE = Path(__file__).with_name("stepper.c")
 CHUNK_ROWS = 500          # rows a chunk: what a crash of the process could lose
-CALLS = {1: "fmi2GetReal", 2: "fmi2SetReal", 3: "doStep"}
+CALL_END = 4             # the FMU's doStep asked to end the simulation (FMI 3.0)
+
+
+def call_name(component, call):
+    """The FMI function of a stepper call code, in the component's standard."""
+    version = component.standard.version
+    return {1: f"fmi{version}Get{'Float64' if version == 3 else 'Real'}",
+            2: f"fmi{version}Set{'Float64' if version == 3 else 'Real'}", 3: "doStep"}[call]
 
 _ValueRefs = ctypes.POINTER(ctypes.c_uint)
 _Doubles = ctypes.POINTER(ctypes.c_double)
@@ -26,7 +34,7 @@ _Doubles = ctypes.POINTER(ctypes.c_double)
 class _Component(ctypes.Structure):
     _fields_ = [("instance", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
                 ("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p),
-                ("feedthrough", ctypes.c_int),
+                ("fmi3", ctypes.c_int), ("feedthrough", ctypes.c_int),
                 ("n_outputs", ctypes.c_int), ("output_vr", _ValueRefs), ("outputs", _Doubles),
                 ("n_inputs", ctypes.c_int), ("input_vr", _ValueRefs),
                 ("input_source", ctypes.POINTER(_Doubles)), ("inputs", _Doubles)]
@@ -111,10 +119,12 @@ class CompiledLoop:
         vr = (ctypes.c_uint * max(1, len(outputs)))(*(component.variable(o).valueReference
                                                       for o in outputs))
         self._keep.append(vr)
+        version = component.standard.version
         slot.instance = component.instance.component
-        slot.get_real = _address(dll.fmi2GetReal)
-        slot.set_real = _address(dll.fmi2SetReal)
-        slot.do_step = _address(dll.fmi2DoStep)
+        slot.get_real = _address(getattr(dll, call_name(component, 1)))
+        slot.set_real = _address(getattr(dll, call_name(component, 2)))
+        slot.do_step = _address(getattr(dll, f"fmi{version}DoStep"))
+        slot.fmi3 = int(version == 3)
         slot.feedthrough = int(feedthrough)
         slot.n_outputs = len(outputs)
         slot.output_vr = ctypes.cast(vr, _ValueRefs)
@@ -136,8 +146,8 @@ def applicable(master):
     for name, c in master.components.items():
         if not hasattr(c.instance, "dll"):
             return False
-        if any(c.variable(o).type != "Real" for o in master._outputs[name]):
+        if any(kind(c.variable(o)) != "Real" for o in master._outputs[name]):
             return False
-        if any(c.variable(i).type != "Real" for i, _, _ in master._inputs[name]):
+        if any(kind(c.variable(i)) != "Real" for i, _, _ in master._inputs[name]):
             return False
     return True

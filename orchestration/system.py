@@ -5,9 +5,12 @@ reader (which validates it against the SSP schema). Ours ships beside this modul
 component sources name the FMU files, which the caller maps to built or replacing FMUs.
 Before anything is instantiated, ``check`` compares every connection with the FMUs'
 model descriptions, so a replacement with a missing connector, a wrong causality or an
-incompatible type fails with an error that names them. Connections carry any FMI 2.0 type
-(Real, Integer or Enumeration, Boolean, String); an input that no connection feeds keeps
-its start value or the value set for it (``unconnected_inputs`` lists them).
+incompatible type fails with an error that names them. Components may be FMI 2.0 or 3.0
+FMUs, mixed. Connections carry any FMI 2.0 type (Real, Integer or Enumeration, Boolean,
+String) and their FMI 3.0 counterparts (Float64, Int32, Enumeration, Boolean, String);
+other FMI 3.0 types and arrays are refused on a connector, and every output is one (the
+master records them all). An input that no connection feeds keeps its start value or the
+value set for it (``unconnected_inputs`` lists them).
 """
 import tempfile
 import zipfile
@@ -18,7 +21,7 @@ from fmpy.ssp.ssd import read_ssd
 
 from .component import ComponentError, load_model_description
 from .errors import HeliCosimError
-from .values import compatible
+from .values import compatible, unsupported
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 
@@ -85,6 +88,10 @@ class System:
                     f"'{causality}' expected ({role})")
             return var
 
+        for name, md in mds.items():
+            for var in md.modelVariables:
+                if var.causality == "output":
+                    self._refuse_unsupported(name, var, "an output (all are recorded)")
         fed = {}
         for c in self.connections:
             for end in (c.source, c.target):
@@ -92,6 +99,7 @@ class System:
                     raise SystemDescriptionError(f"connection {c}: unknown component '{end}'")
             out = lookup(c.source, c.output, "output", f"connection {c}")
             inp = lookup(c.target, c.input, "input", f"connection {c}")
+            self._refuse_unsupported(c.target, inp, f"connection {c}")
             if not compatible(out.type, inp.type):
                 raise SystemDescriptionError(
                     f"connection {c}: types do not match: {out.type} output, "
@@ -106,11 +114,19 @@ class System:
                 var = variables[component].get(name)
                 if var is None:
                     raise SystemDescriptionError(f"{component}: no variable '{name}' to set")
+                self._refuse_unsupported(component, var, "a value set")
                 if var.causality not in ("parameter", "input") and var.initial != "exact":
                     raise SystemDescriptionError(
                         f"{component}.{name}: is an {var.causality}; only "
                         "parameters and start values can be set")
         return mds
+
+    def _refuse_unsupported(self, component, var, role):
+        problem = unsupported(var)
+        if problem:
+            raise SystemDescriptionError(
+                f"{component}: the FMU {self.components[component].name}: {var.causality} "
+                f"'{var.name}' is {problem} ({role})")
 
     def unconnected_inputs(self):
         """``component.input`` of every input no connection feeds: it keeps its start

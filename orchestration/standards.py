@@ -1,0 +1,134 @@
+"""What differs between FMI 2.0 and FMI 3.0 in an instance's life, and nothing else.
+
+``Component`` is one class for both standards; it asks ``standard(md)`` for the few
+things that differ: fmpy's slave class, instantiation and the callbacks it takes, how
+initialisation is entered, what doStep returns, the names of the status codes and of the
+FMU-state calls. The master uses FMI 3.0 the way it uses FMI 2.0: co-simulation only,
+fmi3InstantiateCoSimulation with eventModeUsed and earlyReturnAllowed false and no
+intermediate update callback (so no event mode, no early return, no clocks); doStep's
+terminateSimulation is passed up as a request to end the run.
+"""
+from ctypes import byref
+
+from fmpy import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi3 import FMU3Slave
+
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal"]
+
+
+class _Standard:
+    """One FMI standard as the master uses it; ``version`` is its major number."""
+
+    version = None
+    slave = None
+    state_methods = {}                # "Get"/"Set"/"Free" -> fmpy's method name
+
+    def status_name(self, status):
+        """fmi2Error, fmi3Discard, ...; the number for a status outside the standard."""
+        if 0 <= status < len(_STATUS):
+            return f"fmi{self.version}{_STATUS[status]}"
+        return f"status {status}"
+
+    def state_call(self, direction, fmu):
+        """(the FMI function's name, fmpy's method) of Get/Set/Free FMU state."""
+        method = self.state_methods[direction]
+        return f"fmi{self.version}{direction}FMU{method[-5:]}", getattr(fmu, method)
+
+    def forget(self, callbacks):
+        """The instance is gone: its callbacks are no longer routed."""
+
+
+class _Fmi2(_Standard):
+    version = 2
+    slave = FMU2Slave
+    state_methods = {"Get": "getFMUstate", "Set": "setFMUstate", "Free": "freeFMUstate"}
+
+    def callbacks(self, log):
+        return _fmi2_callbacks(log)
+
+    def instantiate(self, fmu, callbacks):
+        fmu.instantiate(False, callbacks, True)
+
+    def setup(self, fmu, start_time, stop_time):
+        return [("setupExperiment", lambda: fmu.setupExperiment(startTime=start_time,
+                                                                stopTime=stop_time)),
+                ("enterInitializationMode", fmu.enterInitializationMode)]
+
+    def do_step(self, fmu, t, h):
+        """Step; True if the FMU asks to end the simulation (never, in FMI 2.0)."""
+        fmu.doStep(t, h)
+        return False
+
+    def forget(self, callbacks):
+        if callbacks is not None:
+            _LOGS.pop(callbacks.componentEnvironment, None)
+
+
+class _Fmi3(_Standard):
+    version = 3
+    slave = FMU3Slave
+    state_methods = {"Get": "getFMUState", "Set": "setFMUState", "Free": "freeFMUState"}
+
+    def callbacks(self, log):
+        """FMI 3.0's logger gets the message formatted: one callback per instance."""
+        return lambda env, status, category, message: log(status, category, message)
+
+    def instantiate(self, fmu, callbacks):
+        fmu.instantiate(visible=False, loggingOn=True, eventModeUsed=False,
+                        earlyReturnAllowed=False, logMessage=callbacks)
+
+    def setup(self, fmu, start_time, stop_time):
+        return [("enterInitializationMode", lambda: fmu.enterInitializationMode(
+            startTime=start_time, stopTime=stop_time))]
+
+    def do_step(self, fmu, t, h):
+        """Step; True if the FMU set terminateSimulation."""
+        _, terminate, _, _ = fmu.doStep(t, h)
+        return bool(terminate)
+
+
+_STANDARDS = {2: _Fmi2(), 3: _Fmi3()}
+
+
+def standard(model_description):
+    """The standard of an FMU, from its model description's fmiVersion (2.0 or 3.x)."""
+    return _STANDARDS[int(str(model_description.fmiVersion).split(".")[0])]
+
+
+# FMI 2.0: fmpy's logger proxy (which formats the variadic message in C) keeps one Python
+# logger per process: the last one registered. So every instance gets the same logger,
+# which hands each message to its own component by the componentEnvironment key the
+# instance was given. (A logger per instance sent all messages to the last instantiated
+# one: an error in the attitude controller lost its message to the plant's log.)
+_LOGS = {}                    # componentEnvironment key -> Component._log
+_next_key = [0]
+
+
+def _dispatch(env, instance, status, category, message):
+    log = _LOGS.get(env)
+    if log is not None:
+        log(status, category, message)
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
+
+
+def _fmi2_callbacks(log):
+    """FMI 2.0 callbacks that route the FMU's log messages to ``log`` (fmpy formats them)."""
+    _next_key[0] += 1
+    key = _next_key[0]
+    _LOGS[key] = log
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _DISPATCH
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.componentEnvironment = key
+    try:
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(callbacks))
+    except Exception:   # fmpy without its logging helper: messages arrive unformatted
+        pass
+    return callbacks

@@ -1,0 +1,58 @@
+"""FMI 3.0 FMUs for the tests, made from sources under tests/fmus: the hand-written C
+mission reference (fmi3_reference/), a plain pythonfmu3 plant (fmi3_plant.py), and
+modelDescription-only fakes for the checks made before any binary is loaded."""
+import shutil
+import zipfile
+from pathlib import Path
+
+import fmpy
+
+from heli_cosim.cbuild import compile_shared
+
+HERE = Path(__file__).parent / "fmus"
+C_REFERENCE = HERE / "fmi3_reference"
+TEST_VARIABLES = """<Float64 name="fail_at" valueReference="10" causality="parameter" \
+variability="fixed" unit="s" start="1e308" description="(test build) fail from this time on"/>
+    <Int32 name="fail_with" valueReference="11" causality="parameter" variability="fixed" \
+start="0" description="(test build) 2 discard, 3 error, 4 fatal, 5 terminateSimulation"/>"""
+
+
+def zip_tree(tree, fmu):
+    with zipfile.ZipFile(fmu, "w") as z:
+        for path in sorted(Path(tree).rglob("*")):
+            z.write(path, path.relative_to(tree).as_posix())
+    return Path(fmu)
+
+
+def model_description(failures=False, edit=None):
+    """The C reference's modelDescription.xml text; with the test build's two parameters,
+    and ``edit(text)`` applied (to make a broken one)."""
+    text = (C_REFERENCE / "modelDescription.xml").read_text()
+    if failures:
+        text = text.replace("<!--TEST-VARIABLES-->", TEST_VARIABLES)
+    return edit(text) if edit else text
+
+
+def build_c_reference(out_dir, failures=False, edit=None, name="MissionReference3"):
+    """MissionReference3.fmu compiled with the system C compiler against fmpy's FMI 3.0
+    headers; ``failures`` builds the test variant (fail_at, fail_with)."""
+    out_dir = Path(out_dir)
+    tree = out_dir / f"{name}.tree"
+    shutil.rmtree(tree, ignore_errors=True)
+    binaries = tree / "binaries" / fmpy.platform_tuple
+    binaries.mkdir(parents=True)
+    flags = ["-DHELI_TEST_FAILURES"] if failures else []
+    compile_shared([C_REFERENCE / "model.c"], binaries / "MissionReference3.so",
+                   flags=flags, libraries=["m"])
+    (tree / "modelDescription.xml").write_text(model_description(failures, edit))
+    return zip_tree(tree, out_dir / f"{name}.fmu")
+
+
+def fake_fmu(out_dir, name, text):
+    """An FMU holding only a modelDescription.xml (no binary)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu = out_dir / f"{name}.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", text)
+    return fmu
