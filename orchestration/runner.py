@@ -13,7 +13,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import build
+from . import build, values
 from .analysis import MISSIONS
 from .errors import UsageError
 from .master import Master
@@ -42,14 +42,17 @@ def _typed(system, component, variable, text):
     if var is None:
         raise UsageError(f"--set {component}.{variable}: {component} has no variable "
                          f"'{variable}'")
-    if var.type == "String":
+    kind = values.kind(var)               # FMI 2.0 and 3.0 type names alike
+    if kind is None:
+        raise UsageError(f"--set {component}.{variable}: {values.unsupported(var)}")
+    if kind == "String":
         return text
     try:
-        if var.type == "Boolean":
+        if kind == "Boolean":
             if text.lower() not in ("true", "false", "1", "0"):
                 raise ValueError
             return text.lower() in ("true", "1")
-        if var.type in ("Integer", "Enumeration"):
+        if kind in ("Integer", "Enumeration"):
             return int(text)
         value = float(text)
         if not math.isfinite(value):

@@ -22,6 +22,7 @@ from pathlib import Path
 from fmpy.ssp.ssd import read_ssd
 
 from . import __version__
+from .values import kind as value_kind, unsupported
 from .system import Connection, System, SystemDescriptionError
 
 NS = {
@@ -61,7 +62,10 @@ class Experiment:
 
 def _typed_value(parent, prefix, var, value):
     """<ssv:Real value=..> or <ssc:Real/> style element of the variable's type."""
-    kind = "Integer" if var.type == "Enumeration" else var.type
+    kind = value_kind(var)                 # FMI 3.0's Float64 is an ssc:Real, ...
+    if kind is None:
+        raise SystemDescriptionError(f"{var.name}: {unsupported(var)}")
+    kind = "Integer" if kind == "Enumeration" else kind
     if value is None:
         return _sub(parent, f"{prefix}:{kind}")
     text = (("true" if value else "false") if kind == "Boolean"

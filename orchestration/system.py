@@ -91,7 +91,7 @@ class System:
         for name, md in mds.items():
             for var in md.modelVariables:
                 if var.causality == "output":
-                    self._refuse_unsupported(name, var, "an output (all are recorded)")
+                    self._refuse_unsupported(name, var, "the master records every output")
         fed = {}
         for c in self.connections:
             for end in (c.source, c.target):

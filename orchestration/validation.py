@@ -1,7 +1,7 @@
 """``heli-cosim validate PATH.fmu --block B``: can this FMU take block B's place?
 
-Three groups of checks, reported line by line: the file (FMI 2.0, co-simulation, a binary
-for this platform; fmpy's own validation as warnings, since many usable FMUs, pythonfmu's
+Three groups of checks, reported line by line: the file (FMI 2.0 or 3.0, co-simulation, a
+binary for this platform; fmpy's own validation as warnings, since many usable FMUs, pythonfmu's
 among them, miss optional structure); the block's contract (heli_cosim.contract:
 connectors, causality, types, units); and, if the contract holds, a short behavioural
 smoke test through fmpy that checks the direction of the block's response, so that a
@@ -20,6 +20,7 @@ from .build import BLOCKS
 from .contract import block_contract
 from .errors import UsageError
 from .references import STEP, drive
+from .values import kind, unsupported
 
 
 class Check(NamedTuple):
@@ -126,18 +127,13 @@ def _smoke(path, md, block, contract):
 # -- the checks ---------------------------------------------------------------------------
 
 def _check_file(report, path):
-    md = load_model_description(path, report.block)      # raises ComponentError if unreadable
-    if md.fmiVersion != "2.0":
-        report.add("FAIL", f"FMI version {md.fmiVersion}; FMI 2.0 is needed")
-        return None
-    if md.coSimulation is None:
-        report.add("FAIL", "no co-simulation interface (a model-exchange-only FMU)")
-        return None
+    # raises ComponentError if unreadable, not FMI 2.0 or 3.0, or without co-simulation
+    md = load_model_description(path, report.block)
     platforms = fmpy.supported_platforms(str(path))
     if fmpy.platform not in platforms:
         report.add("FAIL", f"no binary for {fmpy.platform} (has: {', '.join(platforms)})")
         return None
-    report.add("ok", f"FMI 2.0 co-simulation, model identifier "
+    report.add("ok", f"FMI {md.fmiVersion} co-simulation, model identifier "
                      f"{md.coSimulation.modelIdentifier}, binary for {fmpy.platform}")
     problems = validate_fmu(str(path))
     for problem in problems[:5]:
@@ -163,8 +159,9 @@ def _check_contract(report, md, contract):
         if causality != port.causality:
             report.add("FAIL", f"{label}: causality is '{causality}'")
             failed = True
-        elif var.type != port.type:
-            report.add("FAIL", f"{label}: type is {var.type}, {port.type} expected")
+        elif unsupported(var) or kind(var) != port.type:
+            problem = unsupported(var) or f"of type {var.type}"
+            report.add("FAIL", f"{label}: {problem}; a scalar {port.type} expected")
             failed = True
         elif port.unit and var.unit and var.unit != port.unit:
             report.add("FAIL", f"{label}: unit is '{var.unit}', '{port.unit}' expected")

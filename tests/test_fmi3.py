@@ -1,0 +1,300 @@
+"""FMI 3.0 co-simulation FMUs in the master, alone and mixed with FMI 2.0 ones: a
+hand-written C FMU (tests/fmus/fmi3_reference) swapped in for the mission reference runs
+end to end, in the compiled loop and in the Python loop, and gives the all-FMI-2.0 run's
+results bit for bit; FMI 3.0's error states and terminateSimulation; bad FMI 3.0 input
+(model exchange or scheduled execution only, arrays and other types on a connector) is one
+line and exit 2; archives and ``validate`` take FMI 3.0 FMUs."""
+import shutil
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+import heli_cosim
+from heli_cosim.master import Master
+from heli_cosim.recorders import MemoryRecorder
+from heli_cosim.runner import make_system
+from heli_cosim.ssp import Experiment, export_ssp
+
+from fmi3_fmus import build_c_reference, fake_fmu, model_description
+from test_cli import cli
+
+STOP = "60"            # past the square wave's first edge (50 s)
+
+
+@pytest.fixture(scope="module")
+def c_reference(tmp_path_factory):
+    return build_c_reference(tmp_path_factory.mktemp("fmi3_c"))
+
+
+@pytest.fixture(scope="module")
+def failing_reference(tmp_path_factory):
+    return build_c_reference(tmp_path_factory.mktemp("fmi3_c_failing"), failures=True,
+                             name="FailingReference3")
+
+
+@pytest.fixture(scope="module")
+def fmi2_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmi2_run")
+    assert heli_cosim.cli.main(["run", "--mission", "square", "--stop-time", STOP,
+                                "--out", str(out)]) == 0
+    return out
+
+
+def rows(system, compiled=True, stop=float(STOP)):
+    master = Master(system, compiled=compiled)
+    recorder = MemoryRecorder()
+    result = master.run(stop, [recorder])
+    return master, result, recorder
+
+
+def test_the_c_fmu_is_fmi3_co_simulation(c_reference):
+    from heli_cosim.component import load_model_description
+    md = load_model_description(c_reference)
+    assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == "MissionReference3"
+    time = next(v for v in md.modelVariables if v.name == "time")
+    assert time.causality == "independent" and time.valueReference == 0
+
+
+def test_the_c_fmi3_reference_gives_the_fmi2_run_bit_for_bit(c_reference, fmi2_run, tmp_path,
+                                                             capsys):
+    """``run --replace reference=MissionReference3.fmu``: results.csv is the same text as
+    the all-FMI-2.0 run's (the C code follows the Python model operation by operation)."""
+    code, out, err = cli(capsys, "run", "--mission", "square", "--stop-time", STOP,
+                         "--replace", f"reference={c_reference}", "--out", tmp_path)
+    assert code == 0, err
+    ours = (tmp_path / "results.csv").read_text()
+    theirs = (fmi2_run / "results.csv").read_text()
+    assert ours.splitlines()[0] == theirs.splitlines()[0]
+    assert len(ours.splitlines()) == 6002
+    assert ours == theirs
+    # the references did move: the square wave's edge at 50 s is in the run
+    header = ours.splitlines()[0].split(",")
+    column = header.index("reference.travel_ref")
+    values = [float(line.split(",")[column]) for line in ours.splitlines()[1:]]
+    assert max(values) > 0.3 and values[-1] < max(values)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_mixed_system_runs_in_both_loops_with_the_same_rows(c_reference, compiled):
+    fmi2 = rows(make_system("square"), compiled)[2].rows
+    system = make_system("square", replaces=[f"reference={c_reference}"])
+    master, result, recorder = rows(system, compiled)
+    assert result.completed, result.error
+    assert master.loop_used == ("compiled" if compiled else "python")
+    assert system.description("reference").fmiVersion == "3.0"
+    assert system.description("plant").fmiVersion == "2.0"
+    assert recorder.rows == fmi2
+
+
+def test_an_fmi3_parameter_is_set_by_name_and_type(c_reference, tmp_path, capsys):
+    """--set reaches the FMI 3.0 Int32 and Float64 parameters (hover: all zero)."""
+    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
+                       "--replace", f"reference={c_reference}",
+                       "--set", "reference.tau=2.5", "--out", tmp_path)
+    assert code == 0, err
+    code, _, err = cli(capsys, "run", "--mission", "square", "--stop-time", "1",
+                       "--replace", f"reference={c_reference}",
+                       "--set", "reference.mission=x", "--out", tmp_path)
+    assert code == 2 and err.count("\n") == 1
+    assert "--set reference.mission=x: not a valid Int32 value" in err
+
+
+def test_an_fmi3_parameter_error_names_the_instance_and_standard(c_reference):
+    """fmi3Error from exitInitializationMode: the FMU's message, the instance freed."""
+    system = make_system("square", replaces=[f"reference={c_reference}"])
+    system.set_parameter("reference", "tau", -1.0)
+    _, result, _ = rows(system)
+    assert not result.completed and result.last_time is None
+    assert "reference: exitInitializationMode failed" in result.error
+    assert "parameter 'tau' = -1: must be positive" in result.error
+
+
+def spy_calls(master, monkeypatch):
+    """Record terminate/freeInstance calls on the instances as the master closes them."""
+    calls = []
+    original_close = type(master).close
+
+    def spy_close(self):
+        for name, c in self.components.items():
+            if c.instance is not None:
+                for call in ("terminate", "freeInstance"):
+                    method = getattr(c.instance, call)
+                    setattr(c.instance, call, lambda _m=method, _n=f"{name}.{call}":
+                            calls.append(_n) or _m())
+        original_close(self)
+    monkeypatch.setattr(Master, "close", spy_close)
+    return calls
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("fail_with, status, terminated", [
+    (2, "(fmi3Discard)", True), (3, "", False), (4, "(fmi3Fatal)", None),
+    (5, "ended the simulation in its doStep at t = 0.5 s (terminateSimulation)", True)])
+def test_fmi3_error_states(failing_reference, tmp_path, monkeypatch, compiled, fail_with,
+                           status, terminated):
+    """After fmi3Discard (or terminateSimulation) the instance is terminated and freed,
+    after fmi3Error only freed, after fmi3Fatal nothing of that FMU is called (FMI 3.0
+    §2.3): the run stops at t = 0.5 s with its rows, and says where and why."""
+    fmu = tmp_path / f"Failing{fail_with}{compiled}.fmu"      # a file of its own: a fatal
+    shutil.copy(failing_reference, fmu)                      # FMU stays fatal in the process
+    system = make_system("hover", replaces=[f"reference={fmu}"])
+    system.set_parameter("reference", "fail_at", 0.5)
+    system.set_parameter("reference", "fail_with", fail_with)
+    master = Master(system, compiled=compiled)
+    calls = spy_calls(master, monkeypatch)
+    recorder = MemoryRecorder()
+    result = master.run(1.0, [recorder])
+    assert not result.completed and result.last_time == pytest.approx(0.5)
+    assert len(recorder.rows) == 51 and recorder.rows[-1][0] == pytest.approx(0.5)
+    assert result.error.startswith("reference: ")
+    assert status in result.error
+    if fail_with != 5:
+        assert "doStep failed at t = 0.5 s" in result.error
+        assert "failing at t = 0.5 as asked" in result.error
+    assert result.fatal == (fail_with == 4)
+    for other in ("plant", "position_ctrl", "attitude_ctrl"):
+        assert f"{other}.terminate" in calls and f"{other}.freeInstance" in calls
+    if terminated is None:
+        assert not [c for c in calls if c.startswith("reference.")]
+    else:
+        assert ("reference.terminate" in calls) == terminated
+        assert "reference.freeInstance" in calls
+
+
+def test_terminate_simulation_is_a_clean_stop_on_the_command_line(failing_reference, tmp_path,
+                                                                  capsys):
+    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
+                       "--replace", f"reference={failing_reference}",
+                       "--set", "reference.fail_at=0.25", "--set", "reference.fail_with=5",
+                       "--out", tmp_path)
+    assert code == 1 and err.count("\n") == 1
+    assert ("reference: the FMU ended the simulation in its doStep at t = 0.25 s "
+            "(terminateSimulation); results up to t = 0.25 s kept") in err
+    assert len((tmp_path / "results.csv").read_text().splitlines()) == 27
+
+
+# -- bad input: one line naming the FMU and what it lacks, exit 2 ------------------------
+
+def _edit(old, new):
+    def edit(text):
+        assert old in text
+        return text.replace(old, new)
+    return edit
+
+
+COSIM = model_description().split("<CoSimulation")[1].split("/>")[0]
+BAD = {
+    "ModelExchangeOnly": (
+        _edit(f"<CoSimulation{COSIM}/>", '<ModelExchange modelIdentifier="MissionReference3"/>'),
+        "reference: {path} offers no co-simulation interface (FMI 3.0 model exchange only)"),
+    "ScheduledOnly": (
+        _edit(f"<CoSimulation{COSIM}/>",
+              '<ScheduledExecution modelIdentifier="MissionReference3"/>'),
+        "reference: {path} offers no co-simulation interface (FMI 3.0 scheduled execution "
+        "only)"),
+    "ArrayOutput": (
+        _edit('unit="rad" description="travel reference"/>',
+              'unit="rad" description="travel reference"><Dimension start="3"/></Float64>'),
+        "reference: the FMU ArrayOutput.fmu: output 'travel_ref' is an array "
+        "(1 <Dimension>); connectors are scalars"),
+    "Float32Output": (
+        _edit('<Float64 name="travel_ref_dot"', '<Float32 name="travel_ref_dot"'),
+        "reference: the FMU Float32Output.fmu: output 'travel_ref_dot' is of type Float32; "
+        "connectors are Float64, Int32, Enumeration, Boolean or String"),
+}
+
+
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_bad_fmi3_input_is_one_line_exit_2(name, tmp_path, capsys):
+    edit, message = BAD[name]
+    fmu = fake_fmu(tmp_path, name, model_description(edit=edit))
+    code, out, err = cli(capsys, "run", "--mission", "square", "--stop-time", "1",
+                         "--replace", f"reference={fmu}", "--out", tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1, err
+    assert message.format(path=fmu) in err
+    with pytest.raises(heli_cosim.HeliCosimError, match="reference: "):
+        heli_cosim.simulate("square", replace={"reference": str(fmu)}, stop_time=1,
+                            output_dir=None)
+
+
+def test_an_fmi3_array_input_is_refused_on_a_connection(c_reference, tmp_path, capsys):
+    """A connected input with a <Dimension> (here: the attitude controller's place taken
+    by a description with an array input) is refused before anything is loaded."""
+    text = model_description(edit=_edit(
+        '<Float64 name="elevation_ref" valueReference="6" causality="output"',
+        '<Float64 name="elevation" valueReference="12" causality="input" start="0">'
+        '<Dimension start="2"/></Float64>\n    '
+        '<Float64 name="elevation_ref" valueReference="6" causality="output"'))
+    fmu = fake_fmu(tmp_path, "ArrayInput", text)
+    system = make_system("square")
+    system.components["reference"] = fmu
+    from heli_cosim.system import Connection, SystemDescriptionError
+    system.connections.append(Connection("plant", "elevation", "reference", "elevation"))
+    with pytest.raises(SystemDescriptionError, match=r"reference: the FMU ArrayInput.fmu: "
+                       r"input 'elevation' is an array \(1 <Dimension>\)"):
+        system.check()
+
+
+# -- archives and validate ----------------------------------------------------------------
+
+def test_an_archive_with_the_c_fmi3_fmu_runs_as_the_fmi2_system(c_reference, fmi2_run,
+                                                                 tmp_path, capsys):
+    system = make_system("square", replaces=[f"reference={c_reference}"])
+    archive = export_ssp(system, tmp_path / "mixed.ssp", Experiment(0.0, float(STOP), 0.01))
+    with zipfile.ZipFile(archive) as z:
+        ssd = z.read("SystemStructure.ssd").decode()
+        assert "resources/MissionReference3.fmu" in z.namelist()
+    assert "Float64" not in ssd and "Int32" not in ssd        # SSP's own type names
+    code, out, err = cli(capsys, "run", "--system", archive, "--out", tmp_path / "out")
+    assert code == 0, err
+    assert (tmp_path / "out" / "results.csv").read_text() == \
+        (fmi2_run / "results.csv").read_text()
+
+
+def test_validate_passes_the_c_fmi3_fmu(c_reference, capsys):
+    code, out, err = cli(capsys, "validate", c_reference, "--block", "reference")
+    assert code == 0, out + err
+    assert "[ok  ] FMI 3.0 co-simulation, model identifier MissionReference3" in out
+    assert "[ok  ] output 'travel_ref': Float64, rad" in out
+    assert "[ok  ] parameter 'mission': Int32" in out
+    assert "behaviour: square: the travel reference rises towards 20°" in out
+    assert "result: PASS" in out
+
+
+@pytest.mark.parametrize("edit, line", [
+    (_edit('unit="rad" description="travel reference"', 'unit="deg" description="travel '
+           'reference"'), "[FAIL] output 'travel_ref': unit is 'deg', 'rad' expected"),
+    (_edit('unit="rad" description="travel reference"/>',
+           'unit="rad" description="travel reference"><Dimension start="2"/></Float64>'),
+     "[FAIL] output 'travel_ref': an array (1 <Dimension>); connectors are scalars; a scalar "
+     "Real expected"),
+    (_edit('<Int32 name="mission"', '<Float64 name="mission"'),
+     "[FAIL] parameter 'mission': of type Float64; a scalar Integer expected"),
+])
+def test_validate_fails_a_broken_fmi3_fmu_with_a_clear_line(edit, line, tmp_path, capsys):
+    fmu = build_c_reference(tmp_path, edit=edit, name="BrokenReference3")
+    code, out, err = cli(capsys, "validate", fmu, "--block", "reference")
+    assert code == 1, out + err
+    assert line in out
+    assert "result: FAIL" in out
+
+
+def test_validate_refuses_a_model_exchange_only_fmi3_fmu(tmp_path, capsys):
+    edit, message = BAD["ModelExchangeOnly"]
+    fmu = fake_fmu(tmp_path, "MeOnly", model_description(edit=edit))
+    code, out, err = cli(capsys, "validate", fmu, "--block", "reference")
+    assert code == 2 and err.count("\n") == 1
+    assert "offers no co-simulation interface (FMI 3.0 model exchange only)" in err
+
+
+def test_an_fmi3_run_in_a_fresh_process_exits_cleanly(c_reference, tmp_path):
+    """The C FMU's library loaded, stepped, freed and the interpreter finalised: exit 0."""
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission",
+                           "hover", "--stop-time", "2", "--replace",
+                           f"reference={c_reference}", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
