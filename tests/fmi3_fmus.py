@@ -2,6 +2,8 @@
 mission reference (fmi3_reference/), a plain pythonfmu3 plant (fmi3_plant.py), and
 modelDescription-only fakes for the checks made before any binary is loaded."""
 import shutil
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -56,3 +58,26 @@ def fake_fmu(out_dir, name, text):
     with zipfile.ZipFile(fmu, "w") as z:
         z.writestr("modelDescription.xml", text)
     return fmu
+
+
+PLANT_SCRIPT = HERE / "fmi3_plant.py"
+FMU_SOURCES = Path(__file__).parents[1] / "fmus"
+
+
+def build_pythonfmu3_plant(out_dir):
+    """HelicopterPlant3.fmu, built by ``python -m pythonfmu3 build`` from fmi3_plant.py
+    with our plain plant model beside it as the package ``heli_fmi3_plant`` (a private
+    name: pythonfmu3 imports it into the host's one interpreter)."""
+    out_dir = Path(out_dir)
+    package = out_dir / "stage" / "heli_fmi3_plant"
+    for sub in ("common", "plant"):
+        (package / sub).mkdir(parents=True, exist_ok=True)
+        (package / sub / "__init__.py").write_text("")
+        shutil.copy(FMU_SOURCES / sub / "model.py", package / sub / "model.py")
+    (package / "__init__.py").write_text("")
+    done = subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f",
+                           str(PLANT_SCRIPT), "-d", str(out_dir), str(package)],
+                          capture_output=True, text=True, cwd=out_dir)
+    if done.returncode != 0:
+        raise RuntimeError(f"pythonfmu3 build failed: {done.stderr.strip()}")
+    return out_dir / "HelicopterPlant3.fmu"
