@@ -179,6 +179,7 @@ class Component:
         self._callbacks = std.callbacks(self._log)
         self._call("instantiate", std.instantiate, self._fmu, self._callbacks)
         self._instantiated = True
+        self._step = std.stepper(self._fmu)
 
     @property
     def reusable(self):
@@ -203,7 +204,7 @@ class Component:
 
     def do_step(self, t, h):
         self.time = t
-        if self._call("doStep", self.standard.do_step, self._fmu, t, h):
+        if self._call("doStep", self._step, t, h):
             self.ended(t)
 
     def ended(self, t):

@@ -13,7 +13,8 @@ from ctypes import byref
 from fmpy import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal"]
@@ -57,10 +58,12 @@ class _Fmi2(_Standard):
                                                                 stopTime=stop_time)),
                 ("enterInitializationMode", fmu.enterInitializationMode)]
 
-    def do_step(self, fmu, t, h):
-        """Step; True if the FMU asks to end the simulation (never, in FMI 2.0)."""
-        fmu.doStep(t, h)
-        return False
+    def stepper(self, fmu):
+        """doStep(t, h), True if the FMU asks to end the simulation (never, in FMI 2.0)."""
+        def step(t, h):
+            fmu.doStep(t, h)
+            return False
+        return step
 
     def forget(self, callbacks):
         if callbacks is not None:
@@ -84,10 +87,22 @@ class _Fmi3(_Standard):
         return [("enterInitializationMode", lambda: fmu.enterInitializationMode(
             startTime=start_time, stopTime=stop_time))]
 
-    def do_step(self, fmu, t, h):
-        """Step; True if the FMU set terminateSimulation."""
-        _, terminate, _, _ = fmu.doStep(t, h)
-        return bool(terminate)
+    def stepper(self, fmu):
+        """doStep(t, h), True if the FMU set terminateSimulation; on out-arguments made
+        once (fmpy's FMU3Slave.doStep makes four ctypes objects a call, ~2 µs of the
+        ~3.4 µs a step of the C reference costs through it)."""
+        call = fmu.dll.fmi3DoStep              # (its argtypes as fmpy set them)
+        instance = fmu.component
+        terminate = fmi3Boolean()
+        out = (byref(fmi3Boolean()), byref(terminate), byref(fmi3Boolean()),
+               byref(fmi3Float64()))
+
+        def step(t, h):
+            status = call(instance, t, h, True, *out)
+            if status > WARNING:
+                raise FMICallException("fmi3DoStep", status)
+            return terminate.value
+        return step
 
 
 _STANDARDS = {2: _Fmi2(), 3: _Fmi3()}
