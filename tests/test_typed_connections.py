@@ -22,9 +22,8 @@ HERE = Path(__file__).parent
 STEP, STOP = 0.01, 0.2
 
 
-@pytest.fixture(scope="module")
-def typed_fmus(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("typed")
+def build_typed_source(folder):
+    """TypedSource.fmu, the C FMI 2.0 FMU of tests/fmus/typed_source, built into folder."""
     source = HERE / "fmus" / "typed_source"
     tree = folder / "TypedSource"
     (tree / "binaries" / "linux64").mkdir(parents=True)
@@ -34,8 +33,14 @@ def typed_fmus(tmp_path_factory):
     with zipfile.ZipFile(c_fmu, "w") as z:
         for path in tree.rglob("*"):
             z.write(path, path.relative_to(tree).as_posix())
+    return c_fmu
+
+
+@pytest.fixture(scope="module")
+def typed_fmus(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("typed")
     py_fmu = Path(FmuBuilder.build_FMU(HERE / "fmus" / "typed_counter.py", dest=folder))
-    return {"src": c_fmu, "ctr": py_fmu}
+    return {"src": build_typed_source(folder), "ctr": py_fmu}
 
 
 CONNECTIONS = [Connection("src", "phase", "ctr", "increment"),     # Enumeration -> Integer
