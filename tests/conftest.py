@@ -17,3 +17,11 @@ def fmu_cache(tmp_path_factory):
     patch.setenv("HELI_COSIM_CACHE", str(path))
     yield path
     patch.undo()
+
+
+@pytest.fixture(scope="session")
+def fmi2_run(tmp_path_factory):
+    """The all-FMI-2.0 square mission's results (fmi3_fmus.STOP), to compare FMI 3.0
+    replacements with."""
+    from fmi3_fmus import run_fmi2_square
+    return run_fmi2_square(tmp_path_factory.mktemp("fmi2_run"))

@@ -12,6 +12,7 @@ import fmpy
 from heli_cosim.cbuild import compile_shared
 
 HERE = Path(__file__).parent / "fmus"
+STOP = "60"            # past the square wave's first edge (50 s)
 C_REFERENCE = HERE / "fmi3_reference"
 TEST_VARIABLES = """<Float64 name="fail_at" valueReference="10" causality="parameter" \
 variability="fixed" unit="s" start="1e308" description="(test build) fail from this time on"/>
@@ -75,9 +76,23 @@ def build_pythonfmu3_plant(out_dir):
         (package / sub / "__init__.py").write_text("")
         shutil.copy(FMU_SOURCES / sub / "model.py", package / sub / "model.py")
     (package / "__init__.py").write_text("")
-    done = subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f",
-                           str(PLANT_SCRIPT), "-d", str(out_dir), str(package)],
+    return pythonfmu3_build(PLANT_SCRIPT, out_dir, "HelicopterPlant3", [package])
+
+
+def pythonfmu3_build(script, out_dir, model, project_files=()):
+    """``python -m pythonfmu3 build -f script -d out_dir project_files...`` in a process of
+    its own (the builder imports the script); returns the FMU, named after its class."""
+    done = subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(script),
+                           "-d", str(out_dir), *map(str, project_files)],
                           capture_output=True, text=True, cwd=out_dir)
     if done.returncode != 0:
-        raise RuntimeError(f"pythonfmu3 build failed: {done.stderr.strip()}")
-    return out_dir / "HelicopterPlant3.fmu"
+        raise RuntimeError(f"pythonfmu3 build of {script} failed: {done.stderr.strip()}")
+    return Path(out_dir) / f"{model}.fmu"
+
+
+def run_fmi2_square(out_dir):
+    """The all-FMI-2.0 square mission to STOP through the command line, into out_dir."""
+    from heli_cosim.cli import main
+    assert main(["run", "--mission", "square", "--stop-time", STOP, "--out",
+                 str(out_dir)]) == 0
+    return Path(out_dir)

@@ -55,3 +55,21 @@ def continuous_compensator_response(f, g, b_nom, omega, e1, u):
     """uRC(s) = -F(s) q^(s) / bN, q^ = s^2 e1 - bN u (eqs. 7, 9), F = f g/((s+f)(s+g))."""
     s = 1j * omega
     return -f * g / ((s + f) * (s + g)) * (s * s * e1 - b_nom * u) / b_nom
+
+
+def spy_on_close(master_class, monkeypatch):
+    """The terminate and freeInstance calls a Master makes on its instances as it closes
+    them, as ``component.call`` names, in a list that grows as they happen."""
+    calls = []
+    original_close = master_class.close
+
+    def spy_close(self):
+        for name, c in self.components.items():
+            if c.instance is not None:
+                for call in ("terminate", "freeInstance"):
+                    method = getattr(c.instance, call)
+                    setattr(c.instance, call, lambda _m=method, _n=f"{name}.{call}":
+                            calls.append(_n) or _m())
+        original_close(self)
+    monkeypatch.setattr(master_class, "close", spy_close)
+    return calls

@@ -17,11 +17,9 @@ from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.runner import make_system
 from heli_cosim.ssp import Experiment, export_ssp
 
-from fmi3_fmus import build_c_reference, fake_fmu, model_description
+from fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
+from helpers import spy_on_close
 from test_cli import cli
-
-STOP = "60"            # past the square wave's first edge (50 s)
-
 
 @pytest.fixture(scope="module")
 def c_reference(tmp_path_factory):
@@ -32,14 +30,6 @@ def c_reference(tmp_path_factory):
 def failing_reference(tmp_path_factory):
     return build_c_reference(tmp_path_factory.mktemp("fmi3_c_failing"), failures=True,
                              name="FailingReference3")
-
-
-@pytest.fixture(scope="module")
-def fmi2_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmi2_run")
-    assert heli_cosim.cli.main(["run", "--mission", "square", "--stop-time", STOP,
-                                "--out", str(out)]) == 0
-    return out
 
 
 def rows(system, compiled=True, stop=float(STOP)):
@@ -111,23 +101,6 @@ def test_an_fmi3_parameter_error_names_the_instance_and_standard(c_reference):
     assert "parameter 'tau' = -1: must be positive" in result.error
 
 
-def spy_calls(master, monkeypatch):
-    """Record terminate/freeInstance calls on the instances as the master closes them."""
-    calls = []
-    original_close = type(master).close
-
-    def spy_close(self):
-        for name, c in self.components.items():
-            if c.instance is not None:
-                for call in ("terminate", "freeInstance"):
-                    method = getattr(c.instance, call)
-                    setattr(c.instance, call, lambda _m=method, _n=f"{name}.{call}":
-                            calls.append(_n) or _m())
-        original_close(self)
-    monkeypatch.setattr(Master, "close", spy_close)
-    return calls
-
-
 @pytest.mark.parametrize("compiled", [True, False])
 @pytest.mark.parametrize("fail_with, status, terminated", [
     (2, "(fmi3Discard)", True), (3, "", False), (4, "(fmi3Fatal)", None),
@@ -143,7 +116,7 @@ def test_fmi3_error_states(failing_reference, tmp_path, monkeypatch, compiled, f
     system.set_parameter("reference", "fail_at", 0.5)
     system.set_parameter("reference", "fail_with", fail_with)
     master = Master(system, compiled=compiled)
-    calls = spy_calls(master, monkeypatch)
+    calls = spy_on_close(Master, monkeypatch)
     recorder = MemoryRecorder()
     result = master.run(1.0, [recorder])
     assert not result.completed and result.last_time == pytest.approx(0.5)

@@ -10,30 +10,18 @@ import textwrap
 
 import pytest
 
-import heli_cosim
 from heli_cosim.component import Component
 from heli_cosim.master import Master, propagation_plan
 from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.runner import make_system
 
-from fmi3_fmus import build_pythonfmu3_plant
+from fmi3_fmus import STOP, build_pythonfmu3_plant
+from helpers import spy_on_close
 from test_cli import cli
-from test_fmi3 import spy_calls
-
-STOP = "60"
-
 
 @pytest.fixture(scope="module")
 def plant3(tmp_path_factory):
     return build_pythonfmu3_plant(tmp_path_factory.mktemp("pythonfmu3"))
-
-
-@pytest.fixture(scope="module")
-def fmi2_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmi2_run")
-    assert heli_cosim.cli.main(["run", "--mission", "square", "--stop-time", STOP,
-                                "--out", str(out)]) == 0
-    return out
 
 
 def test_pythonfmu3_declares_no_dependencies_so_the_plant_closes_a_loop(plant3):
@@ -77,7 +65,7 @@ def test_an_exception_in_do_step_is_fmi3_fatal_and_nothing_is_called_after(plant
     system = make_system("hover", replaces=[f"plant={fmu}"])
     system.set_parameter("plant", "fail_at", 0.5)
     master = Master(system)
-    calls = spy_calls(master, monkeypatch)
+    calls = spy_on_close(Master, monkeypatch)
     recorder = MemoryRecorder()
     result = master.run(1.0, [recorder])
     assert not result.completed and result.fatal

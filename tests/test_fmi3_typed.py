@@ -14,7 +14,7 @@ from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.ssp import Experiment, export_ssp
 from heli_cosim.system import Connection, System, SystemDescriptionError
 
-from fmi3_fmus import HERE
+from fmi3_fmus import HERE, pythonfmu3_build
 from test_typed_connections import CONNECTIONS, STEP, STOP, build_typed_source, expected_rows
 
 
@@ -25,12 +25,8 @@ def source(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def counter3(tmp_path_factory):
-    out = tmp_path_factory.mktemp("counter3")
-    done = subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f",
-                           str(HERE / "typed_counter3.py"), "-d", str(out)],
-                          capture_output=True, text=True, cwd=out)
-    assert done.returncode == 0, done.stderr
-    return out / "TypedCounter3.fmu"
+    return pythonfmu3_build(HERE / "typed_counter3.py", tmp_path_factory.mktemp("counter3"),
+                            "TypedCounter3")
 
 
 MODE = Connection("src", "phase", "ctr", "mode")        # FMI 2.0 -> FMI 3.0 Enumeration

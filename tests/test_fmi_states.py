@@ -20,6 +20,8 @@ from heli_cosim.component import ERROR, ComponentError
 from heli_cosim.master import Master
 from heli_cosim.cli import make_system
 
+from helpers import spy_on_close
+
 HERE = Path(__file__).parent
 
 
@@ -122,18 +124,7 @@ def test_after_an_error_only_free_is_called(fmus, monkeypatch):
     system = make_system("hover")
     system.set_parameter("plant", "Vop", -1.0)      # fails exitInitializationMode
     master = Master(system)
-    calls = []
-    original_close = type(master).close
-
-    def spy_close(self):
-        for name, c in self.components.items():
-            if c.instance is not None:
-                for call in ("terminate", "freeInstance"):
-                    method = getattr(c.instance, call)
-                    setattr(c.instance, call, lambda _m=method, _n=f"{name}.{call}":
-                            calls.append(_n) or _m())
-        original_close(self)
-    monkeypatch.setattr(Master, "close", spy_close)
+    calls = spy_on_close(Master, monkeypatch)
     result = master.run(1.0)
     assert not result.completed and "Vop" in result.error and "(fmi2" not in result.error
     assert "plant.freeInstance" in calls and "plant.terminate" not in calls

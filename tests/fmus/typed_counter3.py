@@ -34,23 +34,18 @@ class TypedCounter3(Fmi3Slave):
         phase = EnumerationType("Phase", values=Phase)
         self.register_variable(Float64("time", causality=Fmi3Causality.independent,
                                        variability=Fmi3Variability.continuous))
-        self.register_variable(Int32("increment", causality=Fmi3Causality.input,
-                                     variability=Fmi3Variability.discrete))
-        self.register_variable(Boolean("enabled", causality=Fmi3Causality.input,
-                                       variability=Fmi3Variability.discrete))
-        self.register_variable(String("prefix", causality=Fmi3Causality.input,
-                                      variability=Fmi3Variability.discrete))
-        self.register_variable(Float64("u", causality=Fmi3Causality.input))
-        self.register_variable(_enumeration("mode", Fmi3Causality.input), var_type=phase)
-        self.register_variable(Int32("count", causality=Fmi3Causality.output,
-                                     variability=Fmi3Variability.discrete))
-        self.register_variable(Boolean("odd", causality=Fmi3Causality.output,
-                                       variability=Fmi3Variability.discrete))
-        self.register_variable(String("label", causality=Fmi3Causality.output,
-                                      variability=Fmi3Variability.discrete))
-        self.register_variable(Float64("y", causality=Fmi3Causality.output))
-        self.register_variable(_enumeration("last_mode", Fmi3Causality.output),
-                               var_type=phase)
+        for causality, names in ((Fmi3Causality.input, ("increment", "enabled", "prefix", "u",
+                                                        "mode")),
+                                 (Fmi3Causality.output, ("count", "odd", "label", "y",
+                                                         "last_mode"))):
+            for name, kind in zip(names, (Int32, Boolean, String, Float64, Enumeration)):
+                if kind is Enumeration:
+                    self.register_variable(_enumeration(name, causality), var_type=phase)
+                elif kind is Float64:
+                    self.register_variable(Float64(name, causality=causality))
+                else:
+                    self.register_variable(kind(name, causality=causality,
+                                                variability=Fmi3Variability.discrete))
 
     def do_step(self, current_time, step_size):
         if self.enabled:

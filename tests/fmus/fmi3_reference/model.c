@@ -277,6 +277,15 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     return fmi3OK;
 }
 
+/* Parameters are fixed: settable until the end of initialisation (else logged, failed). */
+static int settable(Model *m, fmi3ValueReference vr)
+{
+    if (m->state == INSTANTIATED || m->state == INITIALIZATION) return 1;
+    fail(m, fmi3Error, "%s (MissionReference3): parameter with value reference %u is fixed; "
+         "set it before the end of initialisation", m->name, vr);
+    return 0;
+}
+
 static fmi3Status set_float64(Model *m, fmi3ValueReference vr, double value)
 {
     double *target;
@@ -292,9 +301,7 @@ static fmi3Status set_float64(Model *m, fmi3ValueReference vr, double value)
         return fail(m, fmi3Error, "%s: the variable with value reference %u cannot be set",
                     m->name, vr);
     }
-    if (m->state != INSTANTIATED && m->state != INITIALIZATION)
-        return fail(m, fmi3Error, "%s (MissionReference3): parameter with value reference %u "
-                    "is fixed; set it before the end of initialisation", m->name, vr);
+    if (!settable(m, vr)) return fmi3Error;
     if (!isfinite(value))
         return fail(m, fmi3Error, "%s (MissionReference3): parameter with value reference %u "
                     "= %g is not finite", m->name, vr, value);
@@ -315,18 +322,27 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     return fmi3OK;
 }
 
+/* The Int32 variable of a value reference (mission; fail_with in the test build), or
+ * NULL, the error logged and the instance failed. */
+static fmi3Int32 *int32_variable(Model *m, fmi3ValueReference vr)
+{
+    if (vr == VR_MISSION) return &m->mission;
+#ifdef HELI_TEST_FAILURES
+    if (vr == VR_FAIL_WITH) return &m->fail_with;
+#endif
+    fail(m, fmi3Error, "%s: no Int32 variable with value reference %u", m->name, vr);
+    return NULL;
+}
+
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Int32 values[], size_t nValues)
 {
     Model *m = instance;
     CHECK_COUNT(m, nvr, nValues);
     for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] == VR_MISSION) values[i] = m->mission;
-#ifdef HELI_TEST_FAILURES
-        else if (vr[i] == VR_FAIL_WITH) values[i] = m->fail_with;
-#endif
-        else return fail(m, fmi3Error, "%s: no Int32 variable with value reference %u",
-                         m->name, vr[i]);
+        fmi3Int32 *variable = int32_variable(m, vr[i]);
+        if (!variable) return fmi3Error;
+        values[i] = *variable;
     }
     return fmi3OK;
 }
@@ -337,17 +353,10 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
     Model *m = instance;
     CHECK_COUNT(m, nvr, nValues);
     for (size_t i = 0; i < nvr; i++) {
-        fmi3Int32 *target = vr[i] == VR_MISSION ? &m->mission : NULL;
-#ifdef HELI_TEST_FAILURES
-        if (vr[i] == VR_FAIL_WITH) target = &m->fail_with;
-#endif
-        if (!target)
-            return fail(m, fmi3Error, "%s: no Int32 variable with value reference %u",
-                        m->name, vr[i]);
-        if (m->state != INSTANTIATED && m->state != INITIALIZATION)
-            return fail(m, fmi3Error, "%s (MissionReference3): parameter 'mission' is fixed; "
-                        "set it before the end of initialisation", m->name);
-        *target = values[i];
+        fmi3Int32 *variable = int32_variable(m, vr[i]);
+        if (!variable) return fmi3Error;
+        if (!settable(m, vr[i])) return fmi3Error;
+        *variable = values[i];
         initialize(m);
     }
     return fmi3OK;
