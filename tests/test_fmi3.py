@@ -78,6 +78,22 @@ def test_a_mixed_system_runs_in_both_loops_with_the_same_rows(c_reference, compi
     assert recorder.rows == fmi2
 
 
+def test_kept_fmi3_instances_are_reset_for_the_next_run(c_reference):
+    """keep_instances (campaigns): the second run resets the FMI 3.0 instance (fmi3Reset)
+    instead of loading it again, and gives the same rows."""
+    system = make_system("square", replaces=[f"reference={c_reference}"])
+    master = Master(system, keep_instances=True)
+    try:
+        first, second = MemoryRecorder(), MemoryRecorder()
+        assert master.run(60.0, [first]).completed
+        instance = master.components["reference"].instance
+        assert master.run(60.0, [second]).completed
+        assert master.components["reference"].instance is instance
+        assert second.rows == first.rows
+    finally:
+        master.close()
+
+
 def test_an_fmi3_parameter_is_set_by_name_and_type(c_reference, tmp_path, capsys):
     """--set reaches the FMI 3.0 Int32 and Float64 parameters (hover: all zero)."""
     code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
@@ -120,6 +136,7 @@ def test_fmi3_error_states(failing_reference, tmp_path, monkeypatch, compiled, f
     recorder = MemoryRecorder()
     result = master.run(1.0, [recorder])
     assert not result.completed and result.last_time == pytest.approx(0.5)
+    assert master.loop_used == ("compiled" if compiled else "python")
     assert len(recorder.rows) == 51 and recorder.rows[-1][0] == pytest.approx(0.5)
     assert result.error.startswith("reference: ")
     assert status in result.error
