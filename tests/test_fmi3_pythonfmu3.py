@@ -7,6 +7,7 @@ fmi3FreeInstance crashes the process, shown here under Python's debug allocator)
 import subprocess
 import sys
 import textwrap
+import zipfile
 
 import pytest
 
@@ -125,3 +126,27 @@ def test_pythonfmu3_releases_its_objects_twice_after_an_exception(plant3, tmp_pa
         assert done.returncode != 0 and "done" not in done.stdout
     else:
         assert done.returncode == 0 and "done" in done.stdout, done.stderr
+
+
+def test_with_its_dependencies_declared_it_runs_in_the_compiled_loop(plant3, tmp_path):
+    """The same FMU with ``dependencies=""`` written on its outputs (what they are): no
+    loop, so the compiled loop calls pythonfmu3's binary from C, with the same results."""
+    fmu = tmp_path / "DeclaredPlant3.fmu"
+    with zipfile.ZipFile(plant3) as zin, zipfile.ZipFile(fmu, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                for vr in sorted({u.split('"')[1] for u in text.split("<Output ")[1:]}):
+                    text = text.replace(f'<Output valueReference="{vr}"/>',
+                                        f'<Output valueReference="{vr}" dependencies=""/>')
+                assert text.count('dependencies=""') == 9
+                data = text.encode()
+            zout.writestr(item, data)
+    master = Master(make_system("square", replaces=[f"plant={fmu}"]))
+    recorder = MemoryRecorder()
+    assert master.run(float(STOP), [recorder]).completed
+    assert master.loop_used == "compiled"
+    fmi2 = MemoryRecorder()
+    assert Master(make_system("square")).run(float(STOP), [fmi2]).completed
+    assert recorder.rows == fmi2.rows
