@@ -173,9 +173,13 @@ class Component:
                                  f"{std.status_name(FATAL)} earlier in this process; "
                                  f"FMI {std.version}.0 allows no further call to it", FATAL)
         self._unzipped = unpacked(self.path)
-        self._fmu = std.slave(guid=self.md.guid, unzipDirectory=self._unzipped,
-                              modelIdentifier=self.md.coSimulation.modelIdentifier,
-                              instanceName=self.name)
+        try:
+            self._fmu = std.slave(guid=self.md.guid, unzipDirectory=self._unzipped,
+                                  modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                  instanceName=self.name)
+        except Exception as error:       # no binary here, or one that does not load
+            raise ComponentError(f"{self.name}: cannot load {std.binary(self.md)} of "
+                                 f"{self.path.name}: {error}") from None
         self._callbacks = std.callbacks(self._log)
         self._call("instantiate", std.instantiate, self._fmu, self._callbacks)
         self._instantiated = True

@@ -10,7 +10,7 @@ terminateSimulation is passed up as a request to end the run.
 """
 from ctypes import byref
 
-from fmpy import calloc, free
+from fmpy import calloc, free, platform, platform_tuple, sharedLibraryExtension
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import FMICallException
@@ -25,7 +25,13 @@ class _Standard:
 
     version = None
     slave = None
+    platform = None                   # the binaries/ folder of this machine's binary
     state_methods = {}                # "Get"/"Set"/"Free" -> fmpy's method name
+
+    def binary(self, model_description):
+        """The path inside the FMU of the co-simulation binary fmpy loads here."""
+        identifier = model_description.coSimulation.modelIdentifier
+        return f"binaries/{self.platform}/{identifier}{sharedLibraryExtension}"
 
     def status_name(self, status):
         """fmi2Error, fmi3Discard, ...; the number for a status outside the standard."""
@@ -45,6 +51,7 @@ class _Standard:
 class _Fmi2(_Standard):
     version = 2
     slave = FMU2Slave
+    platform = platform
     state_methods = {"Get": "getFMUstate", "Set": "setFMUstate", "Free": "freeFMUstate"}
 
     def callbacks(self, log):
@@ -73,6 +80,7 @@ class _Fmi2(_Standard):
 class _Fmi3(_Standard):
     version = 3
     slave = FMU3Slave
+    platform = platform_tuple
     state_methods = {"Get": "getFMUState", "Set": "setFMUState", "Free": "freeFMUState"}
 
     def callbacks(self, log):

@@ -20,10 +20,12 @@ from pathlib import Path
 from fmpy.ssp.ssd import read_ssd
 
 from .component import ComponentError, load_model_description
+from .standards import standard
 from .errors import HeliCosimError
 from .values import compatible, unsupported
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
+_HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive holds it
 
 
 class SystemDescriptionError(HeliCosimError, ValueError):
@@ -119,7 +121,24 @@ class System:
                     raise SystemDescriptionError(
                         f"{component}.{name}: is an {var.causality}; only "
                         "parameters and start values can be set")
+        for name, md in mds.items():
+            self._require_binary(name, md)
         return mds
+
+    def _require_binary(self, component, md):
+        """The FMU has the binary this machine loads (bad input otherwise, before anything
+        is instantiated)."""
+        path = self.components[component]
+        binary = standard(md).binary(md)
+        st = Path(path).stat()
+        key = (str(path), st.st_mtime_ns, st.st_size, binary)
+        if key not in _HAS_BINARY:
+            with zipfile.ZipFile(path) as z:
+                _HAS_BINARY[key] = binary in z.namelist()
+        if not _HAS_BINARY[key]:
+            raise SystemDescriptionError(
+                f"{component}: the FMU {Path(path).name} has no binary for this platform "
+                f"({binary})")
 
     def _refuse_unsupported(self, component, var, role):
         problem = unsupported(var)

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import zipfile
 
+import fmpy
 import pytest
 
 import heli_cosim
@@ -209,6 +210,23 @@ def test_bad_fmi3_input_is_one_line_exit_2(name, tmp_path, capsys):
     with pytest.raises(heli_cosim.HeliCosimError, match="reference: "):
         heli_cosim.simulate("square", replace={"reference": str(fmu)}, stop_time=1,
                             output_dir=None)
+
+
+def test_an_fmu_without_this_platform_s_binary_is_bad_input(tmp_path, capsys):
+    fmu = fake_fmu(tmp_path, "NoBinary", model_description())
+    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
+                       "--replace", f"reference={fmu}", "--out", tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1
+    assert ("reference: the FMU NoBinary.fmu has no binary for this platform "
+            f"(binaries/{fmpy.platform_tuple}/MissionReference3.so)") in err
+
+
+def test_a_wrong_instantiation_token_fails_instantiation_with_the_fmu_s_message(tmp_path):
+    fmu = build_c_reference(tmp_path, edit=_edit("{3c1a6f5e", "{00000000"), name="BadToken")
+    result = Master(make_system("hover", replaces=[f"reference={fmu}"])).run(1.0)
+    assert not result.completed and result.last_time is None
+    assert result.error == ("reference: instantiate failed: reference: wrong instantiation "
+                            "token {00000000-2b7d-4e0a-9f3b-7d2e8a4c6b10}")
 
 
 def test_an_fmi3_array_input_is_refused_on_a_connection(c_reference, tmp_path, capsys):
