@@ -32,9 +32,9 @@ from .unpack import unpacked
 __all__ = ["Component", "ComponentError", "initialised", "load_model_description",
            "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
-# FMU files (resolved paths) that returned fmi2Fatal or fmi3Fatal in this process, and the objects of
-# their instances, which must outlive the process's use of them (the FMU may still call
-# its logger or hold the memory it was given).
+# FMU files (resolved paths) that returned fmi2Fatal or fmi3Fatal in this process, and the
+# objects of their instances, which must outlive the process's use of them (the FMU may
+# still call its logger or hold the memory it was given).
 _FATAL_FMUS = set()
 _KEPT_ALIVE = []
 

@@ -1,12 +1,14 @@
-"""The master algorithm: fixed-step co-simulation of a System on fmpy.
+"""The master algorithm: fixed-step co-simulation of a System on fmpy, of FMI 2.0 and
+FMI 3.0 co-simulation FMUs alike (mixed; what differs is in ``standards``).
 
 Step semantics, at each communication point t_k = k h:
 
 1. every component's outputs are read;
 2. values are propagated along the connections in the order of the direct-feedthrough
    graph (an edge A -> B where B is fed by an output of A that depends directly on A's
-   inputs, from the FMUs' ModelStructure: B is fed once that output is final; an FMU that declares no dependencies depends on all its
-   inputs, FMI 2.0 §2.2.8). So a direct-feedthrough controller sees this step's
+   inputs, from the FMUs' ModelStructure: B is fed once that output is final; an FMU
+   that declares no dependencies depends on all its inputs, FMI 2.0 §2.2.8, FMI 3.0
+   §2.4.8). So a direct-feedthrough controller sees this step's
    measurements and the plant gets this step's voltages. A cycle of such edges is an
    algebraic loop, solved by fixed-point iteration at the communication point;
 3. the recorders get the consistent values at t_k;

@@ -3,8 +3,9 @@
 
 Used where it gives the same results by construction: every output read and every
 connection Real, no algebraic loop, each FMU's functions reachable as C pointers (fmpy's
-FMU2Slave or FMU3Slave: FMI 2.0 and 3.0 components alike, mixed in one system). Anything else runs in the Python loop, which remains the reference (the
-tests compare the two bit for bit). The library is compiled once per source version into
+FMU2Slave or FMU3Slave: FMI 2.0 and 3.0 components alike, mixed in one system). Anything
+else runs in the Python loop, which remains the reference (the tests compare the two bit
+for bit). The library is compiled once per source version into
 the cache; without a C compiler the Python loop runs.
 """
 import ctypes
