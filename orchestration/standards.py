@@ -26,7 +26,7 @@ class _Standard:
     version = None
     slave = None
     platform = None                   # the binaries/ folder of this machine's binary
-    state_methods = {}                # "Get"/"Set"/"Free" -> fmpy's method name
+    state_word = None                 # FMUstate (FMI 2.0), FMUState (FMI 3.0)
 
     def binary(self, model_description):
         """The path inside the FMU of the co-simulation binary fmpy loads here."""
@@ -41,8 +41,8 @@ class _Standard:
 
     def state_call(self, direction, fmu):
         """(the FMI function's name, fmpy's method) of Get/Set/Free FMU state."""
-        method = self.state_methods[direction]
-        return f"fmi{self.version}{direction}FMU{method[-5:]}", getattr(fmu, method)
+        return (f"fmi{self.version}{direction}{self.state_word}",
+                getattr(fmu, f"{direction.lower()}{self.state_word}"))
 
     def forget(self, callbacks):
         """The instance is gone: its callbacks are no longer routed."""
@@ -51,8 +51,7 @@ class _Standard:
 class _Fmi2(_Standard):
     version = 2
     slave = FMU2Slave
-    platform = platform
-    state_methods = {"Get": "getFMUstate", "Set": "setFMUstate", "Free": "freeFMUstate"}
+    platform, state_word = platform, "FMUstate"
 
     def callbacks(self, log):
         return _fmi2_callbacks(log)
@@ -80,8 +79,7 @@ class _Fmi2(_Standard):
 class _Fmi3(_Standard):
     version = 3
     slave = FMU3Slave
-    platform = platform_tuple
-    state_methods = {"Get": "getFMUState", "Set": "setFMUState", "Free": "freeFMUState"}
+    platform, state_word = platform_tuple, "FMUState"
 
     def callbacks(self, log):
         """FMI 3.0's logger gets the message formatted: one callback per instance."""
@@ -97,8 +95,8 @@ class _Fmi3(_Standard):
 
     def stepper(self, fmu):
         """doStep(t, h), True if the FMU set terminateSimulation; on out-arguments made
-        once (fmpy's FMU3Slave.doStep makes four ctypes objects a call, ~2 µs of the
-        ~3.4 µs a step of the C reference costs through it)."""
+        once (fmpy's FMU3Slave.doStep makes four ctypes objects a call: ~0.7 µs of the
+        2.3 µs a step of the C reference costs through it, benchmarks/bench_fmi3.py)."""
         call = fmu.dll.fmi3DoStep              # (its argtypes as fmpy set them)
         instance = fmu.component
         terminate = fmi3Boolean()

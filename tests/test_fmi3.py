@@ -95,6 +95,27 @@ def test_kept_fmi3_instances_are_reset_for_the_next_run(c_reference):
         master.close()
 
 
+def test_fmi3_fmu_state_goes_back_to_a_saved_point(c_reference):
+    """fmi3GetFMUState / SetFMUState / FreeFMUState through the Component, as for FMI 2.0:
+    stepping on from a restored state repeats the outputs exactly."""
+    from heli_cosim.component import initialised
+    with initialised("reference", c_reference, stop_time=60.0) as c:
+        for k in range(2000):
+            c.do_step(k * 0.01, 0.01)
+        state = c.get_state()
+        ahead = []
+        for k in range(2000, 3000):
+            c.do_step(k * 0.01, 0.01)
+            ahead.append(c.get("travel_ref"))
+        c.set_state(state)
+        again = []
+        for k in range(2000, 3000):
+            c.do_step(k * 0.01, 0.01)
+            again.append(c.get("travel_ref"))
+        c.free_state(state)
+    assert again == ahead and ahead[0] != ahead[-1]
+
+
 def test_an_fmi3_parameter_is_set_by_name_and_type(c_reference, tmp_path, capsys):
     """--set reaches the FMI 3.0 Int32 and Float64 parameters (hover: all zero)."""
     code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",

@@ -7,8 +7,9 @@
  * exactly, split at the square wave's edges: the same operations in the same order as the
  * Python block, so the outputs are the same doubles.
  *
- * Co-simulation only, without event mode, early return or intermediate update; every
- * other FMI 3.0 function is exported and returns fmi3Error with a message. */
+ * Co-simulation only, without event mode, early return or intermediate update, with FMU
+ * state (get, set, free; not serialised); every other FMI 3.0 function is exported and
+ * returns fmi3Error with a message. */
 #define _POSIX_C_SOURCE 200809L          /* strdup */
 #include <math.h>
 #include <stdarg.h>
@@ -362,6 +363,39 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
     return fmi3OK;
 }
 
+/* -- FMU state: a copy of the model (its name and callbacks stay the instance's) -------- */
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    Model *m = instance, *copy = *FMUState ? *FMUState : malloc(sizeof *copy);
+    if (!copy) return fail(m, fmi3Error, "%s: out of memory for an FMU state", m->name);
+    *copy = *m;
+    *FMUState = copy;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
+{
+    Model *m = instance;
+    const Model *state = FMUState;
+    if (!state) return fail(m, fmi3Error, "%s: no FMU state given", m->name);
+    char *name = m->name;
+    fmi3LogMessageCallback log = m->log;
+    fmi3InstanceEnvironment environment = m->environment;
+    *m = *state;
+    m->name = name;
+    m->log = log;
+    m->environment = environment;
+    return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    free(*FMUState);
+    *FMUState = NULL;
+    return fmi3OK;
+}
+
 /* -- everything else: not offered (co-simulation without events, no FMU state) ---------- */
 
 #define UNSUPPORTED(what) return fail((Model *)instance, fmi3Error, "%s: " what " is not " \
@@ -412,12 +446,6 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
     size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
     size_t nDependencies) { UNSUPPORTED("fmi3GetVariableDependencies"); }
-fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
-    { UNSUPPORTED("fmi3GetFMUState"); }
-fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
-    { UNSUPPORTED("fmi3SetFMUState"); }
-fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
-    { UNSUPPORTED("fmi3FreeFMUState"); }
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState,
     size_t *size) { UNSUPPORTED("fmi3SerializedFMUStateSize"); }
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,

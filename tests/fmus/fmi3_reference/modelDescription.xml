@@ -8,7 +8,8 @@
   variableNamingConvention="flat">
   <CoSimulation modelIdentifier="MissionReference3" canHandleVariableCommunicationStepSize="true"
     canBeInstantiatedOnlyOncePerProcess="false" providesIntermediateUpdate="false"
-    hasEventMode="false" canReturnEarlyAfterIntermediateUpdate="false"/>
+    hasEventMode="false" canReturnEarlyAfterIntermediateUpdate="false"
+    canGetAndSetFMUState="true"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
