@@ -22,7 +22,7 @@ from fmpy.ssp.ssd import read_ssd
 from .component import ComponentError, load_model_description
 from .standards import standard
 from .errors import HeliCosimError
-from .values import compatible, unsupported
+from .values import compatible, narrowing, unsupported
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 _HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive holds it
@@ -106,6 +106,10 @@ class System:
                 raise SystemDescriptionError(
                     f"connection {c}: types do not match: {out.type} output, "
                     f"{inp.type} input")
+            narrow = narrowing(out, standard(mds[c.source]).version, inp,
+                               standard(mds[c.target]).version)
+            if narrow:
+                raise SystemDescriptionError(f"connection {c}: {narrow}")
             if (c.target, c.input) in fed:
                 raise SystemDescriptionError(
                     f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "

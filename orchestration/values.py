@@ -64,6 +64,23 @@ def compatible(a, b):
     return ka is not None and (ka == kb or (ka in integers and kb in integers))
 
 
+def narrowing(out_var, out_version, in_var, in_version):
+    """Why an output of one standard cannot feed an input of the other without losing
+    values (None if it can): an FMI 3.0 Enumeration is 64 bits wide, an Integer or Int32
+    32; it may feed one only if every item it declares fits."""
+    source = ACCESS[out_version, kind(out_var)][1]
+    target = ACCESS[in_version, kind(in_var)][1]
+    if source is not c_int64 or target in (c_int64, c_double, c_bool, c_char_p):
+        return None
+    items = getattr(getattr(out_var, "declaredType", None), "items", None) or []
+    wide = [item.name for item in items if not -2**31 <= int(item.value) < 2**31]
+    if items and not wide:
+        return None
+    what = (f"its items {', '.join(wide)} do not fit" if wide
+            else "it declares no items to show that its values fit")
+    return f"a 64-bit Enumeration into a 32-bit {in_var.type}: {what}"
+
+
 def function_name(version, direction, var_kind):
     """fmi2GetReal, fmi3SetFloat64, ...: the FMI function of a kind in a standard."""
     return f"fmi{version}{direction}{ACCESS[version, var_kind][0]}"

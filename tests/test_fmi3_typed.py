@@ -6,6 +6,7 @@ FMI 2.0 Integer; recorded in results.csv as the FMI 2.0 types are."""
 import csv
 import subprocess
 import sys
+import zipfile
 
 import pytest
 
@@ -14,7 +15,7 @@ from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.ssp import Experiment, export_ssp
 from heli_cosim.system import Connection, System, SystemDescriptionError
 
-from fmi3_fmus import HERE, pythonfmu3_build
+from fmi3_fmus import HERE, fake_fmu, pythonfmu3_build
 from test_typed_connections import CONNECTIONS, STEP, STOP, build_typed_source, expected_rows
 
 
@@ -85,3 +86,22 @@ def test_mismatched_types_across_the_standards_are_named(source, counter3, conne
                    if (c.target, c.input) != (connection.target, connection.input)]
     with pytest.raises(SystemDescriptionError, match=message):
         mixed(source, counter3, connections + [connection]).check()
+
+
+LAST_MODE = Connection("ctr", "last_mode", "src", "offset")   # FMI 3.0 Enumeration -> Integer
+
+
+def test_a_64_bit_enumeration_feeds_a_32_bit_integer_if_its_items_fit(source, counter3,
+                                                                      tmp_path):
+    connections = [c for c in CONNECTIONS if c.input != "offset"] + [MODE, LAST_MODE]
+    mixed(source, counter3, connections).check()             # items 1, 2, 3: they fit
+    with zipfile.ZipFile(counter3) as z:
+        text = z.read("modelDescription.xml").decode()
+    assert '<Item name="falling" value="3" description=""/>' in text
+    wide = fake_fmu(tmp_path, "WideCounter3",
+                    text.replace('<Item name="falling" value="3" description=""/>',
+                                 '<Item name="falling" value="5000000000" description=""/>'))
+    with pytest.raises(SystemDescriptionError, match=(
+            "connection ctr.last_mode -> src.offset: a 64-bit Enumeration into a 32-bit "
+            "Integer: its items falling do not fit")):
+        mixed(source, wide, connections).check()
