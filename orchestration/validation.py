@@ -1,8 +1,8 @@
 """``heli-cosim validate PATH.fmu --block B``: can this FMU take block B's place?
 
 Three groups of checks, reported line by line: the file (FMI 2.0 or 3.0, co-simulation, a
-binary for this platform; fmpy's own validation as warnings, since many usable FMUs, pythonfmu's
-among them, miss optional structure); the block's contract (heli_cosim.contract:
+binary for this platform; fmpy's own validation as warnings, since many usable FMUs,
+pythonfmu's among them, miss optional structure); the block's contract (heli_cosim.contract:
 connectors, causality, types, units); and, if the contract holds, a short behavioural
 smoke test through fmpy that checks the direction of the block's response, so that a
 swapped sign or a unit slip shows up before a whole mission is flown.
