@@ -1,0 +1,81 @@
+"""Missions flown with our FMI 3.0 builds, alone and mixed with the FMI 2.0 ones: every
+recorded column equals the all-FMI-2.0 run bit for bit, with the encoders on and with
+ideal sensors; the same through an SSP archive, and validate accepts every FMI 3.0 block."""
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+import heli_cosim
+from heli_cosim.build import BLOCKS, ensure_built
+from heli_cosim.cli import main
+
+STOP = 60.0          # past the square wave's first edge at 50 s
+IDEAL = {f"plant.counts_{axis}": 0 for axis in "ept"}
+
+
+def _fly(fmi_version=2, replace=None, parameters=None, system=None):
+    r = heli_cosim.simulate("square" if system is None else None, stop_time=STOP,
+                            fmi_version=fmi_version, replace=replace,
+                            parameters=parameters, system=system)
+    assert r.completed, r.error
+    return r
+
+
+def _equal(a, b):
+    assert a.columns == b.columns
+    for column in a.columns:
+        assert np.array_equal(a[column], b[column]), column
+
+
+def _fmi3(blocks):
+    return {b: str(p) for b, p in ensure_built(blocks, fmi_version=3).items()}
+
+
+def _fmi2(blocks):
+    return {b: str(p) for b, p in ensure_built(blocks).items()}
+
+
+@pytest.fixture(scope="module")
+def fmi2_runs():
+    return {"encoders": _fly(), "ideal": _fly(parameters=IDEAL)}
+
+
+@pytest.mark.parametrize("sensors", ["encoders", "ideal"])
+def test_all_fmi3_equals_all_fmi2(fmi2_runs, sensors):
+    run = _fly(3, parameters=IDEAL if sensors == "ideal" else None)
+    _equal(run, fmi2_runs[sensors])
+    assert run["plant.travel"].std() > 0.1      # the square wave was flown
+
+
+@pytest.mark.parametrize("sensors", ["encoders", "ideal"])
+@pytest.mark.parametrize("mix", [
+    ("fmi2 system, fmi3 plant and attitude controller", 2, _fmi3, ["plant", "attitude_ctrl"]),
+    ("fmi3 system, fmi2 position controller and reference", 3, _fmi2,
+     ["position_ctrl", "reference"]),
+], ids=lambda m: m[0])
+def test_mixed_systems_equal_all_fmi2(fmi2_runs, sensors, mix):
+    _, version, swapped, blocks = mix
+    run = _fly(version, replace=swapped(blocks),
+               parameters=IDEAL if sensors == "ideal" else None)
+    _equal(run, fmi2_runs[sensors])
+
+
+def test_export_ssp_fmi3_runs_as_the_fmi2_run(tmp_path, fmi2_runs, capsys):
+    archive = tmp_path / "heli3.ssp"
+    assert main(["export-ssp", str(archive), "--fmi-version", "3", "--stop-time",
+                 str(STOP)]) == 0
+    assert "4 FMUs" in capsys.readouterr().out
+    import zipfile
+    with zipfile.ZipFile(archive) as z:
+        fmus = [n for n in z.namelist() if n.endswith(".fmu")]
+        assert len(fmus) == 4
+        for name in fmus:
+            z.extract(name, tmp_path)
+            assert read_model_description(str(tmp_path / name)).fmiVersion == "3.0"
+    _equal(_fly(system=str(archive)), fmi2_runs["encoders"])
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_validate_accepts_each_fmi3_block(block):
+    report = heli_cosim.validate(_fmi3([block])[block], block)
+    assert report.passed, report.text()
