@@ -1,10 +1,13 @@
-"""Build step of the native plant: fmus/plant/native/*.c compiled into a normal FMU.
+"""Build step of the native blocks: each block's C model (fmus/<block>/native/model.c) and
+the shared C plumbing and building blocks (fmus/common/native) compiled into an FMU.
 
-A vendor-style FMU, as a Modelica tool or a C code generator would ship it: no Python, no
-execution tool. Its connectors, parameters, defaults and units are not written twice: the
-build derives modelDescription.xml from the Python plant's completed one (new GUID and
-model identifier, no execution tool) and writes ``variables.h`` (value references, types,
-start values) for the C code from the same description.
+Vendor-style FMUs, as a Modelica tool or a C code generator ships them: no Python, no
+execution tool, and source-code FMUs (their C sources under ``sources/``, listed in
+``SourceFiles``, compile on their own into a working binary). Connectors, parameters,
+defaults and units are not written twice: the build derives each modelDescription.xml
+from the block's Python FMU's completed one (new GUID and model identifier, no execution
+tool) and writes ``variables.h`` (value references, types, start values) for the C code
+from the same description.
 """
 import hashlib
 import shutil
@@ -17,71 +20,101 @@ from pathlib import Path
 import fmpy
 
 from . import __version__
-from .build import CBUILD_SOURCE, FMU_SOURCES, ensure_built
+from .build import BLOCKS, CBUILD_SOURCE, FMU_SOURCES, ensure_built
 from .cache import cache_dir, ensure, is_fmu_whole, writing
-from .cbuild import BuildError, compile_shared, compiler
+from .cbuild import BuildError, compile_shared, compiler, fmi_headers
 
-NATIVE_SOURCES = FMU_SOURCES / "plant" / "native"
-MODEL_IDENTIFIER = "HelicopterPlantNative"
-C_FILES = ("model.c", "fmi2.c")
-# No contraction into fused multiply-adds: the C plant rounds like the Python one.
+COMMON_SOURCES = FMU_SOURCES / "common" / "native"
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+# No contraction into fused multiply-adds: the C models round like the Python ones.
 CFLAGS = ["-ffp-contract=off", "-Wextra", "-Wno-unused-parameter"]
 
 
-def native_description(python_plant_fmu, guid):
-    """The Python plant's modelDescription, re-labelled for the native binary."""
-    with zipfile.ZipFile(python_plant_fmu) as z:
+def native_identifier(block):
+    """The native FMU's model identifier (and file name): HelicopterPlantNative, ..."""
+    return f"{BLOCKS[block]}Native"
+
+
+def block_sources(block):
+    """The C files a block's native FMU is made of: its model and the shared code."""
+    if block not in BLOCKS:
+        raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
+    return sorted(COMMON_SOURCES.glob("*.[ch]")) + sorted(
+        (FMU_SOURCES / block / "native").glob("*.[ch]"))
+
+
+def native_description(block, python_fmu, guid):
+    """The block's Python FMU's modelDescription, re-labelled for the native binary."""
+    with zipfile.ZipFile(python_fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
     root.set("guid", "{" + guid + "}")
     cc = Path(compiler() or "cc").name
     root.set("generationTool", f"heli-cosim {__version__} (native C, {cc})")
-    root.set("description", root.get("description").replace("; RK4.", "; RK4. Native C."))
+    root.set("description", root.get("description") + " Native C.")
     cs = root.find("CoSimulation")
     cs.attrib.clear()
-    cs.attrib.update(modelIdentifier=MODEL_IDENTIFIER, needsExecutionTool="false",
+    cs.attrib.update(modelIdentifier=native_identifier(block), needsExecutionTool="false",
                      canHandleVariableCommunicationStepSize="true",
                      canInterpolateInputs="false", canBeInstantiatedOnlyOncePerProcess="false",
-                     canNotUseMemoryManagementFunctions="true", canGetAndSetFMUstate="true",
+                     canNotUseMemoryManagementFunctions="false", canGetAndSetFMUstate="true",
                      canSerializeFMUstate="true", providesDirectionalDerivative="false")
     files = ET.SubElement(cs, "SourceFiles")
-    for name in C_FILES:
-        ET.SubElement(files, "File", name=name)
+    for path in block_sources(block):
+        if path.suffix == ".c":
+            ET.SubElement(files, "File", name=path.name)
     return root
 
 
-def variables_header(root):
-    """variables.h: X-macro lists of the parameters and the value references."""
-    real, integer, refs = [], [], []
+def _x_list(name, entries):
+    return "\n".join([f"#define {name}(X)" + (" \\" if entries else ""),
+                      " \\\n".join(entries)]).rstrip()
+
+
+def variables_header(block, root):
+    """variables.h: the value references and X-macro lists of model_interface.h."""
+    lists = {key: [] for key in ("REAL_PARAMETERS", "INTEGER_PARAMETERS",
+                                 "BOOLEAN_PARAMETERS", "REAL_INPUTS", "REAL_OUTPUTS")}
+    refs = []
     for sv in root.find("ModelVariables").findall("ScalarVariable"):
         name, vr, causality = sv.get("name"), sv.get("valueReference"), sv.get("causality")
         refs.append(f"#define VR_{name} {vr}u")
-        if causality != "parameter":
-            continue
-        if sv.find("Real") is not None:
-            real.append(f"    X({name}, {vr}u, {float(sv.find('Real').get('start'))!r})")
-        elif sv.find("Integer") is not None:
-            integer.append(f"    X({name}, {vr}u, {int(sv.find('Integer').get('start'))})")
+        kind = next(child.tag for child in sv)
+        start = sv.find(kind).get("start")
+        if causality == "output" and kind == "Real":
+            lists["REAL_OUTPUTS"].append(f"    X({name}, {vr}u)")
+        elif causality == "input" and kind == "Real":
+            lists["REAL_INPUTS"].append(f"    X({name}, {vr}u, {float(start or 0)!r})")
+        elif causality == "parameter" and kind == "Real":
+            lists["REAL_PARAMETERS"].append(f"    X({name}, {vr}u, {float(start)!r})")
+        elif causality == "parameter" and kind == "Integer":
+            lists["INTEGER_PARAMETERS"].append(f"    X({name}, {vr}u, {int(start)})")
+        elif causality == "parameter" and kind == "Boolean":
+            lists["BOOLEAN_PARAMETERS"].append(
+                f"    X({name}, {vr}u, {int(start.lower() in ('true', '1'))})")
         else:
-            raise BuildError(f"native plant: parameter '{name}' is neither Real nor Integer")
+            raise BuildError(f"native {block}: variable '{name}' ({causality} {kind}) is "
+                             "not a Real input or output, nor a Real, Integer or Boolean "
+                             "parameter")
     return "\n".join([
-        "/* Generated by heli-cosim build --native from the plant's modelDescription. */",
-        "#ifndef HELI_PLANT_VARIABLES_H", "#define HELI_PLANT_VARIABLES_H",
-        f'#define PLANT_GUID "{root.get("guid")}"',
+        f"/* Generated by heli-cosim build --native from {BLOCKS[block]}'s "
+        "modelDescription. */",
+        "#ifndef HELI_VARIABLES_H", "#define HELI_VARIABLES_H",
+        f'#define BLOCK_NAME "{BLOCKS[block]}"',
+        f'#define MODEL_GUID "{root.get("guid")}"',
         *refs,
-        "#define PLANT_REAL_PARAMETERS(X) \\", " \\\n".join(real),
-        "#define PLANT_INTEGER_PARAMETERS(X) \\", " \\\n".join(integer),
+        *(_x_list(name, entries) for name, entries in lists.items()),
         "#endif", ""])
 
 
-def native_digest(python_plant_fmu):
-    """Hash of what the native plant is made of: its C sources, this build step, and the
-    Python plant's description less what differs between two builds of the same sources
-    (GUID, date), so that rebuilding the Python plant does not rebuild the native one."""
-    h = hashlib.sha256(f"{__version__} native".encode())
-    for name in sorted(p.name for p in NATIVE_SOURCES.glob("*.[ch]")):
-        h.update(name.encode() + b"\0" + (NATIVE_SOURCES / name).read_bytes())
+def native_digest(block, python_fmu):
+    """Hash of what a native block is made of: its C sources, this build step, and the
+    Python FMU's description less what differs between two builds of the same sources
+    (GUID, date), so that rebuilding the Python FMU does not rebuild the native one."""
+    h = hashlib.sha256(f"{__version__} native {block}".encode())
+    for path in block_sources(block):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
     h.update(Path(__file__).read_bytes() + CBUILD_SOURCE.read_bytes())
-    with zipfile.ZipFile(python_plant_fmu) as z:
+    with zipfile.ZipFile(python_fmu) as z:
         md = ET.fromstring(z.read("modelDescription.xml"))
     for varying in ("guid", "generationDateAndTime"):
         md.attrib.pop(varying, None)
@@ -89,31 +122,46 @@ def native_digest(python_plant_fmu):
     return h.hexdigest()[:12]
 
 
-def build_native_plant(out_dir, python_plant_fmu=None):
-    """Compile the native plant and package it as out_dir/HelicopterPlantNative.fmu (whole
-    or not at all, also with other processes building into out_dir)."""
-    python_plant_fmu = python_plant_fmu or ensure_built(["plant"])["plant"]
+def build_native(block, out_dir, python_fmu=None):
+    """Compile a native block and package it as out_dir/<identifier>.fmu (whole or not at
+    all, also with other processes building into out_dir)."""
+    python_fmu = python_fmu or ensure_built([block])[block]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / f"{MODEL_IDENTIFIER}.fmu"
+    target = out_dir / f"{native_identifier(block)}.fmu"
     with writing(target) as path:
-        write_native_plant(path, python_plant_fmu)
+        write_native(block, path, python_fmu)
     return target
 
 
-def write_native_plant(path, python_plant_fmu):
-    """The native plant's FMU at ``path`` (any file name), from the Python plant's."""
+def build_all_native(out_dir, python_fmus=None):
+    """The four native blocks into out_dir: block -> path."""
+    python_fmus = python_fmus or {}
+    return {block: build_native(block, out_dir, python_fmus.get(block)) for block in BLOCKS}
+
+
+def build_native_plant(out_dir, python_plant_fmu=None):
+    return build_native("plant", out_dir, python_plant_fmu)
+
+
+def write_native(block, path, python_fmu):
+    """The native block's FMU at ``path`` (any file name), from its Python FMU."""
     platform = fmpy.platform
     if not platform.startswith(("linux", "darwin")):
-        raise BuildError(f"the native plant builds on Linux and macOS, not on {platform}")
-    root = native_description(python_plant_fmu, str(uuid.uuid4()))
-    binary = f"{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
+        raise BuildError(f"the native blocks build on Linux and macOS, not on {platform}")
+    root = native_description(block, python_fmu, str(uuid.uuid4()))
+    identifier = native_identifier(block)
+    binary = f"{identifier}{fmpy.sharedLibraryExtension}"
     with tempfile.TemporaryDirectory(prefix="heli_native_") as tmp:
         tmp = Path(tmp)
         sources = tmp / "sources"
-        shutil.copytree(NATIVE_SOURCES, sources, ignore=shutil.ignore_patterns("*.md"))
-        (sources / "variables.h").write_text(variables_header(root))
-        compile_shared([sources / f for f in C_FILES], tmp / binary, [sources], CFLAGS, ["m"])
+        sources.mkdir()
+        for source in block_sources(block):
+            shutil.copy2(source, sources / source.name)
+        for header in FMI_HEADERS:
+            shutil.copy2(fmi_headers() / header, sources / header)
+        (sources / "variables.h").write_text(variables_header(block, root))
+        compile_shared(sorted(sources.glob("*.c")), tmp / binary, [sources], CFLAGS, ["m"])
         ET.indent(root)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml",
@@ -121,12 +169,22 @@ def write_native_plant(path, python_plant_fmu):
             z.write(tmp / binary, f"binaries/{platform}/{binary}")
             for source in sorted(sources.iterdir()):
                 z.write(source, f"sources/{source.name}")
-            z.write(NATIVE_SOURCES / "README.md", "documentation/README.md")
+            z.write(FMU_SOURCES / block / "native" / "README.md", "documentation/README.md")
+
+
+def ensure_native(blocks=tuple(BLOCKS)):
+    """The native blocks' FMUs, built on first use into the cache: block -> path."""
+    python_fmus = ensure_built(blocks)
+    paths = {}
+    for block in blocks:
+        folder = cache_dir() / f"{block}-native-{native_digest(block, python_fmus[block])}"
+        paths[block] = ensure(folder / f"{native_identifier(block)}.fmu",
+                              lambda path, block=block: write_native(block, path,
+                                                                     python_fmus[block]),
+                              is_fmu_whole)
+    return paths
 
 
 def ensure_native_plant():
     """The native plant FMU, built on first use into the cache."""
-    python_plant = ensure_built(["plant"])["plant"]
-    folder = cache_dir() / f"plant-native-{native_digest(python_plant)}"
-    return ensure(folder / f"{MODEL_IDENTIFIER}.fmu",
-                  lambda path: write_native_plant(path, python_plant), is_fmu_whole)
+    return ensure_native(["plant"])["plant"]

@@ -4,71 +4,59 @@
  *   p''   = a1p (Vf - Vb)       + a2p p'  + a3p sin p  + dp(t)
  *   psi'' = (bt / Vop) (Vf + Vb) sin p + bt sin p + a2t psi' + dt(t)
  *
- * A line-for-line port of fmus/plant/model.py: the same operations in the same order, so
- * that with ideal sensors the two plants agree to rounding (built with -ffp-contract=off:
- * a fused multiply-add would round differently from Python). */
+ * A line-for-line port of fmus/plant/model.py (the reference): the same operations in
+ * the same order, with the same libm functions Python calls, so that the two plants give
+ * the same doubles (built with -ffp-contract=off: a fused multiply-add would round
+ * differently from Python). */
 #include <math.h>
-#include <stdio.h>
+#include "blocks.h"
 #include "model.h"
 
 #define PI 3.141592653589793   /* = Python's math.pi */
 
-void plant_defaults(PlantModel *m)
+void model_construct(Model *m)
 {
-#define HELI_DEFAULT(name, vr, start) m->p.name = start;
-    PLANT_REAL_PARAMETERS(HELI_DEFAULT)
-    PLANT_INTEGER_PARAMETERS(HELI_DEFAULT)
-#undef HELI_DEFAULT
-    m->Vf = m->Vb = 0.0;
-    plant_initialize(m);
+    m->Vf = 0.0;
+    m->Vb = 0.0;
+    model_initialize(m);
 }
 
 /* Start at rest at the initial angles (called once the parameters are final). */
-void plant_initialize(PlantModel *m)
+void model_initialize(Model *m)
 {
     const double x0[6] = {m->p.elevation_0, 0.0, m->p.pitch_0, 0.0, m->p.travel_0, 0.0};
     for (int i = 0; i < 6; i++) m->x[i] = x0[i];
 }
 
-#define FAIL(...) do { snprintf(buf, size, __VA_ARGS__); return buf; } while (0)
-
-const char *plant_validate(const PlantModel *m, char *buf, size_t size)
+int model_validate(const Model *m, Text *why)
 {
-    const PlantParameters *p = &m->p;
-#define POSITIVE(name) if (!(p->name > 0)) FAIL("parameter '%s' = %.17g must be > 0", #name, (double)p->name)
-#define NON_NEGATIVE(name) if (!(p->name >= 0)) FAIL("parameter '%s' = %.17g must be >= 0", #name, (double)p->name)
-    POSITIVE(Vop); POSITIVE(v_abs_max);
-    NON_NEGATIVE(counts_e); NON_NEGATIVE(counts_p); NON_NEGATIVE(counts_t);
-    NON_NEGATIVE(d_e_freq); NON_NEGATIVE(d_p_freq); NON_NEGATIVE(d_t_freq);
-    if (p->substeps < 1) FAIL("parameter 'substeps' = %d must be >= 1", p->substeps);
-    if (!(p->elevation_min < p->elevation_max))
-        FAIL("parameters 'elevation_min' = %.17g and 'elevation_max' = %.17g must satisfy "
-             "elevation_min < elevation_max", p->elevation_min, p->elevation_max);
-    if (!(p->pitch_min < p->pitch_max))
-        FAIL("parameters 'pitch_min' = %.17g and 'pitch_max' = %.17g must satisfy "
-             "pitch_min < pitch_max", p->pitch_min, p->pitch_max);
+    const Parameters *p = &m->p;
+    REQUIRE_POSITIVE(why, p, Vop);
+    REQUIRE_POSITIVE(why, p, v_abs_max);
+    REQUIRE_NON_NEGATIVE_INT(why, p, counts_e);
+    REQUIRE_NON_NEGATIVE_INT(why, p, counts_p);
+    REQUIRE_NON_NEGATIVE_INT(why, p, counts_t);
+    REQUIRE_NON_NEGATIVE(why, p, d_e_freq);
+    REQUIRE_NON_NEGATIVE(why, p, d_p_freq);
+    REQUIRE_NON_NEGATIVE(why, p, d_t_freq);
+    if (p->substeps < 1)
+        return parameter_invalid_int(why, "substeps", p->substeps, "must be >= 1");
+    REQUIRE_ORDERED(why, p, elevation_min, elevation_max);
+    REQUIRE_ORDERED(why, p, pitch_min, pitch_max);
     if (!(p->elevation_min <= p->elevation_0 && p->elevation_0 <= p->elevation_max))
-        FAIL("parameter 'elevation_0' = %.17g must lie between elevation_min and elevation_max",
-             p->elevation_0);
+        return parameter_invalid_real(why, "elevation_0", p->elevation_0,
+                                      "must lie between elevation_min and elevation_max");
     if (!(p->pitch_min <= p->pitch_0 && p->pitch_0 <= p->pitch_max))
-        FAIL("parameter 'pitch_0' = %.17g must lie between pitch_min and pitch_max", p->pitch_0);
+        return parameter_invalid_real(why, "pitch_0", p->pitch_0,
+                                      "must lie between pitch_min and pitch_max");
     if (p->Vop / 2 >= p->v_abs_max)
-        FAIL("parameter 'Vop' = %.17g: the quiescent voltage Vop/2 must be below v_abs_max",
-             p->Vop);
-    return NULL;
-#undef POSITIVE
-#undef NON_NEGATIVE
-}
-
-static double clip(double v, double lo, double hi)
-{
-    /* as Python's min(max(v, lo), hi) */
-    double a = lo > v ? lo : v;
-    return hi < a ? hi : a;
+        return parameter_invalid_real(why, "Vop", p->Vop,
+                                      "the quiescent voltage Vop/2 must be below v_abs_max");
+    return 0;
 }
 
 /* Right-hand side of eq. (1). */
-static void derivatives(const PlantParameters *p, double t, const double *x, double vf,
+static void derivatives(const Parameters *p, double t, const double *x, double vf,
                         double vb, double *dx)
 {
     double de = p->d_e_bias + p->d_e_amp * sin(p->d_e_freq * t + p->d_e_phase);
@@ -89,20 +77,20 @@ static void apply_stop(double *x, int i, double low, double high)
 {
     if (x[i] >= high) {
         x[i] = high;
-        if (x[i + 1] > 0.0) x[i + 1] = 0.0;
+        x[i + 1] = py_min(x[i + 1], 0.0);
     } else if (x[i] <= low) {
         x[i] = low;
-        if (x[i + 1] < 0.0) x[i + 1] = 0.0;
+        x[i + 1] = py_max(x[i + 1], 0.0);
     }
 }
 
 /* Advance over [t, t + h] with the inputs held: RK4 substeps, then the stops. */
-void plant_step(PlantModel *m, double t, double h)
+void model_step(Model *m, double t, double h)
 {
-    const PlantParameters *p = &m->p;
-    double half = p->Vop / 2.0;
+    const Parameters *p = &m->p;
+    double half = p->Vop / 2.0;                            /* voltage_limits() */
     double lo = -p->v_abs_max - half, hi = p->v_abs_max - half;
-    double vf = clip(m->Vf, lo, hi), vb = clip(m->Vb, lo, hi);
+    double vf = py_min(py_max(m->Vf, lo), hi), vb = py_min(py_max(m->Vb, lo), hi);
     int n = p->substeps;
     double dt = h / n;
     double *x = m->x;
@@ -123,7 +111,8 @@ void plant_step(PlantModel *m, double t, double h)
     }
 }
 
-/* Reading of an optical encoder: the angle rounded to the nearest count. */
+/* Reading of an optical encoder: the angle rounded to the nearest count (Python's
+ * math.floor gives an int, exact here: |angle / q| < 2^53). */
 static double encoder(double angle, int counts)
 {
     if (counts == 0) return angle;
@@ -131,7 +120,8 @@ static double encoder(double angle, int counts)
     return floor(angle / q + 0.5) * q;
 }
 
-int plant_output(const PlantModel *m, unsigned vr, double *value)
+/* Outputs: functions of the state alone (no direct feedthrough). */
+int model_output(Model *m, unsigned vr, double *value)
 {
     switch (vr) {
     case VR_elevation: *value = encoder(m->x[0], m->p.counts_e); return 1;
@@ -146,3 +136,5 @@ int plant_output(const PlantModel *m, unsigned vr, double *value)
     default: return 0;
     }
 }
+
+void model_input_changed(Model *m) { (void)m; }
