@@ -67,7 +67,7 @@ def _texts(pairs, what):
 
 def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parameters=None,
              replace=None, system=None, record_every=1, output_dir=None,
-             loop_tolerance=1e-10, loop_iterations=50, real_time=None):
+             loop_tolerance=1e-10, loop_iterations=50, real_time=None, native=False):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -75,7 +75,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     ``replace={"plant": "Other.fmu"}`` swaps a block's FMU (--replace), ``rcita=False``
     switches RCITA off. ``real_time=1`` paces the run to the wall clock (10: ten times
     faster; the figures in ``summary["real_time"]``, a warning if it did not keep up),
-    as ``--real-time``. With ``output_dir`` the CLI's files are written there
+    as ``--real-time``. ``native=True`` flies the native C FMUs (``--native``). With
+    ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
     handler of ours here: the caller's) ends the run as KeyboardInterrupt, the instances
@@ -83,7 +84,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     return Result(_ours(runner.run, mission, rcita, _texts(parameters, "parameters"),
                         _texts(replace, "replace"), system, stop_time, step_size,
                         output_dir, record_every, loop_tolerance, loop_iterations,
-                        keep_rows=True, warn=_warn, real_time=real_time))
+                        keep_rows=True, warn=_warn, real_time=real_time, native=native))
 
 
 def validate(path, block):

@@ -21,10 +21,11 @@ from .ssp import Experiment, export_ssp
 
 def _cmd_build(args):
     if args.native:
-        from .native import build_native_plant
-        print(f"plant (native): {build_native_plant(args.out)}")
-        return 0
-    for block, path in build.build_all(args.out).items():
+        from .native import build_all_native
+        built = build_all_native(args.out)
+    else:
+        built = build.build_all(args.out)
+    for block, path in built.items():
         print(f"{block}: {path}")
     return 0
 
@@ -62,7 +63,7 @@ def _cmd_run(args):
         done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
                    args.system, args.stop_time, args.step_size, args.out, args.record_every,
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
-                   interrupted=interrupted, real_time=args.real_time)
+                   interrupted=interrupted, real_time=args.real_time, native=args.native)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -80,10 +81,11 @@ def _cmd_run(args):
 def _cmd_export_ssp(args):
     args.mission = args.mission or "square"
     stop, step = run_times(args)
-    system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace, args.native)
     path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
+    kind = "native " if args.native else ""
     print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
-          f"{len(system.components)} FMUs)")
+          f"{len(system.components)} {kind}FMUs)")
     return 0
 
 
@@ -125,7 +127,7 @@ def parser():
     b = sub.add_parser("build", help="build the four FMUs and print their paths")
     b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
     b.add_argument("--native", action="store_true",
-                   help="build the native C plant (fmus/plant/native) instead")
+                   help="build the four native C FMUs (fmus/*/native) instead")
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
     _add_run_options(r)
@@ -139,6 +141,8 @@ def parser():
                    help="iteration cap of algebraic loops (default: 50)")
     r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 archive (ours, from "
                    "export-ssp, or any with FMI 2.0 co-simulation FMUs)")
+    r.add_argument("--native", action="store_true", help="fly the four native C FMUs "
+                   "(no Python at run time) instead of the Python ones")
     r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",
                    help="pace the run to the wall clock, FACTOR times faster (default 1: "
                    "real time; for hardware- or operator-in-the-loop sessions)")
@@ -147,6 +151,8 @@ def parser():
     e.add_argument("archive", metavar="OUT.ssp")
     _add_run_options(e, out=False)
     e.add_argument("--no-rcita", action="store_true", help="switch RCITA off in the archive")
+    e.add_argument("--native", action="store_true", help="put the four native C FMUs in the "
+                   "archive instead of the Python ones")
     e.set_defaults(run=_cmd_export_ssp)
     v = sub.add_parser("validate", help="check an FMU against a block's contract and "
                        "behaviour before using it with --replace")

@@ -60,11 +60,21 @@ def _typed(system, component, variable, text):
                          f"{var.type} value") from None
 
 
-def make_system(mission, rcita=True, sets=(), replaces=()):
-    """The paper's loop with our FMUs (built on first use), a mission and overrides."""
+def our_fmus(native=False):
+    """block -> path of our FMUs, built on first use: the Python ones, or the native C
+    ones (no Python at run time)."""
+    if native:
+        from .native import ensure_native
+        return ensure_native()
+    return build.ensure_built()
+
+
+def make_system(mission, rcita=True, sets=(), replaces=(), native=False):
+    """The paper's loop with our FMUs (built on first use; ``native``: the C ones), a
+    mission and overrides."""
     if mission not in MISSIONS:
         raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
-    system = read_system(fmus={block: path for block, path in build.ensure_built().items()})
+    system = read_system(fmus=our_fmus(native))
     _replace(system, replaces)
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
     system.set_parameter("position_ctrl", "rcita", rcita)
@@ -95,18 +105,22 @@ def _mission_of(system, default):
 
 
 @contextlib.contextmanager
-def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None):
+def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, native=False):
     """``with opened_system(...) as (system, mission, rcita, label, experiment):`` our loop
     flying ``mission`` (default square), or an SSP archive's system (its FMUs extracted
     for the run, its mission by default); ``rcita`` None keeps the default (on, or the
     archive's). ``sets`` and ``replaces`` are the CLI's texts (COMPONENT.VARIABLE=VALUE,
-    COMPONENT=PATH.fmu)."""
+    COMPONENT=PATH.fmu); ``native`` flies our native C FMUs (not with an archive, which
+    brings its own)."""
     if archive is None:
         mission = mission or "square"
         rcita = True if rcita is None else rcita
-        yield make_system(mission, rcita, sets, replaces), mission, rcita, \
-            f"{mission} mission", None
+        label = f"{mission} mission" + (", native FMUs" if native else "")
+        yield make_system(mission, rcita, sets, replaces, native), mission, rcita, label, None
         return
+    if native:
+        raise UsageError("--native flies our own FMUs; an archive (--system) brings its "
+                         "own: export it with export-ssp --native")
     with OpenedSSP(archive) as (system, experiment):
         _replace(system, replaces)
         if rcita is not None:
@@ -208,16 +222,18 @@ class Run:
 
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
-        loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None):
+        loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
+        native=False):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
     ``warn(text)`` is told of inputs that no connection feeds and of a paced run that did
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
-    ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes)."""
+    ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
+    ``native`` flies the native C FMUs."""
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
-    with opened_system(mission, rcita, sets, replaces, archive) as opened:
+    with opened_system(mission, rcita, sets, replaces, archive, native) as opened:
         system, mission, rcita, label, experiment = opened
         stop, step = run_times(mission, stop_time, step_size, experiment)
         system.check()
