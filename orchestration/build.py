@@ -231,11 +231,13 @@ def complete_model_description(xml_bytes, facade):
     index = {sv.get("name"): i + 1 for i, sv in enumerate(variables)}
 
     used_units = []
+    model = facade.model_class()
     for sv in variables:
         decl = declared.get(sv.get("name"))
         if decl is None:
             raise BuildError(f"{facade.__name__}: variable '{sv.get('name')}' is not declared")
         sv.set("description", decl.description)
+        _exact_start(sv, model)
         if decl.unit:
             if decl.unit not in UNITS:
                 raise BuildError(f"{facade.__name__}.{decl.name}: unit '{decl.unit}' "
@@ -269,6 +271,19 @@ def complete_model_description(xml_bytes, facade):
                       dependencies=" ".join(map(str, sorted(inputs + parameters))))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _exact_start(sv, model):
+    """A Real start value that reads back as the model's own default: pythonfmu writes
+    "%.16g", which lost the last digit of e.g. pitch_max = 85° (1.48352986419518 for
+    1.4835298641951802), so a tool starting from the description, or a native block
+    generated from it, ran with another stop."""
+    real = sv.find("Real")
+    if real is None or real.get("start") is None:
+        return
+    name = sv.get("name")
+    owner = model.p if sv.get("causality") == "parameter" else model
+    real.set("start", repr(float(getattr(owner, name))))
 
 
 def _set_default_experiment(root):

@@ -17,3 +17,10 @@ def fmu_cache(tmp_path_factory):
     patch.setenv("HELI_COSIM_CACHE", str(path))
     yield path
     patch.undo()
+
+
+@pytest.fixture(scope="session")
+def native_fmus(fmus, tmp_path_factory):
+    """The four native C FMUs, built once per test session from the same descriptions."""
+    from heli_cosim.native import build_all_native
+    return build_all_native(tmp_path_factory.mktemp("native"), fmus)
