@@ -1,10 +1,18 @@
-"""Bad input gives a clear FMI error status whose logged message names the variable."""
+"""Bad input gives a clear FMI error status whose logged message names the variable: in
+the Python FMUs and, with the same words, in the native ones."""
 import math
 
 import pytest
 
-from heli_cosim.component import ComponentError
+from heli_cosim.build import BLOCKS
+from heli_cosim.component import ERROR, Component, ComponentError, fmu_message
 from helpers import open_block
+
+
+@pytest.fixture(params=["python", "native"])
+def either(request, fmus, native_fmus):
+    """The Python FMUs, then the native ones: every check here holds for both."""
+    return fmus if request.param == "python" else native_fmus
 
 INPUTS = {
     "plant": ["Vf", "Vb"],
@@ -16,8 +24,8 @@ INPUTS = {
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
 @pytest.mark.parametrize("block,name", [(b, n) for b, names in INPUTS.items() for n in names])
-def test_non_finite_input_is_an_error_naming_it(fmus, block, name, value):
-    with open_block(fmus, block) as c:
+def test_non_finite_input_is_an_error_naming_it(either, block, name, value):
+    with open_block(either, block) as c:
         with pytest.raises(ComponentError) as error:
             c.set(name, value)
     message = str(error.value)
@@ -41,28 +49,28 @@ BAD_PARAMETERS = [
 
 
 @pytest.mark.parametrize("block,name,value", BAD_PARAMETERS)
-def test_parameter_out_of_range_is_an_error_at_initialisation(fmus, block, name, value):
+def test_parameter_out_of_range_is_an_error_at_initialisation(either, block, name, value):
     with pytest.raises(ComponentError) as error:
-        with open_block(fmus, block, **{name: value}):
+        with open_block(either, block, **{name: value}):
             pass
     message = str(error.value)
     assert f"'{name}'" in message, message
     assert block in message
 
 
-def test_parameters_are_fixed_after_initialisation(fmus):
-    with open_block(fmus, "position_ctrl") as c:
+def test_parameters_are_fixed_after_initialisation(either):
+    with open_block(either, "position_ctrl") as c:
         with pytest.raises(ComponentError, match="'k_t1' is fixed"):
             c.set("k_t1", 1.0)
 
 
-def test_good_parameters_pass(fmus):
-    with open_block(fmus, "plant", substeps=4, counts_e=0, elevation_0=0.1) as c:
+def test_good_parameters_pass(either):
+    with open_block(either, "plant", substeps=4, counts_e=0, elevation_0=0.1) as c:
         assert c.get("elevation") == 0.1
 
 
 @pytest.mark.parametrize("block", ["plant", "position_ctrl", "attitude_ctrl", "reference"])
-def test_an_error_is_fmi2Error_and_leaves_the_instance_usable(fmus, block):
+def test_an_error_is_fmi2Error_and_leaves_the_instance_usable(either, block):
     """The launcher turns pythonfmu's fmi2Fatal (every instance corrupted) into fmi2Error:
     the failed instance can be reset and run again, and a second instance goes on."""
     import ctypes
@@ -71,8 +79,8 @@ def test_an_error_is_fmi2Error_and_leaves_the_instance_usable(fmus, block):
            "attitude_ctrl": ("f_e", 0.0), "reference": ("period", -1.0)}[block]
     output = {"plant": "elevation_true", "position_ctrl": "pitch_ref", "attitude_ctrl": "Vf",
               "reference": "travel_ref"}[block]
-    with open_block(fmus, block, name="other") as other, \
-            open_block(fmus, block, name="bystander") as bystander:
+    with open_block(either, block, name="other") as other, \
+            open_block(either, block, name="bystander") as bystander:
         for k in range(50):
             bystander.do_step(k * 0.01, 0.01)
         fmu = other.instance
@@ -99,3 +107,52 @@ def test_an_error_is_fmi2Error_and_leaves_the_instance_usable(fmus, block):
         for k in range(100):
             assert dll.fmi2DoStep(c, ctypes.c_double(k * 0.01), ctypes.c_double(0.01), 1) == 0
         assert other.get(output) == expected
+
+
+def failure(path, block, act):
+    """The status and the FMU's own message (pythonfmu's prefix taken off) of the first
+    failing call of ``act(component)`` on a fresh instance named 'bad'."""
+    with Component("bad", path) as c:
+        c.instantiate()
+        with pytest.raises(ComponentError) as error:
+            act(c)
+        return error.value.status, fmu_message(c.last_message())
+
+
+def _initialised(c):
+    c.setup(0.0, None)
+    c.exit_initialization()
+
+
+def _set_after_initialisation(name, value):
+    return lambda c: (_initialised(c), c.set(name, value))
+
+
+def _set_then_initialise(name, value):
+    return lambda c: (c.set(name, value), _initialised(c))
+
+
+CASES = [(block, f"{name}={value!r}", _set_then_initialise(name, value))
+         for block, name, value in BAD_PARAMETERS]
+CASES += [(block, f"input {name}=nan", _set_after_initialisation(name, math.nan))
+          for block, names in INPUTS.items() for name in names[:1]]
+CASES += [
+    ("plant", "fixed Vop", _set_after_initialisation("Vop", 15.0)),
+    ("reference", "fixed mission", _set_after_initialisation("mission", 0)),
+    ("position_ctrl", "fixed rcita", _set_after_initialisation("rcita", False)),
+    ("attitude_ctrl", "parameter inf", lambda c: c.set("k_e1", math.inf)),
+    ("attitude_ctrl", "doStep before initialisation", lambda c: c.do_step(0.0, 0.01)),
+    ("reference", "zero step", lambda c: (_initialised(c), c.do_step(0.5, 0.0))),
+    ("plant", "negative step", lambda c: (_initialised(c), c.do_step(0.25, -1e-3))),
+]
+
+
+@pytest.mark.parametrize("block,case,act", CASES, ids=[f"{b}: {c}" for b, c, _ in CASES])
+def test_native_errors_are_the_python_errors(fmus, native_fmus, block, case, act):
+    """The same status (fmi2Error) and the same message, word for word and number for
+    number, from the native block as from the Python one."""
+    python = failure(fmus[block], block, act)
+    native = failure(native_fmus[block], block, act)
+    assert native == python
+    assert python[0] == ERROR and python[1].startswith(f"bad ({BLOCKS[block]}): ")
+    print(native[1])
