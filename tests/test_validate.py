@@ -1,10 +1,10 @@
-"""heli-cosim validate: our FMUs and the native plant pass; broken replacements fail, named."""
+"""heli-cosim validate: our FMUs and the native ones pass; broken replacements fail, named."""
 import zipfile
 
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim.native import build_native_plant
+from heli_cosim.build import BLOCKS
 
 from test_cli import cli
 
@@ -58,10 +58,12 @@ def test_our_fmus_pass(fmus, block, capsys):
     assert out.count("behaviour:") == 2 and "[FAIL]" not in out
 
 
-def test_native_plant_passes(fmus, tmp_path, capsys):
-    native = build_native_plant(tmp_path, fmus["plant"])
-    code, out, _ = cli(capsys, "validate", native, "--block", "plant")
-    assert code == 0 and "result: PASS" in out
+@pytest.mark.parametrize("block", BLOCKS)
+def test_native_blocks_pass(native_fmus, capsys, block):
+    code, out, _ = cli(capsys, "validate", native_fmus[block], "--block", block)
+    assert code == 0, out
+    assert "result: PASS (0 failures, 0 warnings" in out
+    assert out.count("behaviour:") == 2 and "[FAIL]" not in out
 
 
 def test_missing_input(broken, capsys):

@@ -1,0 +1,102 @@
+"""The native FMUs are source-code FMUs, ready for a real-time target: their sources
+alone compile into a working binary (with fmpy's CMake build and with a bare cc), which
+needs nothing beyond libm, and runs bit for bit as the shipped one."""
+import shutil
+import subprocess
+import zipfile
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from heli_cosim.build import BLOCKS
+from heli_cosim.cbuild import compiler
+from heli_cosim.native import native_identifier
+from heli_cosim.references import run_scenario
+
+# What a binary built from our sources may import: libm's functions and what the
+# compiler's start-up files reference (weak symbols: C++ transactional memory, gprof,
+# atexit of a shared object). No printf, malloc, memcpy, strlen, ... .
+MATH = {"sin", "cos", "exp", "expm1", "floor", "ceil", "fmod", "log10"}
+RUNTIME = {"_ITM_deregisterTMCloneTable", "_ITM_registerTMCloneTable", "__cxa_finalize",
+           "__gmon_start__"}
+
+
+def undefined_symbols(binary):
+    done = subprocess.run(["nm", "-u", "-D", str(binary)], capture_output=True, text=True,
+                          check=True)
+    return {line.split()[-1].split("@")[0] for line in done.stdout.splitlines() if line}
+
+
+def source_only_copy(fmu, folder):
+    """The FMU unzipped without its binaries: what a tool that compiles FMUs gets."""
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(folder)
+    shutil.rmtree(folder / "binaries")
+    return folder
+
+
+def repack(folder, path):
+    with zipfile.ZipFile(path, "w") as z:
+        for item in sorted(folder.rglob("*")):
+            if item.is_file():
+                z.write(item, item.relative_to(folder).as_posix())
+    return path
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_sources_are_listed_and_complete(native_fmus, block):
+    md = read_model_description(str(native_fmus[block]))
+    (files,) = [s.sourceFiles for s in md.buildConfigurations[0].sourceFileSets]
+    names = zipfile.ZipFile(native_fmus[block]).namelist()
+    shipped = sorted(n.split("/", 1)[1] for n in names if n.startswith("sources/"))
+    assert sorted(files) == sorted(n for n in shipped if n.endswith(".c"))
+    assert {"fmi2Functions.c", "blocks.c", "model.c", "variables.h",
+            "fmi2Functions.h"} <= set(shipped)
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_shipped_binary_imports_only_libm(native_fmus, block, tmp_path):
+    with zipfile.ZipFile(native_fmus[block]) as z:
+        z.extractall(tmp_path)
+    binary = (tmp_path / "binaries" / fmpy.platform /
+              f"{native_identifier(block)}{fmpy.sharedLibraryExtension}")
+    symbols = undefined_symbols(binary)
+    assert symbols - RUNTIME <= MATH, symbols - RUNTIME - MATH
+    assert symbols & MATH                                         # it does use libm
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="fmpy's build needs cmake")
+@pytest.mark.parametrize("block", BLOCKS)
+def test_fmpy_builds_a_working_binary_from_the_sources(native_fmus, fmus, block, tmp_path):
+    from fmpy.build import build_platform_binary
+    folder = source_only_copy(native_fmus[block], tmp_path / "fmu")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(folder, tmp_path / "build")
+    binary = (folder / "binaries" / fmpy.platform /
+              f"{native_identifier(block)}{fmpy.sharedLibraryExtension}")
+    assert binary.is_file()
+    assert undefined_symbols(binary) - RUNTIME <= MATH
+    rebuilt = repack(folder, tmp_path / f"{native_identifier(block)}.fmu")
+    # fmpy's Release build (-O3, no -ffp-contract=off) still rounds as Python on x86-64,
+    # whose baseline has no fused multiply-add
+    assert run_scenario(block, rebuilt) == run_scenario(block, fmus[block])
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler")
+@pytest.mark.parametrize("block", BLOCKS)
+def test_a_bare_cc_builds_a_working_binary_from_the_sources(native_fmus, fmus, block,
+                                                            tmp_path):
+    """`cc -shared -fPIC sources/*.c -lm`, nothing else: no include path, no definition."""
+    folder = source_only_copy(native_fmus[block], tmp_path / "fmu")
+    binary = (folder / "binaries" / fmpy.platform /
+              f"{native_identifier(block)}{fmpy.sharedLibraryExtension}")
+    binary.parent.mkdir(parents=True)
+    sources = sorted(str(p.relative_to(folder)) for p in (folder / "sources").glob("*.c"))
+    subprocess.run([compiler(), "-shared", "-fPIC", *sources, "-lm", "-o", str(binary)],
+                   cwd=folder, check=True)
+    assert undefined_symbols(binary) - RUNTIME <= MATH
+    rebuilt = repack(folder, tmp_path / f"{native_identifier(block)}.fmu")
+    python = np.array(run_scenario(block, fmus[block])[1:])
+    assert np.array_equal(np.array(run_scenario(block, rebuilt)[1:]), python)
