@@ -8,7 +8,6 @@ import pytest
 from heli_cosim.build import build_fmu
 from heli_cosim.cli import make_system
 from heli_cosim.master import Master
-from heli_cosim.native import build_native_plant
 from heli_cosim.recorders import MemoryRecorder
 
 from helpers import open_block, run
@@ -59,6 +58,7 @@ def test_closed_loop_in_the_c_host_matches_fmpy(host, square, square_in_fmpy, tm
     done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=env)
     assert done.returncode == 0, done.stderr
     assert timing["libpython_loaded_by_fmu"] == 1
+    assert timing["libpython_mapped"] == 1         # what the native run must not show
     reference = square_in_fmpy
     assert len(data) == 20001
     for column in COLUMNS:
@@ -83,20 +83,51 @@ def single_block_plan(fmu, block, folder, stop=0.1, record=(), parameters=None):
     return write_plan(system, folder, stop, record=record)
 
 
-def test_native_plant_runs_without_libpython(host, fmus, tmp_path):
+ALL_OUTPUTS = [f"{block}.{name}" for block, names in {
+    "plant": ["elevation", "pitch", "travel", "elevation_true", "pitch_true", "travel_true",
+              "elevation_rate", "pitch_rate", "travel_rate"],
+    "position_ctrl": ["pitch_ref", "pitch_ref_dot", "pitch_cmd", "u_rc"],
+    "attitude_ctrl": ["Vf", "Vb", "u_rc_e", "u_rc_p"],
+    "reference": ["elevation_ref", "elevation_ref_dot", "travel_ref", "travel_ref_dot"],
+}.items() for name in names]
+
+
+def test_four_native_fmus_fly_the_mission_with_no_python_in_the_process(
+        host, native_fmus, square_in_fmpy, tmp_path):
+    """The 200 s square mission, the four native FMUs in the plain C host: no libpython is
+    mapped into the process at any point (checked in /proc/self/maps after the run), and
+    every output of every block equals our master's run of the Python FMUs, to the bit."""
+    system = make_system("square")
+    for block, path in native_fmus.items():
+        system.replace(block, path)
+    plan = write_plan(system, tmp_path, 200.0, record=ALL_OUTPUTS)
+    done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 0, done.stderr
+    assert timing["libpython_mapped"] == 0 and timing["libpython_loaded_by_fmu"] == 0
+    assert len(data) == 20001
+    for column in COLUMNS:
+        assert np.array_equal(data[column], square_in_fmpy[column]), column
+    native_in_master = fmpy_run(system, 200.0)
+    for column in ALL_OUTPUTS:
+        assert np.array_equal(data[column], native_in_master[column]), column
+    print("C host, native FMUs, loop [s]:", timing["loop_s"], "per call [us]:",
+          {k: v for k, v in timing.items() if isinstance(v, dict)})
+
+
+def test_native_plant_runs_without_libpython(host, fmus, native_fmus, tmp_path):
     """The native plant alone, open loop: no libpython is ever loaded in the process, and
     the result equals the Python plant's under fmpy."""
-    native = build_native_plant(tmp_path / "native", fmus["plant"])
+    native = native_fmus["plant"]
     columns = ["plant.elevation", "plant.pitch", "plant.travel"]
     voltages = {"Vf": 2.5, "Vb": 0.5}
     plan = single_block_plan(native, "plant", tmp_path / "run", 5.0, columns, voltages)
     done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
     assert done.returncode == 0, done.stderr
-    assert timing["libpython_loaded_by_fmu"] == 0
+    assert timing["libpython_loaded_by_fmu"] == 0 and timing["libpython_mapped"] == 0
     with open_block(fmus, "plant") as c:
         _, python = run(c, 5.0, lambda t: voltages, [col.split(".")[1] for col in columns])
     for column in columns:
-        assert np.max(np.abs(data[column] - python[column.split(".")[1]])) <= 1e-12
+        assert np.array_equal(data[column], python[column.split(".")[1]]), column
     assert data["plant.elevation"][-1] > 0.01               # it flew
 
 

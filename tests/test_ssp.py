@@ -220,3 +220,27 @@ def test_an_archive_of_another_system_runs_without_the_loop_summary(fmus, tmp_pa
     assert "no tracking summary" in out
     data = results(tmp_path / "run")
     assert len(data) == 201 and data["ref.travel_ref"][-1] > 0
+
+
+def test_native_archive_holds_the_four_native_fmus_and_runs_as_run_native(tmp_path, capsys):
+    """export-ssp --native: the four native FMUs, nothing Python inside; run --system on
+    it gives run --native's results.csv, to the letter."""
+    archive = tmp_path / "native.ssp"
+    code, out, err = cli(capsys, "export-ssp", archive, "--mission", "square", "--native",
+                         "--stop-time", "20")
+    assert code == 0, err
+    assert "4 native FMUs" in out
+    with zipfile.ZipFile(archive) as z:
+        fmus = sorted(n for n in z.namelist() if n.endswith(".fmu"))
+    assert fmus == ["resources/AttitudeControllerNative.fmu",
+                    "resources/HelicopterPlantNative.fmu",
+                    "resources/MissionReferenceNative.fmu",
+                    "resources/PositionControllerNative.fmu"]
+    code, _, err = cli(capsys, "run", "--system", archive, "--out", tmp_path / "archive")
+    assert code == 0, err
+    code, _, err = cli(capsys, "run", "--native", "--mission", "square", "--stop-time", "20",
+                       "--out", tmp_path / "direct")
+    assert code == 0, err
+    text = (tmp_path / "archive" / "results.csv").read_text()
+    assert len(text.splitlines()) == 2002
+    assert text == (tmp_path / "direct" / "results.csv").read_text()

@@ -13,8 +13,9 @@
  * feed the components in order (re-reading a direct-feedthrough one), record, step all.
  *
  * Usage: host PLAN OUT.csv   -> writes the recorded columns; timing figures on stdout
- * (per FMU: mean doStep and get/set call in microseconds) and whether libpython was
- * loaded into the process by an FMU.
+ * (per FMU: mean doStep and get/set call in microseconds), whether libpython was
+ * loaded into the process's global scope by an FMU, and whether any libpython is mapped
+ * into the process at all (/proc/self/maps, after the run: 0 for native FMUs only).
  * Exit status 0 on success, 1 on an FMI error (named), 2 on a bad plan. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -58,6 +59,18 @@ static Link links[MAX_LINKS];
 static int n_links;
 static Column columns[MAX_LINKS];
 static int n_columns;
+
+/* 1 if a libpython of any version is mapped into this process (Linux), else 0. */
+static int libpython_mapped(void)
+{
+    char line[4096];
+    int found = 0;
+    FILE *maps = fopen("/proc/self/maps", "r");
+    if (!maps) return -1;
+    while (!found && fgets(line, sizeof line, maps)) found = strstr(line, "libpython") != NULL;
+    fclose(maps);
+    return found;
+}
 
 static double now(void)
 {
@@ -234,6 +247,7 @@ int main(int argc, char **argv)
     printf("setup_s %.6f\nloop_s %.6f\nsteps %ld\n", t_setup, t_total, k);
     /* whether an FMU brought libpython into the process's global scope */
     printf("libpython_loaded_by_fmu %d\n", dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL);
+    printf("libpython_mapped %d\n", libpython_mapped());
     for (int i = 0; i < n_fmus; i++)
         printf("fmu %s doStep_us %.3f getset_us %.3f\n", fmus[i].name,
                fmus[i].steps ? 1e6 * fmus[i].step_seconds / fmus[i].steps : 0.0,
