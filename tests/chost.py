@@ -99,6 +99,17 @@ def run_host(exe, plan, out_csv, env=None, timeout=600):
     return done, timing, data
 
 
+ERRORS_SOURCE = Path(__file__).with_name("harness") / "native_errors.c"
+
+
+def build_errors_host(out_dir):
+    """tests/harness/native_errors.c: bad input to one native FMU from a C host."""
+    exe = Path(out_dir) / "native_errors"
+    subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
+                    str(ERRORS_SOURCE), "-o", str(exe), "-ldl", "-lm"], check=True)
+    return exe
+
+
 THREADS_SOURCE = Path(__file__).with_name("harness") / "threads.c"
 
 

@@ -5,13 +5,14 @@ import subprocess
 import numpy as np
 import pytest
 
-from heli_cosim.build import build_fmu
+from heli_cosim.build import BLOCKS, build_fmu
 from heli_cosim.cli import make_system
 from heli_cosim.master import Master
 from heli_cosim.recorders import MemoryRecorder
 
 from helpers import open_block, run
-from chost import build_host, clean_environment, python_environment, run_host, write_plan
+from chost import build_errors_host, build_host, clean_environment, fmu_argument
+from chost import python_environment, run_host, write_plan
 
 COLUMNS = ["plant.elevation", "plant.pitch", "plant.travel", "plant.travel_true",
            "attitude_ctrl.Vf", "attitude_ctrl.Vb", "position_ctrl.pitch_ref"]
@@ -190,3 +191,62 @@ def test_pythonfmu_binary_alone_has_the_exit_defect(host, tmp_path):
                            str(tmp_path / "out.csv")], capture_output=True, text=True,
                           env=python_environment(), timeout=600)
     assert "Invalid read" in done.stderr and "finalizePythonInterpreter" in done.stderr
+
+
+# block -> (input, parameter set out of range, its message, an output)
+BAD_INPUT = {
+    "plant": ("Vf", "Vop", "0.0", "parameter 'Vop' = 0.0 is invalid: must be > 0", "pitch"),
+    "position_ctrl": ("travel", "g_t", "0", "parameter 'g_t' = 0.0 is invalid: must be > 0",
+                      "pitch_ref"),
+    "attitude_ctrl": ("pitch_ref", "v_max", "-20",
+                      "parameters 'v_min' = -16.55 and 'v_max' = -20.0 are out of order: "
+                      "v_min must be below v_max", "Vf"),
+    "reference": (None, "period", "-1", "parameter 'period' = -1.0 is invalid: must be > 0",
+                  "travel_ref"),
+}
+
+
+@pytest.mark.parametrize("valgrind", [False, True], ids=["plain", "valgrind"])
+@pytest.mark.parametrize("block", BAD_INPUT)
+def test_bad_input_to_native_fmus_in_a_c_host(native_fmus, tmp_path, block, valgrind):
+    """Wrong GUID and non-local resource locations: fmi2Instantiate returns NULL with a
+    message; doStep before initialisation, a NaN input, a parameter out of range, a fixed
+    parameter set, a zero step: fmi2Error and the Python FMU's message, through the FMI
+    logger; the instance goes on after fmi2Reset and is freed (valgrind: no error)."""
+    if valgrind and shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed")
+    from fmpy import read_model_description
+    exe = build_errors_host(tmp_path)
+    binary, _, guid, uri = fmu_argument(native_fmus[block], tmp_path / "fmu").split(",")
+    variables = {v.name: v.valueReference
+                 for v in read_model_description(str(native_fmus[block])).modelVariables}
+    name, parameter, bad, message, output = BAD_INPUT[block]
+    command = [str(exe), binary, guid, uri, str(variables[name]) if name else "-",
+               str(variables[parameter]), bad, str(variables[output])]
+    if valgrind:
+        command = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--quiet", *command]
+    done = subprocess.run(command, capture_output=True, text=True, env=clean_environment(),
+                          timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    cases = {line.split()[1]: line.split(" message ", 1)[1] for line in done.stdout.splitlines()
+             if line.startswith("case ") and " status " in line}
+    status = {line.split()[1]: int(line.split()[3]) for line in done.stdout.splitlines()
+              if line.startswith("case ")}
+    where = f"bad ({BLOCKS[block]}): "
+    assert status["wrong-guid"] == -1 and "GUID '{not-this-guid}' does not match" in \
+        cases["wrong-guid"]
+    for location in ("http-location", "remote-host-location", "relative-location"):
+        assert status[location] == -1
+        assert "resource location" in cases[location] and "not a local file URI" in \
+            cases[location]
+    assert status["doStep-before-initialisation"] == 3
+    assert cases["doStep-before-initialisation"] == (
+        where + "doStep called before the end of initialisation")
+    if name:
+        assert cases["nan-input"] == where + f"input '{name}' = nan is not finite"
+    assert cases["parameter-out-of-range"] == where + message
+    assert status["initialised-after-reset"] == 0
+    assert cases["parameter-fixed"] == (
+        where + f"parameter '{parameter}' is fixed; set it before the end of initialisation")
+    assert cases["zero-step"] == where + "communication step 0.0 at t = 1.0 must be positive"
+    assert "freed output" in done.stdout
