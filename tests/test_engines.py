@@ -5,7 +5,8 @@ Ecos comes from the package registry (ecospy, a test dependency); its binary nee
 Debian's libtbb12 (.ci/run installs it). libcosim's ``cosim`` and OMSimulator build from
 their public sources; point HELI_COSIM_COSIM or HELI_COSIM_OMSIMULATOR at a binary to run
 them here. Ecos and libcosim step every FMU, then pass values (one step of delay per
-connection); OMSimulator, like our master, follows the direct feedthrough.
+connection); OMSimulator, like our master, follows the direct feedthrough. Each engine
+runs the archive with our Python FMUs and the one with the native FMUs (export-ssp --native).
 """
 import csv
 import os
@@ -22,10 +23,12 @@ from chost import clean_environment, ecos_binary
 STOP = 200.0
 
 
-@pytest.fixture(scope="module")
-def archive(tmp_path_factory):
+@pytest.fixture(scope="module", params=["python", "native"])
+def archive(request, tmp_path_factory):
+    """Our archive with the Python FMUs, then with the four native ones."""
     path = tmp_path_factory.mktemp("engines") / "heli.ssp"
-    assert main(["export-ssp", str(path), "--mission", "square"]) == 0
+    native = ["--native"] if request.param == "native" else []
+    assert main(["export-ssp", str(path), "--mission", "square", *native]) == 0
     return path
 
 
