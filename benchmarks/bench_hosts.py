@@ -1,5 +1,6 @@
 """Benchmark: what one FMI call costs our FMUs in fmpy (a Python host) and in a plain C
-host (tests/harness/host.c), with the launcher and with pythonfmu's binary alone.
+host (tests/harness/host.c), with the launcher, with pythonfmu's binary alone, and the
+native C FMUs.
 Prints figures; asserts nothing.
 
     python benchmarks/bench_hosts.py [--calls N]
@@ -17,7 +18,7 @@ from chost import (build_host, clean_environment, python_environment, run_host, 
 from heli_cosim import build  # noqa: E402
 from heli_cosim.cli import make_system  # noqa: E402
 from heli_cosim.component import initialised  # noqa: E402
-from heli_cosim.native import ensure_native_plant  # noqa: E402
+from heli_cosim.native import ensure_native  # noqa: E402
 
 STOP = 200.0
 FIRST_OUTPUT = {"plant": "elevation", "position_ctrl": "pitch_ref", "attitude_ctrl": "Vf",
@@ -65,8 +66,9 @@ def main():
         runs = {   # column label: (system, environment)
             "C: launcher": (system(fmus), clean_environment()),
             "C: pythonfmu+preload": (system(plain), python_environment()),
-            "C: launcher+native": (system(dict(fmus, plant=ensure_native_plant())),
-                                   clean_environment()),
+            "C: launcher+native plant": (system(dict(fmus, plant=ensure_native()["plant"])),
+                                         clean_environment()),
+            "C: four native": (system(ensure_native()), clean_environment()),
         }
         timings = {label: c_host_run(host, s, tmp / str(i), env)
                    for i, (label, (s, env)) in enumerate(runs.items())}
