@@ -65,6 +65,13 @@ def test_shipped_binary_imports_only_libm(native_fmus, block, tmp_path):
     symbols = undefined_symbols(binary)
     assert symbols - RUNTIME <= MATH, symbols - RUNTIME - MATH
     assert symbols & MATH                                         # it does use libm
+    # it exports the FMI functions and nothing of its own: two blocks in one process, even
+    # loaded RTLD_GLOBAL, cannot bind each other's model_step or building blocks
+    done = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True,
+                          text=True, check=True)
+    exported = {line.split()[-1] for line in done.stdout.splitlines() if line}
+    assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetReal"} <= exported
+    assert all(name.startswith("fmi2") for name in exported - {"_init", "_fini"}), exported
 
 
 @pytest.mark.skipif(shutil.which("cmake") is None, reason="fmpy's build needs cmake")

@@ -5,6 +5,12 @@
 #ifndef HELI_BLOCKS_H
 #define HELI_BLOCKS_H
 
+/* Not exported from the FMU's binary: only the fmi2 functions are (two blocks in one
+ * process, loaded RTLD_GLOBAL, must not bind each other's model_step or blocks). */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 /* Python's min(a, b) and max(a, b) for floats: the first argument unless the second is
  * strictly smaller (larger); the same result for NaN and for -0.0 against 0.0. */
 double py_min(double a, double b);
@@ -44,5 +50,9 @@ void lag_init(SecondOrderLag *s, double tau, double x0);
 double lag_y(const SecondOrderLag *s);
 double lag_y_dot(const SecondOrderLag *s);
 void lag_advance(SecondOrderLag *s, double u, double h);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

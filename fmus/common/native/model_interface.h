@@ -22,6 +22,12 @@
 #include "text.h"
 #include "variables.h"
 
+/* Not exported from the FMU's binary: only the fmi2 functions are (two blocks in one
+ * process, loaded RTLD_GLOBAL, must not bind each other's model_step or blocks). */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 #define HELI_REAL_FIELD(name, vr, start) double name;
 #define HELI_INTEGER_FIELD(name, vr, start) int name;
 #define HELI_BOOLEAN_FIELD(name, vr, start) int name;
@@ -74,5 +80,9 @@ int parameters_out_of_order(Text *why, const char *low, double lo, const char *h
 #define REQUIRE_ORDERED(why, p, low, high) \
     if (!((p)->low < (p)->high)) \
         return parameters_out_of_order(why, #low, (p)->low, #high, (p)->high)
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

@@ -6,6 +6,12 @@
 
 #include <stddef.h>
 
+/* Not exported from the FMU's binary: only the fmi2 functions are (two blocks in one
+ * process, loaded RTLD_GLOBAL, must not bind each other's model_step or blocks). */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 typedef struct {
     char *buf;        /* always NUL-terminated */
     size_t size;      /* capacity of buf, NUL included */
@@ -22,5 +28,9 @@ size_t text_length(const char *s);
 int text_equal(const char *a, const char *b);
 int text_starts_with(const char *s, const char *prefix);
 void copy_bytes(void *to, const void *from, size_t n);   /* memcpy, without libc */
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif
