@@ -1,6 +1,6 @@
 """Benchmark: the 200 s square mission through the four FMUs against a monolithic loop of
 the same model classes without FMI, side by side in one run: our master (compiled and
-Python loop; the native C plant), the whole `heli-cosim run` process, fmpy's
+Python loop; the native C plant; the four native FMUs), the whole `heli-cosim run` process, fmpy's
 simulate_ssp and Ecos on the exported archive. Prints a table; asserts nothing.
 
     python benchmarks/bench_cosim.py [--repeat N]
@@ -23,7 +23,7 @@ from heli_cosim.fmus.plant.model import HelicopterPlantModel
 from heli_cosim.fmus.position_ctrl.model import PositionControllerModel
 from heli_cosim.fmus.reference.model import MissionReferenceModel
 from heli_cosim.master import Master
-from heli_cosim.native import ensure_native_plant
+from heli_cosim.native import ensure_native
 from heli_cosim.recorders import MemoryRecorder
 from heli_cosim.system import read_system
 
@@ -100,9 +100,10 @@ def main():
     p.add_argument("--repeat", type=int, default=5)
     args = p.parse_args()
     fmus = build.ensure_built()
-    with_native = dict(fmus, plant=ensure_native_plant())
+    native = ensure_native()
+    with_native = dict(fmus, plant=native["plant"])
     figures = {name: [] for name in ("monolithic", "master", "python loop", "native plant",
-                                     "process", "fmpy simulate_ssp", "ecos")}
+                                     "native", "process", "fmpy simulate_ssp", "ecos")}
     timings, process_master = [], []
     with tempfile.TemporaryDirectory() as tmp:
         binary, no_ecos = ecos_binary(tmp)
@@ -117,6 +118,7 @@ def main():
             figures["master"].append(timings[-1]["total"])
             figures["python loop"].append(cosimulation(fmus, compiled=False)["total"])
             figures["native plant"].append(cosimulation(with_native)["total"])
+            figures["native"].append(cosimulation(native)["total"])
             seconds, summary = whole_process(Path(tmp) / "run")
             figures["process"].append(seconds)
             process_master.append(summary["wall_time_s"])
@@ -133,6 +135,7 @@ def main():
         ("our master, four Python FMUs (compiled loop)", "master"),
         ("our master, four Python FMUs (Python loop)", "python loop"),
         ("our master, native C plant", "native plant"),
+        ("our master, four native C FMUs", "native"),
         ("heli-cosim run --mission square, whole process", "process"),
         ("fmpy simulate_ssp on the exported archive", "fmpy simulate_ssp"),
         ("Ecos --noCsv --noParallel on the archive, whole process", "ecos"),
