@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 
 import heli_cosim
-from test_cli import cli, failing_plant  # noqa: F401  (failing_plant is a fixture)
+import test_cli
+from test_cli import cli
+
+failing_plant = test_cli.failing_plant           # a fixture, for the tests below
 
 RUN = ["--mission", "square", "--stop-time", "12", "--set", "attitude_ctrl.g_e=5"]
 
@@ -70,7 +73,7 @@ def test_unknown_column_names_the_columns():
         result["plant.yaw"]
 
 
-def test_a_run_failing_part_way_returns_its_rows(failing_plant):  # noqa: F811
+def test_a_run_failing_part_way_returns_its_rows(failing_plant):
     result = heli_cosim.simulate("hover", replace={"plant": failing_plant},
                                  parameters={"plant.fail_at": 0.5})
     assert not result.completed

@@ -14,14 +14,16 @@ from helpers import open_block
 
 
 def start_all(cache, tmp_path, fmus):
-    """Four runs, a build of the four FMUs, a build of the native plant, a validation and
-    a small campaign, started together on one cache; their (exit code, stderr, out)."""
+    """Four runs, a build of the four FMUs, a build of the four native ones, a validation,
+    a small campaign and a run of the native FMUs, started together on one cache; their
+    (exit code, stderr, out)."""
     commands = [["run", "--mission", "hover", "--stop-time", "1", "--out"]] * 4 + [
         ["build", "--out"],
         ["build", "--native", "--out"],
         ["validate", fmus["plant"], "--block", "plant"],
         ["montecarlo", "--mission", "hover", "--stop-time", "1", "--runs", "2",
-         "--workers", "1", "--out"]]
+         "--workers", "1", "--out"],
+        ["run", "--native", "--mission", "hover", "--stop-time", "1", "--out"]]
     env = dict(os.environ, HELI_COSIM_CACHE=str(cache))
     started = []
     for k, command in enumerate(commands):
@@ -36,8 +38,11 @@ def start_all(cache, tmp_path, fmus):
 def assert_all_succeeded(results, cache):
     for code, err, out in results:
         assert code == 0, f"{out.name}: exit {code}: {err}"
-    for code, err, out in results[:4]:
+    for code, err, out in results[:4] + results[-1:]:
         assert json.loads((out / "summary.json").read_text())["completed"]
+    for block, name in build.BLOCKS.items():             # the native run's and build's
+        (native,) = cache.glob(f"{block}-native-*/{name}Native.fmu")
+        assert is_fmu_whole(native)
     assert sorted(p.name for p in results[4][2].iterdir()) == sorted(
         f"{name}.fmu" for name in build.BLOCKS.values())
     for block, name in build.BLOCKS.items():
