@@ -63,12 +63,12 @@ def cosimulation(fmus, compiled=True):
     return master.timing
 
 
-def whole_process(folder):
-    """`heli-cosim run --mission square`, process start to exit (results.csv, summary.json
-    and the figure written); the master's own time from its summary.json."""
+def whole_process(folder, *options):
+    """`heli-cosim run --mission square [options]`, process start to exit (results.csv,
+    summary.json and the figure written); the master's own time from its summary.json."""
     a = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission", "square",
-                           "--out", str(folder)], capture_output=True, text=True)
+                           "--out", str(folder), *options], capture_output=True, text=True)
     seconds = time.perf_counter() - a
     if done.returncode != 0:
         raise SystemExit(f"heli-cosim run failed: {done.stderr.strip()}")

@@ -8,14 +8,13 @@ table; asserts nothing.
 """
 import argparse
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
+from bench_cosim import whole_process  # noqa: E402
 from bench_hosts import c_host_run  # noqa: E402
 from chost import build_host, clean_environment  # noqa: E402
 from heli_cosim.cli import make_system  # noqa: E402
@@ -33,16 +32,6 @@ def master_loop(system):
     return master.timing["total"]
 
 
-def whole_process(folder, native):
-    a = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission", "square",
-                           "--out", str(folder)] + (["--native"] if native else []),
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"heli-cosim run failed: {done.stderr.strip()}")
-    return time.perf_counter() - a
-
-
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--repeat", type=int, default=5)
@@ -57,7 +46,8 @@ def main():
             master = [master_loop(system) for _ in range(args.repeat)]
             c_host = [c_host_run(host, system, tmp / f"{i}-{k}", clean_environment())["loop_s"]
                       for k in range(args.repeat)]
-            process = whole_process(tmp / f"run-{i}", label == "native FMUs")
+            native = ["--native"] if label == "native FMUs" else []
+            process, _ = whole_process(tmp / f"run-{i}", *native)
             rows[label] = (statistics.median(master), statistics.median(c_host), process)
     print(f"200 s square mission, seconds (median of {args.repeat}; the whole process once)")
     print(f"  {'':12s} {'our master':>11s} {'C host':>8s} {'heli-cosim run':>15s}")

@@ -17,11 +17,17 @@ from heli_cosim.cbuild import compiler, fmi_headers
 HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
 
 
-def build_host(out_dir):
-    exe = Path(out_dir) / "host"
+def build_program(source, out_dir, libraries=("dl",)):
+    """A test host from tests/harness, compiled into out_dir; the executable's path."""
+    exe = Path(out_dir) / Path(source).stem
     subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
-                    str(HOST_SOURCE), "-o", str(exe), "-ldl"], check=True)
+                    str(source), "-o", str(exe), *(f"-l{lib}" for lib in libraries)],
+                   check=True)
     return exe
+
+
+def build_host(out_dir):
+    return build_program(HOST_SOURCE, out_dir)
 
 
 def libpython():
@@ -104,10 +110,7 @@ ERRORS_SOURCE = Path(__file__).with_name("harness") / "native_errors.c"
 
 def build_errors_host(out_dir):
     """tests/harness/native_errors.c: bad input to one native FMU from a C host."""
-    exe = Path(out_dir) / "native_errors"
-    subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
-                    str(ERRORS_SOURCE), "-o", str(exe), "-ldl", "-lm"], check=True)
-    return exe
+    return build_program(ERRORS_SOURCE, out_dir, ("dl", "m"))
 
 
 THREADS_SOURCE = Path(__file__).with_name("harness") / "threads.c"
@@ -115,10 +118,7 @@ THREADS_SOURCE = Path(__file__).with_name("harness") / "threads.c"
 
 def build_threads_host(out_dir):
     """tests/harness/threads.c: the engines' threading patterns on a set of FMUs."""
-    exe = Path(out_dir) / "threads"
-    subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
-                    str(THREADS_SOURCE), "-o", str(exe), "-ldl", "-lpthread"], check=True)
-    return exe
+    return build_program(THREADS_SOURCE, out_dir, ("dl", "pthread"))
 
 
 def fmu_argument(fmu, folder):

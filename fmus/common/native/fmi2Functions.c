@@ -265,15 +265,17 @@ static fmi2Status not_finite(const Instance *c, const char *kind, const char *na
     return report(c, buf);
 }
 
-static double *real_parameter(Model *m, fmi2ValueReference vr)
-{
-    switch (vr) {
-#define HELI_CASE(name, ref, start) case ref: return &m->p.name;
-    REAL_PARAMETERS(HELI_CASE)
-#undef HELI_CASE
-    default: return NULL;
+/* The parameter with value reference vr (NULL if there is none), from the lists. */
+#define HELI_FIELD_CASE(name, ref, start) case ref: return &m->p.name;
+#define HELI_PARAMETER_LOOKUP(function, type, LIST) \
+    static type *function(Model *m, fmi2ValueReference vr) \
+    { \
+        (void)m;                   /* unused in a block without such parameters */ \
+        switch (vr) { LIST(HELI_FIELD_CASE) default: return NULL; } \
     }
-}
+HELI_PARAMETER_LOOKUP(real_parameter, double, REAL_PARAMETERS)
+HELI_PARAMETER_LOOKUP(integer_parameter, int, INTEGER_PARAMETERS)
+HELI_PARAMETER_LOOKUP(boolean_parameter, int, BOOLEAN_PARAMETERS)
 
 static double *real_input(Model *m, fmi2ValueReference vr, const char **name)
 {
@@ -281,28 +283,6 @@ static double *real_input(Model *m, fmi2ValueReference vr, const char **name)
     switch (vr) {
 #define HELI_CASE(input, ref, start) case ref: *name = #input; return &m->input;
     REAL_INPUTS(HELI_CASE)
-#undef HELI_CASE
-    default: return NULL;
-    }
-}
-
-static int *integer_parameter(Model *m, fmi2ValueReference vr)
-{
-    (void)m;                   /* unused in a block without such parameters */
-    switch (vr) {
-#define HELI_CASE(name, ref, start) case ref: return &m->p.name;
-    INTEGER_PARAMETERS(HELI_CASE)
-#undef HELI_CASE
-    default: return NULL;
-    }
-}
-
-static int *boolean_parameter(Model *m, fmi2ValueReference vr)
-{
-    (void)m;                   /* unused in a block without such parameters */
-    switch (vr) {
-#define HELI_CASE(name, ref, start) case ref: return &m->p.name;
-    BOOLEAN_PARAMETERS(HELI_CASE)
 #undef HELI_CASE
     default: return NULL;
     }
