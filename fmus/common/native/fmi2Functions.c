@@ -31,11 +31,19 @@ typedef struct {
 
 #define WHERE_SIZE 600
 
-/* The message "<instance> (<block>): " that starts every error, as slave.py's _where. */
-static void where(Text *t, const Instance *c)
+/* An error message about instance c, begun with "<instance> (<block>): " as slave.py's
+ * _where begins it. */
+typedef struct {
+    char buf[WHERE_SIZE];
+    Text text;
+} Message;
+
+static Text *begin(Message *message, const Instance *c)
 {
-    text_add(t, c->name);
-    text_add(t, " (" BLOCK_NAME "): ");
+    text_start(&message->text, message->buf, sizeof message->buf);
+    text_add(&message->text, c->name);
+    text_add(&message->text, " (" BLOCK_NAME "): ");
+    return &message->text;
 }
 
 static fmi2Status report(const Instance *c, const char *message)
@@ -48,13 +56,11 @@ static fmi2Status report(const Instance *c, const char *message)
 
 static fmi2Status report_vr(const Instance *c, const char *what, fmi2ValueReference vr)
 {
-    char buf[WHERE_SIZE];
-    Text t;
-    text_start(&t, buf, sizeof buf);
-    where(&t, c);
-    text_add(&t, what);
-    text_unsigned(&t, vr);
-    return report(c, buf);
+    Message message;
+    Text *t = begin(&message, c);
+    text_add(t, what);
+    text_unsigned(t, vr);
+    return report(c, message.buf);
 }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -187,11 +193,9 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
 {
     Instance *c = comp;
-    char buf[WHERE_SIZE];
-    Text t;
-    text_start(&t, buf, sizeof buf);
-    where(&t, c);
-    if (model_validate(&c->s.model, &t)) return report(c, buf);
+    Message message;
+    Text *t = begin(&message, c);
+    if (model_validate(&c->s.model, t)) return report(c, message.buf);
     model_initialize(&c->s.model);
     c->s.initialized = 1;
     return fmi2OK;
@@ -216,12 +220,10 @@ fmi2Status fmi2Reset(fmi2Component comp)
 
 static fmi2Status report_what(const Instance *c, const char *what)
 {
-    char buf[WHERE_SIZE];
-    Text t;
-    text_start(&t, buf, sizeof buf);
-    where(&t, c);
-    text_add(&t, what);
-    return report(c, buf);
+    Message message;
+    Text *t = begin(&message, c);
+    text_add(t, what);
+    return report(c, message.buf);
 }
 
 static const char *parameter_name(fmi2ValueReference vr)
@@ -239,30 +241,26 @@ static const char *parameter_name(fmi2ValueReference vr)
 /* "parameter 'k_t1' is fixed", as slave.py's parameter setter says it. */
 static fmi2Status parameter_fixed(const Instance *c, fmi2ValueReference vr)
 {
-    char buf[WHERE_SIZE];
-    Text t;
-    text_start(&t, buf, sizeof buf);
-    where(&t, c);
-    text_add(&t, "parameter '");
-    text_add(&t, parameter_name(vr));
-    text_add(&t, "' is fixed; set it before the end of initialisation");
-    return report(c, buf);
+    Message message;
+    Text *t = begin(&message, c);
+    text_add(t, "parameter '");
+    text_add(t, parameter_name(vr));
+    text_add(t, "' is fixed; set it before the end of initialisation");
+    return report(c, message.buf);
 }
 
 static fmi2Status not_finite(const Instance *c, const char *kind, const char *name,
                              double value)
 {
-    char buf[WHERE_SIZE];
-    Text t;
-    text_start(&t, buf, sizeof buf);
-    where(&t, c);
-    text_add(&t, kind);
-    text_add(&t, " '");
-    text_add(&t, name);
-    text_add(&t, "' = ");
-    text_real(&t, value);
-    text_add(&t, " is not finite");
-    return report(c, buf);
+    Message message;
+    Text *t = begin(&message, c);
+    text_add(t, kind);
+    text_add(t, " '");
+    text_add(t, name);
+    text_add(t, "' = ");
+    text_real(t, value);
+    text_add(t, " is not finite");
+    return report(c, message.buf);
 }
 
 /* The parameter with value reference vr (NULL if there is none), from the lists. */
@@ -474,22 +472,20 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_prior)
 {
     Instance *c = comp;
-    char buf[WHERE_SIZE];
-    Text text;
+    Message message;
     (void)no_prior;
-    text_start(&text, buf, sizeof buf);
-    where(&text, c);
     if (!c->s.initialized) {
-        text_add(&text, "doStep called before the end of initialisation");
-        return report(c, buf);
+        text_add(begin(&message, c), "doStep called before the end of initialisation");
+        return report(c, message.buf);
     }
     if (!(isfinite(h) && h > 0)) {
-        text_add(&text, "communication step ");
-        text_real(&text, h);
-        text_add(&text, " at t = ");
-        text_real(&text, t);
-        text_add(&text, " must be positive");
-        return report(c, buf);
+        Text *text = begin(&message, c);
+        text_add(text, "communication step ");
+        text_real(text, h);
+        text_add(text, " at t = ");
+        text_real(text, t);
+        text_add(text, " must be positive");
+        return report(c, message.buf);
     }
     model_step(&c->s.model, t, h);
     c->s.time = t + h;
