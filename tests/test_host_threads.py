@@ -3,14 +3,12 @@
 libcosim steps FMUs on a thread pool and unloads them before its threads end (it crashed
 at exit in a thread-specific-data destructor of an unloaded FMU); Ecos ends its worker
 threads after the run (it aborted in PyGILState_Release). Each pattern must exit 0, and
-run clean under valgrind, with all four Python FMUs and the native plant in one process.
+run clean under valgrind, with all four Python FMUs and the four native ones in one process.
 """
 import shutil
 import subprocess
 
 import pytest
-
-from heli_cosim.native import build_native_plant
 
 from chost import build_threads_host, clean_environment, fmu_argument
 
@@ -24,10 +22,9 @@ def threads_host(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def fmu_arguments(fmus, tmp_path_factory):
+def fmu_arguments(fmus, native_fmus, tmp_path_factory):
     folder = tmp_path_factory.mktemp("extracted")
-    native = build_native_plant(folder / "native_build", fmus["plant"])
-    paths = dict(fmus, native_plant=native)
+    paths = dict(fmus, **{f"native_{block}": path for block, path in native_fmus.items()})
     return [fmu_argument(path, folder / name) for name, path in paths.items()]
 
 
@@ -40,7 +37,7 @@ def run_pattern(host, pattern, arguments, wrapper=(), steps=20):
 def test_threading_pattern_exits_cleanly(threads_host, fmu_arguments, pattern):
     done = run_pattern(threads_host, pattern, fmu_arguments, steps=200)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert f"{pattern}: 5 FMUs, done" in done.stdout
+    assert f"{pattern}: 8 FMUs, done" in done.stdout
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
