@@ -4,6 +4,7 @@ needs nothing beyond libm, and runs bit for bit as the shipped one."""
 import shutil
 import subprocess
 import zipfile
+from pathlib import Path
 
 import fmpy
 import numpy as np
@@ -107,3 +108,31 @@ def test_a_bare_cc_builds_a_working_binary_from_the_sources(native_fmus, fmus, b
     rebuilt = repack(folder, tmp_path / f"{native_identifier(block)}.fmu")
     python = np.array(run_scenario(block, fmus[block])[1:])
     assert np.array_equal(np.array(run_scenario(block, rebuilt)[1:]), python)
+
+
+def test_numbers_in_messages_are_written_as_python_writes_them(tmp_path):
+    """text_real (the native FMUs' number formatting, no C library) against repr(float)
+    on 60 000 doubles: random bit patterns (subnormals, huge, NaN, inf), random values
+    and short decimals, powers of ten and the edges of fixed notation."""
+    import random
+    import struct
+    from heli_cosim.native import COMMON_SOURCES
+    exe = tmp_path / "repr_check"
+    subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{COMMON_SOURCES}",
+                    str(Path(__file__).with_name("harness") / "repr_check.c"),
+                    str(COMMON_SOURCES / "text.c"), "-lm", "-o", str(exe)], check=True)
+    rng = random.Random(13)
+    values = [0.0, -0.0, 1.0, 0.1, 1e-4, 1e-5, 1e16, 1e15, 9999999999999998.0, 5e-324,
+              2.2250738585072014e-308, 1.7976931348623157e308, float("nan"), float("inf"),
+              -float("inf"), 0.0825, -16.55, 2.0 ** 52, 2.0 ** -1022, 1e23, 2 / 3]
+    values += [10.0 ** k for k in range(-320, 309)]
+    for _ in range(20000):
+        values.append(struct.unpack("<d", struct.pack("<Q", rng.getrandbits(64)))[0])
+        values.append(rng.uniform(-100, 100))
+        values.append(round(rng.uniform(-1e4, 1e4), rng.randint(0, 8)))
+    text = "".join(f"{struct.unpack('<Q', struct.pack('<d', v))[0]:016x}\n" for v in values)
+    done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True)
+    written = done.stdout.splitlines()
+    assert len(written) == len(values)
+    wrong = [(repr(v), w) for v, w in zip(values, written) if repr(v) != w]
+    assert wrong == []
