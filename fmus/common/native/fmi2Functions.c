@@ -1,50 +1,23 @@
-/* FMI 2.0 co-simulation plumbing, written once for every native block: the phases, the
- * checks of every value that comes in, the messages, the FMU state. The math is the
- * block's model.c behind model_interface.h.
+/* FMI 2.0 co-simulation plumbing, written once for every native block: FMI 2.0's calls
+ * mapped onto instance.c (the state, the checks, the phases, the messages, shared with
+ * any other FMI version), the math in the block's model.c behind model_interface.h.
  *
- * The rules and the wording are those of the Python FMUs (fmus/common/slave.py): an input
- * must be finite; a parameter must be finite and is fixed at the end of initialisation;
- * the parameters are validated there (the model's message); doStep needs an initialised
- * instance and a positive step. Every error is logged through the FMI logger, naming the
- * instance, the block and the variable, and returns fmi2Error (NULL for fmi2Instantiate);
- * the instance stays usable: it can be reset and freed.
+ * Every error is logged through the FMI logger, naming the instance, the block and the
+ * variable, and returns fmi2Error (NULL for fmi2Instantiate); the instance stays usable:
+ * it can be reset and freed.
  *
  * No C library beyond math.h: memory comes from the host's allocateMemory/freeMemory, at
  * fmi2Instantiate (and when the host asks for an FMU state), none while stepping; text is
  * written by text.c. */
-#include <math.h>
 #include "fmi2Functions.h"
-#include "model.h"
+#include "instance.h"
 
 typedef struct {
-    Model model;
-    int initialized;       /* Python: BlockSlave.initialized */
-    double time;           /* end of the last communication step */
-} State;
-
-typedef struct {
-    State s;
+    BlockState s;
     char *name;
     fmi2CallbackFunctions cb;
     int logging;
 } Instance;
-
-#define WHERE_SIZE 600
-
-/* An error message about instance c, begun with "<instance> (<block>): " as slave.py's
- * _where begins it. */
-typedef struct {
-    char buf[WHERE_SIZE];
-    Text text;
-} Message;
-
-static Text *begin(Message *message, const Instance *c)
-{
-    text_start(&message->text, message->buf, sizeof message->buf);
-    text_add(&message->text, c->name);
-    text_add(&message->text, " (" BLOCK_NAME "): ");
-    return &message->text;
-}
 
 static fmi2Status report(const Instance *c, const char *message)
 {
@@ -54,10 +27,23 @@ static fmi2Status report(const Instance *c, const char *message)
     return fmi2Error;
 }
 
+/* The outcome of an instance.c call: fmi2OK, or its message logged and fmi2Error. */
+static fmi2Status outcome(const Instance *c, int failed, const Message *message)
+{
+    return failed ? report(c, message->buf) : fmi2OK;
+}
+
+static fmi2Status report_what(const Instance *c, const char *what)
+{
+    Message message;
+    text_add(message_begin(&message, c->name), what);
+    return report(c, message.buf);
+}
+
 static fmi2Status report_vr(const Instance *c, const char *what, fmi2ValueReference vr)
 {
     Message message;
-    Text *t = begin(&message, c);
+    Text *t = message_begin(&message, c->name);
     text_add(t, what);
     text_unsigned(t, vr);
     return report(c, message.buf);
@@ -75,50 +61,19 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 
 /* -- life cycle ----------------------------------------------------------------------------- */
 
-/* Parameters at their defaults, then the model's own start (Python: the model's __init__). */
-static void defaults(Model *m)
-{
-#define HELI_DEFAULT(name, vr, start) m->p.name = start;
-    REAL_PARAMETERS(HELI_DEFAULT)
-    INTEGER_PARAMETERS(HELI_DEFAULT)
-    BOOLEAN_PARAMETERS(HELI_DEFAULT)
-#undef HELI_DEFAULT
-    model_construct(m);
-}
-
-/* A resource location the FMU accepts (it reads no resources, so none is opened): a local
- * file URI (file:/p, file:///p, file://localhost/p), an absolute path, or none at all.
- * A remote host or another scheme (http:) is refused, as the Python FMUs refuse it. */
-static int local_location(const char *uri)
-{
-    const char *p = uri;
-    if (!uri || !*uri) return 1;
-    if (text_starts_with(p, "file:")) {
-        p += 5;
-        if (text_starts_with(p, "//")) {
-            p += 2;
-            if (text_starts_with(p, "localhost/")) p += 9;
-            else if (*p != '/') return 0;        /* a remote host */
-        }
-        return *p == '/';
-    }
-    for (const char *q = p; *q && *q != '/'; q++)
-        if (q[0] == ':' && q[1] == '/' && q[2] == '/') return 0;   /* http:// and the like */
-    return *p == '/';
-}
-
 static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
                               const char *what, const char *value, const char *rest)
 {
-    char buf[WHERE_SIZE];
-    Text t;
+    Message message;
+    Text *t;
     if (!cb || !cb->logger) return;
-    text_start(&t, buf, sizeof buf);
-    text_add(&t, "fmi2Instantiate: ");
-    text_add(&t, what);
-    text_add(&t, value ? value : "(null)");
-    text_add(&t, rest);
-    cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", "%s", buf);
+    t = &message.text;
+    text_start(t, message.buf, sizeof message.buf);
+    text_add(t, "fmi2Instantiate: ");
+    text_add(t, what);
+    text_add(t, value ? value : "(null)");
+    text_add(t, rest);
+    cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", "%s", message.buf);
 }
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
@@ -140,7 +95,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                           MODEL_GUID);
         return NULL;
     }
-    if (!local_location(resources)) {
+    if (!location_is_local(resources)) {
         instantiate_error(cb, name, "resource location '", resources, "' is not a local "
                           "file URI or absolute path");
         return NULL;
@@ -161,9 +116,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     c->cb.stepFinished = cb->stepFinished;
     c->cb.componentEnvironment = cb->componentEnvironment;
     c->logging = logging;
-    c->s.initialized = 0;
-    c->s.time = 0.0;
-    defaults(&c->s.model);
+    state_reset(&c->s);
     return c;
 }
 
@@ -194,11 +147,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
 {
     Instance *c = comp;
     Message message;
-    Text *t = begin(&message, c);
-    if (model_validate(&c->s.model, t)) return report(c, message.buf);
-    model_initialize(&c->s.model);
-    c->s.initialized = 1;
-    return fmi2OK;
+    return outcome(c, state_exit_initialization(&c->s, c->name, &message), &message);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
@@ -209,171 +158,76 @@ fmi2Status fmi2Terminate(fmi2Component c)
 
 fmi2Status fmi2Reset(fmi2Component comp)
 {
-    Instance *c = comp;
-    defaults(&c->s.model);
-    c->s.initialized = 0;
-    c->s.time = 0.0;
+    state_reset(&((Instance *)comp)->s);
     return fmi2OK;
 }
 
-/* -- values: parameters and inputs through the generated lists, outputs from the model ---- */
-
-static fmi2Status report_what(const Instance *c, const char *what)
-{
-    Message message;
-    Text *t = begin(&message, c);
-    text_add(t, what);
-    return report(c, message.buf);
-}
-
-static const char *parameter_name(fmi2ValueReference vr)
-{
-    switch (vr) {
-#define HELI_CASE(name, ref, start) case ref: return #name;
-    REAL_PARAMETERS(HELI_CASE)
-    INTEGER_PARAMETERS(HELI_CASE)
-    BOOLEAN_PARAMETERS(HELI_CASE)
-#undef HELI_CASE
-    default: return "?";
-    }
-}
-
-/* "parameter 'k_t1' is fixed", as slave.py's parameter setter says it. */
-static fmi2Status parameter_fixed(const Instance *c, fmi2ValueReference vr)
-{
-    Message message;
-    Text *t = begin(&message, c);
-    text_add(t, "parameter '");
-    text_add(t, parameter_name(vr));
-    text_add(t, "' is fixed; set it before the end of initialisation");
-    return report(c, message.buf);
-}
-
-static fmi2Status not_finite(const Instance *c, const char *kind, const char *name,
-                             double value)
-{
-    Message message;
-    Text *t = begin(&message, c);
-    text_add(t, kind);
-    text_add(t, " '");
-    text_add(t, name);
-    text_add(t, "' = ");
-    text_real(t, value);
-    text_add(t, " is not finite");
-    return report(c, message.buf);
-}
-
-/* The parameter with value reference vr (NULL if there is none), from the lists. */
-#define HELI_FIELD_CASE(name, ref, start) case ref: return &m->p.name;
-#define HELI_PARAMETER_LOOKUP(function, type, LIST) \
-    static type *function(Model *m, fmi2ValueReference vr) \
-    { \
-        (void)m;                   /* unused in a block without such parameters */ \
-        switch (vr) { LIST(HELI_FIELD_CASE) default: return NULL; } \
-    }
-HELI_PARAMETER_LOOKUP(real_parameter, double, REAL_PARAMETERS)
-HELI_PARAMETER_LOOKUP(integer_parameter, int, INTEGER_PARAMETERS)
-HELI_PARAMETER_LOOKUP(boolean_parameter, int, BOOLEAN_PARAMETERS)
-
-static double *real_input(Model *m, fmi2ValueReference vr, const char **name)
-{
-    (void)m; (void)name;       /* unused in a block without inputs */
-    switch (vr) {
-#define HELI_CASE(input, ref, start) case ref: *name = #input; return &m->input;
-    REAL_INPUTS(HELI_CASE)
-#undef HELI_CASE
-    default: return NULL;
-    }
-}
+/* -- values ---------------------------------------------------------------------------------- */
 
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real value[])
 {
     Instance *c = comp;
-    Model *m = &c->s.model;
-    for (size_t i = 0; i < n; i++) {
-        const char *name;
-        double *var;
-        if (model_output(m, vr[i], &value[i])) continue;
-        if ((var = real_input(m, vr[i], &name)) || (var = real_parameter(m, vr[i])))
-            value[i] = *var;
-        else
+    for (size_t i = 0; i < n; i++)
+        if (!state_get_real(&c->s, vr[i], &value[i]))
             return report_vr(c, "no Real variable with value reference ", vr[i]);
-    }
     return fmi2OK;
 }
 
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real value[])
 {
     Instance *c = comp;
-    Model *m = &c->s.model;
+    Message message;
     for (size_t i = 0; i < n; i++) {
-        const char *name;
-        double *var;
-        if ((var = real_input(m, vr[i], &name))) {
-            if (!isfinite(value[i])) return not_finite(c, "input", name, value[i]);
-            *var = value[i];
-            model_input_changed(m);
-        } else if ((var = real_parameter(m, vr[i]))) {
-            if (c->s.initialized) return parameter_fixed(c, vr[i]);
-            if (!isfinite(value[i])) return not_finite(c, "parameter", parameter_name(vr[i]),
-                                                       value[i]);
-            *var = value[i];
-            model_initialize(m);   /* outputs reflect the parameters in initialisation */
-        } else {
+        int failed = state_set_real(&c->s, c->name, vr[i], value[i], &message);
+        if (failed == 2)
             return report_vr(c, "no settable Real variable with value reference ", vr[i]);
-        }
+        if (failed) return report(c, message.buf);
     }
     return fmi2OK;
 }
 
-/* Integer and Boolean variables are parameters only (SPEC §7). */
-static fmi2Status set_int_parameters(Instance *c, int *(*find)(Model *, fmi2ValueReference),
-                                     const char *kind, const fmi2ValueReference vr[],
-                                     size_t n, const fmi2Integer value[], int as_boolean)
+static const char *const NO_VARIABLE[2] = {"no Integer variable with value reference ",
+                                           "no Boolean variable with value reference "};
+
+static fmi2Status get_ints(Instance *c, const fmi2ValueReference vr[], size_t n,
+                           fmi2Integer value[], int boolean)
 {
-    for (size_t i = 0; i < n; i++) {
-        int *par = find(&c->s.model, vr[i]);
-        if (!par) return report_vr(c, kind, vr[i]);
-        if (c->s.initialized) return parameter_fixed(c, vr[i]);
-        *par = as_boolean ? value[i] != 0 : value[i];
-        model_initialize(&c->s.model);
-    }
+    for (size_t i = 0; i < n; i++)
+        if (!state_get_int(&c->s, vr[i], boolean, &value[i]))
+            return report_vr(c, NO_VARIABLE[boolean], vr[i]);
     return fmi2OK;
 }
 
-static fmi2Status get_int_parameters(Instance *c, int *(*find)(Model *, fmi2ValueReference),
-                                     const char *kind, const fmi2ValueReference vr[],
-                                     size_t n, fmi2Integer value[])
+static fmi2Status set_ints(Instance *c, const fmi2ValueReference vr[], size_t n,
+                           const fmi2Integer value[], int boolean)
 {
+    Message message;
     for (size_t i = 0; i < n; i++) {
-        int *par = find(&c->s.model, vr[i]);
-        if (!par) return report_vr(c, kind, vr[i]);
-        value[i] = *par;
+        int failed = state_set_int(&c->s, c->name, vr[i], boolean, value[i], &message);
+        if (failed == 2) return report_vr(c, NO_VARIABLE[boolean], vr[i]);
+        if (failed) return report(c, message.buf);
     }
     return fmi2OK;
 }
-
-#define NO_INTEGER "no Integer variable with value reference "
-#define NO_BOOLEAN "no Boolean variable with value reference "
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[])
 {
-    return get_int_parameters(c, integer_parameter, NO_INTEGER, vr, n, value);
+    return get_ints(c, vr, n, value, 0);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[])
 {
-    return set_int_parameters(c, integer_parameter, NO_INTEGER, vr, n, value, 0);
+    return set_ints(c, vr, n, value, 0);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[])
 {
-    return get_int_parameters(c, boolean_parameter, NO_BOOLEAN, vr, n, value);
+    return get_ints(c, vr, n, value, 1);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[])
 {
-    return set_int_parameters(c, boolean_parameter, NO_BOOLEAN, vr, n, value, 1);
+    return set_ints(c, vr, n, value, 1);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
@@ -388,12 +242,12 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return n ? report_vr(c, "no String variable with value reference ", vr[0]) : fmi2OK;
 }
 
-/* -- FMU state: the whole instance state is one plain struct (State) -------------------- */
+/* -- FMU state: the whole instance state is one plain struct (BlockState) ----------------- */
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 {
     Instance *c = comp;
-    State *s = *state ? *state : c->cb.allocateMemory(1, sizeof *s);
+    BlockState *s = *state ? *state : c->cb.allocateMemory(1, sizeof *s);
     if (!s) return report_what(c, "out of memory saving the FMU state");
     copy_bytes(s, &c->s, sizeof *s);
     *state = s;
@@ -419,27 +273,27 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
 {
     (void)c; (void)state;
-    *size = sizeof(State);
+    *size = sizeof(BlockState);
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
 {
     Instance *c = comp;
-    if (size != sizeof(State))
-        return report_vr(c, "a serialized FMU state takes bytes: ", sizeof(State));
-    copy_bytes(bytes, state, sizeof(State));
+    if (size != sizeof(BlockState))
+        return report_vr(c, "a serialized FMU state takes bytes: ", sizeof(BlockState));
+    copy_bytes(bytes, state, sizeof(BlockState));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
 {
     Instance *c = comp;
-    if (size != sizeof(State))
-        return report_vr(c, "a serialized FMU state takes bytes: ", sizeof(State));
-    if (!*state && !(*state = c->cb.allocateMemory(1, sizeof(State))))
+    if (size != sizeof(BlockState))
+        return report_vr(c, "a serialized FMU state takes bytes: ", sizeof(BlockState));
+    if (!*state && !(*state = c->cb.allocateMemory(1, sizeof(BlockState))))
         return report_what(c, "out of memory restoring the FMU state");
-    copy_bytes(*state, bytes, sizeof(State));
+    copy_bytes(*state, bytes, sizeof(BlockState));
     return fmi2OK;
 }
 
@@ -474,22 +328,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     Instance *c = comp;
     Message message;
     (void)no_prior;
-    if (!c->s.initialized) {
-        text_add(begin(&message, c), "doStep called before the end of initialisation");
-        return report(c, message.buf);
-    }
-    if (!(isfinite(h) && h > 0)) {
-        Text *text = begin(&message, c);
-        text_add(text, "communication step ");
-        text_real(text, h);
-        text_add(text, " at t = ");
-        text_real(text, t);
-        text_add(text, " must be positive");
-        return report(c, message.buf);
-    }
-    model_step(&c->s.model, t, h);
-    c->s.time = t + h;
-    return fmi2OK;
+    return outcome(c, state_do_step(&c->s, c->name, t, h, &message), &message);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)

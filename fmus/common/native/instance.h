@@ -1,0 +1,60 @@
+/* What an instance of a native block does, whatever the FMI version: its state, the
+ * checks of every value that comes in, the phases and every error message, on the model
+ * behind model_interface.h. fmi2Functions.c maps FMI 2.0 onto these functions; an
+ * fmi3Functions.c would map FMI 3.0 onto the same ones.
+ *
+ * The rules and the wording are those of the Python FMUs (fmus/common/slave.py): an input
+ * must be finite; a parameter must be finite and is fixed at the end of initialisation;
+ * the parameters are validated there (the model's message); doStep needs an initialised
+ * instance and a positive step. Each function returns 0 on success, else 1 with the
+ * message in `message`, begun with "<instance> (<block>): " as slave.py's _where; a set
+ * returns 2 if vr is no settable variable of that kind. */
+#ifndef HELI_INSTANCE_H
+#define HELI_INSTANCE_H
+
+#include "model.h"
+
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
+/* Everything an FMU state holds: plain data, saved and restored by copying it. */
+typedef struct {
+    Model model;
+    int initialized;       /* Python: BlockSlave.initialized */
+    double time;           /* end of the last communication step */
+} BlockState;
+
+typedef struct {
+    char buf[600];
+    Text text;
+} Message;
+
+/* The message "<instance> (<block>): ", for the caller to go on. */
+Text *message_begin(Message *message, const char *instance);
+
+/* Parameters at their defaults, the model at its start, not initialised (instantiation
+ * and reset). */
+void state_reset(BlockState *s);
+
+/* A get returns 1, or 0 if vr is no variable of that kind. */
+int state_get_real(BlockState *s, unsigned vr, double *value);
+int state_set_real(BlockState *s, const char *instance, unsigned vr, double value,
+                   Message *message);
+/* Integer and Boolean variables are parameters only (SPEC §7); `boolean` picks the kind. */
+int state_get_int(BlockState *s, unsigned vr, int boolean, int *value);
+int state_set_int(BlockState *s, const char *instance, unsigned vr, int boolean, int value,
+                  Message *message);
+int state_exit_initialization(BlockState *s, const char *instance, Message *message);
+int state_do_step(BlockState *s, const char *instance, double t, double h, Message *message);
+
+/* A resource location the FMU accepts (it reads no resources, so none is opened): a local
+ * file URI (file:/p, file:///p, file://localhost/p), an absolute path, or none at all.
+ * A remote host or another scheme (http:) is refused, as the Python FMUs refuse it. */
+int location_is_local(const char *uri);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
+
+#endif
