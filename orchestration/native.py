@@ -25,7 +25,10 @@ from .cache import cache_dir, ensure, is_fmu_whole, writing
 from .cbuild import BuildError, compile_shared, compiler, fmi_headers
 
 COMMON_SOURCES = FMU_SOURCES / "common" / "native"
-FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+# FMI version -> the plumbing file that maps its calls onto instance.c, and its headers
+PLUMBING = {"2.0": "fmi2Functions.c", "3.0": "fmi3Functions.c"}
+FMI_HEADERS = {"2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+               "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 # No contraction into fused multiply-adds: the C models round like the Python ones.
 CFLAGS = ["-ffp-contract=off", "-Wextra", "-Wno-unused-parameter"]
 
@@ -35,12 +38,14 @@ def native_identifier(block):
     return f"{BLOCKS[block]}Native"
 
 
-def block_sources(block):
-    """The C files a block's native FMU is made of: its model and the shared code."""
+def block_sources(block, fmi_version="2.0"):
+    """The C files a block's native FMU is made of: its model, the shared code and the
+    plumbing of its FMI version."""
     if block not in BLOCKS:
         raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
-    return sorted(COMMON_SOURCES.glob("*.[ch]")) + sorted(
-        (FMU_SOURCES / block / "native").glob("*.[ch]"))
+    others = {name for version, name in PLUMBING.items() if version != fmi_version}
+    return [p for p in sorted(COMMON_SOURCES.glob("*.[ch]")) if p.name not in others] + \
+        sorted((FMU_SOURCES / block / "native").glob("*.[ch]"))
 
 
 def native_description(block, python_fmu, guid):
@@ -102,8 +107,17 @@ def variables_header(block, root):
         f'#define BLOCK_NAME "{BLOCKS[block]}"',
         f'#define MODEL_GUID "{root.get("guid")}"',
         *refs,
+        "/* the independent variable of the FMI 3.0 description: the time */",
+        f"#define VR_TIME {time_value_reference(root)}u",
         *(_x_list(name, entries) for name, entries in lists.items()),
         "#endif", ""])
+
+
+def time_value_reference(root):
+    """The value reference an FMI 3.0 description gives its independent variable, time:
+    the first one after the block's own."""
+    return 1 + max(int(sv.get("valueReference"))
+                   for sv in root.find("ModelVariables").findall("ScalarVariable"))
 
 
 def native_digest(block, python_fmu):
@@ -122,15 +136,16 @@ def native_digest(block, python_fmu):
     return h.hexdigest()[:12]
 
 
-def build_native(block, out_dir, python_fmu=None):
+def build_native(block, out_dir, python_fmu=None, fmi_version="2.0"):
     """Compile a native block and package it as out_dir/<identifier>.fmu (whole or not at
-    all, also with other processes building into out_dir)."""
+    all, also with other processes building into out_dir); ``fmi_version="3.0"``: an
+    FMI 3.0 co-simulation FMU of the same model.c (fmi3Functions.c)."""
     python_fmu = python_fmu or ensure_built([block])[block]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{native_identifier(block)}.fmu"
     with writing(target) as path:
-        write_native(block, path, python_fmu)
+        write_native(block, path, python_fmu, fmi_version)
     return target
 
 
@@ -144,23 +159,30 @@ def build_native_plant(out_dir, python_plant_fmu=None):
     return build_native("plant", out_dir, python_plant_fmu)
 
 
-def write_native(block, path, python_fmu):
+def write_native(block, path, python_fmu, fmi_version="2.0"):
     """The native block's FMU at ``path`` (any file name), from its Python FMU."""
-    platform = fmpy.platform
-    if not platform.startswith(("linux", "darwin")):
-        raise BuildError(f"the native blocks build on Linux and macOS, not on {platform}")
+    if fmi_version not in PLUMBING:
+        raise BuildError(f"native FMUs are FMI {' or '.join(PLUMBING)}, not {fmi_version}")
+    if not fmpy.platform.startswith(("linux", "darwin")):
+        raise BuildError(f"the native blocks build on Linux and macOS, not on {fmpy.platform}")
     root = native_description(block, python_fmu, str(uuid.uuid4()))
     identifier = native_identifier(block)
     binary = f"{identifier}{fmpy.sharedLibraryExtension}"
+    platform = fmpy.platform
     with tempfile.TemporaryDirectory(prefix="heli_native_") as tmp:
         tmp = Path(tmp)
         sources = tmp / "sources"
         sources.mkdir()
-        for source in block_sources(block):
+        for source in block_sources(block, fmi_version):
             shutil.copy2(source, sources / source.name)
-        for header in FMI_HEADERS:
+        for header in FMI_HEADERS[fmi_version]:
             shutil.copy2(fmi_headers() / header, sources / header)
         (sources / "variables.h").write_text(variables_header(block, root))
+        if fmi_version == "3.0":
+            from .native3 import build_description, fmi3_description
+            platform = fmpy.platform_tuple
+            (sources / "buildDescription.xml").write_bytes(build_description(root))
+            root = fmi3_description(root)
         compile_shared(sorted(sources.glob("*.c")), tmp / binary, [sources], CFLAGS, ["m"])
         ET.indent(root)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
