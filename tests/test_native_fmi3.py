@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 
 from heli_cosim.build import BLOCKS
 from heli_cosim.native import build_native, native_identifier
-from heli_cosim.references import SCENARIOS, STEP, run_scenario
+from heli_cosim.references import SCENARIOS, STEP, drive, run_scenario
 
 from test_native_sources import MATH, RUNTIME, undefined_symbols
 
@@ -54,6 +54,9 @@ class Fmu3:
     def get(self, name):
         return self.fmu.getFloat64([self.vr[name]])[0]
 
+    def do_step(self, t, h):
+        self.fmu.doStep(t, h)
+
 
 def test_descriptions_pass_fmpy_validation_and_match_fmi2(fmi3_fmus, native_fmus):
     names = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
@@ -83,20 +86,11 @@ def test_reference_scenario_bit_identical_through_fmi3(fmi3_fmus, fmus, block, t
     stop, every, inputs = SCENARIOS[block]
     python = run_scenario(block, fmus[block])
     outputs = python[0][1:]
-    rows = []
     with Fmu3(fmi3_fmus[block], tmp_path) as c:
         c.fmu.enterInitializationMode(startTime=0.0, stopTime=stop)
         c.fmu.exitInitializationMode()
         c.fmu.enterStepMode()
-        n = int(round(stop / STEP))
-        for k in range(n + 1):
-            t = k * STEP
-            for name, value in inputs(t).items():
-                c.set(name, value)
-            if k % every == 0:
-                rows.append([t, *(c.get(name) for name in outputs)])
-            if k < n:
-                c.fmu.doStep(t, STEP)
+        rows = drive(c, stop, inputs, outputs, every)          # the scenario's own loop
         assert math.isclose(c.get("time"), stop)             # the independent variable
     assert rows == python[1:]
 

@@ -36,17 +36,13 @@ static fmi2Status outcome(const Instance *c, int failed, const Message *message)
 static fmi2Status report_what(const Instance *c, const char *what)
 {
     Message message;
-    text_add(message_begin(&message, c->name), what);
-    return report(c, message.buf);
+    return report(c, message_what(&message, c->name, what));
 }
 
 static fmi2Status report_vr(const Instance *c, const char *what, fmi2ValueReference vr)
 {
     Message message;
-    Text *t = message_begin(&message, c->name);
-    text_add(t, what);
-    text_unsigned(t, vr);
-    return report(c, message.buf);
+    return report(c, message_number(&message, c->name, what, vr));
 }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }

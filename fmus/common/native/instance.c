@@ -10,6 +10,21 @@ Text *message_begin(Message *message, const char *instance)
     return &message->text;
 }
 
+const char *message_what(Message *message, const char *instance, const char *what)
+{
+    text_add(message_begin(message, instance), what);
+    return message->buf;
+}
+
+const char *message_number(Message *message, const char *instance, const char *what,
+                           unsigned long number)
+{
+    Text *t = message_begin(message, instance);
+    text_add(t, what);
+    text_unsigned(t, number);
+    return message->buf;
+}
+
 void state_reset(BlockState *s)
 {
     Model *m = &s->model;

@@ -32,6 +32,10 @@ typedef struct {
 
 /* The message "<instance> (<block>): ", for the caller to go on. */
 Text *message_begin(Message *message, const char *instance);
+/* The whole message "<instance> (<block>): <what>", or with a number after it. */
+const char *message_what(Message *message, const char *instance, const char *what);
+const char *message_number(Message *message, const char *instance, const char *what,
+                           unsigned long number);
 
 /* Parameters at their defaults, the model at its start, not initialised (instantiation
  * and reset). */
