@@ -7,7 +7,8 @@ master's Component (for FMI 3.0 on out-arguments made once), a get of one
 Real/Float64 output through fmpy's getReal/getFloat64, and through the master's batched
 reader (``values.reader``: the FMU's own C function on arrays made once). Pairs with the
 same model: the plant built by our build step for FMI 2.0 (pythonfmu 0.7 + our launcher's
-fast path, and pythonfmu's binary alone) and by pythonfmu3 alone for FMI 3.0; for C, our
+fast path, and pythonfmu's binary alone) and for FMI 3.0 (pythonfmu3 + our FMI 3.0
+launcher and the same fast path, ``build --fmi-version 3``), and by pythonfmu3 alone; for C, our
 native FMI 2.0 plant and the hand-written FMI 3.0 reference (different models: the get is
 comparable, doStep is each model's own cost).
 
@@ -69,6 +70,7 @@ def main():
     p.add_argument("--repeat", type=int, default=5)
     args = p.parse_args()
     fmus = build.ensure_built()
+    fmus3 = build.ensure_built(fmi_version=3)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         c3 = build_c_reference(tmp)
@@ -77,6 +79,7 @@ def main():
         rows = [
             ("plant, FMI 2.0, launcher (ours)", fmus["plant"], "plant", "elevation"),
             ("plant, FMI 2.0, pythonfmu binary", plain2, "plant", "elevation"),
+            ("plant, FMI 3.0, launcher (ours)", fmus3["plant"], "plant", "elevation"),
             ("plant, FMI 3.0, pythonfmu3 binary", plant3, "plant", "elevation"),
             ("native C plant, FMI 2.0", ensure_native_plant(), "plant", "elevation"),
             ("C reference, FMI 3.0", c3, "reference", "travel_ref"),
@@ -93,6 +96,7 @@ def main():
               f"{args.repeat})")
         for label, replaces, compiled in [
                 ("all FMI 2.0", [], True),
+                ("all FMI 3.0 (ours)", [f"{b}={p}" for b, p in fmus3.items()], True),
                 ("C FMI 3.0 reference", [f"reference={c3}"], True),
                 ("all FMI 2.0, Python loop", [], False),
                 ("C FMI 3.0 reference, Python loop", [f"reference={c3}"], False),

@@ -54,6 +54,7 @@ def complete_model_description(xml_bytes, facade):
         key = {sv.get("name"): str(i + 1) for i, sv in enumerate(variables)}
 
     used_units = []
+    model = facade.model_class()
     for sv in variables:
         if fmi3 and sv.get("name") == TIME:
             sv.set("unit", "s")
@@ -64,6 +65,7 @@ def complete_model_description(xml_bytes, facade):
         if decl is None:
             raise BuildError(f"{facade.__name__}: variable '{sv.get('name')}' is not declared")
         sv.set("description", decl.description)
+        _exact_start(sv if fmi3 else sv.find("Real"), sv, model)
         if decl.unit:
             if decl.unit not in UNITS:
                 raise BuildError(f"{facade.__name__}.{decl.name}: unit '{decl.unit}' "
@@ -87,6 +89,18 @@ def complete_model_description(xml_bytes, facade):
     _write_structure(root.find("ModelStructure"), facade, key, fmi3)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _exact_start(real, sv, model):
+    """A real start value that reads back as the model's own default: pythonfmu writes
+    "%.16g", which lost the last digit of e.g. pitch_max = 85° (1.48352986419518 for
+    1.4835298641951802), so a tool starting from the description, or a native block
+    generated from it, ran with another stop."""
+    if real is None or real.tag not in ("Real", "Float64") or real.get("start") is None:
+        return
+    name = sv.get("name")
+    owner = model.p if sv.get("causality") == "parameter" else model
+    real.set("start", repr(float(getattr(owner, name))))
 
 
 def _write_structure(structure, facade, key, fmi3):

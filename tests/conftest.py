@@ -25,3 +25,10 @@ def fmi2_run(tmp_path_factory):
     replacements with."""
     from fmi3_fmus import run_fmi2_square
     return run_fmi2_square(tmp_path_factory.mktemp("fmi2_run"))
+
+
+@pytest.fixture(scope="session")
+def native_fmus(fmus, tmp_path_factory):
+    """The four native C FMUs, built once per test session from the same descriptions."""
+    from heli_cosim.native import build_all_native
+    return build_all_native(tmp_path_factory.mktemp("native"), fmus)

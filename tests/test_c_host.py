@@ -5,14 +5,14 @@ import subprocess
 import numpy as np
 import pytest
 
-from heli_cosim.build import build_fmu
+from heli_cosim.build import BLOCKS, build_fmu
 from heli_cosim.cli import make_system
 from heli_cosim.master import Master
-from heli_cosim.native import build_native_plant
 from heli_cosim.recorders import MemoryRecorder
 
 from helpers import open_block, run
-from chost import build_host, clean_environment, python_environment, run_host, write_plan
+from chost import build_errors_host, build_host, clean_environment, fmu_argument
+from chost import python_environment, run_host, write_plan
 
 COLUMNS = ["plant.elevation", "plant.pitch", "plant.travel", "plant.travel_true",
            "attitude_ctrl.Vf", "attitude_ctrl.Vb", "position_ctrl.pitch_ref"]
@@ -59,6 +59,7 @@ def test_closed_loop_in_the_c_host_matches_fmpy(host, square, square_in_fmpy, tm
     done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=env)
     assert done.returncode == 0, done.stderr
     assert timing["libpython_loaded_by_fmu"] == 1
+    assert timing["libpython_mapped"] == 1         # what the native run must not show
     reference = square_in_fmpy
     assert len(data) == 20001
     for column in COLUMNS:
@@ -83,20 +84,51 @@ def single_block_plan(fmu, block, folder, stop=0.1, record=(), parameters=None):
     return write_plan(system, folder, stop, record=record)
 
 
-def test_native_plant_runs_without_libpython(host, fmus, tmp_path):
+ALL_OUTPUTS = [f"{block}.{name}" for block, names in {
+    "plant": ["elevation", "pitch", "travel", "elevation_true", "pitch_true", "travel_true",
+              "elevation_rate", "pitch_rate", "travel_rate"],
+    "position_ctrl": ["pitch_ref", "pitch_ref_dot", "pitch_cmd", "u_rc"],
+    "attitude_ctrl": ["Vf", "Vb", "u_rc_e", "u_rc_p"],
+    "reference": ["elevation_ref", "elevation_ref_dot", "travel_ref", "travel_ref_dot"],
+}.items() for name in names]
+
+
+def test_four_native_fmus_fly_the_mission_with_no_python_in_the_process(
+        host, native_fmus, square_in_fmpy, tmp_path):
+    """The 200 s square mission, the four native FMUs in the plain C host: no libpython is
+    mapped into the process at any point (checked in /proc/self/maps after the run), and
+    every output of every block equals our master's run of the Python FMUs, to the bit."""
+    system = make_system("square")
+    for block, path in native_fmus.items():
+        system.replace(block, path)
+    plan = write_plan(system, tmp_path, 200.0, record=ALL_OUTPUTS)
+    done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
+    assert done.returncode == 0, done.stderr
+    assert timing["libpython_mapped"] == 0 and timing["libpython_loaded_by_fmu"] == 0
+    assert len(data) == 20001
+    for column in COLUMNS:
+        assert np.array_equal(data[column], square_in_fmpy[column]), column
+    native_in_master = fmpy_run(system, 200.0)
+    for column in ALL_OUTPUTS:
+        assert np.array_equal(data[column], native_in_master[column]), column
+    print("C host, native FMUs, loop [s]:", timing["loop_s"], "per call [us]:",
+          {k: v for k, v in timing.items() if isinstance(v, dict)})
+
+
+def test_native_plant_runs_without_libpython(host, fmus, native_fmus, tmp_path):
     """The native plant alone, open loop: no libpython is ever loaded in the process, and
     the result equals the Python plant's under fmpy."""
-    native = build_native_plant(tmp_path / "native", fmus["plant"])
+    native = native_fmus["plant"]
     columns = ["plant.elevation", "plant.pitch", "plant.travel"]
     voltages = {"Vf": 2.5, "Vb": 0.5}
     plan = single_block_plan(native, "plant", tmp_path / "run", 5.0, columns, voltages)
     done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
     assert done.returncode == 0, done.stderr
-    assert timing["libpython_loaded_by_fmu"] == 0
+    assert timing["libpython_loaded_by_fmu"] == 0 and timing["libpython_mapped"] == 0
     with open_block(fmus, "plant") as c:
         _, python = run(c, 5.0, lambda t: voltages, [col.split(".")[1] for col in columns])
     for column in columns:
-        assert np.max(np.abs(data[column] - python[column.split(".")[1]])) <= 1e-12
+        assert np.array_equal(data[column], python[column.split(".")[1]]), column
     assert data["plant.elevation"][-1] > 0.01               # it flew
 
 
@@ -159,3 +191,62 @@ def test_pythonfmu_binary_alone_has_the_exit_defect(host, tmp_path):
                            str(tmp_path / "out.csv")], capture_output=True, text=True,
                           env=python_environment(), timeout=600)
     assert "Invalid read" in done.stderr and "finalizePythonInterpreter" in done.stderr
+
+
+# block -> (input, parameter set out of range, its message, an output)
+BAD_INPUT = {
+    "plant": ("Vf", "Vop", "0.0", "parameter 'Vop' = 0.0 is invalid: must be > 0", "pitch"),
+    "position_ctrl": ("travel", "g_t", "0", "parameter 'g_t' = 0.0 is invalid: must be > 0",
+                      "pitch_ref"),
+    "attitude_ctrl": ("pitch_ref", "v_max", "-20",
+                      "parameters 'v_min' = -16.55 and 'v_max' = -20.0 are out of order: "
+                      "v_min must be below v_max", "Vf"),
+    "reference": (None, "period", "-1", "parameter 'period' = -1.0 is invalid: must be > 0",
+                  "travel_ref"),
+}
+
+
+@pytest.mark.parametrize("valgrind", [False, True], ids=["plain", "valgrind"])
+@pytest.mark.parametrize("block", BAD_INPUT)
+def test_bad_input_to_native_fmus_in_a_c_host(native_fmus, tmp_path, block, valgrind):
+    """Wrong GUID and non-local resource locations: fmi2Instantiate returns NULL with a
+    message; doStep before initialisation, a NaN input, a parameter out of range, a fixed
+    parameter set, a zero step: fmi2Error and the Python FMU's message, through the FMI
+    logger; the instance goes on after fmi2Reset and is freed (valgrind: no error)."""
+    if valgrind and shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed")
+    from fmpy import read_model_description
+    exe = build_errors_host(tmp_path)
+    binary, _, guid, uri = fmu_argument(native_fmus[block], tmp_path / "fmu").split(",")
+    variables = {v.name: v.valueReference
+                 for v in read_model_description(str(native_fmus[block])).modelVariables}
+    name, parameter, bad, message, output = BAD_INPUT[block]
+    command = [str(exe), binary, guid, uri, str(variables[name]) if name else "-",
+               str(variables[parameter]), bad, str(variables[output])]
+    if valgrind:
+        command = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--quiet", *command]
+    done = subprocess.run(command, capture_output=True, text=True, env=clean_environment(),
+                          timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    cases = {line.split()[1]: line.split(" message ", 1)[1] for line in done.stdout.splitlines()
+             if line.startswith("case ") and " status " in line}
+    status = {line.split()[1]: int(line.split()[3]) for line in done.stdout.splitlines()
+              if line.startswith("case ")}
+    where = f"bad ({BLOCKS[block]}): "
+    assert status["wrong-guid"] == -1 and "GUID '{not-this-guid}' does not match" in \
+        cases["wrong-guid"]
+    for location in ("http-location", "remote-host-location", "relative-location"):
+        assert status[location] == -1
+        assert "resource location" in cases[location] and "not a local file URI" in \
+            cases[location]
+    assert status["doStep-before-initialisation"] == 3
+    assert cases["doStep-before-initialisation"] == (
+        where + "doStep called before the end of initialisation")
+    if name:
+        assert cases["nan-input"] == where + f"input '{name}' = nan is not finite"
+    assert cases["parameter-out-of-range"] == where + message
+    assert status["initialised-after-reset"] == 0
+    assert cases["parameter-fixed"] == (
+        where + f"parameter '{parameter}' is fixed; set it before the end of initialisation")
+    assert cases["zero-step"] == where + "communication step 0.0 at t = 1.0 must be positive"
+    assert "freed output" in done.stdout
