@@ -14,6 +14,7 @@ import pythonfmu3
 
 from . import __version__
 from .cbuild import BuildError
+from .fmus.common.facade import TIME, TIME_UNIT
 
 # unit -> SI base-unit exponents (BaseUnit attributes, the same in FMI 2.0 and 3.0)
 UNITS = {
@@ -30,8 +31,15 @@ UNITS = {
 # Every block's DefaultExperiment: the square mission (200 s) at the master's 10 ms step.
 DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "200", "stepSize": "0.01"}
 
-# FMI 3.0's independent variable, declared by the FMI 3.0 slave (common/slave3.py).
-TIME = "time"
+# FMI 3.0's independent variable (TIME...) is declared once, in common/facade.py, for the
+# FMI 3.0 slave, this completion and the native blocks' FMI 3.0 description (native3.py).
+
+
+def add_unit(units, name):
+    """A UnitDefinitions element gets the Unit ``name`` (from UNITS) unless it has it."""
+    if all(unit.get("name") != name for unit in units.findall("Unit")):
+        ET.SubElement(ET.SubElement(units, "Unit", name=name), "BaseUnit",
+                      {k: str(v) for k, v in UNITS[name].items()})
 
 
 def complete_model_description(xml_bytes, facade):
@@ -57,9 +65,9 @@ def complete_model_description(xml_bytes, facade):
     model = facade.model_class()
     for sv in variables:
         if fmi3 and sv.get("name") == TIME:
-            sv.set("unit", "s")
-            if "s" not in used_units:
-                used_units.append("s")
+            sv.set("unit", TIME_UNIT)
+            if TIME_UNIT not in used_units:
+                used_units.append(TIME_UNIT)
             continue
         decl = declared.get(sv.get("name"))
         if decl is None:
@@ -81,8 +89,7 @@ def complete_model_description(xml_bytes, facade):
         root.remove(old)
     units = ET.Element("UnitDefinitions")
     for unit in used_units:
-        ET.SubElement(ET.SubElement(units, "Unit", name=unit), "BaseUnit",
-                      {k: str(v) for k, v in UNITS[unit].items()})
+        add_unit(units, unit)
     position = list(root).index(root.find("CoSimulation")) + 1
     root.insert(position, units)
     _set_default_experiment(root)

@@ -8,6 +8,8 @@ references instead of indices; the source files go to sources/buildDescription.x
 """
 import xml.etree.ElementTree as ET
 
+from .description import add_unit
+from .fmus.common.facade import TIME, TIME_DESCRIPTION, TIME_UNIT
 from .native import time_value_reference
 
 TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
@@ -27,13 +29,17 @@ def fmi3_description(root2):
                   providesDirectionalDerivatives="false", providesAdjointDerivatives="false",
                   canHandleVariableCommunicationStepSize="true", hasEventMode="false",
                   providesIntermediateUpdate="false", canReturnEarlyAfterIntermediateUpdate="false")
-    for tag in ("UnitDefinitions", "DefaultExperiment"):
-        if root2.find(tag) is not None:
-            root.append(root2.find(tag))
+    units = root2.find("UnitDefinitions")
+    if units is None:
+        units = ET.Element("UnitDefinitions")
+    root.append(units)
+    add_unit(units, TIME_UNIT)
+    if root2.find("DefaultExperiment") is not None:
+        root.append(root2.find("DefaultExperiment"))
     variables = ET.SubElement(root, "ModelVariables")
-    ET.SubElement(variables, "Float64", name="time", causality="independent",
+    ET.SubElement(variables, "Float64", name=TIME, causality="independent",
                   valueReference=str(time_value_reference(root2)), variability="continuous",
-                  description="simulation time in s")
+                  description=TIME_DESCRIPTION, unit=TIME_UNIT)
     svs = root2.find("ModelVariables").findall("ScalarVariable")
     vr_of_index = {str(i + 1): sv.get("valueReference") for i, sv in enumerate(svs)}
     for sv in svs:

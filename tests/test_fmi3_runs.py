@@ -79,3 +79,47 @@ def test_export_ssp_fmi3_runs_as_the_fmi2_run(tmp_path, fmi2_runs, capsys):
 def test_validate_accepts_each_fmi3_block(block):
     report = heli_cosim.validate(_fmi3([block])[block], block)
     assert report.passed, report.text()
+
+
+def _native(blocks, fmi_version):
+    from heli_cosim.native import ensure_native
+    return {b: str(p) for b, p in ensure_native(blocks, fmi_version=fmi_version).items()}
+
+
+@pytest.mark.parametrize("sensors", ["encoders", "ideal"])
+def test_all_native_fmi3_equals_all_fmi2(fmi2_runs, sensors):
+    run = heli_cosim.simulate("square", stop_time=STOP, native=True, fmi_version=3,
+                              parameters=IDEAL if sensors == "ideal" else None)
+    assert run.completed, run.error
+    _equal(run, fmi2_runs[sensors])
+
+
+def test_native_fmi3_plant_and_controller_in_a_python_fmi2_system(fmi2_runs):
+    _equal(_fly(2, replace=_native(["plant", "position_ctrl"], 3)), fmi2_runs["encoders"])
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_native_fmi3_block_declares_what_the_python_fmi3_block_does(block):
+    """Two ways to an FMI 3.0 description (pythonfmu3's completed, the native one made
+    from the FMI 2.0 one) give the same variables, value references, types, units,
+    descriptions, start values and ModelStructure."""
+    native = read_model_description(_native([block], 3)[block])
+    python = read_model_description(_fmi3([block])[block])
+
+    def declared(md):
+        variables = {v.name: (v.valueReference, v.causality, v.variability, v.type, v.unit,
+                              v.start) for v in md.modelVariables}
+        descriptions = {v.name: v.description for v in md.modelVariables if v.name != "time"}
+        structure = [(u.variable.valueReference,
+                      sorted(d.valueReference for d in u.dependencies))
+                     for group in (md.outputs, md.initialUnknowns) for u in group]
+        units = {u.name for u in md.unitDefinitions}
+        return variables, descriptions, structure, units
+    assert declared(native) == declared(python)
+
+
+def test_export_ssp_native_fmi3(tmp_path, fmi2_runs):
+    archive = tmp_path / "native3.ssp"
+    assert main(["export-ssp", str(archive), "--native", "--fmi-version", "3",
+                 "--stop-time", str(STOP)]) == 0
+    _equal(_fly(system=str(archive)), fmi2_runs["encoders"])

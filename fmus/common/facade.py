@@ -33,6 +33,10 @@ class Output:
         self.depends_on = tuple(depends_on)
 
 
+# FMI 3.0's independent variable (the FMI 3.0 slave declares it; FMI 2.0 has none).
+TIME, TIME_DESCRIPTION, TIME_UNIT = "time", "simulation time", "s"
+
+
 class Param:
     def __init__(self, name, unit, description):
         self.name, self.unit, self.description = name, unit, description

@@ -10,7 +10,7 @@ path into the slave as the FMI 2.0 launcher (facade.BlockFacade._bridge_reader).
 """
 from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32
 
-from .facade import BlockFacade, forget_path_entry, guard
+from .facade import TIME, TIME_DESCRIPTION, BlockFacade, forget_path_entry, guard
 
 _FMI_TYPES = {bool: Boolean, int: Int32, float: Float64}
 
@@ -44,8 +44,8 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
                 variability=Fmi3Variability.continuous, description=var.description,
                 getter=self._attribute_getter(var.name)))
         self.register_variable(Float64(
-            "time", causality=Fmi3Causality.independent,
-            variability=Fmi3Variability.continuous, description="simulation time",
+            TIME, causality=Fmi3Causality.independent,
+            variability=Fmi3Variability.continuous, description=TIME_DESCRIPTION,
             getter=lambda: self.time))
         self._announce()
 
