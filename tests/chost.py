@@ -66,12 +66,18 @@ def write_plan(system, out_dir, stop_time, step=0.01, record=()):
         folder = out_dir / name
         fmpy.extract(str(c.path), str(folder))
         identifier = c.md.coSimulation.modelIdentifier
-        binary = folder / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}"
-        lines.append(f"fmu {name} {binary} {identifier} {c.md.guid} "
-                     f"{(folder / 'resources').as_uri()}")
+        fmi3 = c.md.fmiVersion.startswith("3")
+        platform = fmpy.platform_tuple if fmi3 else fmpy.platform
+        binary = folder / "binaries" / platform / f"{identifier}{fmpy.sharedLibraryExtension}"
+        if fmi3:              # FMI 3.0: the instantiation token and a resource path
+            lines.append(f"fmu3 {name} {binary} {identifier} {c.md.guid} {folder / 'resources'}/")
+        else:
+            lines.append(f"fmu {name} {binary} {identifier} {c.md.guid} "
+                         f"{(folder / 'resources').as_uri()}")
         for variable, value in system.parameters.get(name, {}).items():
             var = c.variable(variable)
-            kind = {"Real": "real", "Integer": "integer", "Boolean": "boolean"}[var.type]
+            kind = {"Real": "real", "Integer": "integer", "Boolean": "boolean", "Float64": "real",
+                    "Int32": "integer"}[var.type]
             text = repr(float(value)) if kind == "real" else str(int(value))
             lines.append(f"{kind} {name} {var.valueReference} {text}")
     for conn in system.connections:

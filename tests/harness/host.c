@@ -1,10 +1,12 @@
 /* A plain C co-simulation host, as an importing tool would be: it loads FMU binaries with
- * dlopen, and runs a fixed-step loop of FMI 2.0 co-simulation FMUs described by a plan
- * file. No Python in the process, except what an FMU itself brings (or LD_PRELOAD).
+ * dlopen, and runs a fixed-step loop of FMI 2.0 and FMI 3.0 co-simulation FMUs, mixed as
+ * the plan file says. No Python in the process, except what an FMU itself brings (or
+ * LD_PRELOAD).
  *
  * Plan file, one directive per line:
  *   step H | stop T
- *   fmu NAME BINARY MODEL_IDENTIFIER GUID RESOURCE_URI
+ *   fmu NAME BINARY MODEL_IDENTIFIER GUID RESOURCE_URI           (an FMI 2.0 FMU)
+ *   fmu3 NAME BINARY MODEL_IDENTIFIER TOKEN RESOURCE_PATH        (an FMI 3.0 FMU)
  *   real NAME VR VALUE | integer NAME VR VALUE | boolean NAME VR 0|1   (start values)
  *   connect SOURCE VR TARGET VR
  *   order NAME FEEDTHROUGH      (propagation order; FEEDTHROUGH 1: re-read after feeding)
@@ -25,6 +27,7 @@
 #include <string.h>
 #include <time.h>
 #include "fmi2Functions.h"
+#include "fmi3Functions.h"
 #include "harness.h"
 
 #define MAX_FMUS 16
@@ -45,6 +48,18 @@ typedef struct {
     fmi2SetIntegerTYPE *set_integer;
     fmi2SetBooleanTYPE *set_boolean;
     fmi2DoStepTYPE *do_step;
+    int fmi3;                       /* an FMI 3.0 FMU: the fmi3 functions below */
+    fmi3Instance c3;
+    fmi3InstantiateCoSimulationTYPE *instantiate3;
+    fmi3FreeInstanceTYPE *free_instance3;
+    fmi3EnterInitializationModeTYPE *enter_init3;
+    fmi3ExitInitializationModeTYPE *exit_init3;
+    fmi3TerminateTYPE *terminate3;
+    fmi3GetFloat64TYPE *get_float64;
+    fmi3SetFloat64TYPE *set_float64;
+    fmi3SetInt32TYPE *set_int32;
+    fmi3SetBooleanTYPE *set_boolean3;
+    fmi3DoStepTYPE *do_step3;
     int feedthrough;
     double step_seconds, io_seconds;
     long steps, io_calls;
@@ -89,7 +104,7 @@ static int find(const char *name)
 
 static void *symbol(Fmu *f, const char *name) { return fmi_function(f->lib, f->name, name); }
 
-static int check(Fmu *f, fmi2Status status, const char *call, double t)
+static int check(Fmu *f, int status, const char *call, double t)
 {
     if (status <= fmi2Warning) return 0;
     fprintf(stderr, "host: %s: %s failed with status %d at t = %g s\n", f->name, call,
@@ -126,19 +141,108 @@ static void load(const char *name, const char *binary, const char *id, const cha
     }
 }
 
+/* FMI 3.0's logger: the same lines as the FMI 2.0 one (harness.h). */
+static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
+                    fmi3String message)
+{
+    fprintf(stderr, "[%s] %s (status %d): %s\n", category ? category : "",
+            env ? (const char *)env : "?", (int)status, message);
+}
+
+static void load3(const char *name, const char *binary, const char *token, const char *path)
+{
+    Fmu *f = &fmus[n_fmus++];
+    snprintf(f->name, sizeof f->name, "%s", name);
+    f->fmi3 = 1;
+    f->lib = dlopen(binary, RTLD_NOW | RTLD_LOCAL);
+    if (!f->lib) {
+        fprintf(stderr, "host: %s: cannot load %s: %s\n", name, binary, dlerror());
+        exit(1);
+    }
+    f->instantiate3 = symbol(f, "fmi3InstantiateCoSimulation");
+    f->free_instance3 = symbol(f, "fmi3FreeInstance");
+    f->enter_init3 = symbol(f, "fmi3EnterInitializationMode");
+    f->exit_init3 = symbol(f, "fmi3ExitInitializationMode");
+    f->terminate3 = symbol(f, "fmi3Terminate");
+    f->get_float64 = symbol(f, "fmi3GetFloat64");
+    f->set_float64 = symbol(f, "fmi3SetFloat64");
+    f->set_int32 = symbol(f, "fmi3SetInt32");
+    f->set_boolean3 = symbol(f, "fmi3SetBoolean");
+    f->do_step3 = symbol(f, "fmi3DoStep");
+    f->c3 = f->instantiate3(name, token, path, fmi3False, fmi3False, fmi3False, fmi3False,
+                            NULL, 0, f->name, logger3, NULL);
+    if (!f->c3) {
+        fprintf(stderr, "host: %s: fmi3InstantiateCoSimulation failed\n", name);
+        exit(1);
+    }
+}
+
+/* -- one call of either standard (their status codes are the same numbers) ---------------- */
+
+static int set_real(Fmu *f, unsigned vr, double v)
+{
+    return f->fmi3 ? (int)f->set_float64(f->c3, &vr, 1, &v, 1) : (int)f->set_real(f->c, &vr, 1, &v);
+}
+
+static int get_real(Fmu *f, unsigned vr, double *v)
+{
+    return f->fmi3 ? (int)f->get_float64(f->c3, &vr, 1, v, 1) : (int)f->get_real(f->c, &vr, 1, v);
+}
+
+static int set_integer(Fmu *f, unsigned vr, int v)
+{
+    return f->fmi3 ? (int)f->set_int32(f->c3, &vr, 1, &v, 1) : (int)f->set_integer(f->c, &vr, 1, &v);
+}
+
+static int set_boolean(Fmu *f, unsigned vr, int v)
+{
+    fmi3Boolean b = v != 0;
+    return f->fmi3 ? (int)f->set_boolean3(f->c3, &vr, 1, &b, 1)
+                   : (int)f->set_boolean(f->c, &vr, 1, &v);
+}
+
+static int enter_initialization(Fmu *f, double stop)
+{
+    if (f->fmi3) return (int)f->enter_init3(f->c3, fmi3False, 0, 0, fmi3True, stop);
+    int status = (int)f->setup(f->c, fmi2False, 0, 0, fmi2True, stop);
+    return status > fmi2Warning ? status : (int)f->enter_init(f->c);
+}
+
+static int exit_initialization(Fmu *f)
+{
+    return f->fmi3 ? (int)f->exit_init3(f->c3) : (int)f->exit_init(f->c);
+}
+
+static int do_step(Fmu *f, double t, double h)
+{
+    if (!f->fmi3) return (int)f->do_step(f->c, t, h, fmi2True);
+    fmi3Boolean event = fmi3False, terminate = fmi3False, early = fmi3False;
+    fmi3Float64 reached = t;
+    int status = (int)f->do_step3(f->c3, t, h, fmi3True, &event, &terminate, &early, &reached);
+    return status <= fmi2Warning && terminate ? fmi2Discard : status;
+}
+
+static void end(Fmu *f, int terminate)
+{
+    if (f->fmi3) {
+        if (terminate) f->terminate3(f->c3);
+        f->free_instance3(f->c3);
+    } else {
+        if (terminate) f->terminate(f->c);
+        f->free_instance(f->c);
+    }
+}
+
 static void close_all(int terminate)
 {
     if (getenv("HOST_EXIT_WITHOUT_FREEING")) return;   /* as a careless tool would */
-    for (int i = 0; i < n_fmus; i++) {
-        if (terminate) fmus[i].terminate(fmus[i].c);
-        fmus[i].free_instance(fmus[i].c);
-    }
+    for (int i = 0; i < n_fmus; i++) end(&fmus[i], terminate);
 }
 
 static double get(Fmu *f, fmi2ValueReference vr, double t, int *failed)
 {
     double v = 0, a = now();
-    *failed |= check(f, f->get_real(f->c, &vr, 1, &v), "fmi2GetReal", t);
+    *failed |= check(f, get_real(f, vr, &v), "get Real", t);
     f->io_seconds += now() - a;
     f->io_calls++;
     return v;
@@ -158,23 +262,23 @@ int main(int argc, char **argv)
     double t0 = now();
     while (fgets(line, sizeof line, plan)) {
         if (sscanf(line, "step %lf", &h) == 1 || sscanf(line, "stop %lf", &stop) == 1) continue;
-        if (sscanf(line, "fmu %511s %511s %511s %511s %511s", a, b, c, d, e) == 5) {
+        if (sscanf(line, "fmu3 %511s %511s %511s %511s %511s", a, b, c, d, e) == 5) {
+            load3(a, b, d, e);         /* (first: "fmu %s" would read "fmu3" as "fmu" "3") */
+        } else if (sscanf(line, "fmu %511s %511s %511s %511s %511s", a, b, c, d, e) == 5) {
             load(a, b, c, d, e);
         } else if (sscanf(line, "real %511s %511s %511s", a, b, c) == 3) {
             Fmu *f = &fmus[find(a)];
             fmi2ValueReference vr = strtoul(b, NULL, 10);
             double v = strtod(c, NULL);
-            failed |= check(f, f->set_real(f->c, &vr, 1, &v), "fmi2SetReal (start)", 0);
+            failed |= check(f, set_real(f, vr, v), "set Real (start)", 0);
         } else if (sscanf(line, "integer %511s %511s %511s", a, b, c) == 3) {
             Fmu *f = &fmus[find(a)];
             fmi2ValueReference vr = strtoul(b, NULL, 10);
-            fmi2Integer v = atoi(c);
-            failed |= check(f, f->set_integer(f->c, &vr, 1, &v), "fmi2SetInteger (start)", 0);
+            failed |= check(f, set_integer(f, vr, atoi(c)), "set Integer (start)", 0);
         } else if (sscanf(line, "boolean %511s %511s %511s", a, b, c) == 3) {
             Fmu *f = &fmus[find(a)];
             fmi2ValueReference vr = strtoul(b, NULL, 10);
-            fmi2Boolean v = atoi(c);
-            failed |= check(f, f->set_boolean(f->c, &vr, 1, &v), "fmi2SetBoolean (start)", 0);
+            failed |= check(f, set_boolean(f, vr, atoi(c)), "set Boolean (start)", 0);
         } else if (sscanf(line, "connect %511s %511s %511s %511s", a, b, c, d) == 4) {
             links[n_links++] = (Link){find(a), strtoul(b, NULL, 10), find(c), strtoul(d, NULL, 10)};
         } else if (sscanf(line, "order %511s %511s", a, b) == 2) {
@@ -199,11 +303,10 @@ int main(int argc, char **argv)
     }
     for (int i = 0; i < n_fmus && !failed; i++) {
         Fmu *f = &fmus[i];
-        failed |= check(f, f->setup(f->c, fmi2False, 0, 0, fmi2True, stop), "fmi2SetupExperiment", 0);
-        failed |= check(f, f->enter_init(f->c), "fmi2EnterInitializationMode", 0);
+        failed |= check(f, enter_initialization(f, stop), "enter initialisation mode", 0);
     }
     for (int i = 0; i < n_fmus && !failed; i++)
-        failed |= check(&fmus[i], fmus[i].exit_init(fmus[i].c), "fmi2ExitInitializationMode", 0);
+        failed |= check(&fmus[i], exit_initialization(&fmus[i]), "exit initialisation mode", 0);
     double t_setup = now() - t0;
 
     FILE *out = fopen(argv[2], "w");
@@ -222,7 +325,7 @@ int main(int argc, char **argv)
                 if (links[l].dst != target) continue;
                 Fmu *src = &fmus[links[l].src], *dst = &fmus[target];
                 double v = get(src, links[l].src_vr, t, &failed), s = now();
-                failed |= check(dst, dst->set_real(dst->c, &links[l].dst_vr, 1, &v), "fmi2SetReal", t);
+                failed |= check(dst, set_real(dst, links[l].dst_vr, v), "set Real", t);
                 dst->io_seconds += now() - s;
                 dst->io_calls++;
             }
@@ -236,7 +339,7 @@ int main(int argc, char **argv)
         for (int i = 0; i < n_fmus && !failed; i++) {
             Fmu *f = &fmus[i];
             double s = now();
-            failed |= check(f, f->do_step(f->c, t, h, fmi2True), "fmi2DoStep", t);
+            failed |= check(f, do_step(f, t, h), "doStep", t);
             f->step_seconds += now() - s;
             f->steps++;
         }

@@ -34,8 +34,10 @@
  *  - pythonfmu returns fmi2Fatal for every Python exception, which by FMI 2.0 means that
  *    every instance of the FMU is corrupted. Ours are not: the exception is one
  *    instance's bad input or parameter, and fmus/common/slave.py keeps that instance's
- *    objects alive through pythonfmu's releases. So the launcher returns fmi2Error: the
- *    instance can be freed or reset (or set to a saved state), the others go on.
+ *    objects alive through pythonfmu's releases (fmus/common/facade.py). So the launcher
+ *    returns fmi2Error: the instance can be freed or reset (or set to a saved state), the
+ *    others go on; the host's logger hears it as fmi2Error too, in the exception's words
+ *    (pythonfmu's "Fatal py exception encountered: [..] PyObject_CallMethod" dropped).
  *
  *  - the calls of every communication point (fmi2DoStep, fmi2GetReal, fmi2SetReal) take
  *    a fast path into the Python slave (bridge.c) instead of pythonfmu's wrapper, which
@@ -108,9 +110,29 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 typedef struct {
     fmi2Component inner;
     Bridge *bridge;          /* NULL: every call goes to pythonfmu */
-    fmi2CallbackFunctions cb;
+    fmi2CallbackFunctions cb;        /* the host's */
+    fmi2CallbackFunctions relabelled; /* what pythonfmu gets: relabel() as its logger */
     char name[256];
 } Instance;
+
+/* pythonfmu logs an instance's error as fmi2Fatal with its handler's prefix; the host
+ * hears fmi2Error, as the call returns it, in the words of the exception. */
+static void relabel(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                    fmi2String category, fmi2String message, ...)
+{
+    const Instance *instance = env;
+    char raw[2048], text[2048];
+    va_list args;
+    va_start(args, message);
+    vsnprintf(raw, sizeof raw, message, args);
+    va_end(args);
+    if (status == fmi2Fatal) {
+        status = fmi2Error;
+        category = "logStatusError";
+    }
+    host_clean_message(raw, text, sizeof text);
+    instance->cb.logger(instance->cb.componentEnvironment, name, status, category, "%s", text);
+}
 
 /* The fast path's messages to the host's logger. */
 static void log_to_host(void *context, int status, const char *category, const char *text)
@@ -150,12 +172,17 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         report(cb, name, "fmi2Instantiate: out of memory");
         return NULL;
     }
-    instance->inner = inner.Instantiate(name, type, guid, path, cb, visible, logging);
+    if (cb) instance->cb = instance->relabelled = *cb;
+    if (cb && cb->logger) {
+        instance->relabelled.logger = relabel;
+        instance->relabelled.componentEnvironment = instance;
+    }
+    instance->inner = inner.Instantiate(name, type, guid, path, cb ? &instance->relabelled : cb,
+                                        visible, logging);
     if (!instance->inner) {
         free(instance);
         return NULL;
     }
-    if (cb) instance->cb = *cb;
     snprintf(instance->name, sizeof instance->name, "%s", name ? name : "");
     instance->bridge = bridge_attach(module, log_to_host, instance, logging);
     host_instance_made();

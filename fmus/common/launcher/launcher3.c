@@ -85,7 +85,8 @@ static void report(fmi3InstanceEnvironment env, fmi3LogMessageCallback log, fmi3
 /* -- the FMI 3.0 functions ----------------------------------------------------------------- */
 
 /* What the host holds: pythonfmu3's instance, and the host's logger, which hears the
- * instance's errors as fmi3Error (pythonfmu3 logs them as fmi3Fatal). */
+ * instance's errors as fmi3Error (pythonfmu3 logs them as fmi3Fatal), in the words of
+ * the exception (host_clean_message). */
 typedef struct {
     fmi3Instance inner;
     Bridge *bridge;          /* NULL: every call goes to pythonfmu3 */
@@ -99,11 +100,13 @@ static void relabel(fmi3InstanceEnvironment env, fmi3Status status, fmi3String c
                     fmi3String message)
 {
     const Instance *instance = env;
+    char text[2048];
     if (status == fmi3Fatal) {
         status = fmi3Error;
         category = "logStatusError";
     }
-    instance->log(instance->env, status, category, message);
+    host_clean_message(message, text, sizeof text);
+    instance->log(instance->env, status, category, text);
 }
 
 /* The fast path's messages to the host's logger. */

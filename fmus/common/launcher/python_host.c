@@ -253,3 +253,41 @@ int host_entry_module(const char *resources, char *out, size_t size)
     out[strcspn(out, "\r\n")] = '\0';
     return ok && *out;
 }
+
+void host_clean_message(const char *message, char *out, size_t size)
+{
+    static const char prefix[] = "Fatal py exception encountered:";
+    const char *p = message ? message : "";
+    size_t n = 0;
+    if (size == 0) return;
+    if (strncmp(p, prefix, sizeof prefix - 1) == 0) {
+        p += sizeof prefix - 1;
+        while (*p == ' ') p++;
+        if (*p == '[') p = strchr(p, ']') ? strchr(p, ']') + 1 : p;   /* [doStep] */
+        while (*p == ' ') p++;
+        while (*p && *p != ' ' && *p != '\n') p++;                   /* PyObject_CallMethod */
+        while (*p == ' ' || *p == '\n') p++;
+        const char *open = p;                                          /* Type('text') */
+        while (*open && *open != '(' && *open != ' ') open++;
+        size_t end = strlen(p);
+        while (end && (p[end - 1] == '\n' || p[end - 1] == ' ')) end--;
+        if (*open == '(' && end >= 2 && p[end - 1] == ')'
+            && (open[1] == '\'' || open[1] == '"')) {
+            char quote = open[1];
+            const char *body = open + 2, *stop = p + end - 1;
+            if (stop > body && stop[-1] == ',') stop--;                /* ('x',) */
+            if (stop > body && stop[-1] == quote) stop--;
+            if (strncmp(p, "ValueError(", 11) != 0) {
+                for (const char *q = p; q < open && n + 1 < size; q++) out[n++] = *q;
+                for (const char *q = ": "; *q && n + 1 < size; q++) out[n++] = *q;
+            }
+            for (const char *q = body; q < stop && n + 1 < size; q++) {
+                if (q[0] == '\\' && (q[1] == quote || q[1] == '\\')) q++;
+                out[n++] = *q;
+            }
+            out[n] = '\0';
+            return;
+        }
+    }
+    snprintf(out, size, "%s", p);
+}

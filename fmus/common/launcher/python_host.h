@@ -19,6 +19,11 @@ void host_instance_freed(void);
 /* file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded, or a bare path -> /a/b;
  * 0 if uri is none of them. */
 int host_resource_path(const char *uri, char *out, size_t size);
+/* A message of pythonfmu's (or pythonfmu3's) error handler as the host should read it:
+ * "Fatal py exception encountered: [doStep] PyObject_CallMethod\nValueError('x')" -> "x"
+ * (an exception of another type keeps it: "KeyError: x"); any other message unchanged.
+ * Our slaves' ValueErrors name the instance, the block and the variable. */
+void host_clean_message(const char *message, char *out, size_t size);
 /* The FMU's entry module, named in <resources>/slavemodule.txt; 0 if there is none. */
 int host_entry_module(const char *resources, char *out, size_t size);
 #endif
