@@ -8,10 +8,15 @@ from heli_cosim.build import ensure_built
 from heli_cosim.native import ensure_native
 from heli_cosim.runner import make_system
 
-from chost import clean_environment, run_host, write_plan
-from test_c_host import ALL_OUTPUTS, fmpy_run, host  # noqa: F401 (host: a fixture)
+from chost import build_host, clean_environment, run_host, write_plan
+from test_c_host import ALL_OUTPUTS, fmpy_run
 
 STOP = 60.0
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    return build_host(tmp_path_factory.mktemp("host3"))
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +32,7 @@ def _system(paths):
 
 
 @pytest.mark.parametrize("kind", ["python FMI 3.0", "native FMI 3.0", "mixed"])
-def test_fmi3_fmus_fly_the_mission_in_the_c_host(host, fmi2_square, tmp_path, kind):  # noqa: F811
+def test_fmi3_fmus_fly_the_mission_in_the_c_host(host, fmi2_square, tmp_path, kind):
     python3, native3 = ensure_built(fmi_version=3), ensure_native(fmi_version=3)
     paths = {"python FMI 3.0": python3, "native FMI 3.0": native3,
              "mixed": {"plant": native3["plant"], "attitude_ctrl": python3["attitude_ctrl"],
@@ -45,7 +50,7 @@ def test_fmi3_fmus_fly_the_mission_in_the_c_host(host, fmi2_square, tmp_path, ki
           {k: v for k, v in timing.items() if isinstance(v, dict)})
 
 
-def test_fmi3_error_in_the_c_host_is_named_and_not_fatal(host, tmp_path):  # noqa: F811
+def test_fmi3_error_in_the_c_host_is_named_and_not_fatal(host, tmp_path):
     """A parameter out of range in our Python FMI 3.0 attitude controller: the host hears
     fmi3Error (status 3, not fmi3Fatal) with the message naming the parameter, in the
     exception's words, and exits 1 after freeing every instance."""

@@ -7,6 +7,11 @@ their public sources; point HELI_COSIM_COSIM or HELI_COSIM_OMSIMULATOR at a bina
 them here. Ecos and libcosim step every FMU, then pass values (one step of delay per
 connection); OMSimulator, like our master, follows the direct feedthrough. Each engine
 runs the archive with our Python FMUs and the one with the native FMUs (export-ssp --native).
+
+FMI 3.0 archives (export-ssp --fmi-version 3, Python and native): Ecos 0.7 runs them;
+libcosim 0.11 has no FMI 3.0 (its importer knows FMI 1.0 and 2.0 only) and OMSimulator 2.1.3
+refuses them ("Unsupported FMI version"); OMSimulator's development version runs them:
+point HELI_COSIM_OMSIMULATOR_FMI3 at such a binary.
 """
 import csv
 import os
@@ -29,6 +34,16 @@ def archive(request, tmp_path_factory):
     path = tmp_path_factory.mktemp("engines") / "heli.ssp"
     native = ["--native"] if request.param == "native" else []
     assert main(["export-ssp", str(path), "--mission", "square", *native]) == 0
+    return path
+
+
+@pytest.fixture(scope="module", params=["python", "native"])
+def archive3(request, tmp_path_factory):
+    """Our FMI 3.0 archive with the Python FMUs, then with the four native ones."""
+    path = tmp_path_factory.mktemp("engines3") / "heli.ssp"
+    native = ["--native"] if request.param == "native" else []
+    assert main(["export-ssp", str(path), "--mission", "square", "--fmi-version", "3",
+                 *native]) == 0
     return path
 
 
@@ -56,6 +71,15 @@ def check_flight(data, elevation_peak, travel_peak):
 
 @pytest.mark.parametrize("parallel", [True, False], ids=["parallel", "noParallel"])
 def test_ecos_runs_the_archive_and_exits_0(archive, tmp_path, parallel):
+    run_ecos(archive, tmp_path, parallel)
+
+
+@pytest.mark.parametrize("parallel", [True, False], ids=["parallel", "noParallel"])
+def test_ecos_runs_the_fmi3_archive_and_exits_0(archive3, tmp_path, parallel):
+    run_ecos(archive3, tmp_path, parallel)
+
+
+def run_ecos(archive, tmp_path, parallel):
     ecos, why_not = ecos_binary(tmp_path)
     if ecos is None:
         pytest.skip(why_not)
@@ -93,12 +117,20 @@ def test_libcosim_runs_the_archive_and_exits_0(archive, tmp_path):
 
 def test_omsimulator_runs_the_archive_unmodified_and_exits_0(archive, tmp_path):
     """As exported: no renaming, no annotation added by hand (it aborted on both)."""
-    oms = engine("HELI_COSIM_OMSIMULATOR")
+    run_omsimulator(engine("HELI_COSIM_OMSIMULATOR"), archive, tmp_path)
+
+
+def test_omsimulator_runs_the_fmi3_archive_and_exits_0(archive3, tmp_path):
+    run_omsimulator(engine("HELI_COSIM_OMSIMULATOR_FMI3"), archive3, tmp_path)
+
+
+def run_omsimulator(oms, archive, tmp_path):
     done = subprocess.run([oms, f"--stopTime={STOP:g}", "--resultFile=oms.csv", str(archive)],
                           cwd=tmp_path, capture_output=True, text=True,
                           env=clean_environment(), timeout=600)
     assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
-    assert "error" not in done.stdout.lower(), done.stdout
+    errors = [line for line in done.stdout.lower().splitlines() if line.startswith("error")]
+    assert not errors, done.stdout                       # (its summary says "0 errors")
     data = read_csv(tmp_path / "oms.csv",
                     lambda h: h.replace("heli_cosim.helicopter.", ""))
     e = check_flight(data, 0.2, 2.6)
