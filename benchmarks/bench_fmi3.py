@@ -29,7 +29,7 @@ from fmi3_fmus import build_c_reference, build_pythonfmu3_plant  # noqa: E402
 from heli_cosim import build  # noqa: E402
 from heli_cosim.component import initialised  # noqa: E402
 from heli_cosim.master import Master  # noqa: E402
-from heli_cosim.native import ensure_native_plant  # noqa: E402
+from heli_cosim.native import ensure_native, ensure_native_plant  # noqa: E402
 from heli_cosim.recorders import MemoryRecorder  # noqa: E402
 from heli_cosim.runner import make_system  # noqa: E402
 
@@ -82,6 +82,8 @@ def main():
             ("plant, FMI 3.0, launcher (ours)", fmus3["plant"], "plant", "elevation"),
             ("plant, FMI 3.0, pythonfmu3 binary", plant3, "plant", "elevation"),
             ("native C plant, FMI 2.0", ensure_native_plant(), "plant", "elevation"),
+            ("native C plant, FMI 3.0", ensure_native(["plant"], fmi_version=3)["plant"],
+             "plant", "elevation"),
             ("C reference, FMI 3.0", c3, "reference", "travel_ref"),
         ]
         print(f"one call through fmpy in this process, µs (mean of {args.calls}, least of "
@@ -97,6 +99,8 @@ def main():
         for label, replaces, compiled in [
                 ("all FMI 2.0", [], True),
                 ("all FMI 3.0 (ours)", [f"{b}={p}" for b, p in fmus3.items()], True),
+                ("all native FMI 3.0", [f"{b}={p}" for b, p in
+                                        ensure_native(fmi_version=3).items()], True),
                 ("C FMI 3.0 reference", [f"reference={c3}"], True),
                 ("all FMI 2.0, Python loop", [], False),
                 ("C FMI 3.0 reference, Python loop", [f"reference={c3}"], False),
