@@ -146,6 +146,24 @@ class BlockFacade:
         self.model = self.model_class()
         self.initialized = False
 
+    def _register_declared(self):
+        """Register the parameters, inputs and outputs, in this order in both standards
+        (so their builds agree on the value references), through the slave's
+        ``_variable(kind, name, causality, description, getter, setter)``."""
+        for par in self.parameters:
+            kind = type(getattr(self.model.p, par.name))
+            self.register_variable(self._variable(
+                kind, par.name, "parameter", par.description,
+                self._parameter_getter(par.name), self._parameter_setter(par.name, kind)))
+        for var in self.inputs:
+            self.register_variable(self._variable(
+                float, var.name, "input", var.description,
+                self._attribute_getter(var.name), self._input_setter(var.name)))
+        for var in self.outputs:
+            self.register_variable(self._variable(
+                float, var.name, "output", var.description,
+                self._attribute_getter(var.name), None))
+
     def _where(self):
         return f"{self.instance_name} ({type(self).__name__})"
 

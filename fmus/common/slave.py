@@ -28,22 +28,14 @@ class BlockSlave(BlockFacade, Fmi2Slave):
         if "logger" in kwargs:            # made by pythonfmu's binary, not by its builder
             forget_path_entry(self.resources)
         self._make_model()
-        for par in self.parameters:
-            kind = type(getattr(self.model.p, par.name))
-            self.register_variable(_FMI_TYPES[kind](
-                par.name, causality=Fmi2Causality.parameter,
-                variability=Fmi2Variability.fixed, description=par.description,
-                getter=self._parameter_getter(par.name),
-                setter=self._parameter_setter(par.name, kind)))
-        for var in self.inputs:
-            self.register_variable(Real(
-                var.name, causality=Fmi2Causality.input, description=var.description,
-                getter=self._attribute_getter(var.name), setter=self._input_setter(var.name)))
-        for var in self.outputs:
-            self.register_variable(Real(
-                var.name, causality=Fmi2Causality.output, description=var.description,
-                getter=self._attribute_getter(var.name)))
+        self._register_declared()
         self._announce()
+
+    def _variable(self, kind, name, causality, description, getter, setter):
+        fixed = {"variability": Fmi2Variability.fixed} if causality == "parameter" else {}
+        return _FMI_TYPES[kind](name, causality=getattr(Fmi2Causality, causality),
+                                description=description, getter=getter, setter=setter,
+                                **fixed)
 
     def do_step(self, current_time, step_size):
         self._check_step(current_time, step_size)

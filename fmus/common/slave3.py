@@ -26,28 +26,19 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
             forget_path_entry(self.resources)
         self._make_model()
         self.time = 0.0
-        for par in self.parameters:
-            kind = type(getattr(self.model.p, par.name))
-            self.register_variable(_FMI_TYPES[kind](
-                par.name, causality=Fmi3Causality.parameter,
-                variability=Fmi3Variability.fixed, description=par.description,
-                getter=self._parameter_getter(par.name),
-                setter=self._parameter_setter(par.name, kind)))
-        for var in self.inputs:
-            self.register_variable(Float64(
-                var.name, causality=Fmi3Causality.input,
-                variability=Fmi3Variability.continuous, description=var.description,
-                getter=self._attribute_getter(var.name), setter=self._input_setter(var.name)))
-        for var in self.outputs:
-            self.register_variable(Float64(
-                var.name, causality=Fmi3Causality.output,
-                variability=Fmi3Variability.continuous, description=var.description,
-                getter=self._attribute_getter(var.name)))
+        self._register_declared()
         self.register_variable(Float64(
             TIME, causality=Fmi3Causality.independent,
             variability=Fmi3Variability.continuous, description=TIME_DESCRIPTION,
             getter=lambda: self.time))
         self._announce()
+
+    def _variable(self, kind, name, causality, description, getter, setter):
+        variability = Fmi3Variability.fixed if causality == "parameter" else \
+            Fmi3Variability.continuous
+        return _FMI_TYPES[kind](name, causality=getattr(Fmi3Causality, causality),
+                                variability=variability, description=description,
+                                getter=getter, setter=setter)
 
     def setup_experiment(self, start_time):
         self.time = start_time
