@@ -132,6 +132,9 @@ def fmu_argument(fmu, folder):
     md = fmpy.read_model_description(str(fmu))
     fmpy.extract(str(fmu), str(folder))
     identifier = md.coSimulation.modelIdentifier
+    if md.fmiVersion.startswith("3"):          # FMI 3.0: its platform folder, a resource path
+        binary = Path(folder) / "binaries" / fmpy.platform_tuple / f"{identifier}.so"
+        return f"{binary},{identifier},{md.guid},{Path(folder) / 'resources'}/"
     binary = Path(folder) / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}"
     return f"{binary},{identifier},{md.guid},{(Path(folder) / 'resources').as_uri()}"
 

@@ -3,7 +3,10 @@
 libcosim steps FMUs on a thread pool and unloads them before its threads end (it crashed
 at exit in a thread-specific-data destructor of an unloaded FMU); Ecos ends its worker
 threads after the run (it aborted in PyGILState_Release). Each pattern must exit 0, and
-run clean under valgrind, with all four Python FMUs and the four native ones in one process.
+run clean under valgrind, with all four Python FMUs and the four native ones in one process;
+and the same with their FMI 3.0 builds (pythonfmu3 behind our FMI 3.0 launcher, the native
+FMI 3.0 plumbing), alone and with the FMI 2.0 ones: sixteen FMUs, two launchers, one
+interpreter.
 """
 import shutil
 import subprocess
@@ -26,6 +29,40 @@ def fmu_arguments(fmus, native_fmus, tmp_path_factory):
     folder = tmp_path_factory.mktemp("extracted")
     paths = dict(fmus, **{f"native_{block}": path for block, path in native_fmus.items()})
     return [fmu_argument(path, folder / name) for name, path in paths.items()]
+
+
+@pytest.fixture(scope="module")
+def fmi3_arguments(tmp_path_factory):
+    from heli_cosim.build import ensure_built
+    from heli_cosim.native import ensure_native
+    folder = tmp_path_factory.mktemp("extracted3")
+    paths = dict(ensure_built(fmi_version=3), **{
+        f"native_{block}": path for block, path in ensure_native(fmi_version=3).items()})
+    return [fmu_argument(path, folder / name) for name, path in paths.items()]
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_threading_pattern_with_fmi3_fmus(threads_host, fmi3_arguments, pattern):
+    done = run_pattern(threads_host, pattern, fmi3_arguments, steps=200)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert f"{pattern}: 8 FMUs, done" in done.stdout
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_threading_pattern_with_both_standards_in_one_process(threads_host, fmu_arguments,
+                                                              fmi3_arguments, pattern):
+    done = run_pattern(threads_host, pattern, fmu_arguments + fmi3_arguments, steps=100)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert f"{pattern}: 16 FMUs, done" in done.stdout
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_fmi3_threading_pattern_is_clean_under_valgrind(threads_host, fmi3_arguments, pattern):
+    done = run_pattern(threads_host, pattern, fmi3_arguments,
+                       ["valgrind", "--quiet", "--error-exitcode=99"])
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Invalid" not in done.stderr
 
 
 def run_pattern(host, pattern, arguments, wrapper=(), steps=20):

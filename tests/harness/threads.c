@@ -22,7 +22,9 @@
  *   reload-cycles       the same with dlopen and dlclose in every cycle
  *
  * Every FMU is instantiated as co-simulation, initialised with its start values and
- * stepped at 10 ms. Exit status 0 when every call succeeded, 1 on an FMI error (named on
+ * stepped at 10 ms; an FMI 3.0 FMU (its binary has fmi3InstantiateCoSimulation; then
+ * GUID is its instantiation token and RESOURCE_URI a resource path) through the fmi3
+ * functions. Exit status 0 when every call succeeded, 1 on an FMI error (named on
  * stderr), 2 on bad usage. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -33,9 +35,10 @@
 #include <string.h>
 #include <unistd.h>
 #include "fmi2Functions.h"
+#include "fmi3Functions.h"
 #include "harness.h"
 
-#define MAX_FMUS 8
+#define MAX_FMUS 16
 #define STEP 0.01
 
 typedef struct {
@@ -49,6 +52,13 @@ typedef struct {
     fmi2EnterInitializationModeTYPE *enter_init;
     fmi2ExitInitializationModeTYPE *exit_init;
     fmi2DoStepTYPE *do_step;
+    int fmi3;
+    fmi3Instance c3;
+    fmi3InstantiateCoSimulationTYPE *instantiate3;
+    fmi3FreeInstanceTYPE *free_instance3;
+    fmi3EnterInitializationModeTYPE *enter_init3;
+    fmi3ExitInitializationModeTYPE *exit_init3;
+    fmi3DoStepTYPE *do_step3;
 } Fmu;
 
 static Fmu fmus[MAX_FMUS];
@@ -67,6 +77,14 @@ static void load(Fmu *f)
 {
     f->lib = dlopen(f->binary, RTLD_NOW | RTLD_LOCAL);
     if (!f->lib) { fprintf(stderr, "dlopen %s: %s\n", f->binary, dlerror()); exit(1); }
+    if ((f->fmi3 = dlsym(f->lib, "fmi3InstantiateCoSimulation") != NULL)) {
+        f->instantiate3 = symbol(f, "fmi3InstantiateCoSimulation");
+        f->free_instance3 = symbol(f, "fmi3FreeInstance");
+        f->enter_init3 = symbol(f, "fmi3EnterInitializationMode");
+        f->exit_init3 = symbol(f, "fmi3ExitInitializationMode");
+        f->do_step3 = symbol(f, "fmi3DoStep");
+        return;
+    }
     f->instantiate = symbol(f, "fmi2Instantiate");
     f->free_instance = symbol(f, "fmi2FreeInstance");
     f->setup = symbol(f, "fmi2SetupExperiment");
@@ -81,8 +99,27 @@ static void unload(Fmu *f)
     f->lib = NULL;
 }
 
+static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
+                    fmi3String message)
+{
+    fprintf(stderr, "[%s] %s (status %d): %s\n", category ? category : "",
+            env ? (const char *)env : "?", (int)status, message);
+}
+
+static void instantiate3(Fmu *f)
+{
+    f->c3 = f->instantiate3(f->identifier, f->guid, f->uri, fmi3False, fmi3False, fmi3False,
+                            fmi3False, NULL, 0, f->identifier, logger3, NULL);
+    if (!f->c3) fail(f, "fmi3InstantiateCoSimulation");
+    f->t = 0.0;
+    if (f->enter_init3(f->c3, fmi3False, 0.0, 0.0, fmi3False, 0.0) > fmi3Warning)
+        fail(f, "fmi3EnterInitializationMode");
+    if (f->exit_init3(f->c3) > fmi3Warning) fail(f, "fmi3ExitInitializationMode");
+}
+
 static void instantiate(Fmu *f)
 {
+    if (f->fmi3) { instantiate3(f); return; }
     f->c = f->instantiate(f->identifier, fmi2CoSimulation, f->guid, f->uri, &callbacks,
                           fmi2False, fmi2False);
     if (!f->c) fail(f, "fmi2Instantiate");
@@ -96,15 +133,25 @@ static void instantiate(Fmu *f)
 static void step(Fmu *f)
 {
     for (int k = 0; k < steps; k++) {
-        if (f->do_step(f->c, f->t, STEP, fmi2True) > fmi2Warning) fail(f, "fmi2DoStep");
+        if (f->fmi3) {
+            fmi3Boolean event, terminate, early;
+            fmi3Float64 reached;
+            if (f->do_step3(f->c3, f->t, STEP, fmi3True, &event, &terminate, &early,
+                            &reached) > fmi3Warning || terminate)
+                fail(f, "fmi3DoStep");
+        } else if (f->do_step(f->c, f->t, STEP, fmi2True) > fmi2Warning) {
+            fail(f, "fmi2DoStep");
+        }
         f->t += STEP;
     }
 }
 
 static void free_instance(Fmu *f)
 {
-    f->free_instance(f->c);
+    if (f->fmi3) f->free_instance3(f->c3);
+    else f->free_instance(f->c);
     f->c = NULL;
+    f->c3 = NULL;
 }
 
 /* -- work done on threads ----------------------------------------------------------------- */
