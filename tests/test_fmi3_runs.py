@@ -75,9 +75,11 @@ def test_export_ssp_fmi3_runs_as_the_fmi2_run(tmp_path, fmi2_runs, capsys):
     _equal(_fly(system=str(archive)), fmi2_runs["encoders"])
 
 
+@pytest.mark.parametrize("kind", ["python", "native"])
 @pytest.mark.parametrize("block", BLOCKS)
-def test_validate_accepts_each_fmi3_block(block):
-    report = heli_cosim.validate(_fmi3([block])[block], block)
+def test_validate_accepts_each_fmi3_block(block, kind):
+    path = _fmi3([block])[block] if kind == "python" else _native([block], 3)[block]
+    report = heli_cosim.validate(path, block)
     assert report.passed, report.text()
 
 
