@@ -24,45 +24,30 @@ def threads_host(tmp_path_factory):
     return build_threads_host(tmp_path_factory.mktemp("threads"))
 
 
+def extracted(folder, python, native):
+    """The threads host's arguments for the four Python and the four native FMUs."""
+    paths = dict(python, **{f"native_{block}": path for block, path in native.items()})
+    return [fmu_argument(path, folder / name) for name, path in paths.items()]
+
+
 @pytest.fixture(scope="module")
 def fmu_arguments(fmus, native_fmus, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("extracted")
-    paths = dict(fmus, **{f"native_{block}": path for block, path in native_fmus.items()})
-    return [fmu_argument(path, folder / name) for name, path in paths.items()]
+    return extracted(tmp_path_factory.mktemp("extracted"), fmus, native_fmus)
 
 
 @pytest.fixture(scope="module")
 def fmi3_arguments(tmp_path_factory):
     from heli_cosim.build import ensure_built
     from heli_cosim.native import ensure_native
-    folder = tmp_path_factory.mktemp("extracted3")
-    paths = dict(ensure_built(fmi_version=3), **{
-        f"native_{block}": path for block, path in ensure_native(fmi_version=3).items()})
-    return [fmu_argument(path, folder / name) for name, path in paths.items()]
+    return extracted(tmp_path_factory.mktemp("extracted3"), ensure_built(fmi_version=3),
+                     ensure_native(fmi_version=3))
 
 
-@pytest.mark.parametrize("pattern", PATTERNS)
-def test_threading_pattern_with_fmi3_fmus(threads_host, fmi3_arguments, pattern):
-    done = run_pattern(threads_host, pattern, fmi3_arguments, steps=200)
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert f"{pattern}: 8 FMUs, done" in done.stdout
-
-
-@pytest.mark.parametrize("pattern", PATTERNS)
-def test_threading_pattern_with_both_standards_in_one_process(threads_host, fmu_arguments,
-                                                              fmi3_arguments, pattern):
-    done = run_pattern(threads_host, pattern, fmu_arguments + fmi3_arguments, steps=100)
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert f"{pattern}: 16 FMUs, done" in done.stdout
-
-
-@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-@pytest.mark.parametrize("pattern", PATTERNS)
-def test_fmi3_threading_pattern_is_clean_under_valgrind(threads_host, fmi3_arguments, pattern):
-    done = run_pattern(threads_host, pattern, fmi3_arguments,
-                       ["valgrind", "--quiet", "--error-exitcode=99"])
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert "Invalid" not in done.stderr
+@pytest.fixture(scope="module")
+def arguments(fmu_arguments, fmi3_arguments):
+    """The FMUs of each standard, and of both in one process."""
+    return {"fmi2": fmu_arguments, "fmi3": fmi3_arguments,
+            "both": fmu_arguments + fmi3_arguments}
 
 
 def run_pattern(host, pattern, arguments, wrapper=(), steps=20):
@@ -70,17 +55,21 @@ def run_pattern(host, pattern, arguments, wrapper=(), steps=20):
                           capture_output=True, text=True, env=clean_environment(), timeout=600)
 
 
+@pytest.mark.parametrize("standards", ["fmi2", "fmi3", "both"])
 @pytest.mark.parametrize("pattern", PATTERNS)
-def test_threading_pattern_exits_cleanly(threads_host, fmu_arguments, pattern):
-    done = run_pattern(threads_host, pattern, fmu_arguments, steps=200)
+def test_threading_pattern_exits_cleanly(threads_host, arguments, standards, pattern):
+    fmus = arguments[standards]
+    done = run_pattern(threads_host, pattern, fmus, steps=200 if standards != "both" else 100)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert f"{pattern}: 8 FMUs, done" in done.stdout
+    assert f"{pattern}: {len(fmus)} FMUs, done" in done.stdout
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+@pytest.mark.parametrize("standards", ["fmi2", "fmi3"])
 @pytest.mark.parametrize("pattern", PATTERNS)
-def test_threading_pattern_is_clean_under_valgrind(threads_host, fmu_arguments, pattern):
-    done = run_pattern(threads_host, pattern, fmu_arguments,
+def test_threading_pattern_is_clean_under_valgrind(threads_host, arguments, standards,
+                                                   pattern):
+    done = run_pattern(threads_host, pattern, arguments[standards],
                        ["valgrind", "--quiet", "--error-exitcode=99"])
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Invalid" not in done.stderr
