@@ -55,22 +55,24 @@ def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
 
 
 def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
-               scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None):
+               scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
+               native=False, fmi_version=2):
     """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
     processes, default one per core, or the Dask ``scheduler`` at an address); returns a
     CampaignResult whose table is runs.csv's. A failing run is a row with status
-    "failed", as in the command."""
+    "failed", as in the command. ``native``, ``fmi_version``: which of our FMUs fly."""
     from .campaign import table_columns
     from .cli_campaign import montecarlo_campaign
     args = _campaign_args(mission, workers, scheduler, rcita, parameters, stop_time,
-                          runs=runs, spread=spread, seed=seed)
+                          native, fmi_version, runs=runs, spread=spread, seed=seed)
     with _folder(output_dir) as args.out:
         rows, _, report = _ours(montecarlo_campaign, args)
     return CampaignResult(rows, table_columns(rows), report, output_dir)
 
 
 def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
-          rcita=True, parameters=None, stop_time=None, output_dir=None):
+          rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
+          fmi_version=2):
     """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
     "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
     ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
@@ -80,19 +82,21 @@ def sweep(parameter, values, *, couple=(), mission="hover", workers=None, schedu
     if not isinstance(values, str):
         values = ",".join(str(v) for v in values)
     args = _campaign_args(mission, workers, scheduler, rcita, parameters, stop_time,
-                          parameter=parameter, values=values,
+                          native, fmi_version, parameter=parameter, values=values,
                           couple=[couple] if isinstance(couple, str) else list(couple))
     with _folder(output_dir) as args.out:
         rows, report = _ours(sweep_campaign, args)
     return CampaignResult(rows, table_columns(rows), report, output_dir)
 
 
-def _campaign_args(mission, workers, scheduler, rcita, parameters, stop_time, **more):
+def _campaign_args(mission, workers, scheduler, rcita, parameters, stop_time, native,
+                   fmi_version, **more):
     """The options the campaign commands parse, from the API's arguments."""
     return argparse.Namespace(mission=mission, workers=workers, scheduler=scheduler,
                               no_rcita=rcita is False, set=_texts(parameters, "parameters"),
                               replace=[], stop_time=stop_time, step_size=None,
-                              no_reuse=False, **more)
+                              no_reuse=False, native=native, fmi_version=fmi_version,
+                              **more)
 
 
 @contextlib.contextmanager

@@ -172,7 +172,7 @@ def parser():
                    help="the block it is to replace")
     v.set_defaults(run=_cmd_validate)
     from .cli_campaign import add_parsers
-    add_parsers(sub, _add_run_options)
+    add_parsers(sub, _add_run_options, _add_fmi_version)
     c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
     _add_run_options(c)
     c.set_defaults(run=_cmd_compare)

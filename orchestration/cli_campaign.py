@@ -19,7 +19,8 @@ def _settings(args):
     stop, step = run_times(args.mission, args.stop_time, args.step_size)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
-    system = make_system(args.mission, not args.no_rcita, args.set, args.replace)
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace,
+                         args.native, args.fmi_version)
     system.check()
     settings = Settings(args.mission, MISSIONS[args.mission]["code"], stop, step,
                         system.parameters, reuse_instances=not args.no_reuse)
@@ -142,28 +143,31 @@ def cmd_sweep(args):
     return 0 if all(r["status"] == "completed" for r in rows) else 1
 
 
-def add_parsers(sub, add_run_options):
+def add_parsers(sub, add_run_options, add_fmi_version):
     m = sub.add_parser("montecarlo", help="many missions over uncertain helicopters, on Dask")
     m.add_argument("--runs", type=int, default=100, help="number of runs (default: 100)")
     m.add_argument("--spread", type=float, default=0.3,
                    help="relative spread of the plant coefficients (default: 0.3)")
     m.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
-    _common(m, add_run_options)
+    _common(m, add_run_options, add_fmi_version)
     m.set_defaults(run=cmd_montecarlo, mission="square")
     s = sub.add_parser("sweep", help="ultimate error against a compensator gain (Lemma 1)")
     s.add_argument("--parameter", required=True, help=", ".join(CHANNELS))
     s.add_argument("--values", required=True, help="comma-separated, e.g. 1,2,5,10,20")
     s.add_argument("--couple", action="append", default=[], metavar="NAME=FACTORg",
                    help="set another parameter in proportion, e.g. f=5g; repeatable")
-    _common(s, add_run_options)
+    _common(s, add_run_options, add_fmi_version)
     s.set_defaults(run=cmd_sweep, mission="hover")
 
 
-def _common(p, add_run_options):
+def _common(p, add_run_options, add_fmi_version):
     add_run_options(p)
+    add_fmi_version(p, "fly in every run")
     p.add_argument("--no-rcita", action="store_true", help="RCITA off in every run")
     p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="an existing Dask scheduler, e.g. tcp://host:8786, instead")
+    p.add_argument("--native", action="store_true",
+                   help="fly the four native C FMUs in every run (about 15x faster)")
     p.add_argument("--no-reuse", action="store_true",
                    help="load the FMUs again for every run instead of resetting them")

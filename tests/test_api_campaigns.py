@@ -121,3 +121,19 @@ def test_api_names_are_the_functions_after_the_cli_is_imported():
     """A submodule of the same name would replace the package attribute on import."""
     import heli_cosim.cli_campaign  # noqa: F401
     assert all(callable(getattr(heli_cosim, name)) for name in heli_cosim.__all__)
+
+
+def test_montecarlo_with_native_or_fmi3_fmus_gives_the_same_table():
+    """The campaign's runs fly our native C FMUs or our FMI 3.0 builds when asked (the
+    command's --native, --fmi-version): the same draws give the same table, bit for bit."""
+    tables = {kind: heli_cosim.montecarlo(**CAMPAIGN, **options).table
+              for kind, options in [("python", {}), ("native", {"native": True}),
+                                    ("fmi3", {"fmi_version": 3}),
+                                    ("native fmi3", {"native": True, "fmi_version": 3})]}
+    measured = [n for n in tables["python"].dtype.names if n.endswith("_deg")]
+    assert measured
+    for kind, table in tables.items():
+        assert list(table["status"]) == ["completed", "completed"], kind
+        for name in tables["python"].dtype.names:
+            np.testing.assert_array_equal(table[name], tables["python"][name],
+                                          err_msg=f"{kind}: {name}")
