@@ -14,7 +14,7 @@ import pythonfmu3
 
 from . import __version__
 from .cbuild import BuildError
-from .fmus.common.facade import TIME, TIME_UNIT
+from .fmus.common.facade import TIME, TIME_UNIT     # FMI 3.0's independent variable
 
 # unit -> SI base-unit exponents (BaseUnit attributes, the same in FMI 2.0 and 3.0)
 UNITS = {
@@ -30,9 +30,6 @@ UNITS = {
 
 # Every block's DefaultExperiment: the square mission (200 s) at the master's 10 ms step.
 DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "200", "stepSize": "0.01"}
-
-# FMI 3.0's independent variable (TIME...) is declared once, in common/facade.py, for the
-# FMI 3.0 slave, this completion and the native blocks' FMI 3.0 description (native3.py).
 
 
 def add_unit(units, name):
