@@ -73,7 +73,7 @@ static void report(fmi3InstanceEnvironment env, fmi3LogMessageCallback log, fmi3
                    const char *fmt, ...)
 {
     char text[1024];
-    int n = snprintf(text, sizeof text, "%s: ", name ? name : "FMU");
+    int n = snprintf(text, sizeof text, "%.200s: ", name ? name : "FMU");
     va_list args;
     va_start(args, fmt);
     vsnprintf(text + n, sizeof text - (size_t)n, fmt, args);
