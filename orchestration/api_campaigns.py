@@ -40,14 +40,15 @@ class CampaignResult(Table):
 
 
 def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
-            output_dir=None):
-    """Fly ``mission`` with and without RCITA, as ``heli-cosim compare``; returns a
-    CompareResult. A run that does not complete raises HeliCosimError (there is nothing
+            output_dir=None, native=False, fmi_version=2):
+    """Fly ``mission`` with and without RCITA, as ``heli-cosim compare`` (``native``,
+    ``fmi_version``: which of our FMUs fly); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
     to compare); its rows are in output_dir, if given."""
     from .comparison import compare as compared
     sets, replaces = _texts(parameters, "parameters"), _texts(replace, "replace")
     with _folder(output_dir) as out:
-        done = _ours(compared, mission or "square", stop_time, None, sets, replaces, out)
+        done = _ours(compared, mission or "square", stop_time, None, sets, replaces, out,
+                     native, fmi_version)
     if done.failed:
         result, _, label = done.failed
         raise HeliCosimError(f"run '{label}' did not complete: {result.error}")

@@ -101,7 +101,7 @@ def _cmd_validate(args):
 def _cmd_compare(args):
     from .comparison import compare
     done = compare(args.mission or "square", args.stop_time, args.step_size, args.set,
-                   args.replace, args.out)
+                   args.replace, args.out, args.native, args.fmi_version)
     if done.failed:
         result, folder, label = done.failed
         return _report_failure(result, folder, f"run '{label}'")
@@ -175,6 +175,8 @@ def parser():
     add_parsers(sub, _add_run_options, _add_fmi_version)
     c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
     _add_run_options(c)
+    c.add_argument("--native", action="store_true", help="fly the four native C FMUs")
+    _add_fmi_version(c, "fly")
     c.set_defaults(run=_cmd_compare)
     return p
 

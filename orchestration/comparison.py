@@ -23,13 +23,14 @@ class Comparison:
     failed: tuple = None
 
 
-def compare(mission, stop_time, step_size, sets, replaces, out):
-    """Fly ``mission`` with and without RCITA, write each run's files into out/rcita and
-    out/no_rcita, and tracking_errors.png, comparison.txt and comparison.json into out."""
+def compare(mission, stop_time, step_size, sets, replaces, out, native=False, fmi_version=2):
+    """Fly ``mission`` with and without RCITA (with our native or FMI 3.0 FMUs if asked),
+    write each run's files into out/rcita and out/no_rcita, and tracking_errors.png,
+    comparison.txt and comparison.json into out."""
     stop, step = run_times(mission, stop_time, step_size)
     runs, reports = {}, {}
     for label, rcita in RUNS:
-        system = make_system(mission, rcita, sets, replaces)
+        system = make_system(mission, rcita, sets, replaces, native, fmi_version)
         folder = Path(out) / ("rcita" if rcita else "no_rcita")
         result, data, report = simulate_system(system, mission, stop, step, folder,
                                                f"{mission}, {label}")

@@ -137,3 +137,14 @@ def test_montecarlo_with_native_or_fmi3_fmus_gives_the_same_table():
         for name in tables["python"].dtype.names:
             np.testing.assert_array_equal(table[name], tables["python"][name],
                                           err_msg=f"{kind}: {name}")
+
+
+def test_compare_with_native_fmi3_fmus_gives_the_same_table(tmp_path, capsys):
+    python = heli_cosim.compare("hover", stop_time=40)
+    code, out, err = cli(capsys, "compare", "--mission", "hover", "--stop-time", 40,
+                         "--native", "--fmi-version", 3, "--out", tmp_path)
+    assert code == 0, err
+    assert python.text in out                     # the same table, to the last digit
+    native = heli_cosim.compare("hover", stop_time=40, native=True, fmi_version=3)
+    assert native.summaries["with RCITA"]["errors_deg"] == \
+        python.summaries["with RCITA"]["errors_deg"]
