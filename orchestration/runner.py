@@ -130,6 +130,10 @@ def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, 
     if native:
         raise UsageError("--native flies our own FMUs; an archive (--system) brings its "
                          "own: export it with export-ssp --native")
+    if fmi_version != 2:
+        raise UsageError(f"--fmi-version {fmi_version} chooses our own FMUs; an archive "
+                         f"(--system) brings its own: export it with export-ssp "
+                         f"--fmi-version {fmi_version}")
     with OpenedSSP(archive) as (system, experiment):
         _replace(system, replaces)
         if rcita is not None:

@@ -125,3 +125,13 @@ def test_export_ssp_native_fmi3(tmp_path, fmi2_runs):
     assert main(["export-ssp", str(archive), "--native", "--fmi-version", "3",
                  "--stop-time", str(STOP)]) == 0
     _equal(_fly(system=str(archive)), fmi2_runs["encoders"])
+
+
+def test_fmi_version_with_an_archive_is_one_line_exit_2(tmp_path, capsys):
+    archive = tmp_path / "x.ssp"
+    assert main(["export-ssp", str(archive), "--stop-time", "1"]) == 0
+    capsys.readouterr()
+    assert main(["run", "--system", str(archive), "--fmi-version", "3", "--out",
+                 str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "export-ssp --fmi-version 3" in err
