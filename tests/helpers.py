@@ -73,3 +73,69 @@ def spy_on_close(master_class, monkeypatch):
         original_close(self)
     monkeypatch.setattr(master_class, "close", spy_close)
     return calls
+
+
+class FmpyInstance:
+    """One instance of an FMU of either standard straight through fmpy's FMU2Slave or
+    FMU3Slave, as an importing tool drives it (not through our Component): variables by
+    name, the FMI 3.0 log kept as (status, message) in ``messages``; instantiated on
+    ``with``, freed on leaving it."""
+
+    def __init__(self, path, folder, name="block"):
+        from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
+        self.md = read_model_description(str(path))
+        self.fmi3 = self.md.fmiVersion.startswith("3")
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.types = {v.name: v.type for v in self.md.modelVariables}
+        self.messages = []
+        self.time = 0.0
+        self.fmu = (FMU3Slave if self.fmi3 else FMU2Slave)(
+            guid=self.md.guid, unzipDirectory=extract(str(path), str(folder)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+
+    def __enter__(self):
+        if self.fmi3:
+            self.fmu.instantiate(loggingOn=True, logMessage=self._log)
+        else:
+            self.fmu.instantiate(loggingOn=True)
+        return self
+
+    def __exit__(self, *exc):
+        self.fmu.freeInstance()
+
+    def _log(self, env, status, category, message):
+        self.messages.append((status, message.decode()))
+
+    def enter_initialization(self, start=0.0):
+        if not self.fmi3:
+            self.fmu.setupExperiment(startTime=start)
+        self.fmu.enterInitializationMode(**({"startTime": start} if self.fmi3 else {}))
+        self.time = start
+
+    def set(self, name, value):
+        kind = self.types[name]
+        if self.fmi3:
+            setter = {"Float64": self.fmu.setFloat64, "Int32": self.fmu.setInt32,
+                      "Boolean": self.fmu.setBoolean}[kind]
+        else:
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
+                      "Boolean": self.fmu.setBoolean}[kind]
+        setter([self.vr[name]], [value])
+
+    def values(self, names):
+        get = self.fmu.getFloat64 if self.fmi3 else self.fmu.getReal
+        return get([self.vr[n] for n in names])
+
+    def get(self, name):
+        return self.values([name])[0]
+
+    def do_step(self, t, h):
+        self.fmu.doStep(t, h)
+        self.time = t + h
+
+    def step(self, h=STEP):
+        """One communication step from the instance's own time."""
+        self.do_step(self.time, h)
+        self.time = round(self.time, 10)

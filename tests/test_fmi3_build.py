@@ -6,71 +6,19 @@ import shutil
 import zipfile
 
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from heli_cosim.build import BLOCKS, build_all
 from heli_cosim.cli import main
 
-STEP = 0.01
+from helpers import FmpyInstance
 
 
 @pytest.fixture(scope="session")
 def fmus3(tmp_path_factory):
     return build_all(tmp_path_factory.mktemp("fmus3"), fmi_version=3)
-
-
-class Instance:
-    """One instance of an FMU of either standard through fmpy, by variable name; the
-    log is kept as (status, message)."""
-
-    def __init__(self, path, folder, name="block"):
-        self.md = read_model_description(str(path))
-        self.fmi3 = self.md.fmiVersion.startswith("3")
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.log = []
-        unzipped = extract(str(path), str(folder))
-        cls = FMU3Slave if self.fmi3 else FMU2Slave
-        token = self.md.instantiationToken if self.fmi3 else self.md.guid
-        self.fmu = cls(guid=token, unzipDirectory=unzipped, instanceName=name,
-                       modelIdentifier=self.md.coSimulation.modelIdentifier)
-        if self.fmi3:
-            self.fmu.instantiate(loggingOn=True, logMessage=self._log3)
-            self.fmu.enterInitializationMode(startTime=0.0)
-        else:
-            self.fmu.instantiate(loggingOn=True, callbacks=None)
-            self.fmu.setupExperiment(startTime=0.0)
-            self.fmu.enterInitializationMode()
-        self.time = 0.0
-
-    def _log3(self, env, status, category, message):
-        self.log.append((status, message.decode()))
-
-    def set(self, name, value):
-        vr = [self.vr[name]]
-        kind = next(v.type for v in self.md.modelVariables if v.name == name)
-        if kind in ("Integer", "Int32"):
-            (self.fmu.setInt32 if self.fmi3 else self.fmu.setInteger)(vr, [int(value)])
-        else:
-            (self.fmu.setFloat64 if self.fmi3 else self.fmu.setReal)(vr, [value])
-
-    def get(self, names):
-        vrs = [self.vr[n] for n in names]
-        return (self.fmu.getFloat64 if self.fmi3 else self.fmu.getReal)(vrs)
-
-    def start(self):
-        self.fmu.exitInitializationMode()
-
-    def step(self):
-        self.fmu.doStep(self.time, STEP)
-        self.time = round(self.time + STEP, 10)
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 def _declared(md):
@@ -137,49 +85,51 @@ def _inputs(md, t):
 def test_fmi3_block_equals_its_fmi2_build_bit_for_bit(fmus, fmus3, block, tmp_path):
     runs = []
     for version, path in ((2, fmus[block]), (3, fmus3[block])):
-        c = Instance(path, tmp_path / str(version))
-        outputs = [v.name for v in c.md.modelVariables if v.causality == "output"]
-        c.start()
-        rows = []
-        for _ in range(300):
-            for name, value in _inputs(c.md, c.time).items():
-                c.set(name, value)
-            rows.append(c.get(outputs))
-            c.step()
-        c.close()
+        with FmpyInstance(path, tmp_path / str(version)) as c:
+            outputs = [v.name for v in c.md.modelVariables if v.causality == "output"]
+            c.enter_initialization()
+            c.fmu.exitInitializationMode()
+            rows = []
+            for _ in range(300):
+                for name, value in _inputs(c.md, c.time).items():
+                    c.set(name, value)
+                rows.append(c.values(outputs))
+                c.step()
+            c.fmu.terminate()
         runs.append(rows)
     assert runs[0] == runs[1]
     assert any(v != 0 for row in runs[1] for v in row)
 
 
 def test_fmi3_state_get_set_and_serialise(fmus3, tmp_path):
-    c = Instance(fmus3["plant"], tmp_path)
-    c.start()
-    outputs = ["elevation_true", "pitch_true", "travel_true", "time"]
-    for _ in range(50):
-        c.set("Vf", 1.5), c.set("Vb", 1.0)
-        c.step()
-    state = c.fmu.getFMUState()
-    saved_time = c.time
-
-    def go_on():
-        for _ in range(40):
-            c.set("Vf", 2.0), c.set("Vb", 0.5)
+    with FmpyInstance(fmus3["plant"], tmp_path) as c:
+        c.enter_initialization()
+        c.fmu.exitInitializationMode()
+        outputs = ["elevation_true", "pitch_true", "travel_true", "time"]
+        for _ in range(50):
+            c.set("Vf", 1.5), c.set("Vb", 1.0)
             c.step()
-        return c.get(outputs)
-    first = go_on()
-    c.fmu.setFMUState(state)
-    c.time = saved_time
-    assert go_on() == first
-    blob = c.fmu.serializeFMUState(state)
-    c.fmu.freeFMUState(state)
-    restored = c.fmu.deserializeFMUState(blob)
-    c.fmu.setFMUState(restored)
-    c.time = saved_time
-    assert go_on() == first
-    assert first[3] == pytest.approx(0.9)        # the independent variable follows
-    c.fmu.freeFMUState(restored)
-    c.close()
+        state = c.fmu.getFMUState()
+        saved_time = c.time
+
+        def go_on():
+            for _ in range(40):
+                c.set("Vf", 2.0), c.set("Vb", 0.5)
+                c.step()
+            return c.values(outputs)
+        first = go_on()
+        c.fmu.setFMUState(state)
+        c.time = saved_time
+        assert go_on() == first
+        blob = c.fmu.serializeFMUState(state)
+        c.fmu.freeFMUState(state)
+        restored = c.fmu.deserializeFMUState(blob)
+        c.fmu.setFMUState(restored)
+        c.time = saved_time
+        assert go_on() == first
+        assert first[3] == pytest.approx(0.9)        # the independent variable follows
+        c.fmu.freeFMUState(restored)
+        c.fmu.terminate()
 
 
 def _fails(call):
@@ -189,34 +139,36 @@ def _fails(call):
 
 
 def test_fmi3_bad_input_is_an_error_naming_the_variable_not_fatal(fmus3, tmp_path):
-    c = Instance(fmus3["plant"], tmp_path, "plant")
-    failed = _fails(lambda: c.set("Vf", float("nan")))
-    assert "status 3" in str(failed)                      # fmi3Error, not fmi3Fatal (4)
-    status, message = c.log[-1]
-    assert status == 3 and "input 'Vf' = nan is not finite" in message
-    # after fmi3Error: fmi3Reset, and the instance works again
-    c.fmu.reset()
-    c.fmu.enterInitializationMode(startTime=0.0)
-    c.set("Vf", 1.0)
-    c.start()
-    c.step()
-    assert c.get(["elevation_true"])[0] != 0
-    # a fixed parameter after the end of initialisation
-    failed = _fails(lambda: c.set("a1_e", 1.0))
-    assert "parameter 'a1_e' is fixed" in c.log[-1][1] and c.log[-1][0] == 3
-    c.fmu.freeInstance()
+    with FmpyInstance(fmus3["plant"], tmp_path, "plant") as c:
+        c.enter_initialization()
+        failed = _fails(lambda: c.set("Vf", float("nan")))
+        assert "status 3" in str(failed)                  # fmi3Error, not fmi3Fatal (4)
+        status, message = c.messages[-1]
+        assert status == 3 and "input 'Vf' = nan is not finite" in message
+        # after fmi3Error: fmi3Reset, and the instance works again
+        c.fmu.reset()
+        c.enter_initialization()
+        c.set("Vf", 1.0)
+        c.fmu.exitInitializationMode()
+        c.step()
+        assert c.get("elevation_true") != 0
+        # a fixed parameter after the end of initialisation
+        _fails(lambda: c.set("a1_e", 1.0))
+        assert "parameter 'a1_e' is fixed" in c.messages[-1][1] and c.messages[-1][0] == 3
 
 
 def test_fmi3_parameter_out_of_range_is_an_error_at_the_end_of_initialisation(fmus3, tmp_path):
-    c = Instance(fmus3["attitude_ctrl"], tmp_path, "att")
-    c.set("f_e", -1.0)
-    _fails(c.start)
-    assert c.log[-1][0] == 3 and "parameter 'f_e' = -1.0 is invalid" in c.log[-1][1]
-    c.fmu.freeInstance()
-    other = Instance(fmus3["attitude_ctrl"], tmp_path / "again", "att2")  # the FMU still works
-    other.start()
-    other.step()
-    other.close()
+    with FmpyInstance(fmus3["attitude_ctrl"], tmp_path, "att") as c:
+        c.enter_initialization()
+        c.set("f_e", -1.0)
+        _fails(c.fmu.exitInitializationMode)
+        assert c.messages[-1][0] == 3 and \
+            "parameter 'f_e' = -1.0 is invalid" in c.messages[-1][1]
+    with FmpyInstance(fmus3["attitude_ctrl"], tmp_path / "again", "att2") as other:
+        other.enter_initialization()                 # the FMU still works
+        other.fmu.exitInitializationMode()
+        other.step()
+        other.fmu.terminate()
 
 
 def test_build_fmi_version_3_on_the_command_line(tmp_path, capsys):

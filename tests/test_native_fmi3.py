@@ -8,13 +8,13 @@ import zipfile
 import fmpy
 import pytest
 from fmpy import read_model_description
-from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from heli_cosim.build import BLOCKS
 from heli_cosim.native import build_native, native_identifier
 from heli_cosim.references import SCENARIOS, STEP, drive, run_scenario
 
+from helpers import FmpyInstance
 from test_native_sources import MATH, RUNTIME, undefined_symbols
 
 
@@ -23,39 +23,6 @@ def fmi3_fmus(fmus, tmp_path_factory):
     folder = tmp_path_factory.mktemp("fmi3")
     return {block: build_native(block, folder, fmus[block], fmi_version="3.0")
             for block in BLOCKS}
-
-
-class Fmu3:
-    """One FMI 3.0 instance through fmpy, its log kept; freed on exit."""
-
-    def __init__(self, path, folder):
-        self.md = read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.messages = []
-        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=fmpy.extract(str(path), str(folder)),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName="bad")
-
-    def __enter__(self):
-        def log(env, status, category, message):
-            self.messages.append((status, message.decode()))
-        self.fmu.instantiate(logMessage=log)
-        return self
-
-    def __exit__(self, *exc):
-        self.fmu.freeInstance()
-
-    def set(self, name, value):
-        kind = next(v.type for v in self.md.modelVariables if v.name == name)
-        setter = {"Float64": self.fmu.setFloat64, "Int32": self.fmu.setInt32,
-                  "Boolean": self.fmu.setBoolean}[kind]
-        setter([self.vr[name]], [value])
-
-    def get(self, name):
-        return self.fmu.getFloat64([self.vr[name]])[0]
-
-    def do_step(self, t, h):
-        self.fmu.doStep(t, h)
 
 
 def test_descriptions_pass_fmpy_validation_and_match_fmi2(fmi3_fmus, native_fmus):
@@ -86,7 +53,7 @@ def test_reference_scenario_bit_identical_through_fmi3(fmi3_fmus, fmus, block, t
     stop, every, inputs = SCENARIOS[block]
     python = run_scenario(block, fmus[block])
     outputs = python[0][1:]
-    with Fmu3(fmi3_fmus[block], tmp_path) as c:
+    with FmpyInstance(fmi3_fmus[block], tmp_path, "bad") as c:
         c.fmu.enterInitializationMode(startTime=0.0, stopTime=stop)
         c.fmu.exitInitializationMode()
         c.fmu.enterStepMode()
@@ -96,7 +63,7 @@ def test_reference_scenario_bit_identical_through_fmi3(fmi3_fmus, fmus, block, t
 
 
 def test_state_and_errors_through_fmi3(fmi3_fmus, tmp_path):
-    with Fmu3(fmi3_fmus["position_ctrl"], tmp_path) as c:
+    with FmpyInstance(fmi3_fmus["position_ctrl"], tmp_path, "bad") as c:
         c.set("g_t", 0.0)
         c.fmu.enterInitializationMode()
         with pytest.raises(Exception):
@@ -147,7 +114,7 @@ def test_fmpy_builds_the_fmi3_binary_from_the_sources(fmi3_fmus, fmus, tmp_path)
         for item in sorted(folder.rglob("*")):
             if item.is_file():
                 z.write(item, item.relative_to(folder).as_posix())
-    with Fmu3(rebuilt, tmp_path / "run") as c:
+    with FmpyInstance(rebuilt, tmp_path / "run", "bad") as c:
         c.fmu.enterInitializationMode()
         c.fmu.exitInitializationMode()
         c.set("pitch", 0.1)
