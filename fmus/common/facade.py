@@ -142,9 +142,20 @@ class BlockFacade:
                 set_input(name, value)
         return write
 
-    def _make_model(self):
+    def _set_up(self, made_by_binary):
+        """What a slave does once pythonfmu's or pythonfmu3's base class is made: the
+        model, the declared variables, then its standard's own (``_register_more``), and
+        the new slave left for the launcher's fast path."""
+        if made_by_binary:                  # (not by pythonfmu's builder)
+            forget_path_entry(self.resources)
         self.model = self.model_class()
         self.initialized = False
+        self._register_declared()
+        self._register_more()
+        self._announce()
+
+    def _register_more(self):
+        """Variables a standard adds after the declared ones (FMI 3.0: time)."""
 
     def _register_declared(self):
         """Register the parameters, inputs and outputs, in this order in both standards

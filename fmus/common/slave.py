@@ -13,7 +13,7 @@ descriptions and the ModelStructure into modelDescription.xml.
 """
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
-from .facade import BlockFacade, forget_path_entry, guard
+from .facade import BlockFacade, guard
 
 _FMI_TYPES = {bool: Boolean, int: Integer, float: Real}
 
@@ -25,11 +25,7 @@ class BlockSlave(BlockFacade, Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        if "logger" in kwargs:            # made by pythonfmu's binary, not by its builder
-            forget_path_entry(self.resources)
-        self._make_model()
-        self._register_declared()
-        self._announce()
+        self._set_up("logger" in kwargs)  # (pythonfmu's binary passes a logger)
 
     def _variable(self, kind, name, causality, description, getter, setter):
         fixed = {"variability": Fmi2Variability.fixed} if causality == "parameter" else {}

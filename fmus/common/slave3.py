@@ -10,7 +10,7 @@ path into the slave as the FMI 2.0 launcher (facade.BlockFacade._bridge_reader).
 """
 from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32
 
-from .facade import TIME, TIME_DESCRIPTION, BlockFacade, forget_path_entry, guard
+from .facade import TIME, TIME_DESCRIPTION, BlockFacade, guard
 
 _FMI_TYPES = {bool: Boolean, int: Int32, float: Float64}
 
@@ -22,16 +22,14 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        if "logger" in kwargs:            # made by pythonfmu3's binary, not by its builder
-            forget_path_entry(self.resources)
-        self._make_model()
         self.time = 0.0
-        self._register_declared()
+        self._set_up("logger" in kwargs)  # (pythonfmu3's binary passes a logger)
+
+    def _register_more(self):
         self.register_variable(Float64(
             TIME, causality=Fmi3Causality.independent,
             variability=Fmi3Variability.continuous, description=TIME_DESCRIPTION,
             getter=lambda: self.time))
-        self._announce()
 
     def _variable(self, kind, name, causality, description, getter, setter):
         variability = Fmi3Variability.fixed if causality == "parameter" else \
