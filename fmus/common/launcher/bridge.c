@@ -181,13 +181,15 @@ Bridge *bridge_attach(const char *module, BridgeLogger *logger, void *context, i
     return b;
 }
 
-int bridge_reattach(Bridge *b)
+Bridge *bridge_reattach(Bridge *b)
 {
+    if (!b) return NULL;
     int g = api.GILStateEnsure();
     int ok = take_slave(b);
     api.GILStateRelease(g);
     b->terminated = 0;
-    return ok;
+    if (!ok) bridge_free(b);
+    return ok ? b : NULL;
 }
 
 void bridge_free(Bridge *b)

@@ -16,8 +16,9 @@ int bridge_resolve(void *(*lookup)(const char *));
 /* After pythonfmu's instantiate on this thread: the new slave of the FMU's entry module,
  * or NULL (then every call goes to pythonfmu). */
 Bridge *bridge_attach(const char *module, BridgeLogger *logger, void *context, int logging);
-/* After a reset, which makes a new slave; 0 if none could be taken. */
-int bridge_reattach(Bridge *b);
+/* After a reset, which makes a new slave: b on that slave, or NULL (b freed: every call
+ * goes to pythonfmu) if none could be taken; NULL for NULL. */
+Bridge *bridge_reattach(Bridge *b);
 void bridge_free(Bridge *b);
 void bridge_set_logging(Bridge *b, int on);
 

@@ -254,10 +254,7 @@ fmi2Status fmi2Reset(fmi2Component c)
     host_attach_thread();
     Instance *instance = c;
     fmi2Status status = instance_status(inner.Reset(instance->inner));
-    if (instance->bridge && !bridge_reattach(instance->bridge)) {
-        bridge_free(instance->bridge);
-        instance->bridge = NULL;
-    }
+    instance->bridge = bridge_reattach(instance->bridge);
     return status;
 }
 

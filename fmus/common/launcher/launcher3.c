@@ -433,10 +433,7 @@ fmi3Status fmi3Reset(fmi3Instance c)
     host_attach_thread();
     Instance *instance = c;
     fmi3Status status = instance_status(inner.Reset(INNER(c)));
-    if (instance->bridge && !bridge_reattach(instance->bridge)) {
-        bridge_free(instance->bridge);
-        instance->bridge = NULL;
-    }
+    instance->bridge = bridge_reattach(instance->bridge);
     return status;
 }
 
