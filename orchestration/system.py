@@ -28,6 +28,18 @@ SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 _HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive holds it
 
 
+
+def missing_binary(path, md):
+    """The path in the FMU of the binary this machine would load (its standard's platform
+    folder), if the FMU lacks it; None if it has it. Remembered per file version."""
+    binary = standard(md).binary(md)
+    st = Path(path).stat()
+    key = (str(path), st.st_mtime_ns, st.st_size, binary)
+    if key not in _HAS_BINARY:
+        with zipfile.ZipFile(path) as z:
+            _HAS_BINARY[key] = binary in z.namelist()
+    return None if _HAS_BINARY[key] else binary
+
 class SystemDescriptionError(HeliCosimError, ValueError):
     """The system description or its parameters are wrong; names what is."""
 
@@ -133,13 +145,8 @@ class System:
         """The FMU has the binary this machine loads (bad input otherwise, before anything
         is instantiated)."""
         path = self.components[component]
-        binary = standard(md).binary(md)
-        st = Path(path).stat()
-        key = (str(path), st.st_mtime_ns, st.st_size, binary)
-        if key not in _HAS_BINARY:
-            with zipfile.ZipFile(path) as z:
-                _HAS_BINARY[key] = binary in z.namelist()
-        if not _HAS_BINARY[key]:
+        binary = missing_binary(path, md)
+        if binary:
             raise SystemDescriptionError(
                 f"{component}: the FMU {Path(path).name} has no binary for this platform "
                 f"({binary})")

@@ -19,6 +19,8 @@ from .component import ComponentError, initialised, load_model_description
 from .build import BLOCKS
 from .contract import block_contract
 from .errors import UsageError
+from .standards import standard
+from .system import missing_binary
 from .references import STEP, drive
 from .values import kind, unsupported
 
@@ -129,12 +131,14 @@ def _smoke(path, md, block, contract):
 def _check_file(report, path):
     # raises ComponentError if unreadable, not FMI 2.0 or 3.0, or without co-simulation
     md = load_model_description(path, report.block)
-    platforms = fmpy.supported_platforms(str(path))
-    if fmpy.platform not in platforms:
-        report.add("FAIL", f"no binary for {fmpy.platform} (has: {', '.join(platforms)})")
+    binary = standard(md).binary(md)
+    if missing_binary(path, md):
+        platforms = fmpy.supported_platforms(str(path))
+        report.add("FAIL", f"no binary for this platform, {binary} (has: "
+                           f"{', '.join(platforms) or 'none'})")
         return None
     report.add("ok", f"FMI {md.fmiVersion} co-simulation, model identifier "
-                     f"{md.coSimulation.modelIdentifier}, binary for {fmpy.platform}")
+                     f"{md.coSimulation.modelIdentifier}, binary {binary}")
     problems = validate_fmu(str(path))
     for problem in problems[:5]:
         report.add("warn", f"fmpy validation: {' '.join(problem.split())}")
