@@ -12,6 +12,7 @@ import numpy as np
 
 from heli_cosim.component import Component
 from heli_cosim.master import propagation_plan
+from heli_cosim.standards import standard
 from heli_cosim.cbuild import compiler, fmi_headers
 
 HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
@@ -64,16 +65,9 @@ def write_plan(system, out_dir, stop_time, step=0.01, record=()):
     lines = [f"step {step!r}", f"stop {stop_time!r}"]
     for name, c in comps.items():
         folder = out_dir / name
-        fmpy.extract(str(c.path), str(folder))
-        identifier = c.md.coSimulation.modelIdentifier
-        fmi3 = c.md.fmiVersion.startswith("3")
-        platform = fmpy.platform_tuple if fmi3 else fmpy.platform
-        binary = folder / "binaries" / platform / f"{identifier}{fmpy.sharedLibraryExtension}"
-        if fmi3:              # FMI 3.0: the instantiation token and a resource path
-            lines.append(f"fmu3 {name} {binary} {identifier} {c.md.guid} {folder / 'resources'}/")
-        else:
-            lines.append(f"fmu {name} {binary} {identifier} {c.md.guid} "
-                         f"{(folder / 'resources').as_uri()}")
+        binary, identifier, token, resources = extracted(c.path, c.md, folder)
+        directive = "fmu3" if c.md.fmiVersion.startswith("3") else "fmu"
+        lines.append(f"{directive} {name} {binary} {identifier} {token} {resources}")
         for variable, value in system.parameters.get(name, {}).items():
             var = c.variable(variable)
             kind = {"Real": "real", "Integer": "integer", "Boolean": "boolean", "Float64": "real",
@@ -127,16 +121,19 @@ def build_threads_host(out_dir):
     return build_program(THREADS_SOURCE, out_dir, ("dl", "pthread"))
 
 
+def extracted(fmu, md, folder):
+    """Extract an FMU into folder: (binary, model identifier, GUID or instantiation token,
+    resource location: a file URI for FMI 2.0, a path for FMI 3.0)."""
+    fmpy.extract(str(fmu), str(folder))
+    resources = Path(folder) / "resources"
+    location = f"{resources}/" if md.fmiVersion.startswith("3") else resources.as_uri()
+    return (Path(folder) / standard(md).binary(md), md.coSimulation.modelIdentifier, md.guid,
+            location)
+
+
 def fmu_argument(fmu, folder):
     """Extract an FMU into folder; the threads host's BINARY,IDENTIFIER,GUID,URI."""
-    md = fmpy.read_model_description(str(fmu))
-    fmpy.extract(str(fmu), str(folder))
-    identifier = md.coSimulation.modelIdentifier
-    if md.fmiVersion.startswith("3"):          # FMI 3.0: its platform folder, a resource path
-        binary = Path(folder) / "binaries" / fmpy.platform_tuple / f"{identifier}.so"
-        return f"{binary},{identifier},{md.guid},{Path(folder) / 'resources'}/"
-    binary = Path(folder) / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}"
-    return f"{binary},{identifier},{md.guid},{(Path(folder) / 'resources').as_uri()}"
+    return ",".join(map(str, extracted(fmu, fmpy.read_model_description(str(fmu)), folder)))
 
 
 def ecos_binary(folder):
