@@ -24,7 +24,7 @@ def threads_host(tmp_path_factory):
     return build_threads_host(tmp_path_factory.mktemp("threads"))
 
 
-def extracted(folder, python, native):
+def thread_arguments(folder, python, native):
     """The threads host's arguments for the four Python and the four native FMUs."""
     paths = dict(python, **{f"native_{block}": path for block, path in native.items()})
     return [fmu_argument(path, folder / name) for name, path in paths.items()]
@@ -32,14 +32,14 @@ def extracted(folder, python, native):
 
 @pytest.fixture(scope="module")
 def fmu_arguments(fmus, native_fmus, tmp_path_factory):
-    return extracted(tmp_path_factory.mktemp("extracted"), fmus, native_fmus)
+    return thread_arguments(tmp_path_factory.mktemp("extracted"), fmus, native_fmus)
 
 
 @pytest.fixture(scope="module")
 def fmi3_arguments(tmp_path_factory):
     from heli_cosim.build import ensure_built
     from heli_cosim.native import ensure_native
-    return extracted(tmp_path_factory.mktemp("extracted3"), ensure_built(fmi_version=3),
+    return thread_arguments(tmp_path_factory.mktemp("extracted3"), ensure_built(fmi_version=3),
                      ensure_native(fmi_version=3))
 
 
