@@ -10,9 +10,10 @@ import sys
 import tempfile
 import time
 
-from heli_cosim.campaign import Settings, make_cases
-from heli_cosim.cli import make_system
-from heli_cosim.cluster import dask_client, run_cases
+from heli_cosim.campaigns.montecarlo import make_cases
+from heli_cosim.campaigns.worker import Settings
+from heli_cosim.cli.main import make_system
+from heli_cosim.campaigns.cluster import dask_client, run_cases
 
 
 def campaign(workers, runs, stop, reuse=True):
@@ -40,7 +41,7 @@ def main():
     reload_two, run_reload = campaign(2, n, stop, reuse=False)
     with tempfile.TemporaryDirectory() as tmp:
         began = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission", "square",
+        subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission", "square",
                         "--stop-time", str(stop), "--out", tmp], check=True,
                        capture_output=True)
         single = time.perf_counter() - began

@@ -17,15 +17,16 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from chost import ecos_binary  # noqa: E402
-from heli_cosim import build, cli  # noqa: E402
+from heli_cosim.build import python_fmus as build
+from heli_cosim.cli import main as cli  # noqa: E402
 from heli_cosim.fmus.attitude_ctrl.model import AttitudeControllerModel
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 from heli_cosim.fmus.position_ctrl.model import PositionControllerModel
 from heli_cosim.fmus.reference.model import MissionReferenceModel
-from heli_cosim.master import Master
-from heli_cosim.native import ensure_native
-from heli_cosim.recorders import MemoryRecorder
-from heli_cosim.system import read_system
+from heli_cosim.simulation.master import Master
+from heli_cosim.build.native import ensure_native
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.simulation.system import read_system
 
 STOP, STEP = 200.0, 0.01
 ATTITUDE_INPUTS = ("elevation", "pitch", "elevation_ref", "elevation_ref_dot", "pitch_ref",
@@ -67,7 +68,7 @@ def whole_process(folder, *options):
     """`heli-cosim run --mission square [options]`, process start to exit (results.csv,
     summary.json and the figure written); the master's own time from its summary.json."""
     a = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission", "square",
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission", "square",
                            "--out", str(folder), *options], capture_output=True, text=True)
     seconds = time.perf_counter() - a
     if done.returncode != 0:

@@ -38,9 +38,9 @@ from pathlib import Path
 import fmpy
 from fmpy.fmi2 import FMU2Slave
 
-from heli_cosim import build
-from heli_cosim.component import initialised, load_model_description
-from heli_cosim.unpack import unpacked
+from heli_cosim.build import python_fmus as build
+from heli_cosim.fmi.component import initialised, load_model_description
+from heli_cosim.fmi.unpack import unpacked
 
 STEP = 0.01
 WAYS = ("component", "fmpy", "fmpy-extract", "simulate", "simulate-fmu", "c-host",

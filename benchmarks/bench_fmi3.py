@@ -26,12 +26,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from fmi3_fmus import build_c_reference, build_pythonfmu3_plant  # noqa: E402
-from heli_cosim import build  # noqa: E402
-from heli_cosim.component import initialised  # noqa: E402
-from heli_cosim.master import Master  # noqa: E402
-from heli_cosim.native import ensure_native, ensure_native_plant  # noqa: E402
-from heli_cosim.recorders import MemoryRecorder  # noqa: E402
-from heli_cosim.runner import make_system  # noqa: E402
+from heli_cosim.build import python_fmus as build  # noqa: E402
+from heli_cosim.fmi.component import initialised  # noqa: E402
+from heli_cosim.simulation.master import Master  # noqa: E402
+from heli_cosim.build.native import ensure_native, ensure_native_plant  # noqa: E402
+from heli_cosim.simulation.recorders import MemoryRecorder  # noqa: E402
+from heli_cosim.simulation.runner import make_system  # noqa: E402
 
 
 def per_call(path, block, output, calls):

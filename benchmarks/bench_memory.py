@@ -14,13 +14,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from heli_cosim import recorders
-from heli_cosim.analysis import summary
+from heli_cosim.simulation import recorders
+from heli_cosim.analysis.tracking import summary
 
 
 def max_rss_mb(stop_time, out):
     """Max RSS of one ``heli-cosim run`` child process, in MB, and its wall time."""
-    command = [sys.executable, "-m", "heli_cosim.cli", "run", "--mission", "hover",
+    command = [sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission", "hover",
                "--stop-time", str(stop_time), "--out", str(out)]
     began = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)

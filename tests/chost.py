@@ -10,10 +10,10 @@ from pathlib import Path
 import fmpy
 import numpy as np
 
-from heli_cosim.component import Component
-from heli_cosim.master import propagation_plan
-from heli_cosim.standards import standard
-from heli_cosim.cbuild import compiler, fmi_headers
+from heli_cosim.fmi.component import Component
+from heli_cosim.simulation.master import propagation_plan
+from heli_cosim.fmi.standards import standard
+from heli_cosim.build.toolchain import compiler, fmi_headers
 
 HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
 

@@ -1,7 +1,7 @@
 """Shared fixture: the four FMUs, built once per test session from the sources."""
 import pytest
 
-from heli_cosim.build import build_all
+from heli_cosim.build.python_fmus import build_all
 
 
 @pytest.fixture(scope="session")
@@ -30,5 +30,5 @@ def fmi2_run(tmp_path_factory):
 @pytest.fixture(scope="session")
 def native_fmus(fmus, tmp_path_factory):
     """The four native C FMUs, built once per test session from the same descriptions."""
-    from heli_cosim.native import build_all_native
+    from heli_cosim.build.native import build_all_native
     return build_all_native(tmp_path_factory.mktemp("native"), fmus)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import fmpy
 
-from heli_cosim.cbuild import compile_shared
+from heli_cosim.build.toolchain import compile_shared
 
 HERE = Path(__file__).parent / "fmus"
 STOP = "60"            # past the square wave's first edge (50 s)
@@ -92,7 +92,7 @@ def pythonfmu3_build(script, out_dir, model, project_files=()):
 
 def run_fmi2_square(out_dir):
     """The all-FMI-2.0 square mission to STOP through the command line, into out_dir."""
-    from heli_cosim.cli import main
+    from heli_cosim.cli.main import main
     assert main(["run", "--mission", "square", "--stop-time", STOP, "--out",
                  str(out_dir)]) == 0
     return Path(out_dir)

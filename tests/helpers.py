@@ -3,8 +3,8 @@
 import numpy as np
 from fmpy import read_model_description
 
-from heli_cosim.component import initialised
-from heli_cosim.references import drive
+from heli_cosim.fmi.component import initialised
+from heli_cosim.validation.references import drive
 
 STEP = 0.01
 

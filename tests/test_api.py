@@ -88,7 +88,7 @@ def test_import_is_cheap():
     imported on first use."""
     loaded = subprocess.run(
         [sys.executable, "-c", "import sys, heli_cosim; print(sorted({'fmpy', 'numpy', "
-         "'matplotlib', 'heli_cosim.api'} & set(sys.modules)))"],
+         "'matplotlib', 'heli_cosim.api.runs'} & set(sys.modules)))"],
         capture_output=True, text=True, check=True).stdout.strip()
     assert loaded == "[]"
     assert callable(heli_cosim.simulate)
@@ -120,14 +120,14 @@ def test_validate_bad_input_raises_our_error(fmus, fmu, block, message):
 def test_public_error_names_and_no_import_circle():
     """Every error of ours is a HeliCosimError; the campaign commands need the run's
     set-up (runner, errors), not the command line that imports them."""
-    from heli_cosim.build import BuildError
-    from heli_cosim.component import ComponentError
+    from heli_cosim.build.python_fmus import BuildError
+    from heli_cosim.fmi.component import ComponentError
     from heli_cosim.errors import UsageError
-    from heli_cosim.system import SystemDescriptionError
+    from heli_cosim.simulation.system import SystemDescriptionError
     for error in (BuildError, ComponentError, UsageError, SystemDescriptionError):
         assert issubclass(error, heli_cosim.HeliCosimError)
     loaded = subprocess.run(
-        [sys.executable, "-c", "import sys, heli_cosim.cli_campaign; "
-         "print('heli_cosim.cli' in sys.modules)"],
+        [sys.executable, "-c", "import sys, heli_cosim.cli.campaigns; "
+         "print('heli_cosim.cli.main' in sys.modules)"],
         capture_output=True, text=True, check=True).stdout.strip()
     assert loaded == "False"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import heli_cosim
-from heli_cosim.tables import Table, structured
+from heli_cosim.api.tables import Table, structured
 from test_cli import cli
 
 CAMPAIGN = {"mission": "square", "runs": 2, "workers": 1, "stop_time": 3, "seed": 4}
@@ -119,7 +119,7 @@ def test_frame_is_the_table_as_a_dataframe():
 
 def test_api_names_are_the_functions_after_the_cli_is_imported():
     """A submodule of the same name would replace the package attribute on import."""
-    import heli_cosim.cli_campaign  # noqa: F401
+    import heli_cosim.cli.campaigns  # noqa: F401
     assert all(callable(getattr(heli_cosim, name)) for name in heli_cosim.__all__)
 
 

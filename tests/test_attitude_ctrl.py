@@ -1,4 +1,4 @@
-"""AttitudeController FMU against SPEC §3: the control law of both channels, the robust
+"""AttitudeController FMU against docs/model.md §3: the control law of both channels, the robust
 compensator of each channel against eq. (12), direct feedthrough, clipping, no wind-up."""
 import math
 

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from heli_cosim.build import BLOCKS
-from heli_cosim.component import ERROR, Component, ComponentError, fmu_message
+from heli_cosim.build.python_fmus import BLOCKS
+from heli_cosim.fmi.component import ERROR, Component, ComponentError, fmu_message
 from helpers import open_block
 
 

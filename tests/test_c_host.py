@@ -1,18 +1,18 @@
 """Our FMUs in a plain C host (tests/harness/host.c), loaded with dlopen as a tool does."""
-import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from heli_cosim.build import BLOCKS, build_fmu
-from heli_cosim.cli import make_system
-from heli_cosim.master import Master
-from heli_cosim.recorders import MemoryRecorder
+from heli_cosim.build.python_fmus import BLOCKS, build_fmu
+from heli_cosim.cli.main import make_system
+from heli_cosim.simulation.master import Master
+from heli_cosim.simulation.recorders import MemoryRecorder
 
 from helpers import open_block, run
 from chost import build_errors_host, build_host, clean_environment, fmu_argument
 from chost import python_environment, run_host, write_plan
+from system import need_program
 
 COLUMNS = ["plant.elevation", "plant.pitch", "plant.travel", "plant.travel_true",
            "attitude_ctrl.Vf", "attitude_ctrl.Vb", "position_ctrl.pitch_ref"]
@@ -165,7 +165,6 @@ def test_plain_pythonfmu_binary_needs_a_python_host(host, tmp_path):
     assert done.returncode == 0, done.stderr
 
 
-@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("frees", [True, False], ids=["frees instances", "exits without"])
 def test_no_memory_error_at_exit(host, square, tmp_path, frees):
     """pythonfmu's binary frees its interpreter keeper twice at exit; with the launcher the
@@ -175,19 +174,20 @@ def test_no_memory_error_at_exit(host, square, tmp_path, frees):
     env = clean_environment()
     if not frees:
         env["HOST_EXIT_WITHOUT_FREEING"] = "1"
-    done = subprocess.run(["valgrind", "--error-exitcode=99", "--quiet", str(host), str(plan),
+    valgrind = need_program("valgrind")
+    done = subprocess.run([valgrind, "--error-exitcode=99", "--quiet", str(host), str(plan),
                            str(tmp_path / "out.csv")], capture_output=True, text=True,
                           env=env, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Invalid" not in done.stderr
 
 
-@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 def test_pythonfmu_binary_alone_has_the_exit_defect(host, tmp_path):
     """The defect the launcher removes, shown on pythonfmu's own binary."""
     plain = build_fmu("reference", tmp_path / "plain", launcher=False)
     plan = single_block_plan(plain, "reference", tmp_path / "run", 0.05)
-    done = subprocess.run(["valgrind", "--quiet", str(host), str(plan),
+    valgrind = need_program("valgrind")
+    done = subprocess.run([valgrind, "--quiet", str(host), str(plan),
                            str(tmp_path / "out.csv")], capture_output=True, text=True,
                           env=python_environment(), timeout=600)
     assert "Invalid read" in done.stderr and "finalizePythonInterpreter" in done.stderr
@@ -213,8 +213,8 @@ def test_bad_input_to_native_fmus_in_a_c_host(native_fmus, tmp_path, block, valg
     message; doStep before initialisation, a NaN input, a parameter out of range, a fixed
     parameter set, a zero step: fmi2Error and the Python FMU's message, through the FMI
     logger; the instance goes on after fmi2Reset and is freed (valgrind: no error)."""
-    if valgrind and shutil.which("valgrind") is None:
-        pytest.skip("valgrind is not installed")
+    if valgrind:
+        need_program("valgrind")
     from fmpy import read_model_description
     exe = build_errors_host(tmp_path)
     binary, _, guid, uri = fmu_argument(native_fmus[block], tmp_path / "fmu").split(",")

@@ -7,9 +7,9 @@ import sys
 
 import pytest
 
-from heli_cosim import build
+from heli_cosim.build import python_fmus as build
 from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
-from heli_cosim.unpack import content_digest, unpacked
+from heli_cosim.fmi.unpack import content_digest, unpacked
 from helpers import open_block
 
 
@@ -30,7 +30,7 @@ def start_all(cache, tmp_path, fmus):
         out = tmp_path / f"{k}-{command[0]}"
         args = [*command, out] if command[-1] == "--out" else command
         started.append((out, subprocess.Popen(
-            [sys.executable, "-m", "heli_cosim.cli", *map(str, args)], env=env, cwd=tmp_path,
+            [sys.executable, "-m", "heli_cosim.cli.main", *map(str, args)], env=env, cwd=tmp_path,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)))
     return [(p.wait(), p.stderr.read(), out) for out, p in started]
 

@@ -5,10 +5,11 @@ import math
 
 import pytest
 
-from heli_cosim.campaign import ASSUMPTION_MARGIN, GAINS, Settings, draw, make_cases
-from heli_cosim.cli import make_system
-from heli_cosim.cluster import dask_client, run_cases
-from heli_cosim.gain_sweep import fitted_slope, parse_couple
+from heli_cosim.campaigns.montecarlo import ASSUMPTION_MARGIN, GAINS, draw, make_cases
+from heli_cosim.campaigns.worker import Settings
+from heli_cosim.cli.main import make_system
+from heli_cosim.campaigns.cluster import dask_client, run_cases
+from heli_cosim.campaigns.sweep import fitted_slope, parse_couple
 
 from test_cli import cli
 
@@ -34,7 +35,7 @@ def test_draw_depends_only_on_seed_and_run():
 
 
 def test_draws_stay_within_the_spread_and_assumption_1():
-    from heli_cosim.campaign import _defaults
+    from heli_cosim.campaigns.worker import default_of as _defaults
     for run in range(300):
         plant = draw(1, run, 0.9)        # a spread wide enough to hit Assumption 1's edge
         for name, value in plant.items():
@@ -162,8 +163,8 @@ def test_a_run_whose_fmu_went_fatal_retires_its_worker_process(tmp_path):
     import os
     from pathlib import Path
     from pythonfmu import FmuBuilder
-    from heli_cosim import build
-    from heli_cosim.campaign import Case
+    from heli_cosim.build import python_fmus as build
+    from heli_cosim.campaigns.worker import Case
     raising = FmuBuilder.build_FMU(Path(__file__).parent / "fmus" / "raising_plant.py",
                                    dest=tmp_path)
     paths = dict(build.ensure_built(), plant=Path(raising))

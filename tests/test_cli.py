@@ -1,4 +1,4 @@
-"""The main job through the command line: SPEC §6 figures, swapping blocks, bad input."""
+"""The main job through the command line: docs/model.md §6 figures, swapping blocks, bad input."""
 import csv
 import json
 from pathlib import Path
@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim import analysis, build
-from heli_cosim.cli import main
+from heli_cosim.analysis import tracking as analysis
+
+from heli_cosim.build import python_fmus as build
+from heli_cosim.cli.main import main
 from test_recording import assert_same_summary
 
 HERE = Path(__file__).parent

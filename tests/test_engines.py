@@ -20,10 +20,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from heli_cosim.analysis import summary
-from heli_cosim.cli import main
+from heli_cosim.analysis.tracking import summary
+from heli_cosim.cli.main import main
 
 from chost import clean_environment, ecos_binary
+from system import missing
 
 STOP = 200.0
 
@@ -82,7 +83,7 @@ def test_ecos_runs_the_fmi3_archive_and_exits_0(archive3, tmp_path, parallel):
 def run_ecos(archive, tmp_path, parallel):
     ecos, why_not = ecos_binary(tmp_path)
     if ecos is None:
-        pytest.skip(why_not)
+        missing(why_not)
     command = [str(ecos), "simulate", "--path", str(archive), "--stopTime", str(STOP),
                "--stepSize", "0.01"] + ([] if parallel else ["--noParallel"])
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True,

@@ -3,9 +3,11 @@ quantisation as a band behind it (the paper's Fig. 8), where the plant gives tru
 the readings alone otherwise. Synthetic runs, no FMU."""
 import numpy as np
 
-from heli_cosim.analysis import DEG, comparison_figure, responses_figure
-from heli_cosim.decimate import envelope
-from heli_cosim.recorders import LoopRecorder
+from heli_cosim.analysis.tracking import DEG
+
+from heli_cosim.analysis.figures import comparison_figure, responses_figure
+from heli_cosim.analysis.decimate import envelope
+from heli_cosim.simulation.recorders import LoopRecorder
 
 COUNT = 2 * np.pi / 4096          # one elevation encoder count
 

@@ -13,10 +13,10 @@ import fmpy
 import pytest
 
 import heli_cosim
-from heli_cosim.master import Master
-from heli_cosim.recorders import MemoryRecorder
-from heli_cosim.runner import make_system
-from heli_cosim.ssp import Experiment, export_ssp
+from heli_cosim.simulation.master import Master
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.simulation.runner import make_system
+from heli_cosim.simulation.ssp import Experiment, export_ssp
 
 from fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
 from helpers import spy_on_close
@@ -41,7 +41,7 @@ def rows(system, compiled=True, stop=float(STOP)):
 
 
 def test_the_c_fmu_is_fmi3_co_simulation(c_reference):
-    from heli_cosim.component import load_model_description
+    from heli_cosim.fmi.component import load_model_description
     md = load_model_description(c_reference)
     assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == "MissionReference3"
     time = next(v for v in md.modelVariables if v.name == "time")
@@ -98,7 +98,7 @@ def test_kept_fmi3_instances_are_reset_for_the_next_run(c_reference):
 def test_fmi3_fmu_state_goes_back_to_a_saved_point(c_reference):
     """fmi3GetFMUState / SetFMUState / FreeFMUState through the Component, as for FMI 2.0:
     stepping on from a restored state repeats the outputs exactly."""
-    from heli_cosim.component import initialised
+    from heli_cosim.fmi.component import initialised
     with initialised("reference", c_reference, stop_time=60.0) as c:
         for k in range(2000):
             c.do_step(k * 0.01, 0.01)
@@ -261,7 +261,7 @@ def test_an_fmi3_array_input_is_refused_on_a_connection(c_reference, tmp_path, c
     fmu = fake_fmu(tmp_path, "ArrayInput", text)
     system = make_system("square")
     system.components["reference"] = fmu
-    from heli_cosim.system import Connection, SystemDescriptionError
+    from heli_cosim.simulation.system import Connection, SystemDescriptionError
     system.connections.append(Connection("plant", "elevation", "reference", "elevation"))
     with pytest.raises(SystemDescriptionError, match=r"reference: the FMU ArrayInput.fmu: "
                        r"input 'elevation' is an array \(1 <Dimension>\)"):
@@ -322,7 +322,7 @@ def test_validate_refuses_a_model_exchange_only_fmi3_fmu(tmp_path, capsys):
 
 def test_an_fmi3_run_in_a_fresh_process_exits_cleanly(c_reference, tmp_path):
     """The C FMU's library loaded, stepped, freed and the interpreter finalised: exit 0."""
-    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--mission",
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission",
                            "hover", "--stop-time", "2", "--replace",
                            f"reference={c_reference}", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)

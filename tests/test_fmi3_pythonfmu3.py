@@ -11,10 +11,10 @@ import zipfile
 
 import pytest
 
-from heli_cosim.component import Component
-from heli_cosim.master import Master, propagation_plan
-from heli_cosim.recorders import MemoryRecorder
-from heli_cosim.runner import make_system
+from heli_cosim.fmi.component import Component
+from heli_cosim.simulation.master import Master, propagation_plan
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.simulation.runner import make_system
 
 from fmi3_fmus import STOP, build_pythonfmu3_plant
 from helpers import spy_on_close
@@ -78,7 +78,7 @@ def test_an_exception_in_do_step_is_fmi3_fatal_and_nothing_is_called_after(plant
 
 
 def test_the_command_line_ends_cleanly_after_the_fatal(plant3, tmp_path):
-    done = subprocess.run([sys.executable, "-X", "dev", "-m", "heli_cosim.cli", "run",
+    done = subprocess.run([sys.executable, "-X", "dev", "-m", "heli_cosim.cli.main", "run",
                            "--mission", "hover", "--stop-time", "1", "--replace",
                            f"plant={plant3}", "--set", "plant.fail_at=0.3", "--out",
                            str(tmp_path)], capture_output=True, text=True, timeout=300)
@@ -92,7 +92,7 @@ def test_the_command_line_ends_cleanly_after_the_fatal(plant3, tmp_path):
 
 AFTER_FATAL = textwrap.dedent('''
     import gc, sys, weakref
-    from heli_cosim.component import Component, ComponentError
+    from heli_cosim.fmi.component import Component, ComponentError
     c = Component("plant", sys.argv[1])
     c.instantiate(); c.set("fail_at", 0.0); c.setup(0.0, 1.0); c.exit_initialization()
     cls = sys.modules["fmi3_plant"].HelicopterPlant3

@@ -10,10 +10,10 @@ import zipfile
 
 import pytest
 
-from heli_cosim.master import Master
-from heli_cosim.recorders import MemoryRecorder
-from heli_cosim.ssp import Experiment, export_ssp
-from heli_cosim.system import Connection, System, SystemDescriptionError
+from heli_cosim.simulation.master import Master
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.simulation.ssp import Experiment, export_ssp
+from heli_cosim.simulation.system import Connection, System, SystemDescriptionError
 
 from fmi3_fmus import HERE, fake_fmu, pythonfmu3_build
 from test_typed_connections import CONNECTIONS, STEP, STOP, build_typed_source, expected_rows
@@ -61,7 +61,7 @@ def test_every_type_flows_between_the_standards(source, counter3):
 def test_a_mixed_archive_records_every_type(source, counter3, tmp_path):
     archive = export_ssp(mixed(source, counter3), tmp_path / "mixed.ssp",
                          Experiment(0.0, STOP, STEP))
-    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", "--system",
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--system",
                            str(archive), "--out", str(tmp_path / "out")],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

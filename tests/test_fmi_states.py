@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim.component import ERROR, ComponentError
-from heli_cosim.master import Master
-from heli_cosim.cli import make_system
+from heli_cosim.fmi.component import ERROR, ComponentError
+from heli_cosim.simulation.master import Master
+from heli_cosim.cli.main import make_system
 
 from helpers import spy_on_close
 
@@ -34,7 +34,7 @@ def plain_plants(tmp_path_factory):
 
 
 def heli_cosim(*args):
-    return subprocess.run([sys.executable, "-m", "heli_cosim.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
 
 
@@ -71,7 +71,7 @@ def test_a_discard_ends_the_run_and_the_instance_is_terminated(plain_plants, tmp
 
 CALLS_AFTER_FATAL = textwrap.dedent('''
     import sys
-    from heli_cosim.component import Component, ComponentError
+    from heli_cosim.fmi.component import Component, ComponentError
     path = sys.argv[1]
     calls = []
     first, second = Component("first", path), Component("second", path)

@@ -1,4 +1,4 @@
-"""The built FMUs conform to FMI 2.0 and to the connector contract of SPEC §7, and load
+"""The built FMUs conform to FMI 2.0 and to the connector contract of docs/model.md §5, and load
 side by side: with each other, with another version of themselves, and repeatedly."""
 import gc
 import math
@@ -10,12 +10,12 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from heli_cosim import build
-from heli_cosim.component import ComponentError
-from heli_cosim.references import read_reference, run_scenario
+from heli_cosim.build import python_fmus as build
+from heli_cosim.fmi.component import ComponentError
+from heli_cosim.validation.references import read_reference, run_scenario
 from helpers import STEP, default_experiment, open_block, run
 
-CONTRACT = {   # SPEC §7: block -> (model identifier, inputs, outputs at least, parameters)
+CONTRACT = {   # docs/model.md §5: block -> (model identifier, inputs, outputs at least, parameters)
     "plant": ("HelicopterPlant", {"Vf", "Vb"},
               {"elevation", "pitch", "travel", "elevation_true", "pitch_true", "travel_true",
                "elevation_rate", "pitch_rate", "travel_rate"},

@@ -14,6 +14,7 @@ import subprocess
 import pytest
 
 from chost import build_threads_host, clean_environment, fmu_argument
+from system import need_program
 
 PATTERNS = ["pool-before-free", "pool-after-free", "handoff", "unload-live-threads",
             "exit-without-free", "exit-after-free"]
@@ -37,8 +38,8 @@ def fmu_arguments(fmus, native_fmus, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def fmi3_arguments(tmp_path_factory):
-    from heli_cosim.build import ensure_built
-    from heli_cosim.native import ensure_native
+    from heli_cosim.build.python_fmus import ensure_built
+    from heli_cosim.build.native import ensure_native
     return thread_arguments(tmp_path_factory.mktemp("extracted3"), ensure_built(fmi_version=3),
                      ensure_native(fmi_version=3))
 
@@ -64,13 +65,12 @@ def test_threading_pattern_exits_cleanly(threads_host, arguments, standards, pat
     assert f"{pattern}: {len(fmus)} FMUs, done" in done.stdout
 
 
-@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("standards", ["fmi2", "fmi3"])
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_threading_pattern_is_clean_under_valgrind(threads_host, arguments, standards,
                                                    pattern):
     done = run_pattern(threads_host, pattern, arguments[standards],
-                       ["valgrind", "--quiet", "--error-exitcode=99"])
+                       [need_program("valgrind"), "--quiet", "--error-exitcode=99"])
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Invalid" not in done.stderr
 
@@ -78,8 +78,8 @@ def test_threading_pattern_is_clean_under_valgrind(threads_host, arguments, stan
 def test_the_patterns_reach_a_defect(threads_host, fmu_arguments, tmp_path):
     """The harness can fail: a launcher whose thread destructor uses PyGILState_Release
     (as ours did) aborts in the pool pattern."""
-    import heli_cosim.build as build
-    from heli_cosim.cbuild import compile_shared
+    import heli_cosim.build.python_fmus as build
+    from heli_cosim.build.toolchain import compile_shared
     host_source = build.LAUNCHER_SOURCE.with_name("python_host.c")
     source = host_source.read_text()
     old = source.replace("py.ThreadStateClear(tstate);\n    py.ThreadStateDeleteCurrent();",

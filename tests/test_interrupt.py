@@ -12,8 +12,7 @@ import pytest
 from pythonfmu import FmuBuilder
 
 import heli_cosim
-from heli_cosim import build
-
+from heli_cosim.build import python_fmus as build
 HERE = Path(__file__).parent
 
 
@@ -27,7 +26,7 @@ def rows_written(path):
 def interrupt_a_run(folder, *options):
     """Start ``heli-cosim run``, send SIGINT once results.csv has rows (the run is under
     way; the stop time is long enough for it not to end first), return (exit, stderr)."""
-    run = subprocess.Popen([sys.executable, "-m", "heli_cosim.cli", "run", "--mission",
+    run = subprocess.Popen([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission",
                             "square", "--stop-time", "5000", *options, "--out", folder],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300          # a guard against a hung test only
@@ -76,7 +75,7 @@ def test_an_interrupted_campaign_keeps_the_runs_done_and_exits_130(tmp_path):
     of those done are written, the cluster is shut down, exit 130 with one line."""
     import csv
     campaign = subprocess.Popen(
-        [sys.executable, "-m", "heli_cosim.cli", "montecarlo", "--runs", "400", "--workers",
+        [sys.executable, "-m", "heli_cosim.cli.main", "montecarlo", "--runs", "400", "--workers",
          "2", "--stop-time", "200", "--out", tmp_path], stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True)
     time.sleep(20)                       # the cluster up and some runs done, not 400

@@ -8,12 +8,12 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from heli_cosim.build import BLOCKS
-from heli_cosim.cli import main, make_system
-from heli_cosim.master import Master
-from heli_cosim.native import native_identifier
-from heli_cosim.recorders import MemoryRecorder
-from heli_cosim.references import read_reference, run_scenario
+from heli_cosim.build.python_fmus import BLOCKS
+from heli_cosim.cli.main import main, make_system
+from heli_cosim.simulation.master import Master
+from heli_cosim.build.native import native_identifier
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.validation.references import read_reference, run_scenario
 
 from helpers import default_experiment, open_block, run
 
@@ -55,7 +55,7 @@ def exactly_equal(a, b):
 
 @pytest.mark.parametrize("block", BLOCKS)
 def test_reference_scenario_bit_identical(native_fmus, fmus, block):
-    """Each block's fixed scenario (heli_cosim.references): the native FMU gives the
+    """Each block's fixed scenario (heli_cosim.validation.references): the native FMU gives the
     Python FMU's doubles and the committed reference.csv, to the bit."""
     native = run_scenario(block, native_fmus[block])
     python = run_scenario(block, fmus[block])

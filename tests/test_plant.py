@@ -1,4 +1,4 @@
-"""HelicopterPlant FMU against SPEC §1: eq. (1), equilibrium and damping, stops, encoders,
+"""HelicopterPlant FMU against docs/model.md §1: eq. (1), equilibrium and damping, stops, encoders,
 amplifier limit. Each test loads the built .fmu through fmpy."""
 import math
 
@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from helpers import open_block, run
 
 DEG = math.pi / 180
-# SPEC §1 defaults, written out here independently of the model code
+# docs/model.md §1 defaults, written out here independently of the model code
 A1E, A2E, A3E = 0.09438, -0.05, -0.14
 A1P, A2P, A3P = 0.53452, -0.023, -6.2
 BT, A2T, VOP = 0.09075, -0.006, 14.9
@@ -17,7 +17,7 @@ QUIET = dict(d_e_bias=0.0, d_e_amp=0.0, d_p_bias=0.0, d_p_amp=0.0, d_t_bias=0.0,
 
 
 def eq1(t, x, vf, vb):
-    """Paper eq. (1) with the SPEC §1 disturbances."""
+    """Paper eq. (1) with the docs/model.md §1 disturbances."""
     de = -0.02 + 0.01 * math.sin(0.5 * t)
     dp = 0.05 + 0.05 * math.sin(0.8 * t)
     dt = -0.006 + 0.0005 * math.sin(0.05 * t)

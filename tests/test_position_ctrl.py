@@ -1,4 +1,4 @@
-"""PositionController FMU against SPEC §2: the PD law through the prefilter without RCITA,
+"""PositionController FMU against docs/model.md §2: the PD law through the prefilter without RCITA,
 the robust compensating input of eq. (7) with RCITA, and state-only outputs."""
 import math
 
@@ -23,7 +23,7 @@ def test_without_rcita_pitch_ref_is_pd_law_through_prefilter(fmus):
     u = [travel_profile(tk) for tk in t]
     psi = np.array([v["travel"] for v in u])
     e1 = psi - np.array([v["travel_ref"] for v in u])
-    rate = np.zeros_like(psi)                      # backward-Euler s/(tau s + 1), SPEC §4
+    rate = np.zeros_like(psi)                      # backward-Euler s/(tau s + 1), docs/model.md §4
     for k in range(1, len(psi)):
         rate[k] = (TAU_RATE * rate[k - 1] + psi[k] - psi[k - 1]) / (TAU_RATE + STEP)
     e2 = rate - np.array([v["travel_ref_dot"] for v in u])

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import heli_cosim
-from heli_cosim import pacing
-from heli_cosim.cli import parser
+from heli_cosim.simulation import pacing
+from heli_cosim.cli.main import parser
 from test_cli import cli
 
 HOVER = ["run", "--mission", "hover"]

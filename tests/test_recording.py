@@ -4,10 +4,10 @@ keep every bucket's extremes. Synthetic runs, no FMUs."""
 import numpy as np
 import pytest
 
-from heli_cosim.analysis import LOOP_COLUMNS, MOTOR_COLUMNS, errors, steady_mask, summary
-from heli_cosim.decimate import extremes, thinned
-from heli_cosim.recorders import LoopRecorder
-from heli_cosim.series import COLUMNS, FigureSeries
+from heli_cosim.analysis.tracking import LOOP_COLUMNS, MOTOR_COLUMNS, errors, steady_mask, summary
+from heli_cosim.analysis.decimate import extremes, thinned
+from heli_cosim.simulation.recorders import LoopRecorder
+from heli_cosim.simulation.series import COLUMNS, FigureSeries
 
 LIMITS = (-16.55, 16.55)
 

@@ -1,4 +1,4 @@
-"""MissionReference FMU against SPEC §5: the square wave through 1/(3 s + 1)^2 equals the
+"""MissionReference FMU against docs/model.md §5: the square wave through 1/(3 s + 1)^2 equals the
 analytic response for any communication step; hover is zero."""
 import math
 

@@ -12,11 +12,11 @@ from pathlib import Path
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim.cbuild import compile_shared
-from heli_cosim.master import Master
-from heli_cosim.recorders import MemoryRecorder
-from heli_cosim.ssp import Experiment, export_ssp
-from heli_cosim.system import Connection, System, SystemDescriptionError
+from heli_cosim.build.toolchain import compile_shared
+from heli_cosim.simulation.master import Master
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.simulation.ssp import Experiment, export_ssp
+from heli_cosim.simulation.system import Connection, System, SystemDescriptionError
 
 HERE = Path(__file__).parent
 STEP, STOP = 0.01, 0.2
@@ -92,7 +92,7 @@ def test_every_type_flows_in_dependency_order(typed_fmus):
 
 
 def heli_cosim(*args):
-    return subprocess.run([sys.executable, "-m", "heli_cosim.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
 
 

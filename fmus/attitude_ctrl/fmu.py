@@ -1,4 +1,4 @@
-"""FMI facade of the attitude controller (SPEC §3, §7): declarations only."""
+"""FMI facade of the attitude controller (docs/model.md §3, §7): declarations only."""
 from ..common.facade import BlockFacade, Input, Output, Param
 from .model import AttitudeControllerModel
 

@@ -1,4 +1,4 @@
-"""Attitude controller: elevation and pitch tracking -> motor voltages (eqs. 11, 12; SPEC §3).
+"""Attitude controller: elevation and pitch tracking -> motor voltages (eqs. 11, 12; docs/model.md §3).
 
 For each channel i in {e, p}, at the current sample:
 

@@ -1,7 +1,7 @@
 """Controller building blocks, written once and shared by both controllers.
 
 All continuous-time blocks advance over a communication step with their inputs held
-(zero-order hold) by their *exact* discretisation (SPEC §4), so the result does not depend
+(zero-order hold) by their *exact* discretisation (docs/model.md §4), so the result does not depend
 on how the master chooses its step, and no sub-stepping error enters the controllers.
 """
 import math
@@ -23,7 +23,7 @@ class RobustCompensator:
 
     It realises uRC(s) = -F(s) q^(s) / bN (eq. 7) with F(s) = f g / ((s + f)(s + g)) and
     q^ = e1'' - bN u (eq. 9) without needing e1''. ``u`` is the channel's *applied* input,
-    so a clipped actuator does not wind the compensator up (SPEC §3).
+    so a clipped actuator does not wind the compensator up (docs/model.md §3).
     """
 
     def __init__(self, b_nom, f, g):
@@ -35,7 +35,7 @@ class RobustCompensator:
         self.started = False
 
     def start(self, e1):
-        """Initial state z1 = -g e1, z2 = e1, so that uRC(0) = 0 (SPEC §4)."""
+        """Initial state z1 = -g e1, z2 = e1, so that uRC(0) = 0 (docs/model.md §4)."""
         self.z1 = -self.g * e1
         self.z2 = e1
         self.started = True
@@ -65,7 +65,7 @@ class RobustCompensator:
 
 
 class FilteredDerivative:
-    """Rate estimate s / (tau s + 1) of a sampled signal, backward Euler (SPEC §4).
+    """Rate estimate s / (tau s + 1) of a sampled signal, backward Euler (docs/model.md §4).
 
         d_k = (tau d_{k-1} + y_k - y_{k-1}) / (tau + h),   d_{-1} = 0, y_{-1} = y_0
 

@@ -1,4 +1,4 @@
-"""FMI facade of the helicopter plant (SPEC §1, §7): declarations only, math in model.py."""
+"""FMI facade of the helicopter plant (docs/model.md §1, §7): declarations only, math in model.py."""
 from ..common.facade import BlockFacade, Input, Output, Param
 from .model import HelicopterPlantModel
 

@@ -6,7 +6,7 @@
 
 Vf, Vb are relative to the quiescent voltage; the amplifier limits each motor's absolute
 voltage Vop/2 + Vi to +-v_abs_max. The inputs are held over a communication step and the
-state is integrated by classical RK4 on ``substeps`` internal steps (SPEC §1).
+state is integrated by classical RK4 on ``substeps`` internal steps (docs/model.md §1).
 """
 import math
 

@@ -1,4 +1,4 @@
-"""FMI facade of the position controller (SPEC §2, §7): declarations only."""
+"""FMI facade of the position controller (docs/model.md §2, §7): declarations only."""
 from ..common.facade import BlockFacade, Input, Output, Param
 from .model import PositionControllerModel
 

@@ -1,4 +1,4 @@
-"""Position controller: travel error -> pitch reference (paper eqs. 5, 6, 10; SPEC §2).
+"""Position controller: travel error -> pitch reference (paper eqs. 5, 6, 10; docs/model.md §2).
 
 At each sample (communication point) t_k:
 

@@ -1,4 +1,4 @@
-"""FMI facade of the mission reference generator (SPEC §5, §7): declarations only."""
+"""FMI facade of the mission reference generator (docs/model.md §5, §7): declarations only."""
 from ..common.facade import BlockFacade, Output, Param
 from .model import MissionReferenceModel
 

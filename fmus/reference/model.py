@@ -1,4 +1,4 @@
-"""Mission reference generator (paper, Section 5; SPEC §5).
+"""Mission reference generator (paper, Section 5; docs/model.md §5).
 
 mission 0, hover: r_xi = r_psi = 0.
 mission 1, square wave: a square wave at ``amplitude`` for the first half of each period
@@ -18,7 +18,7 @@ MISSIONS = {HOVER: "hover", SQUARE: "square"}
 
 class ReferenceParameters(Parameters):
     mission = SQUARE
-    amplitude_e = math.radians(20.0)   # rad; SPEC §7 prints it rounded, 0.3490659
+    amplitude_e = math.radians(20.0)   # rad; docs/model.md §5 prints it rounded, 0.3490659
     amplitude_t = math.radians(20.0)
     period = 100.0            # s
     tau = 3.0                 # s

@@ -1,5 +1,5 @@
 /* Attitude controller: elevation and pitch tracking -> motor voltages (eqs. 11, 12;
- * SPEC §3). For each channel i in {e, p}, at the current sample:
+ * docs/model.md §3). For each channel i in {e, p}, at the current sample:
  *
  *   ei1 = angle - ri,   ei2 = (rate estimate of the angle) - ri'
  *   ui  = -(ki1 ei1 + ki2 ei2) / bN_i + uRC_i              (eqs. 11, 12)

@@ -1,6 +1,6 @@
 /* Controller building blocks: fmus/common/blocks.py in C, function for function and line
  * for line (see blocks.h). Every continuous block advances over a communication step with
- * its inputs held by its exact discretisation (SPEC §4). */
+ * its inputs held by its exact discretisation (docs/model.md §4). */
 #include <math.h>
 #include "blocks.h"
 
@@ -26,7 +26,7 @@ void compensator_init(RobustCompensator *c, double b_nom, double f, double g)
     c->started = 0;
 }
 
-/* Initial state z1 = -g e1, z2 = e1, so that uRC(0) = 0 (SPEC §4). */
+/* Initial state z1 = -g e1, z2 = e1, so that uRC(0) = 0 (docs/model.md §4). */
 void compensator_start(RobustCompensator *c, double e1)
 {
     c->z1 = -c->g * e1;

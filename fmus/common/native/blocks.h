@@ -29,7 +29,7 @@ void compensator_start(RobustCompensator *c, double e1);
 double compensator_output(const RobustCompensator *c, double e1);
 void compensator_advance(RobustCompensator *c, double e1, double u, double h);
 
-/* Rate estimate s / (tau s + 1), backward Euler (SPEC §4):
+/* Rate estimate s / (tau s + 1), backward Euler (docs/model.md §4):
  *   d_k = (tau d_{k-1} + y_k - y_{k-1}) / (tau + h),   d_{-1} = 0, y_{-1} = y_0 */
 typedef struct {
     double tau;

@@ -45,7 +45,7 @@ void state_reset(BlockState *s);
 int state_get_real(BlockState *s, unsigned vr, double *value);
 int state_set_real(BlockState *s, const char *instance, unsigned vr, double value,
                    Message *message);
-/* Integer and Boolean variables are parameters only (SPEC §7); `boolean` picks the kind. */
+/* Integer and Boolean variables are parameters only (docs/model.md §5); `boolean` picks the kind. */
 int state_get_int(BlockState *s, unsigned vr, int boolean, int *value);
 int state_set_int(BlockState *s, const char *instance, unsigned vr, int boolean, int value,
                   Message *message);

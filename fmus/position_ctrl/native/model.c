@@ -1,4 +1,4 @@
-/* Position controller: travel error -> pitch reference (paper eqs. 5, 6, 10; SPEC §2).
+/* Position controller: travel error -> pitch reference (paper eqs. 5, 6, 10; docs/model.md §2).
  *
  *   e1 = psi - r_psi,   e2 = (rate estimate of psi) - r_psi'
  *   uN = -(k_t1 e1 + k_t2 e2) / bN_t                       (eq. 6)

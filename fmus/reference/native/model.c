@@ -1,4 +1,4 @@
-/* Mission reference generator (paper, Section 5; SPEC §5).
+/* Mission reference generator (paper, Section 5; docs/model.md §5).
  *
  * mission 0, hover: r_xi = r_psi = 0. mission 1, square wave: a square wave at
  * `amplitude` for the first half of each period and 0 for the second, through

@@ -1,0 +1,6 @@
+"""The Python API for scripts and notebooks: ``simulate`` and ``validate`` (``runs``),
+``compare``, ``montecarlo`` and ``sweep`` (``campaigns``), their tables as numpy
+structured arrays (``tables``). Thin over the same calls the command line makes.
+
+May import: errors, cache, version, fmi, analysis, build, simulation, validation, campaigns
+"""

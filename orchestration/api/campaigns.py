@@ -1,0 +1,103 @@
+"""``heli_cosim.compare``, ``heli_cosim.montecarlo`` and ``heli_cosim.sweep``: the
+commands' runs for scripts and notebooks, with their tables as numpy structured arrays.
+
+Each calls the function the command calls (heli_cosim.campaigns: compare, montecarlo,
+sweep) with the same Flight and Cluster, so a script gets the numbers of the command's
+files and its one-line error as a HeliCosimError. Without ``output_dir`` the files go to a
+temporary folder that is removed afterwards.
+"""
+import contextlib
+import tempfile
+
+import numpy as np
+
+from ..campaigns.flight import Cluster, Flight
+from .runs import _ours, _texts
+from ..errors import HeliCosimError
+from .tables import Table, structured
+
+
+class CompareResult(Table):
+    """``summaries``: both runs' summary.json dicts by label ("with RCITA", "without
+    RCITA"), as comparison.json; ``table``: comparison.txt's rows (``quantity``,
+    ``with_rcita``, ``without_rcita``, degrees) as a structured array; ``text`` the
+    table as the command prints it; ``frame()`` a DataFrame (needs pandas)."""
+
+    def __init__(self, done, output_dir):
+        super().__init__(np.array(done.rows, dtype=[("quantity", "U20"), ("with_rcita", "f8"),
+                                                    ("without_rcita", "f8")]))
+        self.summaries, self.text, self.output_dir = done.reports, done.text, output_dir
+
+
+class CampaignResult(Table):
+    """``table``: runs.csv's (or sweep.csv's) rows in run order as a structured array, one
+    field per column, a failed run's figures NaN; ``summary``: campaign.json's (or
+    sweep.json's) dict; ``frame()`` the table as a DataFrame (needs pandas)."""
+
+    def __init__(self, rows, columns, summary, output_dir):
+        super().__init__(structured(rows, columns))
+        self.summary, self.output_dir = summary, output_dir
+
+
+def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
+            output_dir=None, native=False, fmi_version=2):
+    """Fly ``mission`` with and without RCITA, as ``heli-cosim compare`` (``native``,
+    ``fmi_version``: which of our FMUs fly); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
+    to compare); its rows are in output_dir, if given."""
+    from ..campaigns.compare import compare as compared
+    flight = Flight(mission or "square", True, _texts(parameters, "parameters"),
+                    _texts(replace, "replace"), stop_time, None, native, fmi_version)
+    with _folder(output_dir) as out:
+        done = _ours(compared, out, flight)
+    if done.failed:
+        result, _, label = done.failed
+        raise HeliCosimError(f"run '{label}' did not complete: {result.error}")
+    return CompareResult(done, output_dir)
+
+
+def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
+               scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
+               native=False, fmi_version=2):
+    """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
+    processes, default one per core, or the Dask ``scheduler`` at an address); returns a
+    CampaignResult whose table is runs.csv's. A failing run is a row with status
+    "failed", as in the command. ``native``, ``fmi_version``: which of our FMUs fly."""
+    from ..campaigns.montecarlo import montecarlo as campaign, table_columns
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version)
+    with _folder(output_dir) as out:
+        done = _ours(campaign, out, runs, spread, seed, flight, Cluster(workers, scheduler))
+    return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
+
+
+def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
+          rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
+          fmi_version=2):
+    """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
+    "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
+    ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
+    sweep.csv's and whose summary (sweep.json) has the fitted ``slope``."""
+    from ..campaigns.montecarlo import table_columns
+    from ..campaigns.sweep import sweep as swept
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version)
+    couples = [couple] if isinstance(couple, str) else list(couple)
+    with _folder(output_dir) as out:
+        done = _ours(swept, out, parameter, values, couples, flight,
+                     Cluster(workers, scheduler))
+    return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
+
+
+def _flight(mission, rcita, parameters, stop_time, native, fmi_version):
+    """The campaign's Flight from the API's arguments."""
+    return Flight(mission, rcita is not False, _texts(parameters, "parameters"), [],
+                  stop_time, None, native, fmi_version)
+
+
+@contextlib.contextmanager
+def _folder(output_dir):
+    """output_dir, or a temporary folder removed afterwards: the commands always write
+    their files, and the API without output_dir leaves none."""
+    if output_dir is not None:
+        yield output_dir
+        return
+    with tempfile.TemporaryDirectory(prefix="heli_cosim_") as folder:
+        yield folder

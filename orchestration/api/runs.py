@@ -1,0 +1,113 @@
+"""The Python API: ``heli_cosim.simulate`` and ``heli_cosim.validate`` for scripts and
+notebooks, the same runs and checks as ``heli-cosim run`` and ``heli-cosim validate``.
+
+Both go through the code the commands use (runner, validate), so a script gets the
+numbers of results.csv and the command's one-line error, raised as a HeliCosimError.
+"""
+import warnings
+
+from ..simulation import runner
+from ..errors import HeliCosimError, UsageError, error_line
+
+
+class Result:
+    """One run: ``completed`` and ``error`` (the CLI's message of a run that failed part
+    way; its rows up to the failure are kept), ``time`` and ``result["plant.travel"]``
+    (numpy arrays, one entry per recorded communication point), ``columns``, ``summary``
+    (summary.json's dict) and ``plot()``."""
+
+    def __init__(self, done):
+        self._run = done
+        self.completed = done.result.completed
+        self.error = done.result.error
+        self.interrupted = done.result.interrupted     # Ctrl-C, not a failure
+        self.summary = done.report
+        self._arrays = done.rows.arrays()
+        self.columns = list(self._arrays)
+        self.output_dir = done.out_dir
+
+    @property
+    def time(self):
+        return self._arrays["time"]
+
+    def __getitem__(self, column):
+        try:
+            return self._arrays[column]
+        except KeyError:
+            raise UsageError(f"no column '{column}'; the run has "
+                             f"{', '.join(self.columns)}") from None
+
+    def __contains__(self, column):
+        return column in self._arrays
+
+    def __repr__(self):
+        state = "completed" if self.completed else f"failed: {self.error}"
+        return (f"<heli_cosim.Result {self._run.label}: {len(self.time)} rows, "
+                f"{len(self.columns)} columns, {state}>")
+
+    def plot(self):
+        """The CLI's responses.png as a matplotlib Figure (the three angles against their
+        references), drawn from the same decimated series."""
+        if not self._run.data:
+            raise UsageError("nothing to plot: the system lacks the paper's loop columns "
+                             "or recorded no row")
+        from ..analysis.figures import responses_figure
+        return responses_figure(self._run.data, self._run.label)
+
+
+def _texts(pairs, what):
+    """The API's dict as the CLI's option texts, so that both are checked by one code and
+    fail with one message."""
+    if pairs is None:
+        return []
+    if not isinstance(pairs, dict):
+        raise UsageError(f"{what} must be a dict, got {type(pairs).__name__}")
+    return [f"{name}={value}" for name, value in pairs.items()]
+
+
+def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parameters=None,
+             replace=None, system=None, record_every=1, output_dir=None,
+             loop_tolerance=1e-10, loop_iterations=50, real_time=None, fmi_version=2,
+             native=False):
+    """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
+    SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
+
+    ``parameters={"plant.a1_e": 1.2}`` sets parameters or start values (--set),
+    ``replace={"plant": "Other.fmu"}`` swaps a block's FMU (--replace), ``rcita=False``
+    switches RCITA off, ``fmi_version=3`` flies our FMI 3.0 builds. ``real_time=1`` paces the run to the wall clock (10: ten times
+    faster; the figures in ``summary["real_time"]``, a warning if it did not keep up),
+    as ``--real-time``. ``native=True`` flies the native C FMUs (``--native``). With
+    ``output_dir`` the CLI's files are written there
+    (results.csv, summary.json, responses.png); with None nothing is written. Every row is
+    kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
+    handler of ours here: the caller's) ends the run as KeyboardInterrupt, the instances
+    freed, or, where it struck inside a Python FMU, as a Result with ``interrupted``."""
+    return Result(_ours(runner.run, mission, rcita, _texts(parameters, "parameters"),
+                        _texts(replace, "replace"), system, stop_time, step_size,
+                        output_dir, record_every, loop_tolerance, loop_iterations,
+                        keep_rows=True, warn=_warn, real_time=real_time,
+                        fmi_version=fmi_version, native=native))
+
+
+def validate(path, block):
+    """Check an FMU against block ``block``'s contract and behaviour, as ``heli-cosim
+    validate`` does; returns its Report: ``passed``, ``checks`` (each a status, one of ok,
+    warn, FAIL, skip, and a message) and ``text()``, the command's output. An FMU that is
+    not there, an unreadable one or an unknown block raises HeliCosimError."""
+    from ..validation.validate import validate as checked
+    return _ours(checked, path, block)
+
+
+def _ours(call, *args, **kwargs):
+    """call(...), its errors as HeliCosimError with the CLI's line (a lower layer's own
+    checks raise ValueError, RuntimeError or OSError)."""
+    try:
+        return call(*args, **kwargs)
+    except HeliCosimError:
+        raise
+    except (ValueError, RuntimeError, OSError) as error:
+        raise HeliCosimError(error_line(error)) from error
+
+
+def _warn(text):
+    warnings.warn(text, stacklevel=4)

@@ -1,0 +1,143 @@
+"""modelDescription.xml of our Python FMUs, completed from the blocks' declarations.
+
+pythonfmu (FMI 2.0) and pythonfmu3 (FMI 3.0) write a description with the variables and
+value references only. Both standards' descriptions are completed here from the same
+facade (fmus/<block>/fmu.py): units (UnitDefinitions) on every physical variable, a
+description on every variable, a DefaultExperiment, output dependencies and the initial
+unknowns with theirs. FMI 2.0 names variables by index in its ModelStructure, FMI 3.0 by
+value reference; the dependencies are the same.
+"""
+import xml.etree.ElementTree as ET
+
+import pythonfmu
+import pythonfmu3
+
+from ..version import __version__
+from .toolchain import BuildError
+from ..fmus.common.facade import TIME, TIME_UNIT     # FMI 3.0's independent variable
+
+# unit -> SI base-unit exponents (BaseUnit attributes, the same in FMI 2.0 and 3.0)
+UNITS = {
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+    "s": {"s": 1},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "rad/(s2.V)": {"rad": 1, "kg": -1, "m": -2, "s": 1, "A": 1},
+}
+
+# Every block's DefaultExperiment: the square mission (200 s) at the master's 10 ms step.
+DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "200", "stepSize": "0.01"}
+
+
+def add_unit(units, name):
+    """A UnitDefinitions element gets the Unit ``name`` (from UNITS) unless it has it."""
+    if all(unit.get("name") != name for unit in units.findall("Unit")):
+        ET.SubElement(ET.SubElement(units, "Unit", name=name), "BaseUnit",
+                      {k: str(v) for k, v in UNITS[name].items()})
+
+
+def complete_model_description(xml_bytes, facade):
+    """The description pythonfmu or pythonfmu3 wrote, completed (FMI 2.0 §2.2.8,
+    FMI 3.0 §2.4.8)."""
+    root = ET.fromstring(xml_bytes)
+    fmi3 = root.get("fmiVersion", "").startswith("3")
+    tool = f"PythonFMU3 {pythonfmu3.__version__}" if fmi3 else f"PythonFMU {pythonfmu.__version__}"
+    root.set("generationTool", f"heli-cosim {__version__} ({tool})")
+    root.set("version", __version__)
+    if fmi3:
+        # pythonfmu3 0.3.4 writes the last of its common options' values here (false);
+        # our blocks take any positive communication step, as their FMI 2.0 builds say.
+        root.find("CoSimulation").set("canHandleVariableCommunicationStepSize", "true")
+    declared = {v.name: v for v in (*facade.inputs, *facade.outputs, *facade.parameters)}
+    variables = list(root.find("ModelVariables"))
+    if fmi3:
+        key = {sv.get("name"): sv.get("valueReference") for sv in variables}
+    else:
+        key = {sv.get("name"): str(i + 1) for i, sv in enumerate(variables)}
+
+    used_units = []
+    model = facade.model_class()
+    for sv in variables:
+        if fmi3 and sv.get("name") == TIME:
+            sv.set("unit", TIME_UNIT)
+            if TIME_UNIT not in used_units:
+                used_units.append(TIME_UNIT)
+            continue
+        decl = declared.get(sv.get("name"))
+        if decl is None:
+            raise BuildError(f"{facade.__name__}: variable '{sv.get('name')}' is not declared")
+        sv.set("description", decl.description)
+        _exact_start(sv if fmi3 else sv.find("Real"), sv, model)
+        if decl.unit:
+            if decl.unit not in UNITS:
+                raise BuildError(f"{facade.__name__}.{decl.name}: unit '{decl.unit}' "
+                                 "has no UnitDefinition")
+            real = sv if fmi3 and sv.tag == "Float64" else sv.find("Real")
+            if real is None:
+                raise BuildError(f"{facade.__name__}.{decl.name}: a unit needs a real type")
+            real.set("unit", decl.unit)
+            if decl.unit not in used_units:
+                used_units.append(decl.unit)
+
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    units = ET.Element("UnitDefinitions")
+    for unit in used_units:
+        add_unit(units, unit)
+    position = list(root).index(root.find("CoSimulation")) + 1
+    root.insert(position, units)
+    _set_default_experiment(root)
+    _write_structure(root.find("ModelStructure"), facade, key, fmi3)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _exact_start(real, sv, model):
+    """A real start value that reads back as the model's own default: pythonfmu writes
+    "%.16g", which lost the last digit of e.g. pitch_max = 85° (1.48352986419518 for
+    1.4835298641951802), so a tool starting from the description, or a native block
+    generated from it, ran with another stop."""
+    if real is None or real.tag not in ("Real", "Float64") or real.get("start") is None:
+        return
+    name = sv.get("name")
+    owner = model.p if sv.get("causality") == "parameter" else model
+    real.set("start", repr(float(getattr(owner, name))))
+
+
+def _write_structure(structure, facade, key, fmi3):
+    """Outputs with the inputs they depend on directly; the initial unknowns, which in
+    initialisation mode may depend on the parameters too."""
+    parameters = [key[p.name] for p in facade.parameters]
+    structure.clear()
+    if fmi3:
+        outputs = initial = structure
+        output_tag, initial_tag, attribute = "Output", "InitialUnknown", "valueReference"
+    else:
+        outputs = ET.SubElement(structure, "Outputs")
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        output_tag = initial_tag = "Unknown"
+        attribute = "index"
+    ordered = sorted(facade.outputs, key=lambda o: int(key[o.name]))
+    for out in ordered:
+        inputs = sorted((key[name] for name in out.depends_on), key=int)
+        ET.SubElement(outputs, output_tag, {attribute: key[out.name],
+                                            "dependencies": " ".join(inputs)})
+    for out in ordered:           # (FMI 3.0: every Output before the first InitialUnknown)
+        inputs = sorted((key[name] for name in out.depends_on), key=int)
+        ET.SubElement(initial, initial_tag, {
+            attribute: key[out.name],
+            "dependencies": " ".join(sorted(inputs + parameters, key=int))})
+
+
+def _set_default_experiment(root):
+    """The DefaultExperiment (FMI 2.0 §2.2.5, FMI 3.0 §2.4.6) in its place in the schema's
+    order: before VendorAnnotations and ModelVariables, after UnitDefinitions,
+    TypeDefinitions and LogCategories. Importing tools take their start, step and stop
+    time from it."""
+    for old in root.findall("DefaultExperiment"):
+        root.remove(old)
+    after = next(c for c in root if c.tag in ("VendorAnnotations", "ModelVariables"))
+    root.insert(list(root).index(after), ET.Element("DefaultExperiment", DEFAULT_EXPERIMENT))

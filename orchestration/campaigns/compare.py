@@ -1,0 +1,57 @@
+"""``heli-cosim compare`` and ``heli_cosim.compare``: the mission with and without RCITA,
+the paper's Fig. 8, in one place for the command and the API."""
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..analysis.figures import plot_comparison
+from ..simulation.runner import make_system, run_times, simulate_system
+from .flight import Flight
+
+RUNS = (("with RCITA", True), ("without RCITA", False))
+QUANTITIES = [(axis, key) for axis in ("elevation", "travel")
+              for key in ("peak", "steady_max", "steady_rms")]
+
+
+@dataclass
+class Comparison:
+    """Both runs' summaries (summary.json's dicts, by label), the table's rows
+    (quantity, with RCITA, without RCITA; degrees) and its text; ``failed`` is the
+    (result, folder, label) of a run that did not complete, the rest then empty."""
+    reports: dict
+    rows: list = field(default_factory=list)
+    text: str = ""
+    failed: tuple = None
+
+
+def compare(out, flight=None):
+    """Fly ``flight``'s mission (a campaigns.flight.Flight; its ``rcita`` is overridden)
+    with and without RCITA, write each run's files into out/rcita and out/no_rcita, and
+    tracking_errors.png, comparison.txt and comparison.json into out."""
+    flight = flight or Flight()
+    mission = flight.mission
+    stop, step = run_times(mission, flight.stop_time, flight.step_size)
+    runs, reports = {}, {}
+    for label, rcita in RUNS:
+        system = make_system(mission, rcita, list(flight.parameters), list(flight.replace),
+                             flight.native, flight.fmi_version)
+        folder = Path(out) / ("rcita" if rcita else "no_rcita")
+        result, data, report = simulate_system(system, mission, stop, step, folder,
+                                               f"{mission}, {label}")
+        if not result.completed:
+            return Comparison(reports, failed=(result, folder, label))
+        runs[label], reports[label] = data, report
+    plot_comparison(runs, Path(out) / "tracking_errors.png")
+    rows = [(f"{axis} {key}", *(reports[label]["errors_deg"][axis][key] for label in runs))
+            for axis, key in QUANTITIES]
+    text = "\n".join(["quantity [deg]                  with RCITA   without RCITA",
+                      *(f"{q:30s} {_shown(a)}   {_shown(b)}" for q, a, b in rows)])
+    (Path(out) / "comparison.txt").write_text(text + "\n")
+    (Path(out) / "comparison.json").write_text(json.dumps(reports, indent=2))
+    return Comparison(reports, rows, text)
+
+
+def _shown(value):
+    """A table cell; a steady-state figure of a run too short to reach its steady
+    window is None, shown as "-"."""
+    return f"{'-':>10s}" if value is None else f"{value:10.4f}"

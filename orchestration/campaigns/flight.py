@@ -1,0 +1,75 @@
+"""What every run of a campaign flies and where the runs go: the mission and its options
+(``Flight``), the cluster (``Cluster``), both checked before a worker starts, and the cases
+flown on Dask with Ctrl-C keeping what is done.
+"""
+import time
+from dataclasses import dataclass, field
+
+from ..analysis.tracking import MISSIONS
+from ..errors import UsageError
+from ..simulation.interrupt import catching_sigint
+from ..simulation.runner import make_system, run_times
+from .worker import Settings
+
+
+@dataclass
+class Flight:
+    """The mission every run flies, with the overrides of ``heli-cosim run``:
+    ``parameters`` and ``replace`` are "component.variable=value" and "component=path.fmu"
+    texts; ``stop_time``, ``step_size`` None for the mission's own; ``native``,
+    ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
+    between runs instead of loading the FMUs again."""
+    mission: str = "square"
+    rcita: bool = True
+    parameters: list = field(default_factory=list)
+    replace: list = field(default_factory=list)
+    stop_time: float = None
+    step_size: float = None
+    native: bool = False
+    fmi_version: int = 2
+    reuse_instances: bool = True
+
+
+@dataclass
+class Cluster:
+    """Where the runs go: ``workers`` local processes (None: one per core), or the Dask
+    scheduler at ``scheduler`` (e.g. tcp://host:8786) instead."""
+    workers: int = None
+    scheduler: str = None
+
+
+def prepared(flight, cluster):
+    """(Settings, the system's FMU files) for the runs of ``flight``: the mission, the
+    overrides, the times and the connections checked before a cluster is started."""
+    stop, step = run_times(flight.mission, flight.stop_time, flight.step_size)
+    if cluster.workers is not None and cluster.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {cluster.workers}")
+    system = make_system(flight.mission, flight.rcita, list(flight.parameters),
+                         list(flight.replace), flight.native, flight.fmi_version)
+    system.check()
+    settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
+                        system.parameters, reuse_instances=flight.reuse_instances)
+    return settings, system.components
+
+
+def fly_cases(cases, settings, fmus, cluster):
+    """The cases on the cluster: (results in case order, timing). Ctrl-C cancels the runs
+    not yet done: the runs done are returned and kept, the cluster is shut down as always,
+    and ``interrupted`` in the timing says so."""
+    began = time.perf_counter()
+    from .cluster import dask_client, run_cases      # (Dask only where it is used)
+    with catching_sigint() as interrupted:
+        with dask_client(cluster.workers, cluster.scheduler) as client:
+            workers = len(client.scheduler_info()["workers"])
+            results = run_cases(client, cases, fmus, settings, interrupted=interrupted)
+        stopped = interrupted()
+    wall = time.perf_counter() - began
+    return results, {"workers": workers, "wall_time_s": wall,
+                     "runs_per_minute": 60 * len(results) / wall if wall else None,
+                     "run_cpu_s_mean": _mean([r[2] for r in results]),
+                     "interrupted": stopped, "runs_done": len(results)}
+
+
+def _mean(values):
+    values = [v for v in values if v == v]
+    return sum(values) / len(values) if values else None

@@ -1,0 +1,178 @@
+"""One run of a campaign on a worker: the settings every run shares, a case (one run's own
+parameters), the figures of a finished run, and the evaluator that keeps one process's
+FMU instances between runs. The Dask side is ``cluster``; what the runs mean is
+``montecarlo``, ``sweep`` and ``steps``.
+"""
+import math
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.tracking import DEG, errors, summary
+from ..build.python_fmus import facade_class
+from ..simulation.master import Master
+from ..simulation.recorders import MemoryRecorder
+from ..simulation.system import read_system
+
+# the paper's Fig. 6/7 envelope of the square-mission tracking errors (rig), degrees,
+# for reference minus angle (SPEC §6: "within about -2...6° (xi), -4...8° (psi)")
+PAPER_ENVELOPE = {"elevation": (-2.0, 6.0), "travel": (-4.0, 8.0)}
+TRAJECTORY_EVERY = 10             # travel trajectory kept every 10th point for the envelope
+
+
+def default_of(block, name):
+    """A block's default parameter value, from its model's Parameters."""
+    return getattr(facade_class(block).model_class.Parameters, name)
+
+
+@dataclass
+class Settings:
+    """What every run of a campaign shares."""
+    mission: str = "square"
+    mission_code: int = 1
+    stop_time: float = 200.0
+    step_size: float = 0.01
+    parameters: dict = field(default_factory=dict)    # component -> {variable: value}
+    reuse_instances: bool = True
+
+
+@dataclass
+class Case:
+    run: int
+    parameters: dict                                  # component -> {variable: value}
+
+    def row(self):
+        """The start of its table row: the run and its parameters as component.variable."""
+        return {"run": self.run, **{f"{c}.{k}": v for c, values in self.parameters.items()
+                                    for k, v in values.items()}}
+
+
+# -- one run's figures -----------------------------------------------------------------------
+
+def figures(data, settings, v_limits):
+    """The summary figures of one run (analysis.summary, flattened), the signed error
+    ranges against the paper's envelope and the time at the stops; degrees, seconds."""
+    report = summary(data, settings.mission, v_limits)
+    out = {}
+    e = errors(data)
+    for axis, values in report["errors_deg"].items():
+        for key in ("peak", "steady_max", "steady_rms"):
+            v = values[key]
+            out[f"{axis}_{key}_deg"] = math.nan if v is None else v
+        out[f"{axis}_min_deg"] = float(np.min(-e[axis]))         # reference minus angle
+        out[f"{axis}_max_deg"] = float(np.max(-e[axis]))
+    out["within_paper_envelope"] = all(
+        lo <= out[f"{a}_min_deg"] and out[f"{a}_max_deg"] <= hi
+        for a, (lo, hi) in PAPER_ENVELOPE.items())
+    out["saturation_time_s"] = report["saturation_time_s"]
+    t = data["time"]
+    h = float(t[1] - t[0]) if len(t) > 1 else settings.step_size
+    plant = settings.parameters.get("plant", {})
+    for axis in ("elevation", "pitch"):
+        column = data.get(f"plant.{axis}_true")
+        if column is None:                       # a replacing plant without true angles
+            out[f"{axis}_stop_time_s"] = math.nan
+            continue
+        low = plant.get(f"{axis}_min", default_of("plant", f"{axis}_min"))
+        high = plant.get(f"{axis}_max", default_of("plant", f"{axis}_max"))
+        out[f"{axis}_stop_time_s"] = float(np.sum((column <= low) | (column >= high)) * h)
+    return out
+
+
+# -- the worker side -----------------------------------------------------------------------
+
+class Evaluator:
+    """Runs cases of one campaign in one process: the FMUs written once, the instances
+    kept and reset between runs (Master(keep_instances=True))."""
+
+    def __init__(self, fmu_blobs, settings):
+        self.folder = Path(tempfile.mkdtemp(prefix="heli_cosim_worker_"))
+        paths = {}
+        for block, (name, blob) in fmu_blobs.items():
+            path = self.folder / block / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(blob)
+            paths[block] = path
+        self.system = read_system(fmus=paths)
+        self.settings = settings
+        self.master = Master(self.system, settings.step_size,
+                             keep_instances=settings.reuse_instances)
+        self.fatal = False      # an FMU went fatal here: this process must not run it again
+
+    def close(self):
+        self.master.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def __call__(self, case):
+        s = self.settings
+        params = {c: dict(v) for c, v in s.parameters.items()}
+        params.setdefault("reference", {})["mission"] = s.mission_code
+        for component, values in case.parameters.items():
+            params.setdefault(component, {}).update(values)
+        self.system.parameters = params
+        memory = MemoryRecorder()
+        row = case.row()
+        try:
+            result = self.master.run(s.stop_time, [memory])
+        except Exception as error:                         # a bad case, not a bad campaign
+            result = None
+            message = f"{type(error).__name__}: {error}"
+        else:
+            message = result.error
+            self.fatal = self.fatal or result.fatal
+        data = memory.arrays()
+        completed = result is not None and result.completed
+        row["status"] = "completed" if completed else "failed"
+        row["error"] = "" if completed else " ".join(str(message).split())
+        att = params.get("attitude_ctrl", {})
+        if completed:
+            row.update(figures(data, s, (att.get("v_min", -16.55), att.get("v_max", 16.55))))
+        trajectory = None
+        if completed:
+            trajectory = {name: (data[name][::TRAJECTORY_EVERY] * DEG).astype(np.float32)
+                          for name in ("plant.travel", "reference.travel_ref")}
+            trajectory["time"] = data["time"][::TRAJECTORY_EVERY]
+        return row, trajectory, self.master.timing["total"]
+
+
+_FMUS = {}            # on a worker: campaign key -> FMU blobs (from the worker plugin)
+_EVALUATORS = {}      # (campaign key, settings) -> Evaluator
+
+
+def receive_fmus(key, blobs):
+    _FMUS[key] = blobs
+
+
+_RETIRED = []         # on a worker: an FMU went fatal in this process
+RETIRE_WAIT_S = 60.0  # how long a case that reaches a retiring process waits for its end
+
+
+def evaluate(case, settings, key):
+    """Entry point on a worker: one Evaluator per campaign and process, kept between runs.
+    Returns (row, trajectory, seconds, retire).
+
+    A run in which an FMU went fatal is a failed row like any other, but FMI 2.0 allows no
+    further call to that FMU, and a Python FMU's fatal error may have corrupted the
+    process's interpreter. So ``retire`` is then this worker's address: the client, once it
+    holds the row, ends the process (cluster.run_cases) and its nanny starts a new one. A
+    case that reaches this process meanwhile waits, and runs elsewhere when it is gone."""
+    if _RETIRED:
+        time.sleep(RETIRE_WAIT_S)
+    evaluator = _EVALUATORS.get((key, repr(settings)))
+    if evaluator is None:
+        if key not in _FMUS:
+            raise RuntimeError(f"this worker has not received the FMUs of campaign {key}")
+        for old in list(_EVALUATORS):
+            _EVALUATORS.pop(old).close()
+        evaluator = Evaluator(_FMUS[key], settings)
+        _EVALUATORS[(key, repr(settings))] = evaluator
+    row, trajectory, seconds = evaluator(case)
+    if not evaluator.fatal:
+        return row, trajectory, seconds, None
+    _RETIRED.append(case.run)
+    from distributed import get_worker
+    return row, trajectory, seconds, get_worker().address

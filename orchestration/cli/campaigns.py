@@ -1,0 +1,94 @@
+"""``heli-cosim montecarlo`` and ``heli-cosim sweep``: their options parsed into a Flight
+and a Cluster, the campaign functions called (heli_cosim.campaigns), the results printed."""
+import sys
+from pathlib import Path
+
+from ..campaigns.flight import Cluster, Flight
+from ..campaigns.montecarlo import montecarlo
+from ..campaigns.sweep import CHANNELS, sweep
+
+
+def flight_of(args, **fixed):
+    """The Flight of a campaign command's options (``fixed`` overrides them)."""
+    options = dict(mission=args.mission, rcita=not getattr(args, "no_rcita", False),
+                   parameters=list(args.set), replace=list(args.replace),
+                   stop_time=args.stop_time, step_size=args.step_size, native=args.native,
+                   fmi_version=args.fmi_version,
+                   reuse_instances=not getattr(args, "no_reuse", False))
+    options.update(fixed)
+    return Flight(**options)
+
+
+def cluster_of(args):
+    return Cluster(args.workers, args.scheduler)
+
+
+def _interrupted(report, total, table):
+    """The line of a campaign stopped by Ctrl-C; exit 130 as for an interrupted run."""
+    print(f"heli-cosim: campaign interrupted after {report['runs_done']} of {total} runs; "
+          f"their rows kept in {table}", file=sys.stderr)
+    return 130
+
+
+def cmd_montecarlo(args):
+    done = montecarlo(args.out, args.runs, args.spread, args.seed, flight_of(args),
+                      cluster_of(args))
+    text, report = done.text, done.report
+    out = Path(args.out)
+    if report["interrupted"]:
+        return _interrupted(report, args.runs, out / "runs.csv")
+    print(text)
+    print(f"{report['workers']} workers, {report['wall_time_s']:.1f} s, "
+          f"{report['runs_per_minute']:.1f} runs/min")
+    print(f"table: {out / 'runs.csv'}, figure: {out / 'campaign.png'}, "
+          f"summary: {out / 'campaign.json'}")
+    return 0
+
+
+def cmd_sweep(args):
+    done = sweep(args.out, args.parameter, args.values, args.couple, flight_of(args),
+                 cluster_of(args))
+    rows, report = done.rows, done.report
+    out, channel = Path(args.out), report["channel"]
+    if report["interrupted"]:
+        return _interrupted(report, len(report["values"]), out / "sweep.csv")
+    coupled = ", ".join(f"{t} = {f:g}·{args.parameter.split('.')[1]}"
+                        for t, f in report["couple"])
+    print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")
+    print(f"  {'value':>8s}  {'ultimate ' + channel + ' error [deg]':>28s}  status")
+    for value, row, error in zip(report["values"], rows, report["ultimate_error_deg"]):
+        shown = f"{error:.5f}" if error is not None else "-"
+        print(f"  {value:8g}  {shown:>28s}  {row['status']} {row.get('error', '')}")
+    print(f"  log-log slope {report['slope']:.3f} (Lemma 1 with f ∝ g: -1)")
+    print(f"table: {out / 'sweep.csv'}, figure: {out / 'sweep.png'}")
+    return 0 if all(r["status"] == "completed" for r in rows) else 1
+
+
+def add_parsers(sub, add_run_options, add_fmi_version):
+    m = sub.add_parser("montecarlo", help="many missions over uncertain helicopters, on Dask")
+    m.add_argument("--runs", type=int, default=100, help="number of runs (default: 100)")
+    m.add_argument("--spread", type=float, default=0.3,
+                   help="relative spread of the plant coefficients (default: 0.3)")
+    m.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
+    _common(m, add_run_options, add_fmi_version)
+    m.set_defaults(run=cmd_montecarlo, mission="square")
+    s = sub.add_parser("sweep", help="ultimate error against a compensator gain (Lemma 1)")
+    s.add_argument("--parameter", required=True, help=", ".join(CHANNELS))
+    s.add_argument("--values", required=True, help="comma-separated, e.g. 1,2,5,10,20")
+    s.add_argument("--couple", action="append", default=[], metavar="NAME=FACTORg",
+                   help="set another parameter in proportion, e.g. f=5g; repeatable")
+    _common(s, add_run_options, add_fmi_version)
+    s.set_defaults(run=cmd_sweep, mission="hover")
+
+
+def _common(p, add_run_options, add_fmi_version):
+    add_run_options(p)
+    add_fmi_version(p, "fly in every run")
+    p.add_argument("--no-rcita", action="store_true", help="RCITA off in every run")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786, instead")
+    p.add_argument("--native", action="store_true",
+                   help="fly the four native C FMUs in every run (about 15x faster)")
+    p.add_argument("--no-reuse", action="store_true",
+                   help="load the FMUs again for every run instead of resetting them")

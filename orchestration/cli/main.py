@@ -1,0 +1,221 @@
+"""The ``heli-cosim`` command line: build the FMUs, run the paper's missions, compare.
+
+Every error a user can cause (a mission, component, variable or value that does not
+exist, a missing or corrupt FMU, a bad step or stop time, an FMU failing part way) ends in
+one line naming the culprit and a non-zero exit: 2 for bad input, 1 for a run that failed
+part way (its results up to the failure are kept), 130 for a run stopped by Ctrl-C
+(interrupt.py). The runs themselves are runner.py's, shared with the Python API (api.py).
+"""
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from ..build import python_fmus as build
+from ..analysis.tracking import LOOP_COLUMNS, format_summary
+from ..errors import HeliCosimError, error_line
+from ..simulation.interrupt import catching_sigint
+from ..simulation.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
+from ..simulation.ssp import Experiment, export_ssp
+from ..version import __version__
+
+
+def _cmd_build(args):
+    if args.native:
+        from ..build.native import build_all_native
+        built = build_all_native(args.out, fmi_version=args.fmi_version)
+    else:
+        built = build.build_all(args.out, fmi_version=args.fmi_version)
+    for block, path in built.items():
+        print(f"{block}: {path}")
+    return 0
+
+
+def run_times(args, experiment=None):
+    """The checked (stop time, communication step) of a run command."""
+    return _run_times(args.mission, args.stop_time, args.step_size, experiment)
+
+
+def _report_failure(result, folder, label):
+    """The one line of a run that did not complete; exit 1, or 130 (128 + SIGINT) for
+    the user's Ctrl-C."""
+    if result.interrupted:
+        kept = ("no results kept" if result.last_time is None else
+                f"results up to t = {result.last_time:g} s kept in "
+                f"{Path(folder) / 'results.csv'}")
+        print(f"heli-cosim: {label} {result.error}; {kept}", file=sys.stderr)
+        return 130
+    if result.last_time is None:
+        print(f"heli-cosim: {label} failed before its first step: {result.error}",
+              file=sys.stderr)
+    else:
+        print(f"heli-cosim: {label} stopped: {result.error}; results up to "
+              f"t = {result.last_time:g} s kept in {Path(folder) / 'results.csv'}",
+              file=sys.stderr)
+    return 1
+
+
+def _warn(text):
+    print(f"heli-cosim: warning: {text}", file=sys.stderr)
+
+
+def _cmd_run(args):
+    with catching_sigint() as interrupted:
+        done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
+                   args.system, args.stop_time, args.step_size, args.out, args.record_every,
+                   args.loop_tolerance, args.loop_iterations, warn=_warn,
+                   interrupted=interrupted, real_time=args.real_time, native=args.native,
+                   fmi_version=args.fmi_version)
+    result, report, out = done.result, done.report, Path(args.out)
+    if not result.completed:
+        return _report_failure(result, out, "run")
+    if "errors_deg" not in report:
+        print(f"completed {report['steps']} steps; the system lacks the paper's loop "
+              f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")
+        print(f"results: {out / 'results.csv'}")
+        return 0
+    print(format_summary(report))
+    print(f"results: {out / 'results.csv'}, figure: {out / 'responses.png'}, "
+          f"summary: {out / 'summary.json'}")
+    return 0
+
+
+def _cmd_export_ssp(args):
+    args.mission = args.mission or "square"
+    stop, step = run_times(args)
+    system = make_system(args.mission, not args.no_rcita, args.set, args.replace, args.native,
+                         args.fmi_version)
+    path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
+    kind = "native " if args.native else ""
+    print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
+          f"{len(system.components)} {kind}FMUs)")
+    return 0
+
+
+def _cmd_validate(args):
+    from ..validation.validate import validate
+    report = validate(args.fmu, args.block)
+    print(report.text())
+    return 0 if report.passed else 1
+
+
+def _cmd_compare(args):
+    from ..campaigns.compare import compare
+    from .campaigns import flight_of
+    done = compare(args.out, flight_of(args, mission=args.mission or "square", rcita=True))
+    if done.failed:
+        result, folder, label = done.failed
+        return _report_failure(result, folder, f"run '{label}'")
+    print(done.text)
+    print(f"figure: {Path(args.out) / 'tracking_errors.png'}")
+    return 0
+
+
+def _add_run_options(p, out=True):
+    p.add_argument("--mission", help="hover or square (default: square, or the archive's)")
+    p.add_argument("--stop-time", type=float, help="seconds (default: hover 50, square 200)")
+    p.add_argument("--step-size", type=float,
+                   help=f"communication step in seconds (default: {DEFAULT_STEP})")
+    p.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                   help="a parameter or start value; repeatable")
+    p.add_argument("--replace", action="append", default=[], metavar="COMPONENT=PATH.fmu",
+                   help="use another co-simulation FMU (FMI 2.0 or 3.0) for a block; "
+                   "repeatable")
+    if out:
+        p.add_argument("--out", required=True, help="output folder")
+
+
+def _add_fmi_version(p, verb):
+    p.add_argument("--fmi-version", type=int, choices=build.FMI_VERSIONS, default=2,
+                   help=f"the FMI version of our blocks to {verb} (default: 2)")
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="heli-cosim", description=__doc__.split("\n")[0])
+    p.add_argument("--version", action="version", version=f"heli-cosim {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("build", help="build the four FMUs and print their paths")
+    b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
+    b.add_argument("--native", action="store_true",
+                   help="build the four native C FMUs (fmus/*/native) instead")
+    _add_fmi_version(b, "build")
+    b.set_defaults(run=_cmd_build)
+    r = sub.add_parser("run", help="run a mission through the FMUs")
+    _add_run_options(r)
+    r.add_argument("--no-rcita", action="store_true", help="switch the travel channel's "
+                   "robust compensating input off")
+    r.add_argument("--record-every", type=int, default=1, metavar="N",
+                   help="record every N-th communication point (default: 1)")
+    r.add_argument("--loop-tolerance", type=float, default=1e-10,
+                   help="convergence tolerance of algebraic loops (default: 1e-10)")
+    r.add_argument("--loop-iterations", type=int, default=50,
+                   help="iteration cap of algebraic loops (default: 50)")
+    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 archive (ours, from "
+                   "export-ssp, or any with FMI 2.0 co-simulation FMUs)")
+    r.add_argument("--native", action="store_true", help="fly the four native C FMUs "
+                   "(no Python at run time) instead of the Python ones")
+    r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",
+                   help="pace the run to the wall clock, FACTOR times faster (default 1: "
+                   "real time; for hardware- or operator-in-the-loop sessions)")
+    _add_fmi_version(r, "use")
+    r.set_defaults(run=_cmd_run)
+    e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
+    e.add_argument("archive", metavar="OUT.ssp")
+    _add_run_options(e, out=False)
+    e.add_argument("--no-rcita", action="store_true", help="switch RCITA off in the archive")
+    e.add_argument("--native", action="store_true", help="put the four native C FMUs in the "
+                   "archive instead of the Python ones")
+    _add_fmi_version(e, "put in the archive")
+    e.set_defaults(run=_cmd_export_ssp)
+    v = sub.add_parser("validate", help="check an FMU against a block's contract and "
+                       "behaviour before using it with --replace")
+    v.add_argument("fmu", metavar="PATH.fmu")
+    v.add_argument("--block", required=True, choices=list(build.BLOCKS),
+                   help="the block it is to replace")
+    v.set_defaults(run=_cmd_validate)
+    from .campaigns import add_parsers
+    add_parsers(sub, _add_run_options, _add_fmi_version)
+    c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
+    _add_run_options(c)
+    c.add_argument("--native", action="store_true", help="fly the four native C FMUs")
+    _add_fmi_version(c, "fly")
+    c.set_defaults(run=_cmd_compare)
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    try:
+        return _exit_after_fatal(args.run(args))
+    except (HeliCosimError, ValueError, RuntimeError, OSError) as error:
+        print(f"heli-cosim: error: {error_line(error)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:           # Ctrl-C outside a run's own handling
+        print("heli-cosim: interrupted", file=sys.stderr)
+        return 130
+
+
+def _exit_after_fatal(code):
+    """After an FMU's fmi2Fatal the process holds that FMU's state, which FMI 2.0 declares
+    corrupt (pythonfmu's binary, for one, has released objects its other instances share):
+    the command ends at once with its exit status, without the interpreter's finalisation
+    walking over them. Its output is flushed first."""
+    from ..fmi.component import fatal_fmus
+    if fatal_fmus() and _running_as_command[0]:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+_running_as_command = [False]
+
+
+def command():
+    """The ``heli-cosim`` entry point."""
+    _running_as_command[0] = True
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    command()

@@ -1,0 +1,331 @@
+"""One FMU instance in the system, on fmpy's FMI 2.0 or 3.0 co-simulation classes.
+
+A ``Component`` knows its FMU's variables by name, sets and gets them by name (and, on
+the master's hot path, in batches on preallocated arrays, ``values``), keeps what the FMU
+logs, and turns every failed FMI call into a ``ComponentError`` that names the component,
+the call, the variable (where there is one), the time and the FMU's own message.
+
+The standard is read from the model description (``fmiVersion``), never assumed: what
+differs between FMI 2.0 and 3.0 in an instance's life (instantiation and its callbacks,
+the start of initialisation, doStep's results, the status names) is in ``standards``;
+everything else here is the same code for both.
+
+It follows the standards' error states (FMI 2.0 §2.1.3, FMI 3.0 §2.2.3/§2.3): after
+Discard the instance may still be terminated, reset and freed; after Error only Reset or
+FreeInstance may be called; after Fatal no function of that FMU may be called again, not
+even FreeInstance on any of its instances, so its library stays loaded and its callbacks
+alive for the rest of the process. ``close`` ends every instance as its state allows.
+"""
+import contextlib
+import re
+import zipfile
+from pathlib import Path
+
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+
+from . import values
+from ..errors import HeliCosimError
+from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
+from .unpack import unpacked
+
+__all__ = ["Component", "ComponentError", "initialised", "load_model_description",
+           "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
+
+# FMU files (resolved paths) that returned fmi2Fatal or fmi3Fatal in this process, and the
+# objects of their instances, which must outlive the process's use of them (the FMU may
+# still call its logger or hold the memory it was given).
+_FATAL_FMUS = set()
+_KEPT_ALIVE = []
+
+
+class ComponentError(HeliCosimError, RuntimeError):
+    """An FMU or its use failed; the message names the component and what failed."""
+
+    def __init__(self, message, status=ERROR):
+        super().__init__(message)
+        self.status = status
+
+    @property
+    def fatal(self):
+        return self.status == FATAL
+
+
+def fatal_fmus():
+    """The FMU files that went fatal in this process: none of them may be used again."""
+    return set(_FATAL_FMUS)
+
+
+@contextlib.contextmanager
+def initialised(name, path, model_description=None, stop_time=None, parameters=None):
+    """One instance, instantiated, its parameters set and initialised; freed afterwards."""
+    with Component(name, path, model_description) as c:
+        c.instantiate()
+        for variable, value in (parameters or {}).items():
+            c.set(variable, value)
+        c.setup(0.0, stop_time)
+        c.exit_initialization()
+        yield c
+
+
+def load_model_description(path, component="FMU"):
+    path = Path(path)
+    if not path.is_file():
+        raise ComponentError(f"{component}: FMU file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise ComponentError(f"{component}: {path} is not an FMU (not a zip archive)")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as error:   # fmpy raises a variety of parse errors
+        raise ComponentError(f"{component}: cannot read the modelDescription.xml of "
+                             f"{path}: {error}") from None
+    if md.fmiVersion != "2.0" and not str(md.fmiVersion).startswith("3."):
+        raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 or 3.0 "
+                             "is needed")
+    if md.coSimulation is None:
+        offered = [what for what, interface in (
+            ("model exchange", md.modelExchange),
+            ("scheduled execution", getattr(md, "scheduledExecution", None))) if interface]
+        only = f" (FMI {md.fmiVersion} {' and '.join(offered)} only)" if offered else ""
+        raise ComponentError(f"{component}: {path} offers no co-simulation interface{only}")
+    return md
+
+
+class Component:
+    def __init__(self, name, path, model_description=None):
+        self.name = name
+        self.path = Path(path)
+        self.md = model_description or load_model_description(self.path, name)
+        self.standard = standard(self.md)
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.messages = []
+        self._fmu = None
+        self._unzipped = None
+        self._instantiated = False
+        self._initialised = False
+        self.status = OK          # the worst status an FMI call of this instance returned
+        self.time = None
+        self._key = str(self.path.resolve())
+        self._accessors = {}      # (variable, "Get"/"Set") -> values.reader/writer
+
+    # -- what the FMU declares -------------------------------------------------------
+    def variable(self, name):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise ComponentError(f"{self.name}: no variable '{name}' in {self.path.name}") from None
+
+    def names(self, causality):
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def output_dependencies(self):
+        """Output name -> input names it depends on directly. An output without a declared
+        ``dependencies`` attribute depends on every input (FMI 2.0 §2.2.8, FMI 3.0
+        §2.4.8; fmpy resolves FMI 3.0's value references and FMI 2.0's indices)."""
+        inputs = self.names("input")
+        deps = {}
+        for unknown in self.md.outputs:
+            if unknown.dependencies is None:
+                deps[unknown.variable.name] = list(inputs)
+            else:
+                deps[unknown.variable.name] = [d.name for d in unknown.dependencies
+                                               if d.causality == "input"]
+        for name in self.names("output"):
+            deps.setdefault(name, list(inputs))
+        return deps
+
+    # -- life cycle --------------------------------------------------------------------
+    def _log(self, status, category, message):
+        text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+        self.messages.append((status, text.strip()))
+
+    def last_message(self):
+        return self.messages[-1][1] if self.messages else ""
+
+    def _call(self, what, fn, *args, variable=None):
+        try:
+            return fn(*args)
+        except FMICallException as error:
+            self._fail(what, error.status, variable, error)
+        except Exception as error:        # fmpy's own checks, ctypes: as an FMI error
+            self._fail(what, ERROR, variable, error)
+
+    def _fail(self, what, status, variable=None, error=None):
+        """Record the state a failed call leaves and raise the error that names it."""
+        self.status = max(self.status, status)
+        if status == FATAL:
+            _FATAL_FMUS.add(self._key)
+        where = f"{self.name}.{variable}" if variable else self.name
+        at = f" at t = {self.time:g} s" if self.time is not None else ""
+        detail = fmu_message(self.last_message()) or (str(error) if error else "")
+        returned = "" if status == ERROR else f" ({self.standard.status_name(status)})"
+        raise ComponentError(f"{where}: {what} failed{at}{returned}: {detail}", status)
+
+    def check_status(self, what, status):
+        """For the batched calls of ``values``: raise for anything worse than a warning."""
+        if status > WARNING:
+            self._fail(what, status)
+
+    def instantiate(self):
+        std = self.standard
+        if self._key in _FATAL_FMUS:
+            raise ComponentError(f"{self.name}: {self.path.name} reported "
+                                 f"{std.status_name(FATAL)} earlier in this process; "
+                                 f"FMI {std.version}.0 allows no further call to it", FATAL)
+        self._unzipped = unpacked(self.path)
+        try:
+            self._fmu = std.slave(guid=self.md.guid, unzipDirectory=self._unzipped,
+                                  modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                  instanceName=self.name)
+        except Exception as error:       # no binary here, or one that does not load
+            raise ComponentError(f"{self.name}: cannot load {std.binary(self.md)} of "
+                                 f"{self.path.name}: {error}") from None
+        self._callbacks = std.callbacks(self._log)
+        self._call("instantiate", std.instantiate, self._fmu, self._callbacks)
+        self._instantiated = True
+        self._step = std.stepper(self._fmu)
+
+    @property
+    def reusable(self):
+        """Instantiated and never failed: a Reset can bring it back to its start."""
+        return self._instantiated and self.status <= WARNING and self._key not in _FATAL_FMUS
+
+    def reset(self):
+        """Reset: back to the state right after instantiation (FMI 2.0 §2.1.6, FMI 3.0
+        §2.3.1), without unzipping and loading the FMU again."""
+        self.time = None
+        self._initialised = False
+        self._call("reset", self._fmu.reset)
+
+    def setup(self, start_time, stop_time):
+        """Up to initialisation mode (FMI 2.0: fmi2SetupExperiment first)."""
+        for what, call in self.standard.setup(self._fmu, start_time, stop_time):
+            self._call(what, call)
+
+    def exit_initialization(self):
+        self._initialised = True         # (Terminate is allowed from here on)
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+
+    def do_step(self, t, h):
+        self.time = t
+        if self._call("doStep", self._step, t, h):
+            self.ended(t)
+
+    def ended(self, t):
+        """The FMU asked to end the simulation in its doStep from t (FMI 3.0's
+        terminateSimulation): the run stops there as after a Discard, results kept, the
+        instance terminated and freed."""
+        self.time = t
+        self.status = max(self.status, DISCARD)
+        raise ComponentError(f"{self.name}: the FMU ended the simulation in its doStep at "
+                             f"t = {t:g} s (terminateSimulation)", DISCARD)
+
+    def close(self):
+        """End the instance as its state allows (FMI 2.0 §2.1.3, FMI 3.0 §2.3); never
+        raises. Terminated and freed unless it failed: after Error only freed; after Fatal
+        of this FMU (in any of its instances) nothing is called, and the library, its
+        files and the callbacks it was given are kept for the rest of the process."""
+        fmu, self._fmu = self._fmu, None
+        callbacks, self._callbacks = getattr(self, "_callbacks", None), None
+        self._accessors = {}
+        if fmu is not None and self._key in _FATAL_FMUS:
+            _KEPT_ALIVE.append((fmu, callbacks, self._log))
+            self._instantiated = False
+            self._unzipped = None
+            return
+        if fmu is not None:
+            if self._instantiated:
+                if self._initialised and self.status <= DISCARD:
+                    try:
+                        fmu.terminate()
+                    except Exception:
+                        pass
+                try:
+                    fmu.freeInstance()
+                except Exception:
+                    pass
+            self._instantiated = False
+        self._unzipped = None          # shared by all instances of the FMU: kept
+        self.standard.forget(callbacks)
+
+    @property
+    def instance(self):
+        """The fmpy FMU2Slave or FMU3Slave, for calls this class does not wrap."""
+        return self._fmu
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- values --------------------------------------------------------------------------
+    def _accessor(self, name, direction):
+        """A cached one-variable reader or writer (``values``), any type, any standard."""
+        key = (name, direction)
+        if key not in self._accessors:
+            var = self.variable(name)
+            problem = values.unsupported(var)
+            if problem:
+                raise ComponentError(f"{self.name}.{name}: cannot be set or read: it is "
+                                     f"{problem}")
+            make = values.writer if direction == "Set" else values.reader
+            self._accessors[key] = make(self._fmu.dll, self._fmu.component, [var],
+                                        self._checker(name), self.standard.version)
+        return self._accessors[key]
+
+    def _checker(self, variable):
+        def check(what, status):
+            if status > WARNING:
+                self._fail(what, status, variable)
+        return check
+
+    def set(self, name, value):
+        write = self._accessor(name, "Set")
+        try:
+            write([value])
+        except (TypeError, ValueError) as error:    # a value its type cannot take
+            raise ComponentError(f"{self.name}.{name}: cannot set {value!r}: {error}") from None
+
+    def get(self, name):
+        return self._accessor(name, "Get")()[0]
+
+    def reader(self, names):
+        """A function returning the current values of the variables ``names``, any type."""
+        return values.reader(self._fmu.dll, self._fmu.component,
+                             [self.variable(n) for n in names], self.check_status,
+                             self.standard.version)
+
+    def writer(self, names):
+        """A function setting the variables ``names`` from a sequence of values."""
+        return values.writer(self._fmu.dll, self._fmu.component,
+                             [self.variable(n) for n in names], self.check_status,
+                             self.standard.version)
+
+    def get_state(self):
+        return self._call(*self.standard.state_call("Get", self._fmu))
+
+    def set_state(self, state):
+        self._call(*self.standard.state_call("Set", self._fmu), state)
+
+    def free_state(self, state):
+        self._call(*self.standard.state_call("Free", self._fmu), state)
+
+
+# pythonfmu 0.7 logs a Python exception as "Fatal py exception encountered: [doStep]
+# PyObject_CallMethod" and the exception's repr on the next line.
+_PYTHONFMU_PREFIX = re.compile(r"^Fatal py exception encountered:\s*\[\w+\]\s*\w+\s*")
+_EXCEPTION_REPR = re.compile(r"^(\w+)\((['\"])(.*)\2,?\)$", re.S)
+
+
+def fmu_message(text):
+    """An FMU's log message on one line, without pythonfmu's internal prefix: its
+    ``ValueError('x is bad')`` becomes ``x is bad`` (another exception keeps its type)."""
+    text = _PYTHONFMU_PREFIX.sub("", str(text).strip())
+    match = _EXCEPTION_REPR.match(text)
+    if match:
+        kind, quote, body = match.groups()
+        body = body.replace("\\" + quote, quote).replace("\\\\", "\\")
+        text = body if kind == "ValueError" else f"{kind}: {body}"
+    return " ".join(text.split())
+

@@ -1,0 +1,319 @@
+"""The master algorithm: fixed-step co-simulation of a System on fmpy, of FMI 2.0 and
+FMI 3.0 co-simulation FMUs alike (mixed; what differs is in ``standards``).
+
+Step semantics, at each communication point t_k = k h:
+
+1. every component's outputs are read;
+2. values are propagated along the connections in the order of the direct-feedthrough
+   graph (an edge A -> B where B is fed by an output of A that depends directly on A's
+   inputs, from the FMUs' ModelStructure: B is fed once that output is final; an FMU
+   that declares no dependencies depends on all its inputs, FMI 2.0 §2.2.8, FMI 3.0
+   §2.4.8). So a direct-feedthrough controller sees this step's
+   measurements and the plant gets this step's voltages. A cycle of such edges is an
+   algebraic loop, solved by fixed-point iteration at the communication point;
+3. the recorders get the consistent values at t_k;
+4. every FMU is stepped from t_k to t_k + h.
+"""
+import time as _time
+from dataclasses import dataclass
+
+from . import stepper
+from ..fmi.component import Component, ComponentError
+from .interrupt import is_interruption
+
+
+class AlgebraicLoopError(ComponentError):
+    pass
+
+
+class _Interrupted(Exception):
+    """The caller's ``interrupted()`` said stop (Ctrl-C): the run ends where it is."""
+
+
+def record_rows(recorder, rows):
+    """Give a recorder a block of rows (a 2-D array): at once where it can take them."""
+    take = getattr(recorder, "record_rows", None)
+    if take is not None:
+        take(rows)
+    else:
+        for row in rows.tolist():
+            recorder.record(row)
+
+
+@dataclass
+class RunResult:
+    completed: bool
+    stop_time: float
+    last_time: float        # last communication point recorded
+    steps: int
+    error: str = ""
+    fatal: bool = False     # an FMU returned fmi2Fatal: none of its FMU may be used again
+    interrupted: bool = False   # stopped by the user (Ctrl-C), not by a failure
+
+
+def _strongly_connected(nodes, edges):
+    """Tarjan's algorithm; components come out in topological order of the graph."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in edges.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            out.append(group)
+
+    for v in nodes:
+        if v not in index:
+            visit(v)
+    return out[::-1]
+
+
+def propagation_plan(components, connections):
+    """The order in which values are propagated at a communication point: a list of
+    (group of component names, is an algebraic loop), and per component whether any of its
+    outputs depends directly on its inputs. Needs only the model descriptions."""
+    deps = {name: c.output_dependencies() for name, c in components.items()}
+    feedthrough = {name: any(d.values()) for name, d in deps.items()}
+    edges = {name: set() for name in components}
+    for conn in connections:
+        # the target is fed after the source, if that output moves with the source's inputs
+        if deps[conn.source].get(conn.output):
+            edges[conn.source].add(conn.target)
+    plan = [(g, len(g) > 1 or g[0] in edges[g[0]])
+            for g in _strongly_connected(list(components), edges)]
+    return plan, feedthrough
+
+
+def _change(new, old):
+    """How far an iterate moved: the difference of numbers, any change of a string."""
+    if isinstance(new, str):
+        return 0.0 if new == old else float("inf")
+    return abs(new - old)
+
+
+class Master:
+    """Steps a System. With ``keep_instances`` the FMU instances outlive a run: the next
+    run resets them (fmi2Reset) instead of loading them again, for campaigns of many runs
+    of one system; call ``close`` at the end. After a failed run they are freed."""
+
+    def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
+                 keep_instances=False, compiled=True):
+        if not step_size > 0:
+            raise ValueError(f"step size must be positive, got {step_size}")
+        if loop_iterations < 1:
+            raise ValueError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
+        if not loop_tolerance >= 0:
+            raise ValueError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
+        self.system = system
+        self.step_size = step_size
+        self.loop_tolerance = loop_tolerance
+        self.loop_iterations = loop_iterations
+        self.keep_instances = keep_instances
+        self.compiled = compiled        # the compiled hot path where it applies (stepper)
+        self.loop_used = None           # "compiled" or "python", after a run
+        self.components = {}
+        self.timing = {"doStep": 0.0, "get/set": 0.0, "recording": 0.0, "total": 0.0}
+
+    # -- set-up -----------------------------------------------------------------------
+    def _open(self, start_time, stop_time):
+        descriptions = self.system.check()
+        reuse = (self.components and all(c.reusable for c in self.components.values())
+                 and {n: c.path for n, c in self.components.items()} == self.system.components)
+        if not reuse:
+            self.close()
+            for name, path in self.system.components.items():
+                self.components[name] = Component(name, path, descriptions[name])
+        for name, c in self.components.items():
+            if reuse:
+                c.reset()
+            else:
+                c.instantiate()
+            for variable, value in self.system.parameters.get(name, {}).items():
+                c.set(variable, value)
+            c.setup(start_time, stop_time)
+        for c in self.components.values():
+            c.exit_initialization()
+        self._wire()
+
+    def _wire(self):
+        comps = list(self.components.values())
+        self._outputs = {c.name: c.names("output") for c in comps}
+        self._read = {c.name: c.reader(self._outputs[c.name]) for c in comps}
+        self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
+                          for c in comps}
+        self._inputs = {c.name: [] for c in comps}      # (input, source, position)
+        for conn in self.system.connections:
+            self._inputs[conn.target].append(
+                (conn.input, conn.source, self._position[conn.source][conn.output]))
+        self._write = {c.name: c.writer([i[0] for i in self._inputs[c.name]])
+                       for c in comps}
+        self._plan, self._feedthrough = propagation_plan(self.components,
+                                                         self.system.connections)
+        self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
+
+    def close(self):
+        for c in self.components.values():
+            c.close()
+        self.components = {}
+
+    # -- one communication point ------------------------------------------------------
+    def _feed(self, name, values):
+        """Set a component's inputs from its sources' current outputs."""
+        inputs = [values[source][pos] for _, source, pos in self._inputs[name]]
+        if inputs:
+            self._write[name](inputs)
+
+    def _propagate(self, t):
+        comps = self.components
+        for c in comps.values():
+            c.time = t
+        values = {n: self._read[n]() for n in comps}
+        for group, is_loop in self._plan:
+            if is_loop:
+                self._solve_loop(group, values, t)
+                continue
+            name = group[0]
+            self._feed(name, values)
+            if self._feedthrough[name]:
+                values[name] = self._read[name]()
+        return values
+
+    def _solve_loop(self, group, values, t):
+        """Fixed-point iteration of an algebraic loop at the communication point."""
+        for _ in range(self.loop_iterations):
+            change = 0.0
+            for name in group:
+                self._feed(name, values)
+                new = self._read[name]()
+                change = max([change] + [_change(a, b) for a, b in zip(new, values[name])])
+                values[name] = new
+            if change <= self.loop_tolerance:
+                return
+        raise AlgebraicLoopError(
+            f"algebraic loop through {', '.join(group)} did not converge at t = {t:g} s "
+            f"within {self.loop_iterations} iterations (last change {change:.3g})")
+
+    def _run_compiled(self, start_time, h, n, recorders, record_every, progress,
+                      interrupted):
+        """The loop of ``run`` in C (stepper.c), chunk by chunk: the same calls in the same
+        order; the rows of each chunk go to the recorders, a failed call is raised as the
+        Python loop raises it. Returns (steps, last recorded time)."""
+        loop = stepper.CompiledLoop(self)
+        clock = _time.perf_counter
+        k, last = 0, None
+        self._reached = (k, last)
+        while True:
+            outcome, rows = loop.run(start_time, h, k, n, record_every)
+            a = clock()
+            if len(rows):
+                for r in recorders:
+                    record_rows(r, rows)
+                last = float(rows[-1, 0])
+            self.timing["recording"] += clock() - a + outcome.seconds[2]
+            self.timing["doStep"] += outcome.seconds[0]
+            self.timing["get/set"] += outcome.seconds[1]
+            k = outcome.k
+            self._reached = (k, last)
+            if outcome.component >= 0:
+                component = self.components[loop.names[outcome.component]]
+                component.time = start_time + k * h
+                if outcome.call == stepper.CALL_END:
+                    component.ended(component.time)
+                component.check_status(stepper.call_name(component, outcome.call),
+                                       outcome.status)
+            if progress:
+                progress(k, n)
+            if outcome.done:
+                return k, last
+            if interrupted and interrupted():
+                raise _Interrupted
+
+    # -- the run ---------------------------------------------------------------------------
+    def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0,
+            interrupted=None, pacer=None):
+        """Simulate to stop_time; returns a RunResult. A failure part way keeps what the
+        recorders got up to the failure; instances are always terminated and freed.
+        ``interrupted()``, if given, is asked after every step (every chunk of the
+        compiled loop): True ends the run there, as an interrupted RunResult. A ``pacer``
+        (pacing.Pacer) holds each point to the wall clock; paced runs take the Python
+        loop, whose points are one step apart (the compiled loop's chunks are 500)."""
+        if not stop_time > start_time:
+            raise ValueError(f"stop time must be after the start time, got {stop_time}")
+        if record_every < 1:
+            raise ValueError(f"record every N-th point needs N >= 1, got {record_every}")
+        h = self.step_size
+        n = int(round((stop_time - start_time) / h))
+        t = start_time
+        k = 0
+        last = None
+        clock = _time.perf_counter
+        began = clock()
+        self.timing = dict.fromkeys(self.timing, 0.0)
+        failed = True
+        try:
+            self._open(start_time, stop_time)
+            for r in recorders:
+                r.open(self.columns)
+            if self.compiled and pacer is None and stepper.applicable(self):
+                self.loop_used = "compiled"
+                k, last = self._run_compiled(start_time, h, n, recorders, record_every,
+                                             progress, interrupted)
+                failed = False
+                return RunResult(True, stop_time, last, k)
+            self.loop_used = "python"
+            while True:
+                t = start_time + k * h
+                if pacer is not None:
+                    pacer.wait(k)
+                a = clock()
+                values = self._propagate(t)
+                b = clock()
+                if k % record_every == 0 or k == n:
+                    row = [t]
+                    for name in self.components:
+                        row.extend(values[name])
+                    for r in recorders:
+                        r.record(row)
+                    last = t
+                c = clock()
+                self.timing["get/set"] += b - a
+                self.timing["recording"] += c - b
+                if k == n:
+                    break
+                for comp in self.components.values():
+                    comp.do_step(t, h)
+                self.timing["doStep"] += clock() - c
+                k += 1
+                if progress:
+                    progress(k, n)
+                if interrupted and interrupted():
+                    raise _Interrupted
+            failed = False
+            return RunResult(True, stop_time, t, k)
+        except (ComponentError, _Interrupted) as error:
+            if self.loop_used == "compiled":
+                k, last = self._reached
+            if isinstance(error, _Interrupted) or is_interruption(str(error)):
+                return RunResult(False, stop_time, last, k,
+                                 f"interrupted at t = {start_time + k * h:g} s",
+                                 getattr(error, "fatal", False), interrupted=True)
+            return RunResult(False, stop_time, last, k, str(error), error.fatal)
+        finally:
+            self.timing["total"] = clock() - began
+            for r in recorders:
+                r.close()
+            if failed or not self.keep_instances:
+                self.close()

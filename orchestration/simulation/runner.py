@@ -1,0 +1,266 @@
+"""One run of a system, the way ``heli-cosim run`` and ``heli_cosim.simulate`` both do it.
+
+The command line and the Python API are two faces of this module: the system is made
+(our FMUs and a mission, or an SSP archive) with the same overrides, the times checked the
+same way, the same recorders attached, so that a script gets the numbers ``results.csv``
+holds and the same one-line errors. Only printing (the CLI) and the result object (the
+API) differ.
+"""
+import contextlib
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..build import python_fmus as build
+from ..fmi import values
+from ..analysis.tracking import MISSIONS
+from ..errors import UsageError
+from .master import Master
+from .pacing import Pacer, checked_factor
+from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
+from .ssp import OpenedSSP
+from .system import read_system
+
+DEFAULT_STEP = 0.01
+
+
+def _parse_assignment(text, what):
+    name, sep, value = text.partition("=")
+    component, dot, variable = name.partition(".")
+    if not (sep and dot and component and variable) and what == "--set":
+        raise UsageError(f"--set '{text}': expected COMPONENT.VARIABLE=VALUE")
+    if what == "--replace" and not (sep and name and value):
+        raise UsageError(f"--replace '{text}': expected COMPONENT=PATH.fmu")
+    return (component, variable, value) if what == "--set" else (name, value)
+
+
+def _typed(system, component, variable, text):
+    """The value of --set converted to the variable's FMI type."""
+    md = system.description(component)
+    var = next((v for v in md.modelVariables if v.name == variable), None)
+    if var is None:
+        raise UsageError(f"--set {component}.{variable}: {component} has no variable "
+                         f"'{variable}'")
+    kind = values.kind(var)               # FMI 2.0 and 3.0 type names alike
+    if kind is None:
+        raise UsageError(f"--set {component}.{variable}: {values.unsupported(var)}")
+    if kind == "String":
+        return text
+    try:
+        if kind == "Boolean":
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError
+            return text.lower() in ("true", "1")
+        if kind in ("Integer", "Enumeration"):
+            return int(text)
+        value = float(text)
+        if not math.isfinite(value):
+            raise ValueError
+        return value
+    except ValueError:
+        raise UsageError(f"--set {component}.{variable}={text}: not a valid "
+                         f"{var.type} value") from None
+
+
+def our_fmus(native=False, fmi_version=2):
+    """block -> path of our FMUs of that FMI version, built on first use: the Python
+    ones, or the native C ones (no Python at run time)."""
+    if fmi_version not in build.FMI_VERSIONS:
+        raise UsageError(f"--fmi-version {fmi_version}: our blocks are built as FMI "
+                         f"{' or '.join(map(str, build.FMI_VERSIONS))}")
+    if native:
+        from ..build.native import ensure_native
+        return ensure_native(fmi_version=fmi_version)
+    return build.ensure_built(fmi_version=fmi_version)
+
+
+def make_system(mission, rcita=True, sets=(), replaces=(), native=False, fmi_version=2):
+    """The paper's loop with our FMUs (built on first use; ``native``: the C ones) of that
+    FMI version, a mission and overrides; a replacement FMU may be of either version."""
+    if mission not in MISSIONS:
+        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
+    system = read_system(fmus=our_fmus(native, fmi_version))
+    _replace(system, replaces)
+    system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
+    system.set_parameter("position_ctrl", "rcita", rcita)
+    _set(system, sets)
+    return system
+
+
+def _replace(system, replaces):
+    for text in replaces:
+        component, path = _parse_assignment(text, "--replace")
+        system.replace(component, path)
+
+
+def _set(system, sets):
+    for text in sets:
+        component, variable, value = _parse_assignment(text, "--set")
+        if component not in system.components:
+            raise UsageError(f"--set {component}.{variable}: unknown component '{component}'; "
+                             f"the system has {', '.join(system.components)}")
+        system.set_parameter(component, variable, _typed(system, component, variable, value))
+
+
+def _mission_of(system, default):
+    """The mission an archive's reference block flies, by its mission code."""
+    code = system.parameters.get("reference", {}).get("mission")
+    names = [name for name, m in MISSIONS.items() if m["code"] == code]
+    return names[0] if names else default
+
+
+@contextlib.contextmanager
+def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, native=False,
+                  fmi_version=2):
+    """``with opened_system(...) as (system, mission, rcita, label, experiment):`` our loop
+    flying ``mission`` (default square), or an SSP archive's system (its FMUs extracted
+    for the run, its mission by default); ``rcita`` None keeps the default (on, or the
+    archive's). ``sets`` and ``replaces`` are the CLI's texts (COMPONENT.VARIABLE=VALUE,
+    COMPONENT=PATH.fmu); ``native`` flies our native C FMUs (not with an archive, which
+    brings its own); ``fmi_version``: the standard of our FMUs (not an archive's)."""
+    if archive is None:
+        mission = mission or "square"
+        rcita = True if rcita is None else rcita
+        label = (f"{mission} mission" + (", native FMUs" if native else "")
+                 + ("" if fmi_version == 2 else f", FMI {fmi_version}"))
+        yield make_system(mission, rcita, sets, replaces, native, fmi_version), mission, \
+            rcita, label, None
+        return
+    if native:
+        raise UsageError("--native flies our own FMUs; an archive (--system) brings its "
+                         "own: export it with export-ssp --native")
+    if fmi_version != 2:
+        raise UsageError(f"--fmi-version {fmi_version} chooses our own FMUs; an archive "
+                         f"(--system) brings its own: export it with export-ssp "
+                         f"--fmi-version {fmi_version}")
+    with OpenedSSP(archive) as (system, experiment):
+        _replace(system, replaces)
+        if rcita is not None:
+            system.set_parameter("position_ctrl", "rcita", rcita)
+        _set(system, sets)
+        mission = mission or _mission_of(system, "square")
+        rcita = system.parameters.get("position_ctrl", {}).get("rcita", True)
+        yield system, mission, rcita, f"{Path(archive).name}, {mission} mission", experiment
+
+
+def run_times(mission, stop_time=None, step_size=None, experiment=None):
+    """The checked (stop time, communication step) of a run: the options, else the
+    archive's DefaultExperiment, else the mission's stop time and DEFAULT_STEP."""
+    if step_size is not None and not step_size > 0:
+        raise UsageError(f"--step-size must be positive, got {step_size:g}")
+    if stop_time is not None and not stop_time > 0:
+        raise UsageError(f"--stop-time must be positive, got {stop_time:g}")
+    if mission not in MISSIONS:
+        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
+    stop_default = experiment.stop_time if experiment and experiment.stop_time else None
+    step_default = experiment.step_size if experiment and experiment.step_size else None
+    return (stop_time or stop_default or MISSIONS[mission]["stop_time"],
+            step_size or step_default or DEFAULT_STEP)
+
+
+def _progress_bar(total, label):
+    """A progress bar on a terminal (tqdm), nothing otherwise."""
+    if not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+    bar = tqdm(total=total, desc=label, unit="step", unit_scale=True, leave=False)
+
+    def update(k, n):
+        if k % 100 == 0 or k == n:
+            bar.update(k - bar.n)
+    return update, bar.close
+
+
+def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
+                    loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
+                    real_time=None, warn=None):
+    """Run the system; with an out_dir, write results.csv, the figure and summary.json
+    into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
+    result, the figures' decimated series of the loop (LoopRecorder; {} for a system
+    without the loop's columns) and the summary. Without ``rows`` nothing kept grows with
+    the run's length: results.csv is streamed, the summary and the series are bounded.
+    ``interrupted``: Master.run's stop request (Ctrl-C, interrupt.catching_sigint).
+    ``real_time``: a factor (1 = wall clock) paces the run (pacing.py); the summary's
+    ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up."""
+    pacer = Pacer(real_time, step_size) if real_time is not None else None
+    master = Master(system, step_size, loop_tolerance, loop_iterations)
+    att = system.parameters.get("attitude_ctrl", {})
+    loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)))
+    recorders = [loop] + ([rows] if rows is not None else [])
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        recorders.insert(0, CsvRecorder(out_dir / "results.csv"))
+    n = int(round(stop_time / step_size))
+    progress, done = _progress_bar(n, label)
+    with contextlib.ExitStack() as stack:
+        painter = None
+        if out_dir is not None:
+            from .painter import Painter
+            painter = stack.enter_context(Painter())     # its imports go on beside the run
+        try:
+            result = master.run(stop_time, recorders, record_every=record_every,
+                                progress=progress, interrupted=interrupted, pacer=pacer)
+        finally:
+            done()
+        report = loop.report()
+        data = loop.series.arrays() if report else {}
+        report.update(completed=result.completed, error=result.error, steps=result.steps,
+                      wall_time_s=master.timing["total"])
+        if pacer is not None:
+            report["real_time"] = pacer.figures()
+            shortfall = pacer.shortfall()
+            if shortfall and warn:
+                warn(shortfall)
+        if out_dir is not None:
+            (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
+            if data and len(data["time"]) > 1:
+                painter.draw(data, out_dir / "responses.png", label)
+    return result, data, report
+
+
+@dataclass
+class Run:
+    """What one run gave: the master's RunResult, the summary (summary.json's dict), the
+    figure's series, the rows in memory (a MemoryRecorder, or None) and its description."""
+    result: object
+    report: dict
+    data: dict
+    rows: object
+    mission: str
+    label: str
+    out_dir: object
+
+
+def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
+        step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
+        loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
+        native=False, fmi_version=2):
+    """Make the system (``opened_system``), check it and its times, run it; returns a Run.
+    Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
+    or loop setting); a run that fails part way is a Run whose result is not completed.
+    ``warn(text)`` is told of inputs that no connection feeds and of a paced run that did
+    not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
+    ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
+    ``native`` flies the native C FMUs; ``fmi_version`` chooses the standard of our
+    blocks (2 or 3)."""
+    if real_time is not None:
+        checked_factor(real_time)            # before any FMU is built or loaded
+    with opened_system(mission, rcita, sets, replaces, archive, native,
+                       fmi_version) as opened:
+        system, mission, rcita, label, experiment = opened
+        stop, step = run_times(mission, stop_time, step_size, experiment)
+        system.check()
+        unconnected = system.unconnected_inputs()
+        if unconnected and warn:
+            warn(f"{len(unconnected)} input(s) not connected, kept at their start or set "
+                 f"values: {', '.join(unconnected)}")
+        label = f"{label}, {'with' if rcita else 'without'} RCITA"
+        rows = MemoryRecorder() if keep_rows else None
+        result, data, report = simulate_system(system, mission, stop, step, out_dir, label,
+                                               record_every, loop_tolerance,
+                                               loop_iterations, rows, interrupted,
+                                               real_time, warn)
+    return Run(result, report, data, rows, mission, label, out_dir)

@@ -1,0 +1,288 @@
+"""SSP 1.0 archives out and in: the whole system, FMUs, parameter values and experiment.
+
+Written the way strict readers expect: the prefixes ``ssd:``, ``ssc:``, ``ssv:``; every
+connector of a connection, and every bound parameter, declared in its component's
+``ssd:Connectors`` with its type; the parameter values in ``resources/parameters.ssv``,
+bound at the system level (names ``component.variable``); the DefaultExperiment with the
+mission's stop time and the communication step twice, once as the Open Simulation Platform
+(libcosim) reads it, ``osp:FixedStepAlgorithm baseStepSize`` in a
+``com.opensimulationplatform`` annotation of the DefaultExperiment, and once as
+OMSimulator needs it to run the archive at all, ``oms:FixedStepMaster stepSize`` in an
+``org.openmodelica`` annotation of the system; names are identifiers (OMSimulator refuses
+others).
+"""
+import re
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmpy.ssp.ssd import read_ssd
+
+from ..version import __version__
+from ..fmi.values import kind as value_kind, unsupported
+from .system import Connection, System, SystemDescriptionError
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
+}
+OSP_ANNOTATION = "com.opensimulationplatform"
+OMS_ANNOTATION = "org.openmodelica"
+ARCHIVE_NAME = "heli_cosim"
+# OMSimulator's rule for model, system and component names (ComRef.cpp, re_ident)
+IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+PARAMETERS = "resources/parameters.ssv"
+for _prefix, _uri in NS.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(tag):
+    prefix, name = tag.split(":")
+    return f"{{{NS[prefix]}}}{name}"
+
+
+def _sub(parent, tag, **attributes):
+    return ET.SubElement(parent, _q(tag), {k: str(v) for k, v in attributes.items()})
+
+
+@dataclass
+class Experiment:
+    start_time: float = 0.0
+    stop_time: float = None
+    step_size: float = None
+
+
+# -- writing ----------------------------------------------------------------------------
+
+def _typed_value(parent, prefix, var, value):
+    """<ssv:Real value=..> or <ssc:Real/> style element of the variable's type."""
+    kind = value_kind(var)                 # FMI 3.0's Float64 is an ssc:Real, ...
+    if kind is None:
+        raise SystemDescriptionError(f"{var.name}: {unsupported(var)}")
+    kind = "Integer" if kind == "Enumeration" else kind
+    if value is None:
+        return _sub(parent, f"{prefix}:{kind}")
+    text = (("true" if value else "false") if kind == "Boolean"
+            else str(int(value)) if kind == "Integer"
+            else str(value) if kind == "String" else repr(float(value)))
+    return _sub(parent, f"{prefix}:{kind}", value=text)
+
+
+def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
+    """The SystemStructure.ssd element tree of a system whose FMUs lie at ``sources``."""
+    for what in (name, *system.components):
+        if not IDENTIFIER.match(what):
+            raise SystemDescriptionError(
+                f"'{what}' is not a valid name for an SSP archive's model or "
+                "component (a letter, then letters, digits or _)")
+    root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=name,
+                      generationTool=f"heli-cosim {__version__}")
+    sys_el = _sub(root, "ssd:System", name="helicopter",
+                  description="Liu, Xi, Zhong 2014: hierarchical control loop")
+    if any(system.parameters.values()):          # (schema order: before the Elements)
+        bindings = _sub(sys_el, "ssd:ParameterBindings")
+        _sub(bindings, "ssd:ParameterBinding", source=PARAMETERS,
+             type="application/x-ssp-parameter-set")
+    elements = _sub(sys_el, "ssd:Elements")
+    for component in system.components:
+        md = system.description(component)
+        variables = {v.name: v for v in md.modelVariables}
+        comp_el = _sub(elements, "ssd:Component", name=component, source=sources[component],
+                       type="application/x-fmu-sharedlibrary")
+        connectors = _sub(comp_el, "ssd:Connectors")
+        bound = system.parameters.get(component, {})
+        for var in md.modelVariables:
+            if var.causality in ("input", "output") or var.name in bound:
+                kind = var.causality if var.causality in ("input", "output") else "parameter"
+                connector = _sub(connectors, "ssd:Connector", name=var.name, kind=kind)
+                _typed_value(connector, "ssc", var, None)
+        for var_name in bound:
+            if var_name not in variables:
+                raise SystemDescriptionError(f"{component}: no variable '{var_name}' to bind")
+    connections = _sub(sys_el, "ssd:Connections") if system.connections else None
+    for c in system.connections:
+        _sub(connections, "ssd:Connection", startElement=c.source, startConnector=c.output,
+             endElement=c.target, endConnector=c.input)
+    # OMSimulator types a system only from its own annotation, the first of the system's
+    # (Model.cpp), and takes the step from it, not from its command line.
+    oms = _sub(_sub(_sub(_sub(sys_el, "ssd:Annotations"), "ssc:Annotation", type=OMS_ANNOTATION),
+                    "oms:Annotations"), "oms:SimulationInformation")
+    _sub(oms, "oms:FixedStepMaster", description="oms-ma", stepSize=repr(experiment.step_size),
+         absoluteTolerance="0.0001", relativeTolerance="0.0001")
+    default = _sub(root, "ssd:DefaultExperiment", startTime=repr(experiment.start_time),
+                   stopTime=repr(experiment.stop_time))
+    annotation = _sub(_sub(default, "ssd:Annotations"), "ssc:Annotation", type=OSP_ANNOTATION)
+    _sub(_sub(annotation, "osp:Algorithm"), "osp:FixedStepAlgorithm",
+         baseStepSize=repr(experiment.step_size))
+    return root
+
+
+def parameter_values(system):
+    root = ET.Element(_q("ssv:ParameterSet"), version="1.0", name=ARCHIVE_NAME)
+    parameters = _sub(root, "ssv:Parameters")
+    for component, values in system.parameters.items():
+        md_vars = {v.name: v for v in system.description(component).modelVariables}
+        for name, value in values.items():
+            p = _sub(parameters, "ssv:Parameter", name=f"{component}.{name}")
+            _typed_value(p, "ssv", md_vars[name], value)
+    return root
+
+
+def _xml(root):
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def export_ssp(system, out_path, experiment):
+    """Write a self-contained SSP 1.0 archive of the system; returns its path."""
+    system.check()
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    sources, used = {}, set()
+    for component, path in system.components.items():
+        name = Path(path).name
+        if name in used:                         # two components, two files of one name
+            name = f"{component}_{name}"
+        used.add(name)
+        sources[component] = f"resources/{name}"
+    partial = out_path.with_name(f".{out_path.name}.partial")
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", _xml(system_structure(system, sources, experiment)))
+        if any(system.parameters.values()):
+            z.writestr(PARAMETERS, _xml(parameter_values(system)))
+        for component, path in system.components.items():
+            z.write(path, sources[component])
+    try:                                     # what we write, a strict reader must accept
+        read_ssd(str(partial), validate=True)
+    except Exception as error:
+        partial.unlink()
+        raise SystemDescriptionError(
+            f"{out_path}: the archive written fails SSP validation: "
+            f"{' '.join(str(error).split())}") from None
+    partial.replace(out_path)
+    return out_path
+
+
+# -- reading ----------------------------------------------------------------------------
+
+def _experiment(ssd_xml):
+    """Start/stop time and the OSP step annotation, which fmpy's reader does not keep."""
+    root = ET.fromstring(ssd_xml)
+    default = root.find("ssd:DefaultExperiment", NS)
+    experiment = Experiment()
+    if default is None:
+        return experiment
+    experiment.start_time = float(default.get("startTime", 0.0))
+    if default.get("stopTime") is not None:
+        experiment.stop_time = float(default.get("stopTime"))
+    for annotation in default.findall("ssd:Annotations/ssc:Annotation", NS):
+        if annotation.get("type") == OSP_ANNOTATION:
+            step = annotation.find("osp:Algorithm/osp:FixedStepAlgorithm", NS)
+            if step is not None and step.get("baseStepSize"):
+                experiment.step_size = float(step.get("baseStepSize"))
+    if experiment.step_size is None:          # an archive for (or from) OMSimulator
+        for annotation in root.findall("ssd:System/ssd:Annotations/ssc:Annotation", NS):
+            step = annotation.find("oms:Annotations/oms:SimulationInformation/"
+                                   "oms:FixedStepMaster", NS)
+            if annotation.get("type") == OMS_ANNOTATION and step is not None \
+                    and step.get("stepSize"):
+                experiment.step_size = float(step.get("stepSize"))
+    return experiment
+
+
+def _value(parameter, where):
+    text = parameter.value
+    try:
+        if parameter.type == "Real":
+            return float(text)
+        if parameter.type in ("Integer", "Enumeration"):
+            return int(text)
+        if parameter.type == "Boolean" and text in ("true", "false", "1", "0"):
+            return text in ("true", "1")
+        if parameter.type == "String" and text is not None:
+            return text
+    except (TypeError, ValueError):
+        pass
+    raise SystemDescriptionError(
+        f"{where}: parameter '{parameter.name}' has the {parameter.type} value "
+        f"{text!r}, which cannot be used")
+
+
+def _parameters(bindings, where, prefix=""):
+    """{component: {variable: value}} from ParameterBindings (inline or .ssv)."""
+    out = {}
+    for binding in bindings:
+        for parameter_set in binding.parameterValues:
+            for p in parameter_set.parameters:
+                name = prefix + (binding.prefix or "") + p.name
+                component, dot, variable = name.partition(".")
+                if not dot:
+                    raise SystemDescriptionError(
+                        f"{where}: parameter '{name}' names no component "
+                        "(expected COMPONENT.VARIABLE)")
+                out.setdefault(component, {})[variable] = _value(p, where)
+    return out
+
+
+def read_ssp(path, workdir):
+    """System and Experiment of an SSP archive, its FMUs extracted into workdir."""
+    path = Path(path)
+    if not path.is_file():
+        raise SystemDescriptionError(f"SSP archive not found: {path}")
+    try:
+        with zipfile.ZipFile(path) as z:
+            ssd_xml = z.read("SystemStructure.ssd")
+            z.extractall(workdir)
+        ssd = read_ssd(str(path), validate=True)
+    except KeyError:
+        raise SystemDescriptionError(
+            f"{path}: no SystemStructure.ssd in the archive") from None
+    except zipfile.BadZipFile:
+        raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)") from None
+    except Exception as error:
+        raise SystemDescriptionError(
+            f"{path}: not a valid SSP 1.0 archive: "
+            f"{' '.join(str(error).split())}") from None
+    components = {}
+    parameters = _parameters(ssd.system.parameterBindings, path)
+    for element in ssd.system.elements:
+        if not hasattr(element, "source"):
+            raise SystemDescriptionError(
+                f"{path}: nested systems are not supported ({element.name})")
+        fmu = Path(workdir) / element.source
+        if not fmu.is_file():
+            raise SystemDescriptionError(
+                f"{path}: component '{element.name}': {element.source} is "
+                "not in the archive")
+        components[element.name] = fmu
+        for component, values in _parameters(element.parameterBindings, path,
+                                             f"{element.name}.").items():
+            parameters.setdefault(component, {}).update(values)
+    connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
+                   for c in ssd.system.connections]
+    return System(components, connections, parameters), _experiment(ssd_xml)
+
+
+class OpenedSSP:
+    """``with OpenedSSP(path) as (system, experiment):`` FMUs extracted for the run."""
+
+    def __init__(self, path):
+        self.path = path
+        self._tmp = None
+
+    def __enter__(self):
+        self._tmp = tempfile.mkdtemp(prefix="heli_cosim_ssp_")
+        try:
+            return read_ssp(self.path, self._tmp)
+        except BaseException:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise
+
+    def __exit__(self, *exc):
+        shutil.rmtree(self._tmp, ignore_errors=True)

@@ -1,0 +1,154 @@
+"""The master's compiled hot path (stepper.c): the same communication points as
+``Master``'s Python loop, without a Python call between two FMI calls.
+
+Used where it gives the same results by construction: every output read and every
+connection Real, no algebraic loop, each FMU's functions reachable as C pointers (fmpy's
+FMU2Slave or FMU3Slave: FMI 2.0 and 3.0 components alike, mixed in one system). Anything
+else runs in the Python loop, which remains the reference (the tests compare the two bit
+for bit). The library is compiled once per source version into
+the cache; without a C compiler the Python loop runs.
+"""
+import ctypes
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from ..build.toolchain import BuildError, compiler
+from ..fmi.values import kind
+
+SOURCE = Path(__file__).with_name("stepper.c")
+CHUNK_ROWS = 500          # rows a chunk: what a crash of the process could lose
+CALL_END = 4             # the FMU's doStep asked to end the simulation (FMI 3.0)
+
+
+def call_name(component, call):
+    """The FMI function of a stepper call code, in the component's standard."""
+    version = component.standard.version
+    return {1: f"fmi{version}Get{'Float64' if version == 3 else 'Real'}",
+            2: f"fmi{version}Set{'Float64' if version == 3 else 'Real'}", 3: "doStep"}[call]
+
+_ValueRefs = ctypes.POINTER(ctypes.c_uint)
+_Doubles = ctypes.POINTER(ctypes.c_double)
+
+
+class _Component(ctypes.Structure):
+    _fields_ = [("instance", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
+                ("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p),
+                ("fmi3", ctypes.c_int), ("feedthrough", ctypes.c_int),
+                ("n_outputs", ctypes.c_int), ("output_vr", _ValueRefs), ("outputs", _Doubles),
+                ("n_inputs", ctypes.c_int), ("input_vr", _ValueRefs),
+                ("input_source", ctypes.POINTER(_Doubles)), ("inputs", _Doubles)]
+
+
+class _Outcome(ctypes.Structure):
+    _fields_ = [("k", ctypes.c_long), ("rows", ctypes.c_long), ("done", ctypes.c_int),
+                ("component", ctypes.c_int),
+                ("call", ctypes.c_int), ("status", ctypes.c_int),
+                ("seconds", ctypes.c_double * 3)]
+
+
+_LIBRARY = []
+
+
+def library():
+    """The compiled stepper (cached), or None without a C compiler."""
+    if _LIBRARY:
+        return _LIBRARY[0]
+    if compiler() is None or not SOURCE.is_file():
+        return None
+    from ..build.python_fmus import cached_library
+    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
+    try:
+        path = cached_library(f"stepper-{digest}", [SOURCE])
+    except (BuildError, OSError):
+        return None
+    lib = ctypes.CDLL(str(path))
+    lib.stepper_run.restype = ctypes.c_int
+    lib.stepper_run.argtypes = [ctypes.POINTER(_Component), ctypes.c_int,
+                                ctypes.POINTER(ctypes.c_int), ctypes.c_double, ctypes.c_double,
+                                ctypes.c_long, ctypes.c_long, ctypes.c_long, _Doubles,
+                                ctypes.c_long, ctypes.POINTER(_Outcome)]
+    _LIBRARY.append(lib)
+    return lib
+
+
+def _address(function):
+    return ctypes.cast(function, ctypes.c_void_p).value
+
+
+class CompiledLoop:
+    """The stepper set up for one wired Master: arrays made once per run."""
+
+    def __init__(self, master):
+        self.lib = library()
+        names = list(master.components)
+        index = {name: i for i, name in enumerate(names)}
+        self._keep = []
+        self.comps = (_Component * len(names))()
+        self.outputs = {}
+        for i, name in enumerate(names):
+            c = master.components[name]
+            outputs = master._outputs[name]
+            buffer = (ctypes.c_double * max(1, len(outputs)))()
+            self.outputs[name] = buffer
+            self._fill(self.comps[i], c, outputs, buffer, master._feedthrough[name])
+        for i, name in enumerate(names):
+            c = master.components[name]
+            inputs = master._inputs[name]              # (input, source, position)
+            n = len(inputs)
+            vr = (ctypes.c_uint * max(1, n))(*(c.variable(i_).valueReference
+                                               for i_, _, _ in inputs))
+            sources = (_Doubles * max(1, n))()
+            for m, (_, source, position) in enumerate(inputs):
+                sources[m] = ctypes.cast(ctypes.byref(self.outputs[source], 8 * position),
+                                         _Doubles)
+            scratch = (ctypes.c_double * max(1, n))()
+            self._keep += [vr, sources, scratch]
+            self.comps[i].n_inputs = n
+            self.comps[i].input_vr = ctypes.cast(vr, _ValueRefs)
+            self.comps[i].input_source = sources
+            self.comps[i].inputs = ctypes.cast(scratch, _Doubles)
+        order = [index[group[0]] for group, _ in master._plan]
+        self.order = (ctypes.c_int * len(order))(*order)
+        self.names = names
+        self.row_length = 1 + sum(len(master._outputs[n]) for n in names)
+        self.rows = np.zeros((CHUNK_ROWS, self.row_length))
+
+    def _fill(self, slot, component, outputs, buffer, feedthrough):
+        dll = component.instance.dll
+        vr = (ctypes.c_uint * max(1, len(outputs)))(*(component.variable(o).valueReference
+                                                      for o in outputs))
+        self._keep.append(vr)
+        version = component.standard.version
+        slot.instance = component.instance.component
+        slot.get_real = _address(getattr(dll, call_name(component, 1)))
+        slot.set_real = _address(getattr(dll, call_name(component, 2)))
+        slot.do_step = _address(getattr(dll, f"fmi{version}DoStep"))
+        slot.fmi3 = int(version == 3)
+        slot.feedthrough = int(feedthrough)
+        slot.n_outputs = len(outputs)
+        slot.output_vr = ctypes.cast(vr, _ValueRefs)
+        slot.outputs = ctypes.cast(buffer, _Doubles)
+
+    def run(self, start, h, k, n, record_every):
+        """Points k.. until a chunk is full, the end, or a failure: (outcome, rows)."""
+        outcome = _Outcome()
+        self.lib.stepper_run(self.comps, len(self.names), self.order, start, h, k, n,
+                             record_every, self.rows.ctypes.data_as(_Doubles), CHUNK_ROWS,
+                             ctypes.byref(outcome))
+        return outcome, self.rows[:outcome.rows]
+
+
+def applicable(master):
+    """Whether the compiled loop gives the Python loop's results for this wired master."""
+    if library() is None or any(is_loop for _, is_loop in master._plan):
+        return False
+    for name, c in master.components.items():
+        if not hasattr(c.instance, "dll"):
+            return False
+        if any(kind(c.variable(o)) != "Real" for o in master._outputs[name]):
+            return False
+        if any(kind(c.variable(i)) != "Real" for i, _, _ in master._inputs[name]):
+            return False
+    return True

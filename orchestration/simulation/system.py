@@ -1,0 +1,198 @@
+"""The system: components (name -> FMU file), connections, parameter values.
+
+The structure comes from an SSP 1.0 System Structure Description, read with fmpy's SSP
+reader (which validates it against the SSP schema). Ours ships beside this module; its
+component sources name the FMU files, which the caller maps to built or replacing FMUs.
+Before anything is instantiated, ``check`` compares every connection with the FMUs'
+model descriptions, so a replacement with a missing connector, a wrong causality or an
+incompatible type fails with an error that names them. Components may be FMI 2.0 or 3.0
+FMUs, mixed. Connections carry any FMI 2.0 type (Real, Integer or Enumeration, Boolean,
+String) and their FMI 3.0 counterparts (Float64, Int32, Enumeration, Boolean, String);
+other FMI 3.0 types and arrays are refused on a connector, and every output is one (the
+master records them all). An input that no connection feeds keeps its start value or the
+value set for it (``unconnected_inputs`` lists them).
+"""
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy.ssp.ssd import read_ssd
+
+from ..fmi.component import ComponentError, load_model_description
+from ..fmi.standards import standard
+from ..errors import HeliCosimError
+from ..fmi.values import compatible, narrowing, unsupported
+
+SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
+_HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive holds it
+
+
+
+def missing_binary(path, md):
+    """The path in the FMU of the binary this machine would load (its standard's platform
+    folder), if the FMU lacks it; None if it has it. Remembered per file version."""
+    binary = standard(md).binary(md)
+    st = Path(path).stat()
+    key = (str(path), st.st_mtime_ns, st.st_size, binary)
+    if key not in _HAS_BINARY:
+        with zipfile.ZipFile(path) as z:
+            _HAS_BINARY[key] = binary in z.namelist()
+    return None if _HAS_BINARY[key] else binary
+
+class SystemDescriptionError(HeliCosimError, ValueError):
+    """The system description or its parameters are wrong; names what is."""
+
+
+@dataclass(frozen=True)
+class Connection:
+    source: str          # component
+    output: str          # its variable
+    target: str
+    input: str
+
+    def __str__(self):
+        return f"{self.source}.{self.output} -> {self.target}.{self.input}"
+
+
+@dataclass
+class System:
+    components: dict                      # name -> FMU path
+    connections: list
+    parameters: dict = field(default_factory=dict)   # component -> {variable: value}
+    _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
+
+    def description(self, component):
+        """The component's model description, read once per FMU file."""
+        path = self.components[component]
+        if path not in self._descriptions:
+            self._descriptions[path] = load_model_description(path, component)
+        return self._descriptions[path]
+
+    def set_parameter(self, component, variable, value):
+        if component not in self.components:
+            raise SystemDescriptionError(
+                f"unknown component '{component}'; the system has "
+                f"{', '.join(self.components)}")
+        self.parameters.setdefault(component, {})[variable] = value
+
+    def replace(self, component, path):
+        if component not in self.components:
+            raise SystemDescriptionError(
+                f"cannot replace '{component}': no such component; the system "
+                f"has {', '.join(self.components)}")
+        self.components[component] = Path(path)
+        self.description(component)          # a missing or corrupt FMU is named now
+
+    def check(self):
+        """Connectors exist with the right causality and type, every input is fed once, and
+        every parameter set exists; returns the model descriptions by component."""
+        mds = {name: self.description(name) for name in self.components}
+        variables = {name: {v.name: v for v in md.modelVariables} for name, md in mds.items()}
+
+        def lookup(component, name, causality, role):
+            var = variables[component].get(name)
+            if var is None:
+                raise SystemDescriptionError(
+                    f"{component}: the FMU {self.components[component].name} "
+                    f"has no {causality} '{name}' ({role})")
+            if var.causality != causality:
+                raise SystemDescriptionError(
+                    f"{component}.{name}: causality is '{var.causality}', "
+                    f"'{causality}' expected ({role})")
+            return var
+
+        for name, md in mds.items():
+            for var in md.modelVariables:
+                if var.causality == "output":
+                    self._refuse_unsupported(name, var, "the master records every output")
+        fed = {}
+        for c in self.connections:
+            for end in (c.source, c.target):
+                if end not in self.components:
+                    raise SystemDescriptionError(f"connection {c}: unknown component '{end}'")
+            out = lookup(c.source, c.output, "output", f"connection {c}")
+            inp = lookup(c.target, c.input, "input", f"connection {c}")
+            self._refuse_unsupported(c.target, inp, f"connection {c}")
+            if not compatible(out.type, inp.type):
+                raise SystemDescriptionError(
+                    f"connection {c}: types do not match: {out.type} output, "
+                    f"{inp.type} input")
+            narrow = narrowing(out, standard(mds[c.source]).version, inp,
+                               standard(mds[c.target]).version)
+            if narrow:
+                raise SystemDescriptionError(f"connection {c}: {narrow}")
+            if (c.target, c.input) in fed:
+                raise SystemDescriptionError(
+                    f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
+                    f"and by {c}")
+            fed[c.target, c.input] = c
+        for component, values in self.parameters.items():
+            for name in values:
+                var = variables[component].get(name)
+                if var is None:
+                    raise SystemDescriptionError(f"{component}: no variable '{name}' to set")
+                self._refuse_unsupported(component, var, "a value set")
+                if var.causality not in ("parameter", "input") and var.initial != "exact":
+                    raise SystemDescriptionError(
+                        f"{component}.{name}: is an {var.causality}; only "
+                        "parameters and start values can be set")
+        for name, md in mds.items():
+            self._require_binary(name, md)
+        return mds
+
+    def _require_binary(self, component, md):
+        """The FMU has the binary this machine loads (bad input otherwise, before anything
+        is instantiated)."""
+        path = self.components[component]
+        binary = missing_binary(path, md)
+        if binary:
+            raise SystemDescriptionError(
+                f"{component}: the FMU {Path(path).name} has no binary for this platform "
+                f"({binary})")
+
+    def _refuse_unsupported(self, component, var, role):
+        problem = unsupported(var)
+        if problem:
+            raise SystemDescriptionError(
+                f"{component}: the FMU {self.components[component].name}: {var.causality} "
+                f"'{var.name}' is {problem} ({role})")
+
+    def unconnected_inputs(self):
+        """``component.input`` of every input no connection feeds: it keeps its start
+        value, or the value the system's parameters give it."""
+        fed = {(c.target, c.input) for c in self.connections}
+        return [f"{name}.{var.name}" for name in self.components
+                for var in self.description(name).modelVariables
+                if var.causality == "input" and (name, var.name) not in fed]
+
+
+def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
+    """System from an SSD file. ``fmus`` maps each component to its FMU path (defaults to
+    the component's source, relative to the SSD's folder)."""
+    ssd_file = Path(ssd_file)
+    if not ssd_file.is_file():
+        raise SystemDescriptionError(f"system structure not found: {ssd_file}")
+    with tempfile.TemporaryDirectory() as tmp:
+        ssp = Path(tmp) / "system.ssp"
+        with zipfile.ZipFile(ssp, "w") as z:
+            z.write(ssd_file, "SystemStructure.ssd")
+        try:
+            ssd = read_ssd(str(ssp), validate=True)
+        except Exception as error:
+            raise SystemDescriptionError(
+                f"{ssd_file}: not a valid SSP 1.0 system structure: "
+                f"{' '.join(str(error).split())}") from None
+    components = {}
+    for element in ssd.system.elements:
+        if not hasattr(element, "source"):
+            raise SystemDescriptionError(
+                f"{ssd_file}: nested systems are not supported ({element.name})")
+        path = (fmus or {}).get(element.name) or ssd_file.parent / element.source
+        components[element.name] = Path(path)
+    connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
+                   for c in ssd.system.connections]
+    return System(components, connections)
+
+
+__all__ = ["System", "Connection", "SystemDescriptionError", "read_system", "ComponentError"]

@@ -1,0 +1,75 @@
+"""The package's layering, read from the code: every import inside heli_cosim (function-level
+ones included) goes to a module its subpackage's docstring allows ("May import: ..."), and
+no two modules import each other through any chain (no circle)."""
+
+from layers import (PACKAGE, TOP_LEAVES, against_layering, imports_in, imports_of, layer,
+                    mermaid, modules)
+
+
+def test_every_subpackage_says_what_it_may_import_and_imports_only_that():
+    subpackages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    assert {"fmi", "build", "simulation", "cli", "api"} <= subpackages
+    wrong = [line for name, path in sorted(modules().items())
+             for line in against_layering(name, imports_of(path))]
+    assert not wrong, "imports against the layering:\n" + "\n".join(wrong)
+
+
+def test_top_level_leaves_import_nothing_but_each_other():
+    for name in TOP_LEAVES - {"fmus"}:
+        for target in imports_of(PACKAGE / f"{name}.py"):
+            assert layer(target) in TOP_LEAVES, f"heli_cosim.{name} imports {target}"
+
+
+def test_the_fmu_sources_import_nothing_of_the_orchestration():
+    for path in (PACKAGE / "fmus").rglob("*.py"):
+        source = path.read_text()
+        assert "heli_cosim" not in source.replace("heli_cosim.fmus", ""), path
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, ast.ImportFrom) and node.level > len(
+                    path.relative_to(PACKAGE / "fmus").parts):
+                raise AssertionError(f"{path} imports above heli_cosim.fmus")
+
+
+def test_no_circle_between_modules():
+    mods = modules()
+    graph = {}
+    for name, path in mods.items():
+        targets = set()
+        for target in imports_of(path):
+            # "from .pkg import module" names a module; "from .mod import name" the module
+            targets.add(target if target in mods else target.rsplit(".", 1)[0])
+        graph[name] = {t for t in targets if t in mods and t != name}
+    # a package's __init__ is not a step of a chain (it is its own docstring and re-exports)
+    state, circles = {}, []
+
+    def visit(node, stack):
+        state[node] = "open"
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == "open":
+                circles.append(" -> ".join(stack[stack.index(nxt):] + [nxt]))
+            elif nxt not in state:
+                visit(nxt, stack + [nxt])
+        state[node] = "done"
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    assert not circles, "import circles:\n" + "\n".join(circles)
+
+
+def test_the_checker_sees_an_upward_import():
+    """The walk itself: a module of a lower layer that imports the CLI, at module level or
+    inside a function, relatively or absolutely, is caught; a downward import is not."""
+    for source in ("from ..cli.main import command\n",
+                   "def f():\n    from ..cli import main\n",
+                   "import heli_cosim.campaigns.cluster\n"):
+        assert against_layering("fmi.probe", imports_in("fmi.probe", source)), source
+    assert not against_layering("simulation.probe",
+                                imports_in("simulation.probe", "from ..fmi import values\n"))
+
+
+def test_the_architecture_page_holds_the_picture_of_todays_code():
+    """docs/architecture.md's picture is generated (python tests/layers.py), never drawn:
+    it must be what the code's imports give now."""
+    page = (PACKAGE.parent / "docs" / "architecture.md").read_text()
+    assert mermaid() in page, "regenerate the picture: python tests/layers.py"
