@@ -146,6 +146,9 @@ def ecos_binary(folder):
         import ecospy
     except ImportError:
         return None, "ecospy is not installed (pip install ecospy)"
+    except OSError as error:          # ecospy loads its library, which needs libtbb, on import
+        return None, (f"ecospy cannot load its library ({error}; Debian: apt-get install "
+                      "libtbb12)")
     binary = Path(ecospy.__file__).parent / "binaries" / "ecos"
     if not binary.is_file():
         return None, f"ecospy has no Linux binary at {binary}"
