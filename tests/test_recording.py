@@ -55,7 +55,9 @@ def summary_of_the_whole_arrays(data, mission, v_limits):
 
 
 def assert_same_summary(streamed, expected):
-    """Equal dicts, the rms within 1e-12 relative (the squares are added chunk by chunk)."""
+    """Equal dicts, the rms within 1e-12 relative (the squares are added chunk by chunk);
+    the verdict (``tracking``), which the whole-array reference leaves out, apart."""
+    streamed = {k: v for k, v in streamed.items() if k != "tracking"}
     for axis, values in expected["errors_deg"].items():
         got = streamed["errors_deg"][axis]
         if values["steady_rms"] is not None:
@@ -93,7 +95,11 @@ def test_streaming_summary_equals_the_summary_of_the_whole_arrays(mission, v_lim
     if v_limits:
         assert expected["saturation_time_s"] > 0
     assert_same_summary(loop.report(), expected)
-    assert summary(data, mission, v_limits) == expected   # one update: bit for bit
+    whole = summary(data, mission, v_limits)              # one update: bit for bit
+    assert {k: v for k, v in whole.items() if k != "tracking"} == expected
+    # the verdict's figures are exact whatever the chunking, like maxima and counts
+    assert loop.report()["tracking"] == whole["tracking"]
+    assert whole["tracking"]["verdict"] in ("ok", "degraded", "lost")
 
 
 def test_without_the_voltage_columns_there_is_no_saturation_time():

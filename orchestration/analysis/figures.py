@@ -5,12 +5,13 @@ from .decimate import envelope, thinned
 from .tracking import AXES, DEG, REFERENCES, TRUE_ANGLES, errors, true_errors
 
 
-def plot_responses(data, path, title):
-    """The three angles against their references, as in the paper's Figs. 4-7."""
-    responses_figure(data, title).savefig(path, dpi=120)
+def plot_responses(data, path, title, lost_at=None):
+    """The three angles against their references, as in the paper's Figs. 4-7; where the
+    verdict says the tracking was lost, a line marks when."""
+    responses_figure(data, title, lost_at).savefig(path, dpi=120)
 
 
-def responses_figure(data, title):
+def responses_figure(data, title, lost_at=None):
     """plot_responses' figure, returned: a matplotlib Figure made without pyplot, so that
     neither a backend is chosen nor a window opened for a script or a notebook. Each angle
     is drawn as its true value where the plant gives it, with the encoder reading (what
@@ -28,6 +29,9 @@ def responses_figure(data, title):
             ax.plot(*thinned(t, data[true] * DEG), "b-", lw=0.9, label=f"{label} angle (true)")
         else:
             ax.plot(*thinned(t, data[reading] * DEG), "b-", lw=0.9, label=f"{label} angle")
+        if lost_at is not None:
+            ax.axvline(lost_at, color="k", lw=1.2, ls=":",
+                       label=f"tracking lost (t = {lost_at:g} s)")
         ax.set_ylabel(f"{label} angle (deg)")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 
+from .verdict import VerdictAccumulator, format_verdict
+
 DEG = 180.0 / math.pi
 MISSIONS = {"hover": {"code": 0, "stop_time": 50.0}, "square": {"code": 1, "stop_time": 200.0}}
 
@@ -67,8 +69,9 @@ class SummaryAccumulator:
     are exact whatever the chunking; the rms adds the squares chunk by chunk, which differs
     from one sum over the whole run by rounding only (relative 1e-15)."""
 
-    def __init__(self, mission, v_limits=None):
+    def __init__(self, mission, v_limits=None, stops=None):
         self.mission, self.v_limits = mission, v_limits
+        self.verdict = VerdictAccumulator(stops)
         self.count = 0
         self.first_times = []            # the first two: the recording interval
         self.last_time = None
@@ -89,7 +92,10 @@ class SummaryAccumulator:
             return
         steady = steady_mask(t, self.mission)
         any_steady = steady.any()
-        for axis, err in errors(chunk).items():
+        chunk_errors = errors(chunk)
+        self.verdict.update(t, chunk_errors, steady,
+                            {"elevation": chunk["plant.elevation"], "pitch": chunk["plant.pitch"]})
+        for axis, err in chunk_errors.items():
             self.peak[axis] = _max(self.peak[axis], np.max(np.abs(err)))
             if any_steady:
                 e = err[steady]
@@ -119,16 +125,22 @@ class SummaryAccumulator:
         out["pitch_deg"] = {"max": None if self.count == 0 else float(self.pitch_max * DEG),
                             "min": None if self.count == 0 else float(self.pitch_min * DEG)}
         out["saturation_time_s"] = None
+        interval = (self.first_times[1] - self.first_times[0]) if self.count > 1 else 0.0
         if self.v_limits and self.count > 1:
-            t0, t1 = self.first_times
-            out["saturation_time_s"] = float(self.clipped * (t1 - t0))
+            out["saturation_time_s"] = float(self.clipped * interval)
+        if self.count:
+            out["tracking"] = self.verdict.result(
+                {axis: values["steady_max"] for axis, values in out["errors_deg"].items()},
+                out["saturation_time_s"], float(self.last_time - self.first_times[0]),
+                float(interval))
         return out
 
 
-def summary(data, mission, v_limits=None):
-    """Peak, steady max and steady rms tracking errors, the pitch range and the time with a
-    motor voltage at its limit (if v_limits), of a run's arrays."""
-    accumulator = SummaryAccumulator(mission, v_limits)
+def summary(data, mission, v_limits=None, stops=None):
+    """Peak, steady max and steady rms tracking errors, the pitch range, the time with a
+    motor voltage at its limit (if v_limits) and the verdict (``tracking``: the stops
+    criterion where ``stops`` are given), of a run's arrays."""
+    accumulator = SummaryAccumulator(mission, v_limits, stops)
     accumulator.update(data)
     return accumulator.result()
 
@@ -142,4 +154,6 @@ def format_summary(s):
     lines.append(f"  pitch [deg]: {s['pitch_deg']['min']:.2f} .. {s['pitch_deg']['max']:.2f}")
     sat = s["saturation_time_s"]
     lines.append(f"  motor saturation: {'n/a' if sat is None else f'{sat:.2f} s'}")
+    if "tracking" in s:
+        lines.append(format_verdict(s["tracking"]))
     return "\n".join(lines)

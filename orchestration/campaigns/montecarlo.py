@@ -25,7 +25,8 @@ import numpy as np
 
 from ..errors import UsageError
 from .flight import Cluster, Flight, fly_cases, prepared
-from .worker import PAPER_ENVELOPE, Case, default_of
+from ..analysis.verdict import PAPER_ENVELOPE
+from .worker import Case, default_of
 
 COEFFICIENTS = ("a1_e", "a2_e", "a3_e", "a1_p", "a2_p", "a3_p", "b_t", "a2_t")
 # input gain -> (controller, its nominal gain parameter): Assumption 1 is |b - bN| < bN
@@ -61,7 +62,7 @@ def make_cases(runs, seed, spread):
 
 # -- the table -------------------------------------------------------------------------------
 
-FIGURE_COLUMNS = ["status", "error", "within_paper_envelope",
+FIGURE_COLUMNS = ["status", "error", "verdict", "lost_at_s", "within_paper_envelope",
                   "elevation_peak_deg", "elevation_steady_max_deg", "elevation_steady_rms_deg",
                   "elevation_min_deg", "elevation_max_deg",
                   "travel_peak_deg", "travel_steady_max_deg", "travel_steady_rms_deg",

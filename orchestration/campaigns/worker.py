@@ -13,14 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.tracking import DEG, errors, summary
+from ..analysis.verdict import PAPER_ENVELOPE
 from ..build.python_fmus import facade_class
 from ..simulation.master import Master
 from ..simulation.recorders import MemoryRecorder
 from ..simulation.system import read_system
 
-# the paper's Fig. 6/7 envelope of the square-mission tracking errors (rig), degrees,
-# for reference minus angle (SPEC §6: "within about -2...6° (xi), -4...8° (psi)")
-PAPER_ENVELOPE = {"elevation": (-2.0, 6.0), "travel": (-4.0, 8.0)}
 TRAJECTORY_EVERY = 10             # travel trajectory kept every 10th point for the envelope
 
 
@@ -56,8 +54,13 @@ class Case:
 def figures(data, settings, v_limits):
     """The summary figures of one run (analysis.summary, flattened), the signed error
     ranges against the paper's envelope and the time at the stops; degrees, seconds."""
-    report = summary(data, settings.mission, v_limits)
-    out = {}
+    plant = settings.parameters.get("plant", {})
+    stops = {axis: (plant.get(f"{axis}_min", default_of("plant", f"{axis}_min")),
+                    plant.get(f"{axis}_max", default_of("plant", f"{axis}_max")))
+             for axis in ("elevation", "pitch")}
+    report = summary(data, settings.mission, v_limits, stops)
+    out = {"verdict": report["tracking"]["verdict"],
+           "lost_at_s": report["tracking"]["lost_at_s"]}
     e = errors(data)
     for axis, values in report["errors_deg"].items():
         for key in ("peak", "steady_max", "steady_rms"):
@@ -71,7 +74,6 @@ def figures(data, settings, v_limits):
     out["saturation_time_s"] = report["saturation_time_s"]
     t = data["time"]
     h = float(t[1] - t[0]) if len(t) > 1 else settings.step_size
-    plant = settings.parameters.get("plant", {})
     for axis in ("elevation", "pitch"):
         column = data.get(f"plant.{axis}_true")
         if column is None:                       # a replacing plant without true angles

@@ -36,13 +36,15 @@ class Painter:
     def __exit__(self, *exc):
         self.close()
 
-    def draw(self, data, path, title):
-        """Draw plot_responses(data, path, title); in this process if the painter fails."""
+    def draw(self, data, path, title, lost_at=None):
+        """Draw plot_responses(data, path, title, lost_at); in this process if the painter
+        fails."""
         if self._process is not None:
             with tempfile.TemporaryDirectory(prefix="heli_cosim_painter_") as tmp:
                 series = Path(tmp) / "series.npz"
                 np.savez(series, **data)
-                job = json.dumps({"series": str(series), "out": str(path), "title": title})
+                job = json.dumps({"series": str(series), "out": str(path), "title": title,
+                                  "lost_at": lost_at})
                 try:
                     _, errors = self._process.communicate(job + "\n", timeout=120)
                     if self._process.returncode == 0 and Path(path).is_file():
@@ -51,7 +53,7 @@ class Painter:
                     self._process.kill()
                 self._process = None
         from ..analysis.figures import plot_responses
-        plot_responses(data, path, title)
+        plot_responses(data, path, title, lost_at)
 
     def close(self):
         """End the painter if no figure was asked of it (a failed run)."""
@@ -75,7 +77,7 @@ def main():
     job = json.loads(line)
     with np.load(job["series"]) as z:
         data = {name: z[name] for name in z.files}
-    plot_responses(data, job["out"], job["title"])
+    plot_responses(data, job["out"], job["title"], job.get("lost_at"))
     return 0
 
 

@@ -120,8 +120,8 @@ class LoopRecorder:
     A system without the loop's columns is not analysable: nothing is recorded, and
     report() is empty. The motor saturation time needs v_limits and the voltage columns."""
 
-    def __init__(self, mission, v_limits=None, chunk=1000):
-        self.mission, self.v_limits, self.chunk = mission, v_limits, chunk
+    def __init__(self, mission, v_limits=None, chunk=1000, stops=None):
+        self.mission, self.v_limits, self.chunk, self.stops = mission, v_limits, chunk, stops
         self.analysable = False
         self.summary = SummaryAccumulator(mission)
         self.series = FigureSeries()
@@ -131,7 +131,7 @@ class LoopRecorder:
     def open(self, columns):
         columns = list(columns)
         limits = self.v_limits if all(c in columns for c in MOTOR_COLUMNS) else None
-        self.summary = SummaryAccumulator(self.mission, limits)
+        self.summary = SummaryAccumulator(self.mission, limits, self.stops)
         self.series = FigureSeries(extra=[c for c in OPTIONAL_COLUMNS if c in columns])
         self._names = list(dict.fromkeys(self.summary.columns + self.series.columns))
         self.analysable = all(name in columns for name in self._names)

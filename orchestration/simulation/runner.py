@@ -16,6 +16,7 @@ from pathlib import Path
 from ..build import python_fmus as build
 from ..fmi import values
 from ..analysis.tracking import MISSIONS
+from ..analysis.verdict import lost_warning
 from ..errors import UsageError
 from .master import Master
 from .pacing import Pacer, checked_factor
@@ -173,6 +174,26 @@ def _progress_bar(total, label):
     return update, bar.close
 
 
+def plant_stops(system):
+    """The plant's mechanical stops (rad) for the verdict: its set or start values of
+    elevation_min/max and pitch_min/max; {} where the plant (a replacement) has none."""
+    if "plant" not in system.components:
+        return {}
+    variables = {v.name: v for v in system.description("plant").modelVariables}
+    values = system.parameters.get("plant", {})
+    stops = {}
+    for axis in ("elevation", "pitch"):
+        bounds = []
+        for name in (f"{axis}_min", f"{axis}_max"):
+            if name in values:
+                bounds.append(float(values[name]))
+            elif name in variables and variables[name].start is not None:
+                bounds.append(float(variables[name].start))
+        if len(bounds) == 2:
+            stops[axis] = tuple(bounds)
+    return stops
+
+
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
                     loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
                     real_time=None, warn=None):
@@ -187,7 +208,8 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     pacer = Pacer(real_time, step_size) if real_time is not None else None
     master = Master(system, step_size, loop_tolerance, loop_iterations)
     att = system.parameters.get("attitude_ctrl", {})
-    loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)))
+    loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)),
+                        stops=plant_stops(system))
     recorders = [loop] + ([rows] if rows is not None else [])
     if out_dir is not None:
         out_dir = Path(out_dir)
@@ -217,7 +239,11 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         if out_dir is not None:
             (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
             if data and len(data["time"]) > 1:
-                painter.draw(data, out_dir / "responses.png", label)
+                painter.draw(data, out_dir / "responses.png", label,
+                             report.get("tracking", {}).get("lost_at_s"))
+        lost = lost_warning(report.get("tracking"))
+        if lost and warn:
+            warn(lost)
     return result, data, report
 
 
