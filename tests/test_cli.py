@@ -83,12 +83,16 @@ def test_streamed_summary_equals_the_summary_of_results_csv(missions, mission):
     with open(folder / "results.csv") as f:
         columns = next(csv.reader(f))
     table = np.loadtxt(folder / "results.csv", delimiter=",", skiprows=1)
-    expected = analysis.summary(dict(zip(columns, table.T)), mission, (-16.55, 16.55))
+    stops = {"elevation": (-np.radians(45), np.radians(45)),
+             "pitch": (-np.radians(85), np.radians(85))}
+    expected = analysis.summary(dict(zip(columns, table.T)), mission, (-16.55, 16.55), stops)
     streamed = summary(folder)
     assert streamed["completed"] and streamed["steps"] == len(table) - 1
-    for key in ("completed", "error", "steps", "wall_time_s"):
+    assert streamed["coupling"] == "ordered"
+    for key in ("completed", "error", "steps", "wall_time_s", "coupling"):
         del streamed[key]
     assert_same_summary(streamed, expected)
+    assert json.loads(json.dumps(expected["tracking"])) == streamed["tracking"]
 
 
 def test_plain_pythonfmu_plant_gives_the_same_result(missions, tmp_path, capsys):

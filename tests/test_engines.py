@@ -80,7 +80,25 @@ def test_ecos_runs_the_fmi3_archive_and_exits_0(archive3, tmp_path, parallel):
     run_ecos(archive3, tmp_path, parallel)
 
 
+def test_jacobi_coupling_reproduces_ecos_to_the_digits_it_prints(archive, tmp_path):
+    """Ecos passes every value after all FMUs have stepped: our master's --coupling jacobi
+    on the same archive gives Ecos's table, every column it shares with ours, to Ecos's
+    six decimals, over the whole 200 s mission; the default (ordered) coupling does not."""
+    ecos = run_ecos(archive, tmp_path / "ecos", parallel=False)
+    for coupling, agrees in (("jacobi", True), ("ordered", False)):
+        out = tmp_path / coupling
+        assert main(["run", "--system", str(archive), "--coupling", coupling,
+                     "--out", str(out)]) == 0
+        ours = read_csv(out / "results.csv", lambda h: h)
+        shared = [name for name in ours if name in ecos]
+        assert len(shared) == len(ours) == 22
+        worst = max(float(np.max(np.abs(ours[k] - ecos[k]))) for k in shared)
+        print(coupling, "largest deviation from Ecos", worst)
+        assert (worst <= 5.0000001e-7) == agrees, worst
+
+
 def run_ecos(archive, tmp_path, parallel):
+    tmp_path.mkdir(parents=True, exist_ok=True)
     ecos, why_not = ecos_binary(tmp_path)
     if ecos is None:
         missing(why_not)
@@ -92,6 +110,7 @@ def run_ecos(archive, tmp_path, parallel):
     data = read_csv(tmp_path / "heli.csv",
                     lambda h: h.replace("::", ".").replace("[REAL]", "").replace("[INT]", ""))
     check_flight(data, 0.3, 3.0)
+    return data
 
 
 def engine(variable):

@@ -40,13 +40,14 @@ class CampaignResult(Table):
 
 
 def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
-            output_dir=None, native=False, fmi_version=2):
+            output_dir=None, native=False, fmi_version=2, coupling="ordered"):
     """Fly ``mission`` with and without RCITA, as ``heli-cosim compare`` (``native``,
     ``fmi_version``: which of our FMUs fly); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
     to compare); its rows are in output_dir, if given."""
     from ..campaigns.compare import compare as compared
     flight = Flight(mission or "square", True, _texts(parameters, "parameters"),
-                    _texts(replace, "replace"), stop_time, None, native, fmi_version)
+                    _texts(replace, "replace"), stop_time, None, native, fmi_version,
+                    coupling=coupling)
     with _folder(output_dir) as out:
         done = _ours(compared, out, flight)
     if done.failed:
@@ -57,13 +58,13 @@ def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
 
 def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
                scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
-               native=False, fmi_version=2):
+               native=False, fmi_version=2, coupling="ordered"):
     """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
     processes, default one per core, or the Dask ``scheduler`` at an address); returns a
     CampaignResult whose table is runs.csv's. A failing run is a row with status
     "failed", as in the command. ``native``, ``fmi_version``: which of our FMUs fly."""
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version)
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
     with _folder(output_dir) as out:
         done = _ours(campaign, out, runs, spread, seed, flight, Cluster(workers, scheduler))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
@@ -71,14 +72,14 @@ def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
 
 def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2):
+          fmi_version=2, coupling="ordered"):
     """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
     "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
     ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
     sweep.csv's and whose summary (sweep.json) has the fitted ``slope``."""
     from ..campaigns.montecarlo import table_columns
     from ..campaigns.sweep import sweep as swept
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version)
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
     couples = [couple] if isinstance(couple, str) else list(couple)
     with _folder(output_dir) as out:
         done = _ours(swept, out, parameter, values, couples, flight,
@@ -86,10 +87,10 @@ def sweep(parameter, values, *, couple=(), mission="hover", workers=None, schedu
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
 
 
-def _flight(mission, rcita, parameters, stop_time, native, fmi_version):
+def _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling):
     """The campaign's Flight from the API's arguments."""
     return Flight(mission, rcita is not False, _texts(parameters, "parameters"), [],
-                  stop_time, None, native, fmi_version)
+                  stop_time, None, native, fmi_version, coupling=coupling)
 
 
 @contextlib.contextmanager

@@ -37,7 +37,8 @@ def compare(out, flight=None):
                              flight.native, flight.fmi_version)
         folder = Path(out) / ("rcita" if rcita else "no_rcita")
         result, data, report = simulate_system(system, mission, stop, step, folder,
-                                               f"{mission}, {label}")
+                                               f"{mission}, {label}",
+                                               coupling=flight.coupling)
         if not result.completed:
             return Comparison(reports, failed=(result, folder, label))
         runs[label], reports[label] = data, report

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from ..analysis.tracking import MISSIONS
 from ..errors import UsageError
 from ..simulation.interrupt import catching_sigint
+from ..simulation.master import checked_coupling
 from ..simulation.runner import make_system, run_times
 from .worker import Settings
 
@@ -18,7 +19,8 @@ class Flight:
     ``parameters`` and ``replace`` are "component.variable=value" and "component=path.fmu"
     texts; ``stop_time``, ``step_size`` None for the mission's own; ``native``,
     ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
-    between runs instead of loading the FMUs again."""
+    between runs instead of loading the FMUs again; ``coupling``: "ordered" or "jacobi"
+    (simulation.master)."""
     mission: str = "square"
     rcita: bool = True
     parameters: list = field(default_factory=list)
@@ -28,6 +30,7 @@ class Flight:
     native: bool = False
     fmi_version: int = 2
     reuse_instances: bool = True
+    coupling: str = "ordered"
 
 
 @dataclass
@@ -48,7 +51,8 @@ def prepared(flight, cluster):
                          list(flight.replace), flight.native, flight.fmi_version)
     system.check()
     settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
-                        system.parameters, reuse_instances=flight.reuse_instances)
+                        system.parameters, reuse_instances=flight.reuse_instances,
+                        coupling=checked_coupling(flight.coupling))
     return settings, system.components
 
 

@@ -36,6 +36,7 @@ class Settings:
     step_size: float = 0.01
     parameters: dict = field(default_factory=dict)    # component -> {variable: value}
     reuse_instances: bool = True
+    coupling: str = "ordered"
 
 
 @dataclass
@@ -102,7 +103,8 @@ class Evaluator:
         self.system = read_system(fmus=paths)
         self.settings = settings
         self.master = Master(self.system, settings.step_size,
-                             keep_instances=settings.reuse_instances)
+                             keep_instances=settings.reuse_instances,
+                             coupling=settings.coupling)
         self.fatal = False      # an FMU went fatal here: this process must not run it again
 
     def close(self):

@@ -14,7 +14,8 @@ def flight_of(args, **fixed):
                    parameters=list(args.set), replace=list(args.replace),
                    stop_time=args.stop_time, step_size=args.step_size, native=args.native,
                    fmi_version=args.fmi_version,
-                   reuse_instances=not getattr(args, "no_reuse", False))
+                   reuse_instances=not getattr(args, "no_reuse", False),
+                   coupling=args.coupling)
     options.update(fixed)
     return Flight(**options)
 

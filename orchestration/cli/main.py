@@ -15,6 +15,7 @@ from ..build import python_fmus as build
 from ..analysis.tracking import LOOP_COLUMNS, format_summary
 from ..errors import HeliCosimError, error_line
 from ..simulation.interrupt import catching_sigint
+from ..simulation.master import COUPLINGS
 from ..simulation.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
 from ..simulation.ssp import Experiment, export_ssp
 from ..version import __version__
@@ -65,7 +66,7 @@ def _cmd_run(args):
                    args.system, args.stop_time, args.step_size, args.out, args.record_every,
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
                    interrupted=interrupted, real_time=args.real_time, native=args.native,
-                   fmi_version=args.fmi_version)
+                   fmi_version=args.fmi_version, coupling=args.coupling)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -121,7 +122,11 @@ def _add_run_options(p, out=True):
     p.add_argument("--replace", action="append", default=[], metavar="COMPONENT=PATH.fmu",
                    help="use another co-simulation FMU (FMI 2.0 or 3.0) for a block; "
                    "repeatable")
-    if out:
+    if out:            # (an SSP archive has no place for the coupling: export-ssp has none)
+        p.add_argument("--coupling", choices=COUPLINGS, default="ordered",
+                       help="ordered: inputs in dependency order within a communication "
+                       "point (default); jacobi: every input from the previous point, as "
+                       "Ecos and libcosim")
         p.add_argument("--out", required=True, help="output folder")
 
 

@@ -13,6 +13,16 @@ Step semantics, at each communication point t_k = k h:
    algebraic loop, solved by fixed-point iteration at the communication point;
 3. the recorders get the consistent values at t_k;
 4. every FMU is stepped from t_k to t_k + h.
+
+That is the ``ordered`` coupling (the default; OMSimulator's too), at the points
+t_k = t_0 + k h. ``jacobi`` coupling is what Ecos does: at t_k every output is read with
+the inputs set at t_(k-1) and passed on to the inputs, and then every FMU steps; so each
+connection out of a direct-feedthrough output carries one step of delay, and there is no
+algebraic loop. The recorders get each output as its FMU gives it at t_k once its inputs
+at t_k are set (what Ecos writes), and the points are t_(k+1) = t_k + h, a sum, as
+Ecos advances its clock (it differs from t_0 + k h in the last bits, which is enough to
+move an encoder count a hundred seconds later): so a run reproduces Ecos's to the digits
+it prints. The jacobi coupling runs in the Python loop.
 """
 import time as _time
 from dataclasses import dataclass
@@ -24,6 +34,16 @@ from .interrupt import is_interruption
 
 class AlgebraicLoopError(ComponentError):
     pass
+
+
+COUPLINGS = ("ordered", "jacobi")
+
+
+def checked_coupling(coupling):
+    """``coupling`` if it is one the master knows; a ValueError naming them otherwise."""
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling '{coupling}': the master knows {' and '.join(COUPLINGS)}")
+    return coupling
 
 
 class _Interrupted(Exception):
@@ -110,7 +130,7 @@ class Master:
     of one system; call ``close`` at the end. After a failed run they are freed."""
 
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
-                 keep_instances=False, compiled=True):
+                 keep_instances=False, compiled=True, coupling="ordered"):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -118,6 +138,7 @@ class Master:
         if not loop_tolerance >= 0:
             raise ValueError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
         self.system = system
+        self.coupling = checked_coupling(coupling)
         self.step_size = step_size
         self.loop_tolerance = loop_tolerance
         self.loop_iterations = loop_iterations
@@ -162,6 +183,11 @@ class Master:
                        for c in comps}
         self._plan, self._feedthrough = propagation_plan(self.components,
                                                          self.system.connections)
+        self._reread = []                   # jacobi: re-read for the record only
+        if self.coupling == "jacobi":        # every output as read, no re-read, no loop
+            self._reread = [n for n, through in self._feedthrough.items() if through]
+            self._plan = [([name], False) for name in self.components]
+            self._feedthrough = dict.fromkeys(self.components, False)
         self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
 
     def close(self):
@@ -189,6 +215,8 @@ class Master:
             self._feed(name, values)
             if self._feedthrough[name]:
                 values[name] = self._read[name]()
+        for name in self._reread:
+            values[name] = self._read[name]()
         return values
 
     def _solve_loop(self, group, values, t):
@@ -274,8 +302,12 @@ class Master:
                 failed = False
                 return RunResult(True, stop_time, last, k)
             self.loop_used = "python"
+            t = start_time
             while True:
-                t = start_time + k * h
+                if self.coupling == "jacobi":
+                    t = start_time if k == 0 else t + h
+                else:
+                    t = start_time + k * h
                 if pacer is not None:
                     pacer.wait(k)
                 a = clock()

@@ -18,7 +18,7 @@ from ..fmi import values
 from ..analysis.tracking import MISSIONS
 from ..analysis.verdict import lost_warning
 from ..errors import UsageError
-from .master import Master
+from .master import Master, checked_coupling
 from .pacing import Pacer, checked_factor
 from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
 from .ssp import OpenedSSP
@@ -196,7 +196,7 @@ def plant_stops(system):
 
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
                     loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
-                    real_time=None, warn=None):
+                    real_time=None, warn=None, coupling="ordered"):
     """Run the system; with an out_dir, write results.csv, the figure and summary.json
     into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
     result, the figures' decimated series of the loop (LoopRecorder; {} for a system
@@ -206,7 +206,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     ``real_time``: a factor (1 = wall clock) paces the run (pacing.py); the summary's
     ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up."""
     pacer = Pacer(real_time, step_size) if real_time is not None else None
-    master = Master(system, step_size, loop_tolerance, loop_iterations)
+    master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling)
     att = system.parameters.get("attitude_ctrl", {})
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)),
                         stops=plant_stops(system))
@@ -230,7 +230,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         report = loop.report()
         data = loop.series.arrays() if report else {}
         report.update(completed=result.completed, error=result.error, steps=result.steps,
-                      wall_time_s=master.timing["total"])
+                      coupling=coupling, wall_time_s=master.timing["total"])
         if pacer is not None:
             report["real_time"] = pacer.figures()
             shortfall = pacer.shortfall()
@@ -263,7 +263,7 @@ class Run:
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
         loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
-        native=False, fmi_version=2):
+        native=False, fmi_version=2, coupling="ordered"):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -271,7 +271,8 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
     ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
     ``native`` flies the native C FMUs; ``fmi_version`` chooses the standard of our
-    blocks (2 or 3)."""
+    blocks (2 or 3); ``coupling``: "ordered" or "jacobi" (master.py)."""
+    checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
     with opened_system(mission, rcita, sets, replaces, archive, native,
@@ -288,5 +289,5 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         result, data, report = simulate_system(system, mission, stop, step, out_dir, label,
                                                record_every, loop_tolerance,
                                                loop_iterations, rows, interrupted,
-                                               real_time, warn)
+                                               real_time, warn, coupling)
     return Run(result, report, data, rows, mission, label, out_dir)

@@ -1,0 +1,39 @@
+"""--coupling ordered | jacobi: the master's two ways of passing values (simulation.master);
+the Ecos comparison that pins jacobi down to the digit is in test_engines."""
+import pytest
+
+import heli_cosim
+from heli_cosim.simulation.master import Master
+from heli_cosim.simulation.runner import make_system
+
+
+def test_an_unknown_coupling_is_refused_by_name():
+    with pytest.raises(ValueError, match="coupling 'gauss'.*ordered and jacobi"):
+        Master(make_system("hover"), 0.01, coupling="gauss")
+    with pytest.raises(heli_cosim.HeliCosimError, match="coupling 'gauss'"):
+        heli_cosim.simulate("hover", stop_time=1, coupling="gauss")
+
+
+def test_jacobi_delays_each_feedthrough_connection_by_one_step():
+    """Ordered: the plant gets this point's voltages; jacobi: the voltages computed from
+    the previous point's measurements. The reference has no inputs, so its outputs are
+    the same in both (to the last bits: jacobi's points are sums, t + h, as Ecos's); the
+    loop's figures differ (Ecos's 0.164° / 2.369° peaks)."""
+    runs = {c: heli_cosim.simulate("square", stop_time=60, native=True, coupling=c)
+            for c in ("ordered", "jacobi")}
+    ordered, jacobi = runs["ordered"], runs["jacobi"]
+    assert jacobi["reference.elevation_ref"] == pytest.approx(ordered["reference.elevation_ref"],
+                                                              abs=1e-12)
+    assert jacobi.time == pytest.approx(ordered.time, abs=1e-9)
+    assert (ordered["plant.elevation_true"] != jacobi["plant.elevation_true"]).any()
+    assert jacobi.summary["coupling"] == "jacobi"
+    assert jacobi.summary["errors_deg"]["elevation"]["peak"] == pytest.approx(0.1638, abs=5e-4)
+    assert ordered.summary["errors_deg"]["elevation"]["peak"] == pytest.approx(0.1570, abs=5e-4)
+    assert jacobi.summary["tracking"]["verdict"] == "ok"
+
+
+def test_campaigns_fly_the_coupling_asked_for():
+    tables = {c: heli_cosim.montecarlo(runs=2, seed=5, workers=1, stop_time=30, native=True,
+                                       coupling=c).table for c in ("ordered", "jacobi")}
+    assert (tables["ordered"]["elevation_peak_deg"]
+            != tables["jacobi"]["elevation_peak_deg"]).all()
