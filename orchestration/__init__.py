@@ -25,14 +25,15 @@ heli_cosim`` (and the CLI's start) stays cheap.
 from .errors import HeliCosimError
 from .version import __version__
 
-__all__ = ["HeliCosimError", "simulate", "validate", "compare", "montecarlo", "sweep"]
+__all__ = ["HeliCosimError", "simulate", "validate", "compare", "montecarlo", "sweep",
+           "steps"]
 
 
 def __getattr__(name):
     if name in ("simulate", "validate"):
         from .api import runs
         return getattr(runs, name)
-    if name in ("compare", "montecarlo", "sweep"):
+    if name in ("compare", "montecarlo", "sweep", "steps"):
         from .api import campaigns
         return getattr(campaigns, name)
     raise AttributeError(f"module 'heli_cosim' has no attribute '{name}'")

@@ -1,4 +1,5 @@
-"""``heli_cosim.compare``, ``heli_cosim.montecarlo`` and ``heli_cosim.sweep``: the
+"""``heli_cosim.compare``, ``heli_cosim.montecarlo``, ``heli_cosim.sweep`` and
+``heli_cosim.steps``: the
 commands' runs for scripts and notebooks, with their tables as numpy structured arrays.
 
 Each calls the function the command calls (heli_cosim.campaigns: compare, montecarlo,
@@ -102,3 +103,18 @@ def _folder(output_dir):
         return
     with tempfile.TemporaryDirectory(prefix="heli_cosim_") as folder:
         yield folder
+
+
+def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, scheduler=None,
+          rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
+          fmi_version=2, coupling="ordered"):
+    """The communication-step study of ``heli-cosim steps``: ``mission`` at each of
+    ``step_sizes`` (seconds, or the command's "0.005,0.01" text), the stability limit
+    bisected to ``resolution``; returns a CampaignResult whose table is steps.csv's and
+    whose summary (steps.json) has ``largest_stable_step``."""
+    from ..campaigns.steps import COLUMNS, steps as studied
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
+    with _folder(output_dir) as out:
+        done = _ours(studied, out, step_sizes, flight, Cluster(workers, scheduler),
+                     resolution)
+    return CampaignResult(done.rows, COLUMNS, done.report, output_dir)

@@ -43,11 +43,14 @@ class Settings:
 class Case:
     run: int
     parameters: dict                                  # component -> {variable: value}
+    step_size: float = None                           # None: the settings' step
 
     def row(self):
-        """The start of its table row: the run and its parameters as component.variable."""
-        return {"run": self.run, **{f"{c}.{k}": v for c, values in self.parameters.items()
-                                    for k, v in values.items()}}
+        """The start of its table row: the run, its step if its own, and its parameters
+        as component.variable."""
+        own = {} if self.step_size is None else {"step_size": self.step_size}
+        return {"run": self.run, **own, **{f"{c}.{k}": v for c, values in
+                                           self.parameters.items() for k, v in values.items()}}
 
 
 # -- one run's figures -----------------------------------------------------------------------
@@ -120,6 +123,7 @@ class Evaluator:
         self.system.parameters = params
         memory = MemoryRecorder()
         row = case.row()
+        self.master.step_size = case.step_size or s.step_size
         try:
             result = self.master.run(s.stop_time, [memory])
         except Exception as error:                         # a bad case, not a bad campaign

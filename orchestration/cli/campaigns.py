@@ -5,6 +5,7 @@ from pathlib import Path
 
 from ..campaigns.flight import Cluster, Flight
 from ..campaigns.montecarlo import montecarlo
+from ..campaigns.steps import steps
 from ..campaigns.sweep import CHANNELS, sweep
 
 
@@ -65,6 +66,30 @@ def cmd_sweep(args):
     return 0 if all(r["status"] == "completed" for r in rows) else 1
 
 
+def cmd_steps(args):
+    done = steps(args.out, args.steps, flight_of(args), cluster_of(args), args.resolution)
+    report, out = done.report, Path(args.out)
+    if report["interrupted"]:
+        return _interrupted(report, len(report["steps"]), out / "steps.csv")
+    print(f"{args.mission} mission, {'without' if args.no_rcita else 'with'} RCITA, "
+          f"{args.coupling} coupling:")
+    print(f"  {'step [s]':>9s}  {'verdict':9s}  {'travel peak':>11s}  {'travel steady':>13s}"
+          f"  {'elevation peak':>14s}")
+    for row in done.rows:
+        cells = [row[k] for k in ("travel_peak_deg", "travel_steady_max_deg",
+                                  "elevation_peak_deg")]
+        shown = [f"{c:.4g}" if isinstance(c, float) else "-" for c in cells]
+        print(f"  {row['step_size']:9.4g}  {row['verdict']:9s}  {shown[0]:>11s}  "
+              f"{shown[1]:>13s}  {shown[2]:>14s}")
+    limit = report["largest_stable_step"]
+    print(f"  largest ok step: {report['largest_ok_step']}, largest stable step: "
+          f"{'-' if limit is None else f'{limit:g} s'} (resolution "
+          f"{report['resolution_s']:g} s, {report['bisection_runs']} bisection runs)")
+    print(f"table: {out / 'steps.csv'}, figure: {out / 'steps.png'}, "
+          f"summary: {out / 'steps.json'}")
+    return 0
+
+
 def add_parsers(sub, add_run_options, add_fmi_version):
     m = sub.add_parser("montecarlo", help="many missions over uncertain helicopters, on Dask")
     m.add_argument("--runs", type=int, default=100, help="number of runs (default: 100)")
@@ -80,6 +105,14 @@ def add_parsers(sub, add_run_options, add_fmi_version):
                    help="set another parameter in proportion, e.g. f=5g; repeatable")
     _common(s, add_run_options, add_fmi_version)
     s.set_defaults(run=cmd_sweep, mission="hover")
+    t = sub.add_parser("steps", help="the mission at several communication steps: where the "
+                       "loop breaks")
+    t.add_argument("--steps", required=True, help="step sizes in seconds, e.g. "
+                   "0.001,0.005,0.01,0.02,0.05")
+    t.add_argument("--resolution", type=float, default=0.001,
+                   help="bisect the stability limit to this many seconds (default: 0.001)")
+    _common(t, add_run_options, add_fmi_version)
+    t.set_defaults(run=cmd_steps, mission="square")
 
 
 def _common(p, add_run_options, add_fmi_version):
