@@ -168,7 +168,7 @@ def test_a_set_value_of_the_wrong_type_is_one_line_exit_2(typed_fmus, tmp_path, 
 
 
 @pytest.mark.parametrize("damage, message", [
-    ("missing", "component 'src': resources/TypedSource.fmu is not in the archive"),
+    ("missing", "Component[src]: resources/TypedSource.fmu is not in the archive"),
     ("corrupt", "is not an FMU (not a zip archive)"),
 ])
 def test_an_archive_with_a_missing_or_corrupt_fmu(typed_fmus, tmp_path, damage, message):

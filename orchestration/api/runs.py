@@ -68,7 +68,7 @@ def _texts(pairs, what):
 def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parameters=None,
              replace=None, system=None, record_every=1, output_dir=None,
              loop_tolerance=1e-10, loop_iterations=50, real_time=None, fmi_version=2,
-             native=False, coupling="ordered"):
+             native=False, coupling="ordered", ssd=None):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -78,7 +78,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     faster; the figures in ``summary["real_time"]``, a warning if it did not keep up),
     as ``--real-time``. ``native=True`` flies the native C FMUs (``--native``).
     ``coupling="jacobi"`` passes every value from the previous communication point, as
-    Ecos and libcosim do (``--coupling``). With
+    Ecos and libcosim do (``--coupling``); ``ssd`` names the archive's SSD to run if not
+    SystemStructure.ssd (``--ssd``). With
     ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
@@ -88,7 +89,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
                         _texts(replace, "replace"), system, stop_time, step_size,
                         output_dir, record_every, loop_tolerance, loop_iterations,
                         keep_rows=True, warn=_warn, real_time=real_time,
-                        fmi_version=fmi_version, native=native, coupling=coupling))
+                        fmi_version=fmi_version, native=native, coupling=coupling,
+                        ssd_name=ssd))
 
 
 def validate(path, block):

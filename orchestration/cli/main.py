@@ -66,7 +66,7 @@ def _cmd_run(args):
                    args.system, args.stop_time, args.step_size, args.out, args.record_every,
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
                    interrupted=interrupted, real_time=args.real_time, native=args.native,
-                   fmi_version=args.fmi_version, coupling=args.coupling)
+                   fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -155,8 +155,10 @@ def parser():
                    help="convergence tolerance of algebraic loops (default: 1e-10)")
     r.add_argument("--loop-iterations", type=int, default=50,
                    help="iteration cap of algebraic loops (default: 50)")
-    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 archive (ours, from "
-                   "export-ssp, or any with FMI 2.0 co-simulation FMUs)")
+    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 or 2.0 archive, or "
+                   "an unpacked archive folder (ours, from export-ssp, or another tool's)")
+    r.add_argument("--ssd", metavar="NAME", help="the archive's SSD to run, if not "
+                   "SystemStructure.ssd")
     r.add_argument("--native", action="store_true", help="fly the four native C FMUs "
                    "(no Python at run time) instead of the Python ones")
     r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",

@@ -176,9 +176,11 @@ class Master:
         self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
                           for c in comps}
         self._inputs = {c.name: [] for c in comps}      # (input, source, position)
+        self._changes = {c.name: [] for c in comps}     # the connections' transformations
         for conn in self.system.connections:
             self._inputs[conn.target].append(
                 (conn.input, conn.source, self._position[conn.source][conn.output]))
+            self._changes[conn.target].append(conn.transformation)
         self._write = {c.name: c.writer([i[0] for i in self._inputs[c.name]])
                        for c in comps}
         self._plan, self._feedthrough = propagation_plan(self.components,
@@ -199,6 +201,9 @@ class Master:
     def _feed(self, name, values):
         """Set a component's inputs from its sources' current outputs."""
         inputs = [values[source][pos] for _, source, pos in self._inputs[name]]
+        if any(self._changes[name]):
+            inputs = [v if change is None else change.apply(v)
+                      for v, change in zip(inputs, self._changes[name])]
         if inputs:
             self._write[name](inputs)
 

@@ -114,13 +114,17 @@ def _mission_of(system, default):
 
 @contextlib.contextmanager
 def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, native=False,
-                  fmi_version=2):
+                  fmi_version=2, ssd_name=None):
     """``with opened_system(...) as (system, mission, rcita, label, experiment):`` our loop
     flying ``mission`` (default square), or an SSP archive's system (its FMUs extracted
     for the run, its mission by default); ``rcita`` None keeps the default (on, or the
     archive's). ``sets`` and ``replaces`` are the CLI's texts (COMPONENT.VARIABLE=VALUE,
     COMPONENT=PATH.fmu); ``native`` flies our native C FMUs (not with an archive, which
-    brings its own); ``fmi_version``: the standard of our FMUs (not an archive's)."""
+    brings its own); ``fmi_version``: the standard of our FMUs (not an archive's);
+    ``ssd_name``: an archive's SSD other than SystemStructure.ssd."""
+    if archive is None and ssd_name is not None:
+        raise UsageError(f"--ssd {ssd_name} names an SSD of an archive: give the archive "
+                         "with --system")
     if archive is None:
         mission = mission or "square"
         rcita = True if rcita is None else rcita
@@ -136,7 +140,7 @@ def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, 
         raise UsageError(f"--fmi-version {fmi_version} chooses our own FMUs; an archive "
                          f"(--system) brings its own: export it with export-ssp "
                          f"--fmi-version {fmi_version}")
-    with OpenedSSP(archive) as (system, experiment):
+    with OpenedSSP(archive, ssd_name) as (system, experiment):
         _replace(system, replaces)
         if rcita is not None:
             system.set_parameter("position_ctrl", "rcita", rcita)
@@ -263,7 +267,7 @@ class Run:
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
         loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
-        native=False, fmi_version=2, coupling="ordered"):
+        native=False, fmi_version=2, coupling="ordered", ssd_name=None):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -276,7 +280,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
     with opened_system(mission, rcita, sets, replaces, archive, native,
-                       fmi_version) as opened:
+                       fmi_version, ssd_name) as opened:
         system, mission, rcita, label, experiment = opened
         stop, step = run_times(mission, stop_time, step_size, experiment)
         system.check()

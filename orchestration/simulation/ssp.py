@@ -1,4 +1,5 @@
-"""SSP 1.0 archives out and in: the whole system, FMUs, parameter values and experiment.
+"""SSP archives out (SSP 1.0, which every SSP 2.0 reader reads) and in (SSP 1.0 and 2.0):
+the whole system, FMUs, parameter values and experiment.
 
 Written the way strict readers expect: the prefixes ``ssd:``, ``ssc:``, ``ssv:``; every
 connector of a connection, and every bound parameter, declared in its component's
@@ -19,11 +20,12 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmpy.ssp.ssd import read_ssd
+from fmpy.ssp.ssd import read_ssd          # (its SSP 1.0 schema checks what we write)
 
 from ..version import __version__
 from ..fmi.values import kind as value_kind, unsupported
-from .system import Connection, System, SystemDescriptionError
+from .ssd import SsdError, read_structure
+from .system import System, SystemDescriptionError, connections_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -142,6 +144,10 @@ def _xml(root):
 def export_ssp(system, out_path, experiment):
     """Write a self-contained SSP 1.0 archive of the system; returns its path."""
     system.check()
+    changed = [str(c) for c in system.connections if c.transformation is not None]
+    if changed:
+        raise SystemDescriptionError(f"export-ssp writes connections as they are; these "
+                                     f"change their values on the way: {', '.join(changed)}")
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     sources, used = {}, set()
@@ -171,115 +177,51 @@ def export_ssp(system, out_path, experiment):
 
 # -- reading ----------------------------------------------------------------------------
 
-def _experiment(ssd_xml):
-    """Start/stop time and the OSP step annotation, which fmpy's reader does not keep."""
-    root = ET.fromstring(ssd_xml)
-    default = root.find("ssd:DefaultExperiment", NS)
-    experiment = Experiment()
-    if default is None:
-        return experiment
-    experiment.start_time = float(default.get("startTime", 0.0))
-    if default.get("stopTime") is not None:
-        experiment.stop_time = float(default.get("stopTime"))
-    for annotation in default.findall("ssd:Annotations/ssc:Annotation", NS):
-        if annotation.get("type") == OSP_ANNOTATION:
-            step = annotation.find("osp:Algorithm/osp:FixedStepAlgorithm", NS)
-            if step is not None and step.get("baseStepSize"):
-                experiment.step_size = float(step.get("baseStepSize"))
-    if experiment.step_size is None:          # an archive for (or from) OMSimulator
-        for annotation in root.findall("ssd:System/ssd:Annotations/ssc:Annotation", NS):
-            step = annotation.find("oms:Annotations/oms:SimulationInformation/"
-                                   "oms:FixedStepMaster", NS)
-            if annotation.get("type") == OMS_ANNOTATION and step is not None \
-                    and step.get("stepSize"):
-                experiment.step_size = float(step.get("stepSize"))
-    return experiment
-
-
-def _value(parameter, where):
-    text = parameter.value
-    try:
-        if parameter.type == "Real":
-            return float(text)
-        if parameter.type in ("Integer", "Enumeration"):
-            return int(text)
-        if parameter.type == "Boolean" and text in ("true", "false", "1", "0"):
-            return text in ("true", "1")
-        if parameter.type == "String" and text is not None:
-            return text
-    except (TypeError, ValueError):
-        pass
-    raise SystemDescriptionError(
-        f"{where}: parameter '{parameter.name}' has the {parameter.type} value "
-        f"{text!r}, which cannot be used")
-
-
-def _parameters(bindings, where, prefix=""):
-    """{component: {variable: value}} from ParameterBindings (inline or .ssv)."""
-    out = {}
-    for binding in bindings:
-        for parameter_set in binding.parameterValues:
-            for p in parameter_set.parameters:
-                name = prefix + (binding.prefix or "") + p.name
-                component, dot, variable = name.partition(".")
-                if not dot:
-                    raise SystemDescriptionError(
-                        f"{where}: parameter '{name}' names no component "
-                        "(expected COMPONENT.VARIABLE)")
-                out.setdefault(component, {})[variable] = _value(p, where)
-    return out
-
-
-def read_ssp(path, workdir):
-    """System and Experiment of an SSP archive, its FMUs extracted into workdir."""
+def read_ssp(path, workdir, ssd_name=None):
+    """System and Experiment of an SSP archive (its FMUs extracted into workdir) or of an
+    unpacked archive folder (its FMUs used where they are); ``ssd_name``: an SSD of the
+    archive other than SystemStructure.ssd. Everything the SSD says is carried out or
+    refused in one line (ssd.read_structure)."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise SystemDescriptionError(f"SSP archive not found: {path}")
+    if path.is_dir():
+        root = path
+    else:
+        try:
+            with zipfile.ZipFile(path) as z:
+                z.extractall(workdir)
+        except zipfile.BadZipFile:
+            raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)") from None
+        root = Path(workdir)
     try:
-        with zipfile.ZipFile(path) as z:
-            ssd_xml = z.read("SystemStructure.ssd")
-            z.extractall(workdir)
-        ssd = read_ssd(str(path), validate=True)
-    except KeyError:
-        raise SystemDescriptionError(
-            f"{path}: no SystemStructure.ssd in the archive") from None
-    except zipfile.BadZipFile:
-        raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)") from None
-    except Exception as error:
-        raise SystemDescriptionError(
-            f"{path}: not a valid SSP 1.0 archive: "
-            f"{' '.join(str(error).split())}") from None
+        structure = read_structure(path, ssd_name)
+    except SsdError as error:                     # the archive named before its SSD
+        raise SsdError(f"{path.name}: {error}") from None
     components = {}
-    parameters = _parameters(ssd.system.parameterBindings, path)
-    for element in ssd.system.elements:
-        if not hasattr(element, "source"):
-            raise SystemDescriptionError(
-                f"{path}: nested systems are not supported ({element.name})")
-        fmu = Path(workdir) / element.source
+    for name, source in structure.components.items():
+        fmu = root / source
         if not fmu.is_file():
             raise SystemDescriptionError(
-                f"{path}: component '{element.name}': {element.source} is "
-                "not in the archive")
-        components[element.name] = fmu
-        for component, values in _parameters(element.parameterBindings, path,
-                                             f"{element.name}.").items():
-            parameters.setdefault(component, {}).update(values)
-    connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
-                   for c in ssd.system.connections]
-    return System(components, connections, parameters), _experiment(ssd_xml)
+                f"{path}: component '{name}': {source} is not in the archive")
+        components[name] = fmu
+    e = structure.experiment
+    system = System(components, connections_of(structure), structure.parameters)
+    system.structure = structure
+    return system, Experiment(e.start_time, e.stop_time, e.step_size)
 
 
 class OpenedSSP:
     """``with OpenedSSP(path) as (system, experiment):`` FMUs extracted for the run."""
 
-    def __init__(self, path):
-        self.path = path
+    def __init__(self, path, ssd_name=None):
+        self.path, self.ssd_name = path, ssd_name
         self._tmp = None
 
     def __enter__(self):
         self._tmp = tempfile.mkdtemp(prefix="heli_cosim_ssp_")
         try:
-            return read_ssp(self.path, self._tmp)
+            return read_ssp(self.path, self._tmp, self.ssd_name)
         except BaseException:
             shutil.rmtree(self._tmp, ignore_errors=True)
             raise

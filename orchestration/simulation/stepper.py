@@ -143,7 +143,7 @@ class CompiledLoop:
 def applicable(master):
     """Whether the compiled loop gives the Python loop's results for this wired master."""
     if library() is None or any(is_loop for _, is_loop in master._plan) \
-            or master.coupling != "ordered":
+            or master.coupling != "ordered" or any(any(t) for t in master._changes.values()):
         return False
     for name, c in master.components.items():
         if not hasattr(c.instance, "dll"):

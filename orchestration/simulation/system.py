@@ -1,8 +1,10 @@
 """The system: components (name -> FMU file), connections, parameter values.
 
-The structure comes from an SSP 1.0 System Structure Description, read with fmpy's SSP
-reader (which validates it against the SSP schema). Ours ships beside this module; its
-component sources name the FMU files, which the caller maps to built or replacing FMUs.
+The structure comes from an SSP 1.0 or 2.0 System Structure Description, read by
+``ssd.read_structure`` (which carries out or refuses every element). Ours ships beside
+this module; its component sources name the FMU files, which the caller maps to built or
+replacing FMUs. A connection may change its value on the way (an SSP transformation or a
+unit conversion: ``Connection.transformation``).
 Before anything is instantiated, ``check`` compares every connection with the FMUs'
 model descriptions, so a replacement with a missing connector, a wrong causality or an
 incompatible type fails with an error that names them. Components may be FMI 2.0 or 3.0
@@ -12,17 +14,15 @@ other FMI 3.0 types and arrays are refused on a connector, and every output is o
 master records them all). An input that no connection feeds keeps its start value or the
 value set for it (``unconnected_inputs`` lists them).
 """
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-
-from fmpy.ssp.ssd import read_ssd
 
 from ..fmi.component import ComponentError, load_model_description
 from ..fmi.standards import standard
 from ..errors import HeliCosimError
 from ..fmi.values import compatible, narrowing, unsupported
+from .ssd import read_structure
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 _HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive holds it
@@ -50,6 +50,8 @@ class Connection:
     output: str          # its variable
     target: str
     input: str
+    transformation: object = None     # ssd_units.Transformation: the value changed on the way
+    unit: str = None                  # the unit the SSD says the value arrives in
 
     def __str__(self):
         return f"{self.source}.{self.output} -> {self.target}.{self.input}"
@@ -122,6 +124,14 @@ class System:
                                standard(mds[c.target]).version)
             if narrow:
                 raise SystemDescriptionError(f"connection {c}: {narrow}")
+            if c.unit and _unit(inp) and _unit(inp) != c.unit:
+                raise SystemDescriptionError(
+                    f"connection {c}: the system delivers {c.unit}, the FMU "
+                    f"{self.components[c.target].name} takes {_unit(inp)}")
+            if c.transformation is not None and inp.type not in ("Real", "Float64", "Float32") \
+                    and c.transformation.kind == "linear":
+                raise SystemDescriptionError(
+                    f"connection {c}: a linear transformation into a {inp.type} input")
             if (c.target, c.input) in fed:
                 raise SystemDescriptionError(
                     f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
@@ -167,32 +177,30 @@ class System:
                 if var.causality == "input" and (name, var.name) not in fed]
 
 
+def _unit(var):
+    """The unit an FMU declares for a variable (its own, or its declared type's)."""
+    unit = getattr(var, "unit", None)
+    if unit is None and getattr(var, "declaredType", None) is not None:
+        unit = getattr(var.declaredType, "unit", None)
+    return unit
+
+
+def connections_of(structure):
+    """The system's connections from a read Structure's links."""
+    return [Connection(link.source, link.output, link.target, link.input,
+                       link.transformation, link.unit) for link in structure.connections]
+
+
 def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
     """System from an SSD file. ``fmus`` maps each component to its FMU path (defaults to
     the component's source, relative to the SSD's folder)."""
     ssd_file = Path(ssd_file)
     if not ssd_file.is_file():
         raise SystemDescriptionError(f"system structure not found: {ssd_file}")
-    with tempfile.TemporaryDirectory() as tmp:
-        ssp = Path(tmp) / "system.ssp"
-        with zipfile.ZipFile(ssp, "w") as z:
-            z.write(ssd_file, "SystemStructure.ssd")
-        try:
-            ssd = read_ssd(str(ssp), validate=True)
-        except Exception as error:
-            raise SystemDescriptionError(
-                f"{ssd_file}: not a valid SSP 1.0 system structure: "
-                f"{' '.join(str(error).split())}") from None
-    components = {}
-    for element in ssd.system.elements:
-        if not hasattr(element, "source"):
-            raise SystemDescriptionError(
-                f"{ssd_file}: nested systems are not supported ({element.name})")
-        path = (fmus or {}).get(element.name) or ssd_file.parent / element.source
-        components[element.name] = Path(path)
-    connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
-                   for c in ssd.system.connections]
-    return System(components, connections)
+    structure = read_structure(ssd_file)
+    components = {name: Path((fmus or {}).get(name) or ssd_file.parent / source)
+                  for name, source in structure.components.items()}
+    return System(components, connections_of(structure), structure.parameters)
 
 
 __all__ = ["System", "Connection", "SystemDescriptionError", "read_system", "ComponentError"]

@@ -1,0 +1,144 @@
+"""What other tools write in an SSP archive, run by our master: SSP 2.0, an unpacked
+folder, another SSD of the archive, inline ParameterBindings on a component, connection
+transformations; what we do not carry out is refused in one line (tests/test_ssd.py
+covers the reader itself)."""
+import re
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+from heli_cosim.cli.main import main
+
+STOP = "60"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """Our square-mission archive (native FMUs, 60 s), its SSD and its flat run."""
+    folder = tmp_path_factory.mktemp("ssp_features")
+    archive = folder / "ours.ssp"
+    assert main(["export-ssp", str(archive), "--native", "--stop-time", STOP]) == 0
+    with zipfile.ZipFile(archive) as z:
+        files = {name: z.read(name) for name in z.namelist()}
+    assert main(["run", "--system", str(archive), "--out", str(folder / "flat")]) == 0
+    return files, load(folder / "flat")
+
+
+def load(folder):
+    return np.genfromtxt(folder / "results.csv", delimiter=",", names=True, deletechars="")
+
+
+def write(path, files, **changed):
+    with zipfile.ZipFile(path, "w") as z:
+        for name, data in {**files, **changed}.items():
+            z.writestr(name, data)
+    return path
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "heli_cosim.cli", "run", *map(str, args)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def ssd(files):
+    return files["SystemStructure.ssd"].decode()
+
+
+def test_an_ssp_2_0_archive_runs_as_its_1_0_twin(exported, tmp_path):
+    files, flat = exported
+    text = ssd(files).replace('version="1.0" name="heli_cosim"', 'version="2.0" name="heli_cosim"')
+    assert 'version="2.0"' in text
+    archive = write(tmp_path / "v2.ssp", files, **{"SystemStructure.ssd": text})
+    done = run("--system", archive, "--out", tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    assert (load(tmp_path / "out") == flat).all()
+
+
+def test_an_unpacked_folder_and_another_ssd_of_the_archive(exported, tmp_path):
+    files, flat = exported
+    folder = tmp_path / "unpacked"
+    for name, data in files.items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_bytes(data)
+    done = run("--system", folder, "--out", tmp_path / "a")
+    assert done.returncode == 0, done.stderr
+    assert (load(tmp_path / "a") == flat).all()
+    hover = ssd(files).replace('name="helicopter"', 'name="hovering"')
+    archive = write(tmp_path / "two.ssp", files, **{"Hover.ssd": hover})
+    done = run("--system", archive, "--ssd", "Hover.ssd", "--out", tmp_path / "b")
+    assert done.returncode == 0, done.stderr
+    done = run("--system", archive, "--ssd", "Other.ssd", "--out", tmp_path / "c")
+    assert done.returncode == 2
+    assert "no Other.ssd" in done.stderr and "Hover.ssd" in done.stderr
+    done = run("--mission", "square", "--ssd", "Hover.ssd", "--out", tmp_path / "d")
+    assert done.returncode == 2 and "--ssd Hover.ssd" in done.stderr
+
+
+def test_a_components_own_parameter_binding_is_carried_out(exported, tmp_path):
+    """Not ignored (a silently wrong result): plant.a1_e bound inline on the component
+    gives the run that --set gives."""
+    files, _ = exported
+    binding = ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'
+               '<ssv:ParameterSet version="1.0" name="mine" '
+               'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">'
+               '<ssv:Parameters><ssv:Parameter name="a1_e"><ssv:Real value="0.9"/>'
+               '</ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues>'
+               '</ssd:ParameterBinding></ssd:ParameterBindings>')
+    text = ssd(files)
+    plant = re.search(r'<ssd:Component name="plant".*?</ssd:Connectors>', text, re.S)
+    connectors = plant.group(0).replace(
+        "</ssd:Connectors>", '<ssd:Connector name="a1_e" kind="parameter"><ssc:Real />'
+        '</ssd:Connector></ssd:Connectors>' + binding)
+    archive = write(tmp_path / "bound.ssp", files, **{
+        "SystemStructure.ssd": text.replace(plant.group(0), connectors)})
+    assert run("--system", archive, "--out", tmp_path / "bound").returncode == 0
+    plain = tmp_path / "plain.ssp"
+    write(plain, files)
+    assert run("--system", plain, "--set", "plant.a1_e=0.9",
+               "--out", tmp_path / "set").returncode == 0
+    bound, by_set = load(tmp_path / "bound"), load(tmp_path / "set")
+    assert (bound == by_set).all()
+    assert run("--system", plain, "--out", tmp_path / "default").returncode == 0
+    assert (load(tmp_path / "default")["plant.elevation"] != bound["plant.elevation"]).any()
+
+
+def test_a_linear_transformation_on_a_connection(exported, tmp_path):
+    """The attitude controller gets twice the elevation reference: the helicopter flies
+    to twice the reference's 20°."""
+    files, flat = exported
+    old = ('<ssd:Connection startElement="reference" startConnector="elevation_ref" '
+           'endElement="attitude_ctrl" endConnector="elevation_ref" />')
+    text = ssd(files)
+    assert old in text
+    new = old.replace(" />", '><ssc:LinearTransformation factor="2" offset="0" />'
+                             '</ssd:Connection>')
+    archive = write(tmp_path / "twice.ssp", files, **{"SystemStructure.ssd": text.replace(old, new)})
+    done = run("--system", archive, "--out", tmp_path / "twice")
+    assert done.returncode == 0, done.stderr
+    twice = load(tmp_path / "twice")
+    at = np.searchsorted(twice["time"], 45.0)
+    assert twice["reference.elevation_ref"][at] == pytest.approx(np.radians(20), abs=1e-3)
+    assert twice["plant.elevation_true"][at] == pytest.approx(np.radians(40), abs=np.radians(0.5))
+    assert flat["plant.elevation_true"][at] == pytest.approx(np.radians(20), abs=np.radians(0.5))
+
+
+@pytest.mark.parametrize("change, refusal", [
+    (('<ssc:Real />', '<ssc:Real><ssc:Dimension size="2" /></ssc:Real>'), "Dimension"),
+    (('type="application/x-fmu-sharedlibrary"',
+      'type="application/x-fmu-sharedlibrary" implementation="ModelExchange"'),
+     "implementation"),
+])
+def test_what_we_do_not_carry_out_is_refused_in_one_line(exported, tmp_path, change, refusal):
+    files, _ = exported
+    old, new = change
+    text = ssd(files).replace(old, new, 1)
+    archive = write(tmp_path / "refused.ssp", files, **{"SystemStructure.ssd": text})
+    done = run("--system", archive, "--out", tmp_path / "out")
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "refused.ssp: SystemStructure.ssd" in lines[0], lines
+    if refusal:
+        assert refusal in lines[0]
