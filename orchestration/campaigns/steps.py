@@ -4,8 +4,9 @@ keep the loop's performance, and where it breaks.
 The paper runs its controllers at 10 ms; a user who puts them on a slower target asks
 first how far that can go. The study flies the mission once per step of a list (in
 parallel on the cluster), each run judged by its verdict (analysis.verdict), then bisects
-between the largest ``ok`` step and the smallest ``lost`` one, to ``resolution``, for the
-stability limit: the largest step whose loop is not lost.
+between the largest step whose loop is not lost (``ok``, or ``degraded``: stable, if
+worse) below the smallest ``lost`` one and that one, to ``resolution``, for the stability
+limit: the largest step whose loop is not lost.
 
 The plant's own integration follows the step: its RK4 substeps are set so that its
 internal step never exceeds PLANT_STEP (10 ms, the paper's and our default), so a large
@@ -122,11 +123,13 @@ def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001):
 
 
 def _bracket(rows):
-    """(largest ok step below the smallest lost one, smallest lost step), or None."""
+    """(the largest step below the smallest lost one whose loop is not lost: ok, or
+    degraded, which is stable too; smallest lost step), or None."""
     lost = [r["step_size"] for r in rows if r["verdict"] == "lost"]
     if not lost:
         return None
-    below = [r["step_size"] for r in rows if r["verdict"] == "ok" and r["step_size"] < min(lost)]
+    below = [r["step_size"] for r in rows if r["verdict"] in ("ok", "degraded")
+             and r["step_size"] < min(lost)]
     return (max(below), min(lost)) if below else None
 
 
