@@ -184,3 +184,17 @@ def test_instantiation_leaves_no_class_or_path_entry_behind(fmus):
         with open_block(fmus, "plant", name=f"plant{k}") as c:
             c.do_step(0.0, 0.01)
     assert census() == before
+
+
+def test_the_python_fmus_carry_only_the_binary_we_run_and_say_so(fmus):
+    """pythonfmu's own Windows DLL (without our launcher's fixes, needing the build's
+    CPython) is left out: no binary we have never run looks like a supported one; the
+    description points to the native FMUs, the portable ones."""
+    import zipfile
+    from fmpy import read_model_description
+    for block, path in fmus.items():
+        binaries = {n.split("/")[1] for n in zipfile.ZipFile(path).namelist()
+                    if n.startswith("binaries/")}
+        assert binaries == {"linux64"}, (block, binaries)
+        description = read_model_description(str(path)).description
+        assert "runs on x86_64 Linux" in description and "build --native" in description

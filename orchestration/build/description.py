@@ -28,6 +28,12 @@ UNITS = {
     "rad/(s2.V)": {"rad": 1, "kg": -1, "m": -2, "s": 1, "A": 1},
 }
 
+# The Python FMUs carry the one binary we run them with (x86_64 Linux, our launcher over
+# pythonfmu's); they say so, and where the portable ones are.
+PYTHON_ONLY_NOTE = (" This Python FMU runs on x86_64 Linux with the CPython it was built for;"
+                    " the native FMUs of the same block (heli-cosim build --native) run on"
+                    " Windows, ARM and x86 Linux.")
+
 # Every block's DefaultExperiment: the square mission (200 s) at the master's 10 ms step.
 DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "200", "stepSize": "0.01"}
 
@@ -47,6 +53,7 @@ def complete_model_description(xml_bytes, facade):
     tool = f"PythonFMU3 {pythonfmu3.__version__}" if fmi3 else f"PythonFMU {pythonfmu.__version__}"
     root.set("generationTool", f"heli-cosim {__version__} ({tool})")
     root.set("version", __version__)
+    root.set("description", (root.get("description") or "") + PYTHON_ONLY_NOTE)
     if fmi3:
         # pythonfmu3 0.3.4 writes the last of its common options' values here (false);
         # our blocks take any positive communication step, as their FMI 2.0 builds say.

@@ -204,8 +204,9 @@ def write_fmu(block, path, complete_description=True, launcher=None, fmi_version
         facade = facade_class(block) if complete_description else None
         if launcher is None:
             launcher = launcher_wanted()
-        _rewrite(Path(built), path, facade,
-                 launcher_binary(fmi_version) if launcher else None, BINARY_FOLDERS[fmi_version])
+        here = f"binaries/{fmpy.platform if fmi_version == 2 else fmpy.platform_tuple}"
+        _rewrite(Path(built), path, facade, launcher_binary(fmi_version) if launcher else None,
+                 BINARY_FOLDERS[fmi_version] if launcher else here)
 
 
 def launcher_binary(fmi_version=2):
@@ -241,9 +242,15 @@ def build_all(out_dir, blocks=tuple(BLOCKS), fmi_version=2):
 
 def _rewrite(src, dst, facade=None, launcher=None, binary_folder=BINARY_FOLDERS[2]):
     """Copy the FMU, with the completed modelDescription.xml (if a facade is given) and
-    the launcher in front of pythonfmu's Linux binary (if one is given)."""
+    the launcher in front of pythonfmu's Linux binary (if one is given). pythonfmu's
+    binaries for other platforms are left out: we have never run them (they have none of
+    the launcher's fixes and need the build's CPython there); the native FMUs are the
+    portable ones, and the description says so (description.PYTHON_ONLY_NOTE)."""
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
+            if item.filename.startswith("binaries/") and \
+                    not item.filename.startswith(binary_folder + "/"):
+                continue
             data = zin.read(item.filename)
             if item.filename == "modelDescription.xml" and facade is not None:
                 data = complete_model_description(data, facade)
