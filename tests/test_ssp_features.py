@@ -142,3 +142,33 @@ def test_what_we_do_not_carry_out_is_refused_in_one_line(exported, tmp_path, cha
     assert len(lines) == 1 and "refused.ssp: SystemStructure.ssd" in lines[0], lines
     if refusal:
         assert refusal in lines[0]
+
+
+def test_validate_system_lists_every_element_and_what_we_do(exported, tmp_path):
+    files, _ = exported
+    old = ('<ssd:Connection startElement="reference" startConnector="elevation_ref" '
+           'endElement="attitude_ctrl" endConnector="elevation_ref" />')
+    new = old.replace(" />", '><ssc:LinearTransformation factor="2" offset="0" />'
+                             '</ssd:Connection>')
+    archive = write(tmp_path / "twice.ssp", files,
+                    **{"SystemStructure.ssd": ssd(files).replace(old, new)})
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "validate", "--system",
+                           str(archive)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    text = done.stdout
+    for component in ("reference", "position_ctrl", "attitude_ctrl", "plant"):
+        assert f"Component[{component}]" in text
+    assert text.count("/Connections/Connection[") == 11
+    assert "parameter reference.mission = 1" in text
+    assert "connection reference.elevation_ref -> attitude_ctrl.elevation_ref: " in text
+    assert "system check: 4 components and 11 connections fit their FMUs" in text
+    assert text.rstrip().endswith("result: PASS (0 failures, 0 warnings)")
+    refused = write(tmp_path / "me.ssp", files, **{"SystemStructure.ssd": ssd(files).replace(
+        'type="application/x-fmu-sharedlibrary"',
+        'type="application/x-fmu-sharedlibrary" implementation="ModelExchange"', 1)})
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "validate", "--system",
+                           str(refused)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and "implementation" in done.stderr
+    wrong = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "validate", "--system",
+                            str(archive), "--block", "plant"], capture_output=True, text=True)
+    assert wrong.returncode == 2 and "--block is for an FMU" in wrong.stderr

@@ -17,12 +17,11 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-import fmpy
-
 from ..cache import cache_dir, ensure, is_fmu_whole, writing
 from ..version import __version__
 from .native_description import (build_description, fmi3_description, native_description,
                                  variables_header)
+from . import platforms as targets
 from .python_fmus import BLOCKS, CBUILD_SOURCE, FMU_SOURCES, ensure_built
 from .toolchain import BuildError, compile_shared, compiler, fmi_headers
 
@@ -32,13 +31,11 @@ PLUMBING = {"2.0": "fmi2Functions.c", "3.0": "fmi3Functions.c"}
 FMI_HEADERS = {"2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 # No contraction into fused multiply-adds: the C models round like the Python ones.
-CFLAGS = ["-ffp-contract=off", "-Wextra", "-Wno-unused-parameter"]
-
+CFLAGS = list(targets.FMU_FLAGS)
 
 def native_identifier(block):
     """The native FMU's model identifier (and file name): HelicopterPlantNative, ..."""
     return f"{BLOCKS[block]}Native"
-
 
 def block_sources(block, fmi_version="2.0"):
     """The C files a block's native FMU is made of: its model, the shared code and the
@@ -49,12 +46,14 @@ def block_sources(block, fmi_version="2.0"):
     return [p for p in sorted(COMMON_SOURCES.glob("*.[ch]")) if p.name not in others] + \
         sorted((FMU_SOURCES / block / "native").glob("*.[ch]"))
 
-
-def native_digest(block, python_fmu, fmi_version="2.0"):
-    """Hash of what a native block is made of: its C sources, this build step, and the
-    Python FMU's description less what differs between two builds of the same sources
-    (GUID, date), so that rebuilding the Python FMU does not rebuild the native one."""
-    h = hashlib.sha256(f"{__version__} native {block} FMI {fmi_version}".encode())
+def native_digest(block, python_fmu, fmi_version="2.0", platforms=None):
+    """Hash of what a native block is made of: its C sources, this build step, the
+    platforms, and the Python FMU's description less what differs between two builds of
+    the same sources (GUID, date), so that rebuilding the Python FMU does not rebuild the
+    native one."""
+    h = hashlib.sha256(f"{__version__} native {block} FMI {fmi_version} "
+                       f"{','.join(checked_platforms(platforms))}".encode())
+    h.update(Path(targets.__file__).read_bytes())
     for path in block_sources(block, fmi_version):
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     h.update(Path(__file__).read_bytes() + CBUILD_SOURCE.read_bytes()
@@ -66,7 +65,6 @@ def native_digest(block, python_fmu, fmi_version="2.0"):
     h.update(ET.tostring(md))
     return h.hexdigest()[:12]
 
-
 def standard(fmi_version):
     """"2.0" or "3.0" for 2, 3, "3" or "3.0" (the CLI's and build's ints, PLUMBING's keys)."""
     key = f"{float(fmi_version):.1f}" if str(fmi_version).replace(".", "").isdigit() else None
@@ -74,8 +72,63 @@ def standard(fmi_version):
         raise BuildError(f"native FMUs are FMI {' or '.join(PLUMBING)}, not {fmi_version}")
     return key
 
+def checked_platforms(platforms=None):
+    """The platform names of ``platforms`` (names, FMI 2.0 folders, "all", or a
+    comma-separated text of them), in build order; None: this machine's alone."""
+    if platforms is None:
+        here = targets.this_platform()
+        if here is None:
+            raise BuildError("this machine is none of the native FMUs' platforms "
+                             f"({', '.join(p.name for p in targets.PLATFORMS)}): name them")
+        return (here.name,)
+    if isinstance(platforms, str):
+        platforms = [p.strip() for p in platforms.split(",") if p.strip()]
+    if list(platforms) == ["all"]:
+        platforms = [p.name for p in targets.PLATFORMS]
+    names = [targets.platform_named(p).name for p in platforms]
+    if not names:
+        raise BuildError("no platform named to build for")
+    return tuple(p.name for p in targets.PLATFORMS if p.name in names)
 
-def build_native(block, out_dir, python_fmu=None, fmi_version="2.0"):
+def _binaries(block, sources, out_dir, fmi_version, platforms):
+    """Compile the sources for each platform: [(path in the FMU, file)]. FMI 2.0 has one
+    darwin64 folder for both macOS architectures: a universal binary of the two."""
+    identifier = native_identifier(block)
+    files, darwin = [], []
+    for name in platforms:
+        platform = targets.BY_NAME[name]
+        binary = out_dir / name / f"{identifier}{platform.extension}"
+        c_files = sorted(sources.glob("*.c"))
+        try:
+            targets.compile_shared(platform, c_files, binary, [sources], CFLAGS, ["m"])
+        except targets.ToolchainError:
+            if platform != targets.this_platform() or compiler() is None:
+                raise                    # (this machine's binary: its own cc will do)
+            compile_shared(c_files, binary, [sources], CFLAGS, ["m"])
+        folder = platform.fmi3_folder if fmi_version == "3.0" else platform.fmi2_folder
+        if fmi_version == "2.0" and platform.darwin:
+            darwin.append(binary)
+            continue
+        files.append((f"binaries/{folder}/{binary.name}", binary))
+    if darwin:
+        universal = out_dir / f"{identifier}.dylib"
+        if len(darwin) > 1:
+            targets.universal_binary(darwin, universal)
+        else:
+            shutil.copy2(darwin[0], universal)
+        files.append((f"binaries/darwin64/{universal.name}", universal))
+    return files
+
+def compiler_name():
+    """What compiles the native binaries, for the description's generationTool."""
+    try:
+        from importlib.metadata import version
+        return f"zig cc {version('ziglang')}"
+    except Exception:
+        return Path(compiler() or "cc").name
+
+def build_native(block, out_dir, python_fmu=None, fmi_version="2.0",
+                 platforms=targets.DEFAULT_PLATFORMS):
     """Compile a native block and package it as out_dir/<identifier>.fmu (whole or not at
     all, also with other processes building into out_dir); ``fmi_version=3``: an
     FMI 3.0 co-simulation FMU of the same model.c (fmi3Functions.c)."""
@@ -85,32 +138,31 @@ def build_native(block, out_dir, python_fmu=None, fmi_version="2.0"):
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{native_identifier(block)}.fmu"
     with writing(target) as path:
-        write_native(block, path, python_fmu, fmi_version)
+        write_native(block, path, python_fmu, fmi_version, platforms)
     return target
 
-
-def build_all_native(out_dir, python_fmus=None, fmi_version="2.0"):
-    """The four native blocks into out_dir: block -> path."""
+def build_all_native(out_dir, python_fmus=None, fmi_version="2.0",
+                     platforms=targets.DEFAULT_PLATFORMS):
+    """The four native blocks into out_dir, with binaries for ``platforms`` (default:
+    x86_64 and aarch64 Linux, x86_64 Windows): block -> path."""
     python_fmus = python_fmus or {}
-    return {block: build_native(block, out_dir, python_fmus.get(block), fmi_version)
+    return {block: build_native(block, out_dir, python_fmus.get(block), fmi_version,
+                                platforms)
             for block in BLOCKS}
-
 
 def build_native_plant(out_dir, python_plant_fmu=None):
     return build_native("plant", out_dir, python_plant_fmu)
 
 
-def write_native(block, path, python_fmu, fmi_version="2.0"):
-    """The native block's FMU at ``path`` (any file name), from its Python FMU."""
+def write_native(block, path, python_fmu, fmi_version="2.0", platforms=None):
+    """The native block's FMU at ``path`` (any file name), from its Python FMU, with
+    binaries for ``platforms`` (checked_platforms; None: this machine's)."""
     fmi_version = standard(fmi_version)
-    if not fmpy.platform.startswith(("linux", "darwin")):
-        raise BuildError(f"the native blocks build on Linux and macOS, not on {fmpy.platform}")
+    platforms = checked_platforms(platforms)
     identifier = native_identifier(block)
     root = native_description(block, python_fmu, str(uuid.uuid4()), identifier,
                               [p.name for p in block_sources(block) if p.suffix == ".c"],
-                              Path(compiler() or "cc").name)
-    binary = f"{identifier}{fmpy.sharedLibraryExtension}"
-    platform = fmpy.platform
+                              compiler_name())
     with tempfile.TemporaryDirectory(prefix="heli_native_") as tmp:
         tmp = Path(tmp)
         sources = tmp / "sources"
@@ -121,36 +173,36 @@ def write_native(block, path, python_fmu, fmi_version="2.0"):
             shutil.copy2(fmi_headers() / header, sources / header)
         (sources / "variables.h").write_text(variables_header(block, BLOCKS[block], root))
         if fmi_version == "3.0":
-            platform = fmpy.platform_tuple
             (sources / "buildDescription.xml").write_bytes(build_description(root))
             root = fmi3_description(root)
-        compile_shared(sorted(sources.glob("*.c")), tmp / binary, [sources], CFLAGS, ["m"])
+        binaries = _binaries(block, sources, tmp / "binaries", fmi_version, platforms)
         ET.indent(root)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml",
                        ET.tostring(root, encoding="UTF-8", xml_declaration=True))
-            z.write(tmp / binary, f"binaries/{platform}/{binary}")
+            for name, binary in binaries:
+                z.write(binary, name)
             for source in sorted(sources.iterdir()):
                 z.write(source, f"sources/{source.name}")
             z.write(FMU_SOURCES / block / "native" / "README.md", "documentation/README.md")
 
-
-def ensure_native(blocks=tuple(BLOCKS), fmi_version="2.0"):
+def ensure_native(blocks=tuple(BLOCKS), fmi_version="2.0", platforms=None):
     """The native blocks' FMUs of that FMI version, built on first use into the cache:
-    block -> path."""
+    block -> path. ``platforms`` None: this machine's binary only (what a run here loads,
+    built in seconds); an export names them (export-ssp: the default three)."""
     fmi_version = standard(fmi_version)
+    platforms = checked_platforms(platforms)
     suffix = "" if fmi_version == "2.0" else "-fmi3"
     python_fmus = ensure_built(blocks)
     paths = {}
     for block in blocks:
-        digest = native_digest(block, python_fmus[block], fmi_version)
+        digest = native_digest(block, python_fmus[block], fmi_version, platforms)
         folder = cache_dir() / f"{block}-native{suffix}-{digest}"
         paths[block] = ensure(folder / f"{native_identifier(block)}.fmu",
                               lambda path, block=block: write_native(
-                                  block, path, python_fmus[block], fmi_version),
+                                  block, path, python_fmus[block], fmi_version, platforms),
                               is_fmu_whole)
     return paths
-
 
 def ensure_native_plant():
     """The native plant FMU, built on first use into the cache."""

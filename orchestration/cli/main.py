@@ -12,8 +12,9 @@ import sys
 from pathlib import Path
 
 from ..build import python_fmus as build
+from ..build.platforms import DEFAULT_PLATFORMS, PLATFORMS
 from ..analysis.tracking import LOOP_COLUMNS, format_summary
-from ..errors import HeliCosimError, error_line
+from ..errors import HeliCosimError, UsageError, error_line
 from ..simulation.interrupt import catching_sigint
 from ..simulation.master import COUPLINGS
 from ..simulation.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
@@ -22,9 +23,13 @@ from ..version import __version__
 
 
 def _cmd_build(args):
+    if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:
+        raise UsageError("--platforms chooses the binaries of the native FMUs: give --native "
+                         "(the Python FMUs run on x86_64 Linux only)")
     if args.native:
         from ..build.native import build_all_native
-        built = build_all_native(args.out, fmi_version=args.fmi_version)
+        built = build_all_native(args.out, fmi_version=args.fmi_version,
+                                 platforms=args.platforms)
     else:
         built = build.build_all(args.out, fmi_version=args.fmi_version)
     for block, path in built.items():
@@ -84,8 +89,10 @@ def _cmd_run(args):
 def _cmd_export_ssp(args):
     args.mission = args.mission or "square"
     stop, step = run_times(args)
+    if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:
+        raise UsageError("--platforms chooses the binaries of the native FMUs: give --native")
     system = make_system(args.mission, not args.no_rcita, args.set, args.replace, args.native,
-                         args.fmi_version)
+                         args.fmi_version, args.platforms if args.native else None)
     path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
     kind = "native " if args.native else ""
     print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
@@ -94,8 +101,21 @@ def _cmd_export_ssp(args):
 
 
 def _cmd_validate(args):
-    from ..validation.validate import validate
-    report = validate(args.fmu, args.block)
+    if (args.fmu is None) == (args.system is None):
+        raise UsageError("validate takes an FMU (PATH.fmu --block B) or an archive "
+                         "(--system FILE.ssp), one of them")
+    if args.system is not None:
+        if args.block:
+            raise UsageError("--block is for an FMU; an archive's components are its own")
+        from ..validation.system_check import validate_system
+        report = validate_system(args.system, args.ssd)
+    else:
+        if not args.block:
+            raise UsageError("validate PATH.fmu needs --block, the block it is to replace")
+        if args.ssd:
+            raise UsageError("--ssd names an SSD of an archive given with --system")
+        from ..validation.validate import validate
+        report = validate(args.fmu, args.block)
     print(report.text())
     return 0 if report.passed else 1
 
@@ -130,6 +150,16 @@ def _add_run_options(p, out=True):
         p.add_argument("--out", required=True, help="output folder")
 
 
+DEFAULT_PLATFORMS_TEXT = ",".join(DEFAULT_PLATFORMS)
+
+
+def _add_platforms(p):
+    p.add_argument("--platforms", default=DEFAULT_PLATFORMS_TEXT, metavar="LIST",
+                   help=f"with --native: the platforms whose binaries the FMUs carry, of "
+                   f"{', '.join(pl.name for pl in PLATFORMS)} or all "
+                   f"(default: {DEFAULT_PLATFORMS_TEXT})")
+
+
 def _add_fmi_version(p, verb):
     p.add_argument("--fmi-version", type=int, choices=build.FMI_VERSIONS, default=2,
                    help=f"the FMI version of our blocks to {verb} (default: 2)")
@@ -143,6 +173,7 @@ def parser():
     b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
     b.add_argument("--native", action="store_true",
                    help="build the four native C FMUs (fmus/*/native) instead")
+    _add_platforms(b)
     _add_fmi_version(b, "build")
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
@@ -173,12 +204,18 @@ def parser():
     e.add_argument("--native", action="store_true", help="put the four native C FMUs in the "
                    "archive instead of the Python ones")
     _add_fmi_version(e, "put in the archive")
+    _add_platforms(e)
     e.set_defaults(run=_cmd_export_ssp)
     v = sub.add_parser("validate", help="check an FMU against a block's contract and "
-                       "behaviour before using it with --replace")
-    v.add_argument("fmu", metavar="PATH.fmu")
-    v.add_argument("--block", required=True, choices=list(build.BLOCKS),
-                   help="the block it is to replace")
+                       "behaviour before using it with --replace, or list what we do with "
+                       "every element of an SSP archive (--system)")
+    v.add_argument("fmu", metavar="PATH.fmu", nargs="?")
+    v.add_argument("--block", choices=list(build.BLOCKS),
+                   help="the block the FMU is to replace")
+    v.add_argument("--system", metavar="FILE.ssp", help="an SSP archive (or its unpacked "
+                   "folder) to check instead")
+    v.add_argument("--ssd", metavar="NAME", help="with --system: the SSD to check, if not "
+                   "SystemStructure.ssd")
     v.set_defaults(run=_cmd_validate)
     from .campaigns import add_parsers
     add_parsers(sub, _add_run_options, _add_fmi_version)

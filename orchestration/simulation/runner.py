@@ -65,24 +65,27 @@ def _typed(system, component, variable, text):
                          f"{var.type} value") from None
 
 
-def our_fmus(native=False, fmi_version=2):
+def our_fmus(native=False, fmi_version=2, platforms=None):
     """block -> path of our FMUs of that FMI version, built on first use: the Python
-    ones, or the native C ones (no Python at run time)."""
+    ones, or the native C ones (no Python at run time; with binaries for ``platforms``,
+    None: this machine's)."""
     if fmi_version not in build.FMI_VERSIONS:
         raise UsageError(f"--fmi-version {fmi_version}: our blocks are built as FMI "
                          f"{' or '.join(map(str, build.FMI_VERSIONS))}")
     if native:
         from ..build.native import ensure_native
-        return ensure_native(fmi_version=fmi_version)
+        return ensure_native(fmi_version=fmi_version, platforms=platforms)
     return build.ensure_built(fmi_version=fmi_version)
 
 
-def make_system(mission, rcita=True, sets=(), replaces=(), native=False, fmi_version=2):
-    """The paper's loop with our FMUs (built on first use; ``native``: the C ones) of that
-    FMI version, a mission and overrides; a replacement FMU may be of either version."""
+def make_system(mission, rcita=True, sets=(), replaces=(), native=False, fmi_version=2,
+                platforms=None):
+    """The paper's loop with our FMUs (built on first use; ``native``: the C ones, with
+    binaries for ``platforms``) of that FMI version, a mission and overrides; a
+    replacement FMU may be of either version."""
     if mission not in MISSIONS:
         raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
-    system = read_system(fmus=our_fmus(native, fmi_version))
+    system = read_system(fmus=our_fmus(native, fmi_version, platforms))
     _replace(system, replaces)
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
     system.set_parameter("position_ctrl", "rcita", rcita)

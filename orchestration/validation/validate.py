@@ -8,11 +8,11 @@ smoke test through fmpy that checks the direction of the block's response, so th
 swapped sign or a unit slip shows up before a whole mission is flown.
 """
 import math
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-import fmpy
 from fmpy.validation import validate_fmu
 
 from ..fmi.component import ComponentError, initialised, load_model_description
@@ -38,6 +38,8 @@ class Report:
     fmu: Path
     block: str
     lines: list = field(default_factory=list)     # Check(status, message)
+    runnable: bool = True                         # it has this machine's binary
+    title: str = None                             # the first line, if not an FMU's
 
     def add(self, status, text):
         self.lines.append(Check(status, text))
@@ -59,7 +61,7 @@ class Report:
         return sum(1 for s, _ in self.lines if s == "warn")
 
     def text(self):
-        out = [f"heli-cosim validate: {self.fmu} as block '{self.block}'"]
+        out = [self.title or f"heli-cosim validate: {self.fmu} as block '{self.block}'"]
         out += [f"  [{status:4s}] {text}" for status, text in self.lines]
         verdict = "FAIL" if self.failures else "PASS"
         out.append(f"result: {verdict} ({self.failures} failures, {self.warnings} warnings)")
@@ -132,13 +134,16 @@ def _check_file(report, path):
     # raises ComponentError if unreadable, not FMI 2.0 or 3.0, or without co-simulation
     md = load_model_description(path, report.block)
     binary = standard(md).binary(md)
-    if missing_binary(path, md):
-        platforms = fmpy.supported_platforms(str(path))
-        report.add("FAIL", f"no binary for this platform, {binary} (has: "
-                           f"{', '.join(platforms) or 'none'})")
-        return None
+    platforms = carried_platforms(path)
     report.add("ok", f"FMI {md.fmiVersion} co-simulation, model identifier "
-                     f"{md.coSimulation.modelIdentifier}, binary {binary}")
+                     f"{md.coSimulation.modelIdentifier}; binaries for "
+                     f"{', '.join(platforms) or 'no platform'}")
+    if missing_binary(path, md):
+        report.add("warn", f"no binary for this machine ({binary}): its behaviour cannot "
+                           "be checked here")
+        report.runnable = False
+    else:
+        report.runnable = True
     problems = validate_fmu(str(path))
     for problem in problems[:5]:
         report.add("warn", f"fmpy validation: {' '.join(problem.split())}")
@@ -197,9 +202,19 @@ def validate(path, block):
     md = _check_file(report, path)
     if md is None:
         return report
-    if _check_contract(report, md, contract):
+    if not _check_contract(report, md, contract):
+        report.add("skip", "behaviour: not run, the contract does not hold")
+    elif not report.runnable:
+        report.add("skip", "behaviour: not run, no binary for this machine")
+    else:
         for status, text in _smoke(path, md, block, contract):
             report.add(status, text)
-    else:
-        report.add("skip", "behaviour: not run, the contract does not hold")
     return report
+
+
+def carried_platforms(path):
+    """The platform folders under binaries/ of an FMU that hold a binary."""
+    with zipfile.ZipFile(path) as z:
+        return sorted({name.split("/")[1] for name in z.namelist()
+                       if name.startswith("binaries/") and name.count("/") >= 2
+                       and not name.endswith("/")})

@@ -1,7 +1,7 @@
 /* A plain C co-simulation host, as an importing tool would be: it loads FMU binaries with
- * dlopen, and runs a fixed-step loop of FMI 2.0 and FMI 3.0 co-simulation FMUs, mixed as
- * the plan file says. No Python in the process, except what an FMU itself brings (or
- * LD_PRELOAD).
+ * dlopen (LoadLibrary on Windows), and runs a fixed-step loop of FMI 2.0 and FMI 3.0
+ * co-simulation FMUs, mixed as the plan file says. No Python in the process, except what an
+ * FMU itself brings (or LD_PRELOAD).
  *
  * Plan file, one directive per line:
  *   step H | stop T
@@ -17,15 +17,18 @@
  * Usage: host PLAN OUT.csv   -> writes the recorded columns; timing figures on stdout
  * (per FMU: mean doStep and get/set call in microseconds), whether libpython was
  * loaded into the process's global scope by an FMU, and whether any libpython is mapped
- * into the process at all (/proc/self/maps, after the run: 0 for native FMUs only).
+ * into the process at all (/proc/self/maps, after the run: 0 for native FMUs only); -1 for
+ * what the host cannot tell (on Windows: no global scope, no /proc/self/maps).
  * Exit status 0 on success, 1 on an FMI error (named), 2 on a bad plan. */
 #define _GNU_SOURCE
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifndef _WIN32
+#include <dlfcn.h>
 #include <time.h>
+#endif
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
 #include "harness.h"
@@ -87,11 +90,29 @@ static int libpython_mapped(void)
     return found;
 }
 
+/* 1 if an FMU brought libpython into the process's global scope, else 0; -1 on Windows,
+ * which has no global scope. */
+static int libpython_loaded(void)
+{
+#ifdef _WIN32
+    return -1;
+#else
+    return dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL;
+#endif
+}
+
 static double now(void)
 {
+#ifdef _WIN32
+    LARGE_INTEGER count, frequency;
+    QueryPerformanceCounter(&count);
+    QueryPerformanceFrequency(&frequency);
+    return (double)count.QuadPart / (double)frequency.QuadPart;
+#else
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
+#endif
 }
 
 static int find(const char *name)
@@ -118,9 +139,9 @@ static void load(const char *name, const char *binary, const char *id, const cha
     Fmu *f = &fmus[n_fmus++];
     (void)id;
     snprintf(f->name, sizeof f->name, "%s", name);
-    f->lib = dlopen(binary, RTLD_NOW | RTLD_LOCAL);
+    f->lib = library_open(binary);
     if (!f->lib) {
-        fprintf(stderr, "host: %s: cannot load %s: %s\n", name, binary, dlerror());
+        fprintf(stderr, "host: %s: cannot load %s: %s\n", name, binary, library_error());
         exit(1);
     }
     f->instantiate = symbol(f, "fmi2Instantiate");
@@ -154,9 +175,9 @@ static void load3(const char *name, const char *binary, const char *token, const
     Fmu *f = &fmus[n_fmus++];
     snprintf(f->name, sizeof f->name, "%s", name);
     f->fmi3 = 1;
-    f->lib = dlopen(binary, RTLD_NOW | RTLD_LOCAL);
+    f->lib = library_open(binary);
     if (!f->lib) {
-        fprintf(stderr, "host: %s: cannot load %s: %s\n", name, binary, dlerror());
+        fprintf(stderr, "host: %s: cannot load %s: %s\n", name, binary, library_error());
         exit(1);
     }
     f->instantiate3 = symbol(f, "fmi3InstantiateCoSimulation");
@@ -349,7 +370,7 @@ int main(int argc, char **argv)
     close_all(1);
     printf("setup_s %.6f\nloop_s %.6f\nsteps %ld\n", t_setup, t_total, k);
     /* whether an FMU brought libpython into the process's global scope */
-    printf("libpython_loaded_by_fmu %d\n", dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL);
+    printf("libpython_loaded_by_fmu %d\n", libpython_loaded());
     printf("libpython_mapped %d\n", libpython_mapped());
     for (int i = 0; i < n_fmus; i++)
         printf("fmu %s doStep_us %.3f getset_us %.3f\n", fmus[i].name,

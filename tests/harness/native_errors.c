@@ -36,8 +36,8 @@ int main(int argc, char **argv)
                 "BAD_VALUE OUTPUT_VR\n");
         return 2;
     }
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) { fprintf(stderr, "native_errors: %s\n", dlerror()); return 2; }
+    void *lib = library_open(argv[1]);
+    if (!lib) { fprintf(stderr, "native_errors: %s\n", library_error()); return 2; }
     fmi2InstantiateTYPE *instantiate = fmi_function(lib, argv[1], "fmi2Instantiate");
     fmi2FreeInstanceTYPE *free_instance = fmi_function(lib, argv[1], "fmi2FreeInstance");
     fmi2SetupExperimentTYPE *setup = fmi_function(lib, argv[1], "fmi2SetupExperiment");

@@ -202,6 +202,12 @@ int location_is_local(const char *uri)
         }
         return *p == '/';
     }
+#ifdef _WIN32
+    /* a drive's absolute path, C:\ or C:/ (the FMI 3.0 resource path a Windows tool gives) */
+    if (((p[0] >= 'A' && p[0] <= 'Z') || (p[0] >= 'a' && p[0] <= 'z')) && p[1] == ':' &&
+        (p[2] == '\\' || p[2] == '/'))
+        return 1;
+#endif
     for (const char *q = p; *q && *q != '/'; q++)
         if (q[0] == ':' && q[1] == '/' && q[2] == '/') return 0;   /* http:// and the like */
     return *p == '/';
