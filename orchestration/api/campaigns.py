@@ -59,21 +59,23 @@ def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
 
 def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
                scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
-               native=False, fmi_version=2, coupling="ordered"):
+               native=False, fmi_version=2, coupling="ordered", resume=False):
     """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
-    processes, default one per core, or the Dask ``scheduler`` at an address); returns a
+    processes, default one per core, or the Dask ``scheduler`` at an address; ``resume``
+    goes on with the campaign ``output_dir`` holds, flying its missing runs); returns a
     CampaignResult whose table is runs.csv's. A failing run is a row with status
     "failed", as in the command. ``native``, ``fmi_version``: which of our FMUs fly."""
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
     flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
     with _folder(output_dir) as out:
-        done = _ours(campaign, out, runs, spread, seed, flight, Cluster(workers, scheduler))
+        done = _ours(campaign, out, runs, spread, seed, flight, Cluster(workers, scheduler),
+                     _resumed(resume, output_dir))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
 
 
 def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered"):
+          fmi_version=2, coupling="ordered", resume=False):
     """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
     "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
     ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
@@ -84,8 +86,15 @@ def sweep(parameter, values, *, couple=(), mission="hover", workers=None, schedu
     couples = [couple] if isinstance(couple, str) else list(couple)
     with _folder(output_dir) as out:
         done = _ours(swept, out, parameter, values, couples, flight,
-                     Cluster(workers, scheduler))
+                     Cluster(workers, scheduler), _resumed(resume, output_dir))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
+
+
+def _resumed(resume, output_dir):
+    """``resume`` goes on with the campaign in output_dir, which it needs."""
+    if resume and output_dir is None:
+        raise HeliCosimError("resume=True goes on with the campaign in output_dir: give it")
+    return bool(resume)
 
 
 def _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling):
@@ -107,7 +116,7 @@ def _folder(output_dir):
 
 def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered"):
+          fmi_version=2, coupling="ordered", resume=False):
     """The communication-step study of ``heli-cosim steps``: ``mission`` at each of
     ``step_sizes`` (seconds, or the command's "0.005,0.01" text), the stability limit
     bisected to ``resolution``; returns a CampaignResult whose table is steps.csv's and
@@ -116,5 +125,5 @@ def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, sched
     flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
     with _folder(output_dir) as out:
         done = _ours(studied, out, step_sizes, flight, Cluster(workers, scheduler),
-                     resolution)
+                     resolution, _resumed(resume, output_dir))
     return CampaignResult(done.rows, COLUMNS, done.report, output_dir)

@@ -63,8 +63,10 @@ def fmu_payload(paths):
     return blobs, digest.hexdigest()[:16]
 
 
-def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=None):
-    """Run every case on the cluster; returns [(row, trajectory, seconds)] in run order.
+def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=None,
+              on_result=None):
+    """Run every case on the cluster; returns [(row, trajectory, seconds)] in run order;
+    ``on_result(result)`` is told of each as it finishes (the journal writes its row).
     A case that fails is a row with status 'failed' and its message; the others go on.
     ``interrupted()``, if given, is asked after every finished run: True cancels the runs
     not yet done, and only the runs done are returned (in run order)."""
@@ -89,6 +91,8 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
                 row = dict(case.row(), status="failed",
                            error=" ".join(f"{type(error).__name__}: {error}".split()))
                 results[case.run] = (row, None, float("nan"))
+            if on_result is not None:
+                on_result(results[case.run])
             if bar is not None:
                 bar.update(1)
             if interrupted is not None and interrupted():

@@ -56,16 +56,18 @@ def prepared(flight, cluster):
     return settings, system.components
 
 
-def fly_cases(cases, settings, fmus, cluster):
+def fly_cases(cases, settings, fmus, cluster, on_result=None):
     """The cases on the cluster: (results in case order, timing). Ctrl-C cancels the runs
     not yet done: the runs done are returned and kept, the cluster is shut down as always,
-    and ``interrupted`` in the timing says so."""
+    and ``interrupted`` in the timing says so. ``on_result(result)``: each run as it
+    finishes (the journal)."""
     began = time.perf_counter()
     from .cluster import dask_client, run_cases      # (Dask only where it is used)
     with catching_sigint() as interrupted:
         with dask_client(cluster.workers, cluster.scheduler) as client:
             workers = len(client.scheduler_info()["workers"])
-            results = run_cases(client, cases, fmus, settings, interrupted=interrupted)
+            results = run_cases(client, cases, fmus, settings, interrupted=interrupted,
+                                on_result=on_result) if cases else []
         stopped = interrupted()
     wall = time.perf_counter() - began
     return results, {"workers": workers, "wall_time_s": wall,

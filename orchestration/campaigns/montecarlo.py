@@ -18,13 +18,14 @@ import csv
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UsageError
 from .flight import Cluster, Flight, fly_cases, prepared
+from .journal import Journal
 from ..analysis.verdict import PAPER_ENVELOPE
 from .worker import Case, default_of
 
@@ -166,28 +167,66 @@ class Campaign:
     report: dict
 
 
-def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None):
+def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, resume=False):
     """Fly ``runs`` plants drawn within ±``spread`` of the defaults (campaign ``seed``)
-    through ``flight`` (default: the square mission) on ``cluster``; writes runs.csv,
-    campaign.png and campaign.json into ``out``."""
+    through ``flight`` (default: the square mission) on ``cluster``; writes runs.csv (each
+    row as its run finishes), campaign.png and campaign.json into ``out``. ``resume``:
+    go on with the campaign that ``out`` holds, flying only its missing runs (journal)."""
     flight, cluster = flight or Flight(), cluster or Cluster()
     if runs < 1:
         raise UsageError(f"--runs must be at least 1, got {runs}")
     cases = make_cases(runs, seed, spread)      # a bad spread fails first
     settings, fmus = prepared(flight, cluster)
-    results, timing = fly_cases(cases, settings, fmus, cluster)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    rows = [r[0] for r in results]
-    write_table(rows, out / "runs.csv")
+    manifest = {"kind": "montecarlo", "runs": runs, "seed": seed, "spread": spread,
+                "flight": asdict(flight)}
+    journal = Journal(out / "runs.csv", table_columns([cases[0].row()]), manifest, resume)
+    kept = Trajectories(out, resume)
+    done_before = journal.done()
+
+    def finished(result):
+        journal.add(result[0])
+        if result[1] is not None:
+            kept.add(result[0]["run"], result[1])
+
+    results, timing = fly_cases([c for c in cases if c.run not in done_before], settings,
+                                fmus, cluster, on_result=finished)
+    journal.finish()
+    rows = sorted(journal.typed_rows(), key=lambda r: r["run"])
     stats = percentiles(rows)
     text = format_percentiles(rows, stats)
-    plot_campaign(rows, [r[1] for r in results if r[1] is not None], out / "campaign.png",
+    plot_campaign(rows, kept.all(), out / "campaign.png",
                   f"{runs} {flight.mission} missions, spread ±{spread:g}, seed {seed}")
     report = {"runs": runs, "seed": seed, "spread": spread,
               "mission": flight.mission, "rcita": flight.rcita,
               "completed": sum(r["status"] == "completed" for r in rows),
               "within_paper_envelope": sum(bool(r.get("within_paper_envelope")) for r in rows),
-              "percentiles": stats, **timing}
+              "percentiles": stats, **timing, "runs_resumed": len(done_before)}
     (out / "campaign.json").write_text(json.dumps(report, indent=2))
     return Campaign(rows, text, report)
+
+
+class Trajectories:
+    """Each completed run's travel trajectory (every TRAJECTORY_EVERY-th point, float32),
+    one small file a run in ``out/.trajectories``, so that a resumed campaign's envelope
+    figure has every run's, as an uninterrupted one has."""
+
+    def __init__(self, out, resume):
+        self.folder = Path(out) / ".trajectories"
+        if not resume and self.folder.exists():
+            for old in self.folder.glob("run-*.npz"):
+                old.unlink()
+        self.folder.mkdir(parents=True, exist_ok=True)
+
+    def add(self, run, trajectory):
+        partial = self.folder / f".run-{run:09d}.npz"
+        with open(partial, "wb") as f:
+            np.savez(f, **trajectory)
+        partial.replace(self.folder / f"run-{run:09d}.npz")
+
+    def all(self):
+        found = []
+        for path in sorted(self.folder.glob("run-*.npz")):
+            with np.load(path) as data:
+                found.append({k: data[k] for k in data.files})
+        return found

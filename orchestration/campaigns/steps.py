@@ -13,15 +13,15 @@ internal step never exceeds PLANT_STEP (10 ms, the paper's and our default), so 
 communication step measures the sampled controller, not a coarser plant. A replacing plant
 without a ``substeps`` parameter integrates as it does itself (``steps.json`` says so).
 """
-import csv
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..errors import UsageError
 from .flight import Cluster, Flight, fly_cases, prepared
+from .journal import Journal
 from .worker import Case
 
 PLANT_STEP = 0.01
@@ -72,46 +72,53 @@ def _row(result, step, plant_has_substeps):
     return out
 
 
-def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001):
+def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=False):
     """Fly ``flight`` (default: the square mission) at each of ``step_sizes`` on
-    ``cluster``, bisect the stability limit to ``resolution`` seconds, and write steps.csv,
-    steps.json and steps.png into ``out``."""
+    ``cluster``, bisect the stability limit to ``resolution`` seconds, and write steps.csv
+    (row by row; ``resume``: go on with the study ``out`` holds), steps.json and
+    steps.png into ``out``."""
     flight, cluster = flight or Flight(), cluster or Cluster()
     grid = parse_steps(step_sizes)
     if not resolution > 0:
         raise UsageError(f"--resolution must be positive, got {resolution:g}")
     settings, fmus = prepared(flight, cluster)
     plant_has_substeps = _declares(fmus.get("plant"), "substeps")
-    rows, timings = [], []
+    out = Path(out)
+    manifest = {"kind": "steps", "steps": grid, "resolution": resolution,
+                "flight": asdict(flight)}
+    journal = Journal(out / "steps.csv", COLUMNS, manifest, resume, key="step_size",
+                      text_columns=("verdict", "status", "error"))
+    rows, timings = journal.typed_rows(), []
 
     def fly(values):
-        cases = [_case(len(rows) + i, step, plant_has_substeps) for i, step in enumerate(values)]
-        results, timing = fly_cases(cases, settings, fmus, cluster)
+        known = {r["step_size"]: r for r in rows}
+        todo = [v for v in values if v not in known]
+        cases = [_case(len(rows) + i, step, plant_has_substeps) for i, step in enumerate(todo)]
+        results, timing = fly_cases(
+            cases, settings, fmus, cluster,
+            on_result=lambda r: journal.add(_row(r, r[0]["step_size"], plant_has_substeps)))
         timings.append(timing)
-        done = [_row(r, step, plant_has_substeps) for r, step in zip(results, values)]
-        rows.extend(done)
-        return done, timing["interrupted"]
+        new = [_row(r, step, plant_has_substeps) for r, step in zip(results, todo)]
+        rows.extend(new)
+        known.update({r["step_size"]: r for r in new})
+        return [known[v] for v in values if v in known], timing["interrupted"]
 
     done, stopped = fly(grid)
-    bracket = _bracket(done)
-    bisected = 0
+    bracket = _bracket(rows)
     while bracket and not stopped and bracket[1] - bracket[0] > resolution:
         middle = _midpoint(*bracket, resolution)
         (row,), stopped = fly([middle])
-        bisected += 1
         bracket = (middle, bracket[1]) if row["verdict"] in ("ok", "degraded") \
             else (bracket[0], middle)
-    rows.sort(key=lambda r: r["step_size"])
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    _write(rows, out / "steps.csv")
+    journal.finish()
+    rows = sorted(journal.typed_rows(), key=lambda r: r["step_size"])
     report = {
         "mission": flight.mission, "rcita": flight.rcita, "coupling": flight.coupling,
         "steps": grid, "resolution_s": resolution,
         "largest_ok_step": _largest(rows, ("ok",)),
         "largest_stable_step": bracket[0] if bracket else _largest(rows, ("ok", "degraded")),
         "smallest_lost_step": bracket[1] if bracket else _smallest_lost(rows),
-        "bisection_runs": bisected,
+        "bisection_runs": sum(1 for r in rows if r["step_size"] not in grid),
         "plant_integration": (f"RK4 substeps follow the step: internal step <= {PLANT_STEP:g} s"
                               if plant_has_substeps else "the replacing plant's own"),
         "interrupted": stopped, "runs": len(rows),
@@ -154,14 +161,6 @@ def _declares(fmu, name):
         return False
     from fmpy import read_model_description
     return any(v.name == name for v in read_model_description(str(fmu)).modelVariables)
-
-
-def _write(rows, path):
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, COLUMNS)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
 
 
 def plot_steps(rows, report, path):

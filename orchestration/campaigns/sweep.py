@@ -12,14 +12,15 @@ import json
 import math
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UsageError
 from .flight import Cluster, Flight, fly_cases, prepared
-from .montecarlo import write_table
+from .journal import Journal
+from .montecarlo import table_columns
 from .worker import Case
 
 # swept parameter -> the tracking error it acts on
@@ -106,11 +107,12 @@ class Sweep:
     report: dict
 
 
-def sweep(out, parameter, values, couple=(), flight=None, cluster=None):
+def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=False):
     """Fly ``flight`` (default: the hover mission) once per value of ``parameter`` (one of
     CHANNELS; ``values`` numbers or the command's "1,2,5" text, ``couple`` "f=5g" texts
     setting other parameters in proportion) on ``cluster``; writes sweep.csv, sweep.png
-    and sweep.json into ``out``."""
+    and sweep.json into ``out`` (sweep.csv row by row: ``resume`` goes on with the sweep
+    ``out`` holds, flying only its missing values)."""
     flight, cluster = flight or Flight(mission="hover"), cluster or Cluster()
     if parameter not in CHANNELS:
         raise UsageError(f"--parameter {parameter}: the sweep knows {', '.join(CHANNELS)}")
@@ -119,18 +121,24 @@ def sweep(out, parameter, values, couple=(), flight=None, cluster=None):
     couples = [parse_couple(text, parameter) for text in couple]
     settings, fmus = prepared(flight, cluster)
     channel = CHANNELS[parameter]
-    results, timing = fly_cases(sweep_cases(parameter, values, couples), settings, fmus,
-                                cluster)
+    cases = sweep_cases(parameter, values, couples)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    rows = [r[0] for r in results]
-    write_table(rows, out / "sweep.csv")
+    manifest = {"kind": "sweep", "parameter": parameter, "values": values,
+                "couple": [list(c) for c in couples], "flight": asdict(flight)}
+    journal = Journal(out / "sweep.csv", table_columns([cases[0].row()]), manifest, resume)
+    before = journal.done()
+    results, timing = fly_cases([c for c in cases if c.run not in before], settings, fmus,
+                                cluster, on_result=lambda result: journal.add(result[0]))
+    journal.finish()
+    rows = sorted(journal.typed_rows(), key=lambda r: r["run"])
     done = {r["run"]: r for r in rows}             # (all of them unless interrupted)
     errors = [done[i].get(f"{channel}_steady_max_deg") if i in done else None
               for i in range(len(values))]
     slope = fitted_slope(values, errors)
     plot_sweep(values, errors, parameter, channel, slope, out / "sweep.png")
+    errors = [None if e is None or e != e else e for e in errors]       # NaN: none
     report = {"parameter": parameter, "values": values, "couple": couples,
-              "channel": channel, "ultimate_error_deg": errors, "slope": slope, **timing}
+              "channel": channel, "ultimate_error_deg": errors, "slope": slope, **timing,
+              "runs_resumed": len(before)}
     (out / "sweep.json").write_text(json.dumps(report, indent=2))
     return Sweep(rows, report)

@@ -34,7 +34,7 @@ def _interrupted(report, total, table):
 
 def cmd_montecarlo(args):
     done = montecarlo(args.out, args.runs, args.spread, args.seed, flight_of(args),
-                      cluster_of(args))
+                      cluster_of(args), args.resume)
     text, report = done.text, done.report
     out = Path(args.out)
     if report["interrupted"]:
@@ -49,7 +49,7 @@ def cmd_montecarlo(args):
 
 def cmd_sweep(args):
     done = sweep(args.out, args.parameter, args.values, args.couple, flight_of(args),
-                 cluster_of(args))
+                 cluster_of(args), args.resume)
     rows, report = done.rows, done.report
     out, channel = Path(args.out), report["channel"]
     if report["interrupted"]:
@@ -67,7 +67,8 @@ def cmd_sweep(args):
 
 
 def cmd_steps(args):
-    done = steps(args.out, args.steps, flight_of(args), cluster_of(args), args.resolution)
+    done = steps(args.out, args.steps, flight_of(args), cluster_of(args), args.resolution,
+                 args.resume)
     report, out = done.report, Path(args.out)
     if report["interrupted"]:
         return _interrupted(report, len(report["steps"]), out / "steps.csv")
@@ -126,3 +127,6 @@ def _common(p, add_run_options, add_fmi_version):
                    help="fly the four native C FMUs in every run (about 15x faster)")
     p.add_argument("--no-reuse", action="store_true",
                    help="load the FMUs again for every run instead of resetting them")
+    p.add_argument("--resume", action="store_true",
+                   help="go on with the campaign --out holds (stopped or killed part way): "
+                   "fly only its missing runs")
