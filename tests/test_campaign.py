@@ -156,10 +156,11 @@ def test_campaign_on_an_existing_scheduler(tmp_path, capsys):
     assert json.loads((tmp_path / "campaign.json").read_text())["workers"] == 2
 
 
-def test_a_run_whose_fmu_went_fatal_retires_its_worker_process(tmp_path):
+def test_a_run_whose_fmu_went_fatal_retires_its_runner_process(tmp_path):
     """A plant built by plain pythonfmu raises in run 1 (fmi2Fatal): that run is a failed
-    row, the worker process it ran in is replaced, and every other run completes in a
-    process where that FMU never failed."""
+    row, the runner process it ran in is ended (campaigns.isolation: FMI allows no further
+    call to that FMU), and every other run completes in a process where that FMU never
+    failed; the Dask workers themselves stay."""
     import os
     from pathlib import Path
     from pythonfmu import FmuBuilder
@@ -180,7 +181,7 @@ def test_a_run_whose_fmu_went_fatal_retires_its_worker_process(tmp_path):
     assert rows[1]["status"] == "failed" and "fmi2Fatal" in rows[1]["error"]
     assert "rotor model diverged" in rows[1]["error"]
     assert all(r["status"] == "completed" for i, r in enumerate(rows) if i != 1), rows
-    assert len(after) == 2 and len(before & after) == 1       # one process replaced
+    assert after == before                 # the runner was replaced, not the worker
 
 
 def worker_pids_once_settled(client, workers=2, seconds=60):

@@ -13,6 +13,7 @@ import tempfile
 import numpy as np
 
 from ..campaigns.flight import Cluster, Flight
+from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
 from .runs import _ours, _texts
 from ..errors import HeliCosimError
 from .tables import Table, structured
@@ -59,7 +60,8 @@ def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
 
 def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
                scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
-               native=False, fmi_version=2, coupling="ordered", resume=False):
+               native=False, fmi_version=2, coupling="ordered", resume=False,
+               run_timeout=DEFAULT_RUN_TIMEOUT):
     """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
     processes, default one per core, or the Dask ``scheduler`` at an address; ``resume``
     goes on with the campaign ``output_dir`` holds, flying its missing runs); returns a
@@ -68,14 +70,14 @@ def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
     flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
     with _folder(output_dir) as out:
-        done = _ours(campaign, out, runs, spread, seed, flight, Cluster(workers, scheduler),
-                     _resumed(resume, output_dir))
+        done = _ours(campaign, out, runs, spread, seed, flight,
+                     Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
 
 
 def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered", resume=False):
+          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT):
     """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
     "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
     ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
@@ -86,7 +88,7 @@ def sweep(parameter, values, *, couple=(), mission="hover", workers=None, schedu
     couples = [couple] if isinstance(couple, str) else list(couple)
     with _folder(output_dir) as out:
         done = _ours(swept, out, parameter, values, couples, flight,
-                     Cluster(workers, scheduler), _resumed(resume, output_dir))
+                     Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
 
 
@@ -116,7 +118,7 @@ def _folder(output_dir):
 
 def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered", resume=False):
+          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT):
     """The communication-step study of ``heli-cosim steps``: ``mission`` at each of
     ``step_sizes`` (seconds, or the command's "0.005,0.01" text), the stability limit
     bisected to ``resolution``; returns a CampaignResult whose table is steps.csv's and
@@ -124,6 +126,7 @@ def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, sched
     from ..campaigns.steps import COLUMNS, steps as studied
     flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
     with _folder(output_dir) as out:
-        done = _ours(studied, out, step_sizes, flight, Cluster(workers, scheduler),
-                     resolution, _resumed(resume, output_dir))
+        done = _ours(studied, out, step_sizes, flight,
+                     Cluster(workers, scheduler, run_timeout), resolution,
+                     _resumed(resume, output_dir))
     return CampaignResult(done.rows, COLUMNS, done.report, output_dir)

@@ -17,7 +17,7 @@ from contextlib import contextmanager
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .worker import evaluate, receive_fmus
+from .isolation import evaluate, receive_fmus
 
 
 class FmuPlugin(WorkerPlugin):

@@ -10,6 +10,7 @@ from ..errors import UsageError
 from ..simulation.interrupt import catching_sigint
 from ..simulation.master import checked_coupling
 from ..simulation.runner import make_system, run_times
+from .isolation import DEFAULT_RUN_TIMEOUT
 from .worker import Settings
 
 
@@ -36,9 +37,11 @@ class Flight:
 @dataclass
 class Cluster:
     """Where the runs go: ``workers`` local processes (None: one per core), or the Dask
-    scheduler at ``scheduler`` (e.g. tcp://host:8786) instead."""
+    scheduler at ``scheduler`` (e.g. tcp://host:8786) instead; ``run_timeout``: seconds of
+    wall time a run may take before it is ended as ``timed out`` (isolation)."""
     workers: int = None
     scheduler: str = None
+    run_timeout: float = DEFAULT_RUN_TIMEOUT
 
 
 def prepared(flight, cluster):
@@ -47,12 +50,15 @@ def prepared(flight, cluster):
     stop, step = run_times(flight.mission, flight.stop_time, flight.step_size)
     if cluster.workers is not None and cluster.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {cluster.workers}")
+    if not cluster.run_timeout > 0:
+        raise UsageError(f"--run-timeout must be positive, got {cluster.run_timeout:g}")
     system = make_system(flight.mission, flight.rcita, list(flight.parameters),
                          list(flight.replace), flight.native, flight.fmi_version)
     system.check()
     settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
                         system.parameters, reuse_instances=flight.reuse_instances,
-                        coupling=checked_coupling(flight.coupling))
+                        coupling=checked_coupling(flight.coupling),
+                        run_timeout=float(cluster.run_timeout))
     return settings, system.components
 
 

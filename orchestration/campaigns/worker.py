@@ -6,7 +6,6 @@ FMU instances between runs. The Dask side is ``cluster``; what the runs mean is
 import math
 import shutil
 import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,6 +36,7 @@ class Settings:
     parameters: dict = field(default_factory=dict)    # component -> {variable: value}
     reuse_instances: bool = True
     coupling: str = "ordered"
+    run_timeout: float = 600.0                        # s of wall time per run (isolation)
 
 
 @dataclass
@@ -109,6 +109,7 @@ class Evaluator:
                              keep_instances=settings.reuse_instances,
                              coupling=settings.coupling)
         self.fatal = False      # an FMU went fatal here: this process must not run it again
+        self.progress = None    # master.run's progress(k, n), the runner's simulated time
 
     def close(self):
         self.master.close()
@@ -125,7 +126,7 @@ class Evaluator:
         row = case.row()
         self.master.step_size = case.step_size or s.step_size
         try:
-            result = self.master.run(s.stop_time, [memory])
+            result = self.master.run(s.stop_time, [memory], progress=self.progress)
         except Exception as error:                         # a bad case, not a bad campaign
             result = None
             message = f"{type(error).__name__}: {error}"
@@ -145,42 +146,3 @@ class Evaluator:
                           for name in ("plant.travel", "reference.travel_ref")}
             trajectory["time"] = data["time"][::TRAJECTORY_EVERY]
         return row, trajectory, self.master.timing["total"]
-
-
-_FMUS = {}            # on a worker: campaign key -> FMU blobs (from the worker plugin)
-_EVALUATORS = {}      # (campaign key, settings) -> Evaluator
-
-
-def receive_fmus(key, blobs):
-    _FMUS[key] = blobs
-
-
-_RETIRED = []         # on a worker: an FMU went fatal in this process
-RETIRE_WAIT_S = 60.0  # how long a case that reaches a retiring process waits for its end
-
-
-def evaluate(case, settings, key):
-    """Entry point on a worker: one Evaluator per campaign and process, kept between runs.
-    Returns (row, trajectory, seconds, retire).
-
-    A run in which an FMU went fatal is a failed row like any other, but FMI 2.0 allows no
-    further call to that FMU, and a Python FMU's fatal error may have corrupted the
-    process's interpreter. So ``retire`` is then this worker's address: the client, once it
-    holds the row, ends the process (cluster.run_cases) and its nanny starts a new one. A
-    case that reaches this process meanwhile waits, and runs elsewhere when it is gone."""
-    if _RETIRED:
-        time.sleep(RETIRE_WAIT_S)
-    evaluator = _EVALUATORS.get((key, repr(settings)))
-    if evaluator is None:
-        if key not in _FMUS:
-            raise RuntimeError(f"this worker has not received the FMUs of campaign {key}")
-        for old in list(_EVALUATORS):
-            _EVALUATORS.pop(old).close()
-        evaluator = Evaluator(_FMUS[key], settings)
-        _EVALUATORS[(key, repr(settings))] = evaluator
-    row, trajectory, seconds = evaluator(case)
-    if not evaluator.fatal:
-        return row, trajectory, seconds, None
-    _RETIRED.append(case.run)
-    from distributed import get_worker
-    return row, trajectory, seconds, get_worker().address

@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 from ..campaigns.flight import Cluster, Flight
+from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
 from ..campaigns.montecarlo import montecarlo
 from ..campaigns.steps import steps
 from ..campaigns.sweep import CHANNELS, sweep
@@ -22,7 +23,7 @@ def flight_of(args, **fixed):
 
 
 def cluster_of(args):
-    return Cluster(args.workers, args.scheduler)
+    return Cluster(args.workers, args.scheduler, args.run_timeout)
 
 
 def _interrupted(report, total, table):
@@ -127,6 +128,9 @@ def _common(p, add_run_options, add_fmi_version):
                    help="fly the four native C FMUs in every run (about 15x faster)")
     p.add_argument("--no-reuse", action="store_true",
                    help="load the FMUs again for every run instead of resetting them")
+    p.add_argument("--run-timeout", type=float, default=DEFAULT_RUN_TIMEOUT, metavar="S",
+                   help="seconds of wall time a run may take; past it the run is a 'timed "
+                   f"out' row and its process is replaced (default: {DEFAULT_RUN_TIMEOUT:g})")
     p.add_argument("--resume", action="store_true",
                    help="go on with the campaign --out holds (stopped or killed part way): "
                    "fly only its missing runs")

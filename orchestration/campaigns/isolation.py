@@ -1,0 +1,203 @@
+"""Each campaign run in a process of its own on the worker, so that an FMU that crashes its
+process (SIGSEGV, abort, exit) or hangs costs one row, not the worker or the campaign.
+
+The worker keeps one runner process (``python -m heli_cosim.campaigns.isolation``) with
+the FMUs loaded and their instances kept between runs, and hands it one case at a time
+over a pipe. A runner that dies is started again and the case tried once more (in case
+it died of something else); a second death is a ``crashed`` row naming how it died and
+the simulated time the run had reached. A case past ``run_timeout`` seconds of wall time
+is a ``timed out`` row with the simulated time reached, and its runner is killed and
+replaced. The simulated time comes from the master's progress (every step in the Python
+loop, every chunk of 500 points in the compiled one), through a shared 8-byte file.
+"""
+import math
+import mmap
+import os
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+from .worker import Evaluator
+
+DEFAULT_RUN_TIMEOUT = 600.0       # s of wall time: a hung run ends in minutes, not never
+_HEADER = struct.Struct("<Q")
+
+
+def _send(stream, message):
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    stream.write(_HEADER.pack(len(data)) + data)
+    stream.flush()
+
+
+def _receive(stream):
+    head = stream.read(_HEADER.size)
+    if len(head) < _HEADER.size:
+        raise EOFError
+    size = _HEADER.unpack(head)[0]
+    data = stream.read(size)
+    if len(data) < size:
+        raise EOFError
+    return pickle.loads(data)
+
+
+class Runner:
+    """The worker's side: ``run(case)`` -> (row, trajectory, seconds, fatal)."""
+
+    def __init__(self, fmu_blobs, settings, run_timeout=DEFAULT_RUN_TIMEOUT):
+        self.blobs, self.settings, self.run_timeout = fmu_blobs, settings, run_timeout
+        self.process = None
+        fd, self.progress_path = tempfile.mkstemp(prefix="heli_cosim_progress_")
+        os.write(fd, struct.pack("<d", math.nan))
+        os.close(fd)
+        with open(self.progress_path, "r+b") as f:
+            self.progress = mmap.mmap(f.fileno(), 8)
+
+    def _start(self):
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "heli_cosim.campaigns.isolation", self.progress_path],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, start_new_session=True)
+        _send(self.process.stdin, (self.blobs, self.settings))
+
+    def _reached(self):
+        return struct.unpack("<d", self.progress[:8])[0]
+
+    def _end(self):
+        if self.process is not None:
+            if self.process.poll() is None:
+                self.process.kill()
+            self.process.wait()
+            for stream in (self.process.stdin, self.process.stdout):
+                try:
+                    stream.close()
+                except OSError:
+                    pass
+            self.process = None
+
+    def close(self):
+        self._end()
+        self.progress.close()
+        try:
+            os.unlink(self.progress_path)
+        except OSError:
+            pass
+
+    def run(self, case):
+        deaths = []
+        while True:
+            if self.process is None or self.process.poll() is not None:
+                self._end()
+                self._start()
+            self.progress[:8] = struct.pack("<d", math.nan)
+            began = time.monotonic()
+            try:
+                _send(self.process.stdin, case)
+                ready, _, _ = select.select([self.process.stdout], [], [], self.run_timeout)
+                if not ready:
+                    reached = self._reached()
+                    self._end()
+                    return (dict(case.row(), status="timed out",
+                                 error=f"no result within {self.run_timeout:g} s of wall time;"
+                                       f" simulated time reached {_time(reached)}"),
+                            None, time.monotonic() - began, False)
+                row, trajectory, seconds, fatal = _receive(self.process.stdout)
+            except (EOFError, BrokenPipeError, OSError):
+                reached = self._reached()
+                code = self.process.wait()
+                self._end()
+                deaths.append(f"{_how(code)} at simulated {_time(reached)}")
+                if len(deaths) == 2:
+                    return (dict(case.row(), status="crashed",
+                                 error=f"the run's process died, twice: {deaths[0]}; then "
+                                       f"in a new process {deaths[1]}"),
+                            None, math.nan, False)
+                continue
+            if fatal:                   # no FMU of that process may be called again
+                self._end()
+            return row, trajectory, seconds, False
+
+
+_FMUS = {}            # on a worker: campaign key -> FMU blobs (from the worker plugin)
+_RUNNERS = {}         # (campaign key, settings) -> isolation.Runner
+
+
+def receive_fmus(key, blobs):
+    _FMUS[key] = blobs
+
+
+def evaluate(case, settings, key):
+    """Entry point on a worker: one runner process per campaign and worker, kept between
+    runs, which runs the case (isolation.Runner: a crash or a hang of an FMU costs a row,
+    not this worker). Returns (row, trajectory, seconds, retire); retire is None: a
+    runner whose FMU went fatal is replaced by the Runner itself."""
+    runner = _RUNNERS.get((key, repr(settings)))
+    if runner is None:
+        if key not in _FMUS:
+            raise RuntimeError(f"this worker has not received the FMUs of campaign {key}")
+        for old in list(_RUNNERS):
+            _RUNNERS.pop(old).close()
+        runner = Runner(_FMUS[key], settings, settings.run_timeout)
+        _RUNNERS[(key, repr(settings))] = runner
+    row, trajectory, seconds, _ = runner.run(case)
+    return row, trajectory, seconds, None
+
+
+def _how(code):
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit status {code}"
+
+
+def _time(t):
+    return "unknown (before the first point)" if math.isnan(t) else f"t = {t:g} s"
+
+
+def main(progress_path):
+    """The runner process: the FMUs and settings, then cases, one result each."""
+    import faulthandler
+    import threading
+    faulthandler.enable()                    # a crash's Python traceback on stderr
+    parent = os.getppid()
+
+    def orphaned():                          # the worker gone (killed, shut down): end too,
+        while os.getppid() == parent:        # even inside an FMU that hangs
+            time.sleep(1.0)
+        os._exit(0)
+    threading.Thread(target=orphaned, daemon=True).start()
+    stdin = sys.stdin.buffer
+    stdout = os.fdopen(os.dup(1), "wb")      # the pipe; file descriptor 1 goes to stderr,
+    os.dup2(2, 1)                            # so that an FMU's prints (C or Python) cannot
+    sys.stdout = sys.stderr                  # corrupt it
+    with open(progress_path, "r+b") as f:
+        shared = mmap.mmap(f.fileno(), 8)
+    blobs, settings = _receive(stdin)
+    evaluator = Evaluator(blobs, settings)
+
+    def progress(k, n, h=None):
+        shared[:8] = struct.pack("<d", k * (h or evaluator.master.step_size))
+
+    evaluator.progress = progress
+    try:
+        while True:
+            try:
+                case = _receive(stdin)
+            except EOFError:
+                return
+            row, trajectory, seconds = evaluator(case)
+            _send(stdout, (row, trajectory, seconds, evaluator.fatal))
+            if evaluator.fatal:
+                return
+    finally:
+        evaluator.close()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])

@@ -1,0 +1,48 @@
+"""A campaign survives its FMUs (campaigns.isolation): a run whose plant crashes or exits
+its process is one ``crashed`` row (tried twice), a run that hangs is a ``timed out`` row,
+each with the simulated time reached, and the other runs complete on the same workers."""
+import os
+from pathlib import Path
+
+import pytest
+from pythonfmu import FmuBuilder
+
+from heli_cosim.build import python_fmus as build
+from heli_cosim.campaigns.cluster import dask_client, run_cases
+from heli_cosim.campaigns.worker import Case, Settings
+
+
+@pytest.fixture(scope="module")
+def misbehaving(tmp_path_factory):
+    built = FmuBuilder.build_FMU(Path(__file__).parent / "fmus" / "misbehaving_plant.py",
+                                 dest=tmp_path_factory.mktemp("misbehaving"))
+    return dict(build.ensure_built(), plant=Path(built))
+
+
+def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):
+    modes = [0, 1, 0, 2, 3, 0]                   # behave, SIGSEGV, behave, hang, exit, behave
+    cases = [Case(i, {"plant": {"mode": mode, "at": 0.5}}) for i, mode in enumerate(modes)]
+    settings = Settings(mission="hover", mission_code=0, stop_time=1.0, run_timeout=20.0)
+    with dask_client(workers=2) as client:
+        before = set(client.run(os.getpid).values())
+        results = run_cases(client, cases, misbehaving, settings, progress=False)
+        after = set(client.run(os.getpid).values())
+    rows = [row for row, _, _ in results]
+    assert [r["run"] for r in rows] == list(range(6))
+    assert [r["status"] for r in rows] == ["completed", "crashed", "completed", "timed out",
+                                           "crashed", "completed"], rows
+    assert "killed by SIGSEGV at simulated t = 0.5 s" in rows[1]["error"]
+    assert "twice" in rows[1]["error"] and "in a new process" in rows[1]["error"]
+    assert "exit status 3" in rows[4]["error"]
+    assert "no result within 20 s of wall time" in rows[3]["error"]
+    assert "simulated time reached t = 0.5 s" in rows[3]["error"]
+    assert before == after                       # the Dask workers themselves never died
+
+
+def test_the_run_timeout_reaches_the_campaign_settings(tmp_path):
+    import heli_cosim
+    from heli_cosim.cli.main import parser
+    args = parser().parse_args(["montecarlo", "--run-timeout", "90", "--out", str(tmp_path)])
+    assert args.run_timeout == 90.0
+    with pytest.raises(heli_cosim.HeliCosimError, match="--run-timeout must be positive"):
+        heli_cosim.montecarlo(runs=1, run_timeout=0, native=True, stop_time=1)
