@@ -33,9 +33,11 @@ FMI_HEADERS = {"2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatf
 # No contraction into fused multiply-adds: the C models round like the Python ones.
 CFLAGS = list(targets.FMU_FLAGS)
 
+
 def native_identifier(block):
     """The native FMU's model identifier (and file name): HelicopterPlantNative, ..."""
     return f"{BLOCKS[block]}Native"
+
 
 def block_sources(block, fmi_version="2.0"):
     """The C files a block's native FMU is made of: its model, the shared code and the
@@ -45,6 +47,7 @@ def block_sources(block, fmi_version="2.0"):
     others = {name for version, name in PLUMBING.items() if version != fmi_version}
     return [p for p in sorted(COMMON_SOURCES.glob("*.[ch]")) if p.name not in others] + \
         sorted((FMU_SOURCES / block / "native").glob("*.[ch]"))
+
 
 def native_digest(block, python_fmu, fmi_version="2.0", platforms=None):
     """Hash of what a native block is made of: its C sources, this build step, the
@@ -65,12 +68,14 @@ def native_digest(block, python_fmu, fmi_version="2.0", platforms=None):
     h.update(ET.tostring(md))
     return h.hexdigest()[:12]
 
+
 def standard(fmi_version):
     """"2.0" or "3.0" for 2, 3, "3" or "3.0" (the CLI's and build's ints, PLUMBING's keys)."""
     key = f"{float(fmi_version):.1f}" if str(fmi_version).replace(".", "").isdigit() else None
     if key not in PLUMBING:
         raise BuildError(f"native FMUs are FMI {' or '.join(PLUMBING)}, not {fmi_version}")
     return key
+
 
 def checked_platforms(platforms=None):
     """The platform names of ``platforms`` (names, FMI 2.0 folders, "all", or a
@@ -89,6 +94,7 @@ def checked_platforms(platforms=None):
     if not names:
         raise BuildError("no platform named to build for")
     return tuple(p.name for p in targets.PLATFORMS if p.name in names)
+
 
 def _binaries(block, sources, out_dir, fmi_version, platforms):
     """Compile the sources for each platform: [(path in the FMU, file)]. FMI 2.0 has one
@@ -119,6 +125,7 @@ def _binaries(block, sources, out_dir, fmi_version, platforms):
         files.append((f"binaries/darwin64/{universal.name}", universal))
     return files
 
+
 def compiler_name():
     """What compiles the native binaries, for the description's generationTool."""
     try:
@@ -126,6 +133,7 @@ def compiler_name():
         return f"zig cc {version('ziglang')}"
     except Exception:
         return Path(compiler() or "cc").name
+
 
 def build_native(block, out_dir, python_fmu=None, fmi_version="2.0",
                  platforms=targets.DEFAULT_PLATFORMS):
@@ -141,6 +149,7 @@ def build_native(block, out_dir, python_fmu=None, fmi_version="2.0",
         write_native(block, path, python_fmu, fmi_version, platforms)
     return target
 
+
 def build_all_native(out_dir, python_fmus=None, fmi_version="2.0",
                      platforms=targets.DEFAULT_PLATFORMS):
     """The four native blocks into out_dir, with binaries for ``platforms`` (default:
@@ -149,6 +158,7 @@ def build_all_native(out_dir, python_fmus=None, fmi_version="2.0",
     return {block: build_native(block, out_dir, python_fmus.get(block), fmi_version,
                                 platforms)
             for block in BLOCKS}
+
 
 def build_native_plant(out_dir, python_plant_fmu=None):
     return build_native("plant", out_dir, python_plant_fmu)
@@ -186,6 +196,7 @@ def write_native(block, path, python_fmu, fmi_version="2.0", platforms=None):
                 z.write(source, f"sources/{source.name}")
             z.write(FMU_SOURCES / block / "native" / "README.md", "documentation/README.md")
 
+
 def ensure_native(blocks=tuple(BLOCKS), fmi_version="2.0", platforms=None):
     """The native blocks' FMUs of that FMI version, built on first use into the cache:
     block -> path. ``platforms`` None: this machine's binary only (what a run here loads,
@@ -203,6 +214,7 @@ def ensure_native(blocks=tuple(BLOCKS), fmi_version="2.0", platforms=None):
                                   block, path, python_fmus[block], fmi_version, platforms),
                               is_fmu_whole)
     return paths
+
 
 def ensure_native_plant():
     """The native plant FMU, built on first use into the cache."""

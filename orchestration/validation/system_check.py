@@ -30,14 +30,15 @@ def validate_system(archive, ssd_name=None):
             for name, value in values.items():
                 report.add("ok", f"parameter {component}.{name} = {value!r}")
         for connection in system.connections:
-            if connection.transformation is not None:
-                report.add("ok", f"connection {connection}: "
-                                 f"{connection.transformation.text or connection.transformation.kind}")
+            change = connection.transformation
+            if change is not None:
+                report.add("ok", f"connection {connection}: {change.text or change.kind}")
         for flow in structure.unconnected:
             report.add("warn", f"leads nowhere (no value changes): {flow}")
+        stop, step = experiment.stop_time, experiment.step_size
         report.add("ok", f"experiment: start {experiment.start_time:g} s, stop "
-                         f"{'-' if experiment.stop_time is None else f'{experiment.stop_time:g} s'}"
-                         f", step {'-' if experiment.step_size is None else f'{experiment.step_size:g} s'}")
+                         f"{'-' if stop is None else f'{stop:g} s'}, step "
+                         f"{'-' if step is None else f'{step:g} s'}")
         try:
             system.check()
         except (SystemDescriptionError, ComponentError) as error:
