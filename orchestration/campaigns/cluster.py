@@ -92,7 +92,9 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
                            error=" ".join(f"{type(error).__name__}: {error}".split()))
                 results[case.run] = (row, None, float("nan"))
             if on_result is not None:
-                on_result(results[case.run])
+                on_result(results[case.run])      # (it keeps the trajectory, on disk)
+                row, _, seconds = results[case.run]
+                results[case.run] = (row, None, seconds)
             if bar is not None:
                 bar.update(1)
             if interrupted is not None and interrupted():
