@@ -2,8 +2,10 @@
 ones included) goes to a module its subpackage's docstring allows ("May import: ..."), and
 no two modules import each other through any chain (no circle)."""
 
-from layers import (PACKAGE, TOP_LEAVES, against_layering, imports_in, imports_of, layer,
-                    mermaid, modules)
+import ast
+
+from layers import (ARCHITECTURE, FMU_SOURCES, PACKAGE, TOP_LEAVES, against_layering,
+                    imports_in, imports_of, layer, mermaid, modules)
 
 
 def test_every_subpackage_says_what_it_may_import_and_imports_only_that():
@@ -21,13 +23,24 @@ def test_top_level_leaves_import_nothing_but_each_other():
 
 
 def test_the_fmu_sources_import_nothing_of_the_orchestration():
-    for path in (PACKAGE / "fmus").rglob("*.py"):
-        source = path.read_text()
-        assert "heli_cosim" not in source.replace("heli_cosim.fmus", ""), path
-        for node in ast.walk(ast.parse(source)):
-            if isinstance(node, ast.ImportFrom) and node.level > len(
-                    path.relative_to(PACKAGE / "fmus").parts):
-                raise AssertionError(f"{path} imports above heli_cosim.fmus")
+    """heli_cosim.fmus runs inside the FMUs, in any host: no import of heli_cosim, and no
+    relative import that leaves the fmus package."""
+    files = list(FMU_SOURCES.rglob("*.py"))
+    assert len(files) >= 12
+    wrong = []
+    for path in files:
+        depth = len(path.relative_to(FMU_SOURCES).parts)   # fmus/x.py: 1, fmus/a/x.py: 2
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (
+                    node.level > depth or node.level == 0 and
+                    (node.module or "").split(".")[0] == "heli_cosim"):
+                wrong.append(f"{path}: from {'.' * node.level}{node.module or ''}")
+            elif isinstance(node, ast.Import) and any(
+                    a.name.split(".")[0] == "heli_cosim" for a in node.names):
+                wrong.append(f"{path}: import heli_cosim")
+    assert not wrong, "\n".join(wrong)
+    probe = "from ...simulation import master\n"
+    assert ast.parse(probe).body[0].level > 2            # (what the check catches)
 
 
 def test_no_circle_between_modules():
@@ -71,5 +84,5 @@ def test_the_checker_sees_an_upward_import():
 def test_the_architecture_page_holds_the_picture_of_todays_code():
     """docs/architecture.md's picture is generated (python tests/layers.py), never drawn:
     it must be what the code's imports give now."""
-    page = (PACKAGE.parent / "docs" / "architecture.md").read_text()
+    page = ARCHITECTURE.read_text()
     assert mermaid() in page, "regenerate the picture: python tests/layers.py"
