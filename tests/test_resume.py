@@ -11,7 +11,10 @@ import time
 
 import pytest
 
-CAMPAIGN = ["montecarlo", "--native", "--runs", "6", "--seed", "4", "--stop-time", "20",
+# Python FMUs and 100 s missions: each run takes a good part of a second, so that the kill
+# lands with some runs done and some not
+RUNS = 10
+CAMPAIGN = ["montecarlo", "--runs", str(RUNS), "--seed", "4", "--stop-time", "100",
             "--workers", "1"]
 
 
@@ -39,12 +42,14 @@ def test_a_campaign_killed_with_sigkill_resumes_to_the_uninterrupted_table(tmp_p
     os.killpg(killed.pid, signal.SIGKILL)                # the client and its workers
     killed.wait(timeout=60)
     kept = rows_in(table)
-    assert 2 <= len(kept) < 6, kept                      # rows on disk as runs finished
+    print("rows on disk when killed:", len(kept))
+    assert 2 <= len(kept) < RUNS, kept                   # rows on disk as runs finished
     resumed = heli_cosim(*CAMPAIGN, "--resume", "--out", tmp_path / "killed")
     out, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
     report = json.loads((tmp_path / "killed" / "campaign.json").read_text())
-    assert report["runs_resumed"] >= len(kept) and report["runs_done"] == 6 - report["runs_resumed"]
+    assert report["runs_resumed"] >= len(kept)
+    assert report["runs_done"] == RUNS - report["runs_resumed"]
     assert table.read_text() == (tmp_path / "whole" / "runs.csv").read_text()
     ours = json.loads((tmp_path / "whole" / "campaign.json").read_text())
     assert report["percentiles"] == ours["percentiles"]
