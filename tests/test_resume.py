@@ -112,3 +112,17 @@ def test_sweep_and_steps_resume_to_the_same_table(tmp_path, command, table):
     assert resumed.returncode == 0, err
     assert (cut / table).read_text() == whole
     assert len(lines) >= 3 + (table == "steps.csv")
+
+
+def test_a_failed_row_read_back_is_not_within_the_envelope(tmp_path):
+    """An empty cell read back is NaN, which bool() would call True: the envelope count
+    takes True only."""
+    from heli_cosim.campaigns.journal import Journal
+    from heli_cosim.campaigns.montecarlo import format_percentiles
+    path = tmp_path / "runs.csv"
+    journal = Journal(path, ["run", "status", "error", "within_paper_envelope"], {"k": 1})
+    journal.add({"run": 0, "status": "completed", "error": "", "within_paper_envelope": True})
+    journal.add({"run": 1, "status": "crashed", "error": "killed by SIGSEGV"})
+    rows = Journal(path, journal.columns, {"k": 1}, resume=True).typed_rows()
+    assert "2 runs: 1 completed, 1 failed; 1 within the paper's error envelope" in \
+        format_percentiles(rows, {})

@@ -112,7 +112,7 @@ def percentiles(rows, keys=("travel_steady_max_deg", "travel_peak_deg",
 
 def format_percentiles(rows, table):
     failed = sum(r["status"] != "completed" for r in rows)
-    within = sum(bool(r.get("within_paper_envelope")) for r in rows)
+    within = sum(r.get("within_paper_envelope") is True for r in rows)
     lines = [f"{len(rows)} runs: {len(rows) - failed} completed, {failed} failed; "
              f"{within} within the paper's error envelope "
              f"(elevation {PAPER_ENVELOPE['elevation']}°, travel {PAPER_ENVELOPE['travel']}°)",
@@ -200,7 +200,7 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, res
     report = {"runs": runs, "seed": seed, "spread": spread,
               "mission": flight.mission, "rcita": flight.rcita,
               "completed": sum(r["status"] == "completed" for r in rows),
-              "within_paper_envelope": sum(bool(r.get("within_paper_envelope")) for r in rows),
+              "within_paper_envelope": sum(r.get("within_paper_envelope") is True for r in rows),
               "percentiles": stats, **timing, "runs_resumed": len(done_before)}
     (out / "campaign.json").write_text(json.dumps(report, indent=2))
     return Campaign(rows, text, report)
