@@ -31,11 +31,11 @@ def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):
     assert [r["run"] for r in rows] == list(range(6))
     assert [r["status"] for r in rows] == ["completed", "crashed", "completed", "timed out",
                                            "crashed", "completed"], rows
-    assert "killed by SIGSEGV at simulated t = 0.5 s" in rows[1]["error"]
+    assert "killed by SIGSEGV in plant's fmi2DoStep at t = 0.5 s" in rows[1]["error"]
     assert "twice" in rows[1]["error"] and "in a new process" in rows[1]["error"]
-    assert "exit status 3" in rows[4]["error"]
+    assert "exit status 3 in plant's fmi2DoStep at t = 0.5 s" in rows[4]["error"]
     assert "no result within 20 s of wall time" in rows[3]["error"]
-    assert "simulated time reached t = 0.5 s" in rows[3]["error"]
+    assert "it hung in plant's fmi2DoStep at t = 0.5 s" in rows[3]["error"]
     assert before == after                       # the Dask workers themselves never died
 
 
@@ -46,3 +46,20 @@ def test_the_run_timeout_reaches_the_campaign_settings(tmp_path):
     assert args.run_timeout == 90.0
     with pytest.raises(heli_cosim.HeliCosimError, match="--run-timeout must be positive"):
         heli_cosim.montecarlo(runs=1, run_timeout=0, native=True, stop_time=1)
+
+
+@pytest.mark.parametrize("native, loop", [(True, "compiled"), (False, "python")])
+def test_both_loops_keep_the_watch_current(native, loop, misbehaving):
+    """The point, component and call under way, stored before each call: what a runner's
+    watcher reads when its process dies (the compiled loop in stepper.c, the Python loop
+    in Master)."""
+    from heli_cosim.simulation.master import Master
+    from heli_cosim.simulation.runner import make_system
+    from heli_cosim.simulation.stepper import Watch
+    system = make_system("hover", native=native,
+                         replaces=[] if native else [f"plant={misbehaving['plant']}"])
+    watch = Watch(-1, -1, 0)
+    master = Master(system, 0.01, watch=watch)
+    assert master.run(0.5).completed
+    assert master.loop_used == loop
+    assert watch.k == 50 and 0 <= watch.component < 4 and watch.call in (1, 2)

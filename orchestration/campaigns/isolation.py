@@ -7,8 +7,10 @@ over a pipe. A runner that dies is started again and the case tried once more (i
 it died of something else); a second death is a ``crashed`` row naming how it died and
 the simulated time the run had reached. A case past ``run_timeout`` seconds of wall time
 is a ``timed out`` row with the simulated time reached, and its runner is killed and
-replaced. The simulated time comes from the master's progress (every step in the Python
-loop, every chunk of 500 points in the compiled one), through a shared 8-byte file.
+replaced. What was under way (the point, the component, the FMI call) the master keeps in
+a stepper.Watch in a small file both processes map (SHARED), before every call, in its
+Python loop and its compiled one alike; the runner writes the step and the components'
+names and FMI versions beside it once.
 """
 import math
 import mmap
@@ -26,6 +28,8 @@ from .worker import Evaluator
 
 DEFAULT_RUN_TIMEOUT = 600.0       # s of wall time: a hung run ends in minutes, not never
 _HEADER = struct.Struct("<Q")
+SHARED = 4096                     # the Watch, then the step (double) at 16, names from 32
+CALLS = {1: "Get{real}", 2: "Set{real}", 3: "DoStep"}
 
 
 def _send(stream, message):
@@ -51,11 +55,11 @@ class Runner:
     def __init__(self, fmu_blobs, settings, run_timeout=DEFAULT_RUN_TIMEOUT):
         self.blobs, self.settings, self.run_timeout = fmu_blobs, settings, run_timeout
         self.process = None
-        fd, self.progress_path = tempfile.mkstemp(prefix="heli_cosim_progress_")
-        os.write(fd, struct.pack("<d", math.nan))
+        fd, self.progress_path = tempfile.mkstemp(prefix="heli_cosim_watch_")
+        os.write(fd, bytes(SHARED))
         os.close(fd)
         with open(self.progress_path, "r+b") as f:
-            self.progress = mmap.mmap(f.fileno(), 8)
+            self.progress = mmap.mmap(f.fileno(), SHARED)
 
     def _start(self):
         env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -65,7 +69,19 @@ class Runner:
         _send(self.process.stdin, (self.blobs, self.settings))
 
     def _reached(self):
-        return struct.unpack("<d", self.progress[:8])[0]
+        """What the run was doing: "in plant's fmi2DoStep at t = 0.5 s", or less."""
+        k, component, call = struct.unpack_from("<qii", self.progress, 0)
+        h = struct.unpack_from("<d", self.progress, 16)[0]
+        names = bytes(self.progress[32:]).split(b"\0\0")[0].decode(errors="replace")
+        names = [n.split(":") for n in names.split("\0") if n]
+        if k < 0 or not h:
+            return "before the first communication point"
+        where = f"at t = {k * h:g} s"
+        if 0 <= component < len(names) and call in CALLS:
+            name, version = names[component]
+            real = "Float64" if version == "3" else "Real"
+            where = f"in {name}'s fmi{version}{CALLS[call].format(real=real)} {where}"
+        return where
 
     def _end(self):
         if self.process is not None:
@@ -93,7 +109,7 @@ class Runner:
             if self.process is None or self.process.poll() is not None:
                 self._end()
                 self._start()
-            self.progress[:8] = struct.pack("<d", math.nan)
+            struct.pack_into("<qii", self.progress, 0, -1, -1, 0)
             began = time.monotonic()
             try:
                 _send(self.process.stdin, case)
@@ -103,14 +119,14 @@ class Runner:
                     self._end()
                     return (dict(case.row(), status="timed out",
                                  error=f"no result within {self.run_timeout:g} s of wall time;"
-                                       f" simulated time reached {_time(reached)}"),
+                                       f" it hung {reached}"),
                             None, time.monotonic() - began, False)
                 row, trajectory, seconds, fatal = _receive(self.process.stdout)
             except (EOFError, BrokenPipeError, OSError):
                 reached = self._reached()
                 code = self.process.wait()
                 self._end()
-                deaths.append(f"{_how(code)} at simulated {_time(reached)}")
+                deaths.append(f"{_how(code)} {reached}")
                 if len(deaths) == 2:
                     return (dict(case.row(), status="crashed",
                                  error=f"the run's process died, twice: {deaths[0]}; then "
@@ -156,10 +172,6 @@ def _how(code):
     return f"exit status {code}"
 
 
-def _time(t):
-    return "unknown (before the first point)" if math.isnan(t) else f"t = {t:g} s"
-
-
 def main(progress_path):
     """The runner process: the FMUs and settings, then cases, one result each."""
     import faulthandler
@@ -177,20 +189,22 @@ def main(progress_path):
     os.dup2(2, 1)                            # so that an FMU's prints (C or Python) cannot
     sys.stdout = sys.stderr                  # corrupt it
     with open(progress_path, "r+b") as f:
-        shared = mmap.mmap(f.fileno(), 8)
+        shared = mmap.mmap(f.fileno(), SHARED)
+    from ..simulation.stepper import Watch
+    watch = Watch.from_buffer(shared, 0)
     blobs, settings = _receive(stdin)
-    evaluator = Evaluator(blobs, settings)
+    evaluator = Evaluator(blobs, settings, watch)
+    names = "\0".join(f"{name}:{str(evaluator.system.description(name).fmiVersion)[0]}"
+                      for name in evaluator.system.components).encode()
+    shared[32:32 + len(names) + 2] = names + b"\0\0"
 
-    def progress(k, n, h=None):
-        shared[:8] = struct.pack("<d", k * (h or evaluator.master.step_size))
-
-    evaluator.progress = progress
     try:
         while True:
             try:
                 case = _receive(stdin)
             except EOFError:
                 return
+            struct.pack_into("<d", shared, 16, case.step_size or settings.step_size)
             row, trajectory, seconds = evaluator(case)
             _send(stdout, (row, trajectory, seconds, evaluator.fatal))
             if evaluator.fatal:

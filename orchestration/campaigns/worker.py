@@ -95,7 +95,7 @@ class Evaluator:
     """Runs cases of one campaign in one process: the FMUs written once, the instances
     kept and reset between runs (Master(keep_instances=True))."""
 
-    def __init__(self, fmu_blobs, settings):
+    def __init__(self, fmu_blobs, settings, watch=None):
         self.folder = Path(tempfile.mkdtemp(prefix="heli_cosim_worker_"))
         paths = {}
         for block, (name, blob) in fmu_blobs.items():
@@ -107,7 +107,7 @@ class Evaluator:
         self.settings = settings
         self.master = Master(self.system, settings.step_size,
                              keep_instances=settings.reuse_instances,
-                             coupling=settings.coupling)
+                             coupling=settings.coupling, watch=watch)
         self.fatal = False      # an FMU went fatal here: this process must not run it again
         self.progress = None    # master.run's progress(k, n), the runner's simulated time
 

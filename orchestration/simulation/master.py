@@ -130,7 +130,7 @@ class Master:
     of one system; call ``close`` at the end. After a failed run they are freed."""
 
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
-                 keep_instances=False, compiled=True, coupling="ordered"):
+                 keep_instances=False, compiled=True, coupling="ordered", watch=None):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -139,6 +139,9 @@ class Master:
             raise ValueError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
         self.system = system
         self.coupling = checked_coupling(coupling)
+        # stepper.Watch, kept current (point, component, call) where another process
+        # must know what was under way if this one dies (campaigns.isolation)
+        self.watch = watch
         self.step_size = step_size
         self.loop_tolerance = loop_tolerance
         self.loop_iterations = loop_iterations
@@ -191,6 +194,7 @@ class Master:
             self._plan = [([name], False) for name in self.components]
             self._feedthrough = dict.fromkeys(self.components, False)
         self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
+        self._index = {name: i for i, name in enumerate(self.components)}
 
     def close(self):
         for c in self.components.values():
@@ -198,8 +202,13 @@ class Master:
         self.components = {}
 
     # -- one communication point ------------------------------------------------------
+    def _mark(self, name, call):
+        if self.watch is not None:
+            self.watch.component, self.watch.call = self._index[name], call
+
     def _feed(self, name, values):
         """Set a component's inputs from its sources' current outputs."""
+        self._mark(name, 2)
         inputs = [values[source][pos] for _, source, pos in self._inputs[name]]
         if any(self._changes[name]):
             inputs = [v if change is None else change.apply(v)
@@ -211,7 +220,13 @@ class Master:
         comps = self.components
         for c in comps.values():
             c.time = t
-        values = {n: self._read[n]() for n in comps}
+        if self.watch is None:
+            values = {n: self._read[n]() for n in comps}
+        else:
+            values = {}
+            for n in comps:
+                self._mark(n, 1)
+                values[n] = self._read[n]()
         for group, is_loop in self._plan:
             if is_loop:
                 self._solve_loop(group, values, t)
@@ -219,6 +234,7 @@ class Master:
             name = group[0]
             self._feed(name, values)
             if self._feedthrough[name]:
+                self._mark(name, 1)
                 values[name] = self._read[name]()
         for name in self._reread:
             values[name] = self._read[name]()
@@ -313,6 +329,8 @@ class Master:
                     t = start_time if k == 0 else t + h
                 else:
                     t = start_time + k * h
+                if self.watch is not None:
+                    self.watch.k = k
                 if pacer is not None:
                     pacer.wait(k)
                 a = clock()
@@ -331,6 +349,7 @@ class Master:
                 if k == n:
                     break
                 for comp in self.components.values():
+                    self._mark(comp.name, 3)
                     comp.do_step(t, h)
                 self.timing["doStep"] += clock() - c
                 k += 1

@@ -55,6 +55,16 @@ typedef struct {                           /* where the chunk stopped, and why *
 
 enum { CALL_NONE, CALL_GET, CALL_SET, CALL_STEP, CALL_END };
 
+/* Where the loop is, for a watcher in another process (a campaign's runner, whose FMU may
+ * kill it): the point, the component being called and the call, stored before each call. */
+typedef struct {
+    long k;
+    int component, call;
+} Watch;
+
+#define MARK(i, which) do { if (watch) { watch->k = k; watch->component = (i); \
+                                          watch->call = (which); } } while (0)
+
 static double now(void)
 {
     struct timespec ts;
@@ -95,7 +105,8 @@ static int do_step(Component *c, double t, double h, bool *end)
  * the last, step all but after the last. Returns 0, or 1 with the failure in *out;
  * stops early, returning 0, when max_rows rows are written. */
 int stepper_run(Component *comps, int n_comps, const int *order, double start, double h,
-                long k, long n, long record_every, double *rows, long max_rows, Outcome *out)
+                long k, long n, long record_every, double *rows, long max_rows, Outcome *out,
+                Watch *watch)
 {
     int row_length = 1;
     for (int i = 0; i < n_comps; i++) row_length += comps[i].n_outputs;
@@ -107,16 +118,20 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         out->k = k;
         double t = start + k * h;
         double a = now();
-        for (int i = 0; i < n_comps; i++)
+        for (int i = 0; i < n_comps; i++) {
+            MARK(i, CALL_GET);
             if (read_outputs(&comps[i], i, out)) return 1;
+        }
         for (int j = 0; j < n_comps; j++) {
             int i = order[j];
             Component *c = &comps[i];
             if (c->n_inputs) {
                 for (int m = 0; m < c->n_inputs; m++) c->inputs[m] = *c->input_source[m];
+                MARK(i, CALL_SET);
                 int s = write_inputs(c);
                 if (s > 1) FAIL(i, CALL_SET, s);
             }
+            MARK(i, CALL_GET);
             if (c->feedthrough && read_outputs(c, i, out)) return 1;
         }
         double b = now();
@@ -133,6 +148,7 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         if (k == n) { out->done = 1; return 0; }
         for (int i = 0; i < n_comps; i++) {
             bool end = false;
+            MARK(i, CALL_STEP);
             int s = do_step(&comps[i], t, h, &end);
             if (s > 1) { out->seconds[0] += now() - c0; FAIL(i, CALL_STEP, s); }
             if (end) { out->seconds[0] += now() - c0; FAIL(i, CALL_END, s); }

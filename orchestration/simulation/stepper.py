@@ -41,6 +41,12 @@ class _Component(ctypes.Structure):
                 ("input_source", ctypes.POINTER(_Doubles)), ("inputs", _Doubles)]
 
 
+class Watch(ctypes.Structure):
+    """stepper.c's Watch: the point, the component (index in the master's order) and the
+    call (CALL_*) under way; a Master given one keeps it current in both loops."""
+    _fields_ = [("k", ctypes.c_long), ("component", ctypes.c_int), ("call", ctypes.c_int)]
+
+
 class _Outcome(ctypes.Structure):
     _fields_ = [("k", ctypes.c_long), ("rows", ctypes.c_long), ("done", ctypes.c_int),
                 ("component", ctypes.c_int),
@@ -68,7 +74,8 @@ def library():
     lib.stepper_run.argtypes = [ctypes.POINTER(_Component), ctypes.c_int,
                                 ctypes.POINTER(ctypes.c_int), ctypes.c_double, ctypes.c_double,
                                 ctypes.c_long, ctypes.c_long, ctypes.c_long, _Doubles,
-                                ctypes.c_long, ctypes.POINTER(_Outcome)]
+                                ctypes.c_long, ctypes.POINTER(_Outcome),
+                                ctypes.POINTER(Watch)]
     _LIBRARY.append(lib)
     return lib
 
@@ -82,6 +89,7 @@ class CompiledLoop:
 
     def __init__(self, master):
         self.lib = library()
+        self.watch = master.watch
         names = list(master.components)
         index = {name: i for i, name in enumerate(names)}
         self._keep = []
@@ -136,7 +144,8 @@ class CompiledLoop:
         outcome = _Outcome()
         self.lib.stepper_run(self.comps, len(self.names), self.order, start, h, k, n,
                              record_every, self.rows.ctypes.data_as(_Doubles), CHUNK_ROWS,
-                             ctypes.byref(outcome))
+                             ctypes.byref(outcome),
+                             ctypes.byref(self.watch) if self.watch is not None else None)
         return outcome, self.rows[:outcome.rows]
 
 
