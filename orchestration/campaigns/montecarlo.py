@@ -122,9 +122,9 @@ def format_percentiles(rows, table):
     return "\n".join(lines)
 
 
-def plot_campaign(rows, trajectories, path, title):
-    """Error distributions and the envelope of all travel trajectories (dicts of
-    time, plant.travel and reference.travel_ref in degrees, one per completed run)."""
+def plot_campaign(rows, bands, path, title):
+    """Error distributions and the envelope of the travel trajectories (``bands``:
+    Trajectories.bands(), or None where no run completed)."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib.pyplot as plt
     done = [r for r in rows if r["status"] == "completed"]
@@ -140,14 +140,14 @@ def plot_campaign(rows, trajectories, path, title):
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
     ax = axes[2]
-    if trajectories:
-        time, reference = trajectories[0]["time"], trajectories[0]["reference.travel_ref"]
-        stack = np.vstack([tr["plant.travel"] for tr in trajectories])
-        ax.fill_between(time, stack.min(axis=0), stack.max(axis=0), color="tab:blue",
-                        alpha=0.25, label=f"all {len(stack)} runs (min..max)")
-        ax.fill_between(time, *np.percentile(stack, [5, 95], axis=0), color="tab:blue",
-                        alpha=0.5, label="5..95 %")
-        ax.plot(time, reference, "k--", lw=1, label="reference")
+    if bands:
+        ax.fill_between(bands["time"], bands["min"], bands["max"], color="tab:blue",
+                        alpha=0.25, label=f"all {bands['runs']} runs (min..max)")
+        sampled = "" if bands["sampled"] == bands["runs"] else \
+            f" of {bands['sampled']} runs, every {bands['every']}th"
+        ax.fill_between(bands["time"], bands["p5"], bands["p95"], color="tab:blue",
+                        alpha=0.5, label=f"5..95 %{sampled}")
+        ax.plot(bands["time"], bands["reference"], "k--", lw=1, label="reference")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("travel [°]")
     ax.legend(loc="best", fontsize=8)
@@ -195,7 +195,7 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, res
     rows = sorted(journal.typed_rows(), key=lambda r: r["run"])
     stats = percentiles(rows)
     text = format_percentiles(rows, stats)
-    plot_campaign(rows, kept.all(), out / "campaign.png",
+    plot_campaign(rows, kept.bands(), out / "campaign.png",
                   f"{runs} {flight.mission} missions, spread ±{spread:g}, seed {seed}")
     report = {"runs": runs, "seed": seed, "spread": spread,
               "mission": flight.mission, "rcita": flight.rcita,
@@ -204,6 +204,9 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, res
               "percentiles": stats, **timing, "runs_resumed": len(done_before)}
     (out / "campaign.json").write_text(json.dumps(report, indent=2))
     return Campaign(rows, text, report)
+
+
+PERCENTILE_SAMPLE = 2000       # runs whose trajectories the 5..95 % band is drawn from
 
 
 class Trajectories:
@@ -224,9 +227,28 @@ class Trajectories:
             np.savez(f, **trajectory)
         partial.replace(self.folder / f"run-{run:09d}.npz")
 
-    def all(self):
-        found = []
-        for path in sorted(self.folder.glob("run-*.npz")):
+    def bands(self, sample=PERCENTILE_SAMPLE):
+        """The envelope figure's bands, in memory bounded by ``sample`` runs whatever the
+        campaign's size: min and max over every run (read one at a time), the 5..95 %
+        band over every ``every``-th run (all of them up to ``sample``); None if none."""
+        paths = sorted(self.folder.glob("run-*.npz"))
+        if not paths:
+            return None
+        every = max(1, math.ceil(len(paths) / sample))
+        low = high = first = None
+        kept = []
+        for i, path in enumerate(paths):
             with np.load(path) as data:
-                found.append({k: data[k] for k in data.files})
-        return found
+                travel = data["plant.travel"]
+                if first is None:
+                    first = {"time": data["time"], "reference": data["reference.travel_ref"]}
+                    low, high = travel.copy(), travel.copy()
+                else:
+                    np.minimum(low, travel, out=low)
+                    np.maximum(high, travel, out=high)
+                if i % every == 0:
+                    kept.append(travel)
+        stack = np.vstack(kept)
+        p5, p95 = np.percentile(stack, [5, 95], axis=0)
+        return {**first, "min": low, "max": high, "p5": p5, "p95": p95,
+                "runs": len(paths), "sampled": len(kept), "every": every}
