@@ -24,11 +24,12 @@ import sys
 import tempfile
 import time
 
+from ..simulation.stepper import Watch
 from .worker import Evaluator
 
 DEFAULT_RUN_TIMEOUT = 600.0       # s of wall time: a hung run ends in minutes, not never
 _HEADER = struct.Struct("<Q")
-SHARED = 4096                     # the Watch, then the step (double) at 16, names from 32
+SHARED = 4096                     # the Watch (16 bytes), the step (double) at 16, names at 32
 CALLS = {1: "Get{real}", 2: "Set{real}", 3: "DoStep"}
 
 
@@ -60,6 +61,7 @@ class Runner:
         os.close(fd)
         with open(self.progress_path, "r+b") as f:
             self.progress = mmap.mmap(f.fileno(), SHARED)
+        self.watch = Watch.from_buffer(self.progress, 0)     # the runner's master writes it
 
     def _start(self):
         env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -70,7 +72,7 @@ class Runner:
 
     def _reached(self):
         """What the run was doing: "in plant's fmi2DoStep at t = 0.5 s", or less."""
-        k, component, call = struct.unpack_from("<qii", self.progress, 0)
+        k, component, call = self.watch.k, self.watch.component, self.watch.call
         h = struct.unpack_from("<d", self.progress, 16)[0]
         names = bytes(self.progress[32:]).split(b"\0\0")[0].decode(errors="replace")
         names = [n.split(":") for n in names.split("\0") if n]
@@ -97,6 +99,7 @@ class Runner:
 
     def close(self):
         self._end()
+        del self.watch                       # (no view of the map may outlive it)
         self.progress.close()
         try:
             os.unlink(self.progress_path)
@@ -109,7 +112,7 @@ class Runner:
             if self.process is None or self.process.poll() is not None:
                 self._end()
                 self._start()
-            struct.pack_into("<qii", self.progress, 0, -1, -1, 0)
+            self.watch.k, self.watch.component, self.watch.call = -1, -1, 0
             began = time.monotonic()
             try:
                 _send(self.process.stdin, case)
@@ -190,7 +193,6 @@ def main(progress_path):
     sys.stdout = sys.stderr                  # corrupt it
     with open(progress_path, "r+b") as f:
         shared = mmap.mmap(f.fileno(), SHARED)
-    from ..simulation.stepper import Watch
     watch = Watch.from_buffer(shared, 0)
     blobs, settings = _receive(stdin)
     evaluator = Evaluator(blobs, settings, watch)
