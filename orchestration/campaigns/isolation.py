@@ -24,13 +24,12 @@ import sys
 import tempfile
 import time
 
-from ..simulation.stepper import Watch
+from ..simulation.stepper import CALL_GET, CALL_SET, CALL_STEP, Watch, fmi_function
 from .worker import Evaluator
 
 DEFAULT_RUN_TIMEOUT = 600.0       # s of wall time: a hung run ends in minutes, not never
 _HEADER = struct.Struct("<Q")
 SHARED = 4096                     # the Watch (16 bytes), the step (double) at 16, names at 32
-CALLS = {1: "Get{real}", 2: "Set{real}", 3: "DoStep"}
 
 
 def _send(stream, message):
@@ -79,10 +78,9 @@ class Runner:
         if k < 0 or not h:
             return "before the first communication point"
         where = f"at t = {k * h:g} s"
-        if 0 <= component < len(names) and call in CALLS:
+        if 0 <= component < len(names) and call in (CALL_GET, CALL_SET, CALL_STEP):
             name, version = names[component]
-            real = "Float64" if version == "3" else "Real"
-            where = f"in {name}'s fmi{version}{CALLS[call].format(real=real)} {where}"
+            where = f"in {name}'s {fmi_function(int(version), call)} {where}"
         return where
 
     def _end(self):

@@ -14,7 +14,6 @@ can be repeated alone and a campaign split across machines in any order. This mo
 the cases, runs them (``montecarlo``) and summarises the results; a run on a worker is
 ``worker``, the Dask side ``cluster``.
 """
-import csv
 import json
 import math
 import os
@@ -76,24 +75,6 @@ def table_columns(rows):
     """The table's columns: the run, the drawn parameters, then the figures."""
     drawn = sorted({k for r in rows for k in r if "." in k})
     return ["run", *drawn, *FIGURE_COLUMNS]
-
-
-def write_table(rows, path):
-    """One row per run, ordered by run."""
-    rows = sorted(rows, key=lambda r: r["run"])
-    columns = table_columns(rows)
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, columns, extrasaction="ignore")
-        writer.writeheader()
-        for r in rows:
-            writer.writerow({k: _cell(r.get(k, "")) for k in columns})
-    return path
-
-
-def _cell(value):
-    if isinstance(value, float):
-        return "" if math.isnan(value) else repr(value)
-    return value
 
 
 def percentiles(rows, keys=("travel_steady_max_deg", "travel_peak_deg",

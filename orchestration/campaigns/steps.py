@@ -90,20 +90,21 @@ def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=F
                       text_columns=("verdict", "status", "error"))
     rows, timings = journal.typed_rows(), []
 
+    def finished(result):                    # each row made once: on disk, and here
+        row = _row(result, result[0]["step_size"], plant_has_substeps)
+        journal.add(row)
+        rows.append(row)
+
     def fly(values):
-        known = {r["step_size"]: r for r in rows}
+        known = {r["step_size"] for r in rows}
         todo = [v for v in values if v not in known]
         cases = [_case(len(rows) + i, step, plant_has_substeps) for i, step in enumerate(todo)]
-        results, timing = fly_cases(
-            cases, settings, fmus, cluster,
-            on_result=lambda r: journal.add(_row(r, r[0]["step_size"], plant_has_substeps)))
+        _, timing = fly_cases(cases, settings, fmus, cluster, on_result=finished)
         timings.append(timing)
-        new = [_row(r, step, plant_has_substeps) for r, step in zip(results, todo)]
-        rows.extend(new)
-        known.update({r["step_size"]: r for r in new})
-        return [known[v] for v in values if v in known], timing["interrupted"]
+        by_step = {r["step_size"]: r for r in rows}
+        return [by_step[v] for v in values if v in by_step], timing["interrupted"]
 
-    done, stopped = fly(grid)
+    _, stopped = fly(grid)
     bracket = _bracket(rows)
     while bracket and not stopped and bracket[1] - bracket[0] > resolution:
         middle = _midpoint(*bracket, resolution)

@@ -208,7 +208,7 @@ class Master:
 
     def _feed(self, name, values):
         """Set a component's inputs from its sources' current outputs."""
-        self._mark(name, 2)
+        self._mark(name, stepper.CALL_SET)
         inputs = [values[source][pos] for _, source, pos in self._inputs[name]]
         if any(self._changes[name]):
             inputs = [v if change is None else change.apply(v)
@@ -225,7 +225,7 @@ class Master:
         else:
             values = {}
             for n in comps:
-                self._mark(n, 1)
+                self._mark(n, stepper.CALL_GET)
                 values[n] = self._read[n]()
         for group, is_loop in self._plan:
             if is_loop:
@@ -234,7 +234,7 @@ class Master:
             name = group[0]
             self._feed(name, values)
             if self._feedthrough[name]:
-                self._mark(name, 1)
+                self._mark(name, stepper.CALL_GET)
                 values[name] = self._read[name]()
         for name in self._reread:
             values[name] = self._read[name]()
@@ -349,7 +349,7 @@ class Master:
                 if k == n:
                     break
                 for comp in self.components.values():
-                    self._mark(comp.name, 3)
+                    self._mark(comp.name, stepper.CALL_STEP)
                     comp.do_step(t, h)
                 self.timing["doStep"] += clock() - c
                 k += 1

@@ -19,14 +19,24 @@ from ..fmi.values import kind
 
 SOURCE = Path(__file__).with_name("stepper.c")
 CHUNK_ROWS = 500          # rows a chunk: what a crash of the process could lose
+# stepper.c's call codes (its enum), which the Watch and a chunk's outcome carry
+CALL_GET, CALL_SET, CALL_STEP = 1, 2, 3
 CALL_END = 4             # the FMU's doStep asked to end the simulation (FMI 3.0)
 
 
+def fmi_function(version, call):
+    """The FMI function (e.g. fmi2DoStep) of a call code in FMI ``version`` (2 or 3)."""
+    real = "Float64" if version == 3 else "Real"
+    return {CALL_GET: f"fmi{version}Get{real}", CALL_SET: f"fmi{version}Set{real}",
+            CALL_STEP: f"fmi{version}DoStep"}[call]
+
+
 def call_name(component, call):
-    """The FMI function of a stepper call code, in the component's standard."""
-    version = component.standard.version
-    return {1: f"fmi{version}Get{'Float64' if version == 3 else 'Real'}",
-            2: f"fmi{version}Set{'Float64' if version == 3 else 'Real'}", 3: "doStep"}[call]
+    """A stepper call code as Component names the call in its messages ("doStep" for the
+    step, the FMI function otherwise)."""
+    if call == CALL_STEP:
+        return "doStep"
+    return fmi_function(component.standard.version, call)
 
 _ValueRefs = ctypes.POINTER(ctypes.c_uint)
 _Doubles = ctypes.POINTER(ctypes.c_double)
@@ -130,9 +140,9 @@ class CompiledLoop:
         self._keep.append(vr)
         version = component.standard.version
         slot.instance = component.instance.component
-        slot.get_real = _address(getattr(dll, call_name(component, 1)))
-        slot.set_real = _address(getattr(dll, call_name(component, 2)))
-        slot.do_step = _address(getattr(dll, f"fmi{version}DoStep"))
+        slot.get_real = _address(getattr(dll, fmi_function(version, CALL_GET)))
+        slot.set_real = _address(getattr(dll, fmi_function(version, CALL_SET)))
+        slot.do_step = _address(getattr(dll, fmi_function(version, CALL_STEP)))
         slot.fmi3 = int(version == 3)
         slot.feedthrough = int(feedthrough)
         slot.n_outputs = len(outputs)
