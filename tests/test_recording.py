@@ -173,3 +173,45 @@ def test_a_thinned_line_is_bounded_and_keeps_every_bins_peaks():
                           np.maximum.reduceat(v, np.flatnonzero(np.r_[True, np.diff(bins) > 0])))
     short = np.arange(100.0)
     assert thinned(short, short)[0] is short                 # a short line is drawn as is
+
+
+def test_a_csv_writer_that_dies_is_named_and_the_rows_after_it_are_written(tmp_path,
+                                                                            monkeypatch):
+    """The compiled loop's chunks go to the writer process through a feeder thread; if that
+    process dies, the feeder writes the rows that follow itself (those in the dead
+    process's pipe are gone) and close() names the file."""
+    import subprocess
+    import sys
+    from heli_cosim.simulation import recorders
+    from heli_cosim.simulation.csvwriter import csv_text
+    monkeypatch.setattr(recorders, "_start_writer", lambda path: subprocess.Popen(
+        [sys.executable, "-c", "import sys; sys.exit(3)"], stdin=subprocess.PIPE,
+        stderr=subprocess.PIPE))
+    path = tmp_path / "results.csv"
+    recorder = recorders.CsvRecorder(path)
+    recorder.open(["time", "x"])
+    blocks = [np.column_stack([np.arange(k, k + 500) * 0.01, np.arange(500) / 7.0])
+              for k in range(0, 5000, 500)]
+    for block in blocks:
+        recorder.record_rows(block)
+    with pytest.raises(OSError, match="results.csv: the CSV writer process failed"):
+        recorder.close()
+    text = path.read_bytes().decode()
+    assert text.startswith("time,x\r\n")
+    assert text.endswith("".join(csv_text(b.tolist()) for b in blocks[-2:]))
+
+
+def test_the_figure_series_knowing_its_length_keeps_the_same_rows():
+    """FigureSeries(rows=n) starts at the bucket size its doublings would reach: the kept
+    rows are the same as when the length is not known."""
+    data = synthetic_run(20001, seed=4)
+    chunk = {c: data[c] for c in COLUMNS}
+    series = []
+    for rows in (None, 20001):
+        s = FigureSeries(rows=rows)
+        for i in range(0, 20001, 1000):
+            s.update({c: v[i:i + 1000] for c, v in chunk.items()})
+        series.append(s.arrays())
+    assert series[0].keys() == series[1].keys()
+    for c in series[0]:
+        np.testing.assert_array_equal(series[0][c], series[1][c])

@@ -1,8 +1,10 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
+import queue
 import subprocess
 import sys
+import threading
 from operator import itemgetter
 
 import numpy as np
@@ -10,6 +12,9 @@ import numpy as np
 from ..analysis.tracking import MOTOR_COLUMNS, SummaryAccumulator
 from .csvwriter import HEADER as FRAME_HEADER, csv_text
 from .series import OPTIONAL_COLUMNS, FigureSeries
+
+
+FEED_FRAMES = 512        # compiled-loop chunks (~90 kB each) queued for the writer at most
 
 
 class CsvRecorder:
@@ -34,22 +39,49 @@ class CsvRecorder:
     def record_rows(self, rows):
         """A block of Real rows (the compiled loop's chunk), to be written with the same
         text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
-        waits for it. Where that process cannot run, written here."""
-        if self._process is None:
+        waits for it. A thread of ours feeds that process, so the run goes on while the
+        pipe is full (the formatting is slower than a native loop). Where that process
+        cannot run, written here."""
+        if self._process is None and not self._process_failed:
             self._file.flush()
             self._process = _start_writer(self.path)
-        if self._process is not None and not self._process_failed:
-            try:
-                self._process.stdin.write(FRAME_HEADER.pack(*rows.shape) + rows.tobytes())
-                return
-            except OSError:                       # the writer died: it says why at close
+            if self._process is None:
                 self._process_failed = True
+            else:
+                self._frames = queue.Queue(maxsize=FEED_FRAMES)
+                self._feeder = threading.Thread(target=self._feed, args=(self._process.stdin,),
+                                                daemon=True)
+                self._feeder.start()
+        if self._process is not None:
+            self._frames.put(FRAME_HEADER.pack(*rows.shape) + rows.tobytes())
+            return
         self._file.write(csv_text(rows.tolist()))
         self._file.flush()
+
+    def _feed(self, pipe):
+        """The feeder thread: frames to the writer's pipe; if the writer dies, the frames
+        that follow are written here (those in its pipe are lost; close says it failed)."""
+        pipe_broken = False
+        while True:
+            frame = self._frames.get()
+            if frame is None:
+                return
+            if not pipe_broken:
+                try:
+                    pipe.write(frame)
+                    continue
+                except OSError:
+                    pipe_broken = self._process_failed = True
+            rows, columns = FRAME_HEADER.unpack_from(frame)
+            values = np.frombuffer(frame, dtype="<f8", offset=FRAME_HEADER.size)
+            self._file.write(csv_text(values.reshape(rows, columns).tolist()))
+            self._file.flush()
 
     def close(self):
         writer, self._process = self._process, None
         if writer is not None:
+            self._frames.put(None)
+            self._feeder.join()
             try:
                 writer.stdin.close()
             except OSError:
@@ -75,32 +107,50 @@ def _start_writer(path):
 
 class MemoryRecorder:
     """Keeps every row in memory, for callers that want the whole run's arrays (campaigns,
-    tests); memory grows with the run's length."""
+    tests); memory grows with the run's length. The compiled loop's chunks stay arrays
+    (copied, not turned into Python floats: that was most of a native run's time); rows
+    recorded one by one stay lists; ``rows`` gives them all as lists, in order."""
 
     def __init__(self):
         self.columns = []
-        self.rows = []
+        self._parts, self._pending = [], []
 
     def open(self, columns):
         self.columns = list(columns)
+        self._parts, self._pending = [], []
 
     def record(self, row):
-        self.rows.append(row)
+        self._pending.append(row)
 
     def record_rows(self, rows):
-        self.rows.extend(rows.tolist())
+        if self._pending:
+            self._parts.append(self._pending)
+            self._pending = []
+        self._parts.append(np.array(rows, dtype=float))       # (the loop reuses its buffer)
 
     def close(self):
         pass
 
+    @property
+    def rows(self):
+        out = []
+        for part in self._parts + [self._pending]:
+            out.extend(part.tolist() if isinstance(part, np.ndarray) else part)
+        return out
+
     def arrays(self):
         if not self.columns:                 # the run failed before its first point
             return {"time": np.zeros(0)}
+        parts = self._parts + ([self._pending] if self._pending else [])
+        width = len(self.columns)
         try:
-            data = np.array(self.rows, dtype=float).reshape(-1, len(self.columns))
+            blocks = [p if isinstance(p, np.ndarray) else
+                      np.array(p, dtype=float).reshape(-1, width) for p in parts]
         except ValueError:                   # a String column: each column on its own
-            return {name: _column([row[i] for row in self.rows])
+            rows = self.rows
+            return {name: _column([row[i] for row in rows])
                     for i, name in enumerate(self.columns)}
+        data = np.concatenate(blocks) if blocks else np.zeros((0, width))
         return {name: data[:, i] for i, name in enumerate(self.columns)}
 
 
@@ -120,8 +170,9 @@ class LoopRecorder:
     A system without the loop's columns is not analysable: nothing is recorded, and
     report() is empty. The motor saturation time needs v_limits and the voltage columns."""
 
-    def __init__(self, mission, v_limits=None, chunk=1000, stops=None):
+    def __init__(self, mission, v_limits=None, chunk=1000, stops=None, rows=None):
         self.mission, self.v_limits, self.chunk, self.stops = mission, v_limits, chunk, stops
+        self.expected_rows = rows                   # the rows to come, where known
         self.analysable = False
         self.summary = SummaryAccumulator(mission)
         self.series = FigureSeries()
@@ -132,7 +183,8 @@ class LoopRecorder:
         columns = list(columns)
         limits = self.v_limits if all(c in columns for c in MOTOR_COLUMNS) else None
         self.summary = SummaryAccumulator(self.mission, limits, self.stops)
-        self.series = FigureSeries(extra=[c for c in OPTIONAL_COLUMNS if c in columns])
+        self.series = FigureSeries(extra=[c for c in OPTIONAL_COLUMNS if c in columns],
+                                   rows=self.expected_rows)
         self._names = list(dict.fromkeys(self.summary.columns + self.series.columns))
         self.analysable = all(name in columns for name in self._names)
         self._indices = [columns.index(n) for n in self._names] if self.analysable else []

@@ -215,14 +215,14 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     pacer = Pacer(real_time, step_size) if real_time is not None else None
     master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling)
     att = system.parameters.get("attitude_ctrl", {})
+    n = int(round(stop_time / step_size))
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)),
-                        stops=plant_stops(system))
+                        stops=plant_stops(system), rows=n // record_every + 1 + (n % record_every > 0))
     recorders = [loop] + ([rows] if rows is not None else [])
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         recorders.insert(0, CsvRecorder(out_dir / "results.csv"))
-    n = int(round(stop_time / step_size))
     progress, done = _progress_bar(n, label)
     with contextlib.ExitStack() as stack:
         painter = None

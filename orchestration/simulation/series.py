@@ -18,17 +18,21 @@ class FigureSeries:
     it is lowest and the one where it is highest. Every kept row is a recorded row, so
     errors computed from the kept rows are exact, and each bucket's extremes are there.
     The bucket size starts at one row (a short run keeps every row) and doubles whenever
-    there would be more than ``max_buckets`` buckets, so the stop time need not be known.
+    there would be more than ``max_buckets`` buckets, so the stop time need not be known;
+    where it is (``rows``, the rows to come), it starts at the size those doublings
+    reach, which keeps the same rows without reducing them again at every doubling.
 
     update() takes chunks (dicts of equal-length arrays with ``COLUMNS`` and the ``extra``
     columns, in time order); arrays() gives the kept rows as a dict of arrays, as the
     figures take them. ``extra`` are those of OPTIONAL_COLUMNS (the true angles) a run
     has: their extremes and errors are kept as well."""
 
-    def __init__(self, max_buckets=MAX_BUCKETS, extra=()):
+    def __init__(self, max_buckets=MAX_BUCKETS, extra=(), rows=None):
         self.columns = COLUMNS + tuple(extra)
         self.max_buckets = max_buckets
         self.bucket_size = 1
+        while rows and (rows - 1) // self.bucket_size >= max_buckets:
+            self.bucket_size *= 2      # the size the doublings would reach: the same rows
         self.count = 0                                   # rows seen
         self._closed = []                                # (row numbers, values) blocks
         self._open = (np.zeros(0, dtype=np.int64), np.zeros((0, len(self.columns))))
