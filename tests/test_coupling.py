@@ -8,7 +8,7 @@ from heli_cosim.simulation.runner import make_system
 
 
 def test_an_unknown_coupling_is_refused_by_name():
-    with pytest.raises(ValueError, match="coupling 'gauss'.*ordered and jacobi"):
+    with pytest.raises(ValueError, match="coupling .gauss.*ordered, jacobi, jacobi-ns"):
         Master(make_system("hover"), 0.01, coupling="gauss")
     with pytest.raises(heli_cosim.HeliCosimError, match="coupling 'gauss'"):
         heli_cosim.simulate("hover", stop_time=1, coupling="gauss")

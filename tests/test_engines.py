@@ -2,9 +2,10 @@
 runs them; each must exit 0 (not only write results) and fly the mission.
 
 Ecos comes from the package registry (ecospy, a test dependency); its binary needs
-Debian's libtbb12 (.ci/run installs it). libcosim's ``cosim`` and OMSimulator build from
-their public sources; point HELI_COSIM_COSIM or HELI_COSIM_OMSIMULATOR at a binary to run
-them here. Ecos and libcosim step every FMU, then pass values (one step of delay per
+Debian's libtbb12 (.ci/run installs it). So does libcosim, as libcosimpy (a test dependency
+on x86_64 Linux), whose libcosimc needs Debian's libatomic1; libcosim's ``cosim`` command
+and OMSimulator build from their public sources: point HELI_COSIM_COSIM or
+HELI_COSIM_OMSIMULATOR at a binary to run them here. Ecos and libcosim step every FMU, then pass values (one step of delay per
 connection); OMSimulator, like our master, follows the direct feedthrough. Each engine
 runs the archive with our Python FMUs and the one with the native FMUs (export-ssp --native).
 
@@ -14,8 +15,12 @@ refuses them ("Unsupported FMI version"); OMSimulator's development version runs
 point HELI_COSIM_OMSIMULATOR_FMI3 at such a binary.
 """
 import csv
+import importlib.util
 import os
+import platform
 import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -95,6 +100,43 @@ def test_jacobi_coupling_reproduces_ecos_to_the_digits_it_prints(archive, tmp_pa
         worst = max(float(np.max(np.abs(ours[k] - ecos[k]))) for k in shared)
         print(coupling, "largest deviation from Ecos", worst)
         assert (worst <= 5.0000001e-7) == agrees, worst
+
+
+def test_libcosim_from_the_registry_runs_the_archive_and_jacobi_ns_reproduces_it(
+        archive, tmp_path):
+    """libcosim (libcosimpy, in a process of its own: it must exit 0, unloading included)
+    flies the archive; our master's --coupling jacobi-ns (libcosim's nanosecond clock and
+    its recording) gives its table to the last bit, every column, over the whole 200 s
+    mission; --coupling jacobi (Ecos's clock) does not (an encoder count moves at 137 s)."""
+    libcosim = run_libcosim(archive, tmp_path / "libcosim")
+    for coupling, identical in (("jacobi-ns", True), ("jacobi", False)):
+        out = tmp_path / coupling
+        assert main(["run", "--system", str(archive), "--coupling", coupling,
+                     "--out", str(out)]) == 0
+        ours = read_csv(out / "results.csv", lambda h: h)
+        assert sorted(ours) == sorted(libcosim) and len(ours) == 22
+        assert len(ours["time"]) == len(libcosim["time"]) == 20001
+        worst = max(float(np.max(np.abs(ours[k] - libcosim[k]))) for k in ours)
+        print(coupling, "largest deviation from libcosim", worst)
+        assert (worst == 0.0) == identical, worst
+
+
+def run_libcosim(archive, tmp_path):
+    if platform.system() != "Linux" or platform.machine() != "x86_64":
+        pytest.skip("libcosimpy's wheel is for x86_64 Linux only")
+    if importlib.util.find_spec("libcosimpy") is None:
+        missing("libcosimpy is not installed (pip install '.[test]' installs it)")
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    out = tmp_path / "libcosim.csv"
+    done = subprocess.run([sys.executable, str(Path(__file__).parent / "run_libcosim.py"),
+                           str(archive), str(out), str(STOP), "0.01"],
+                          capture_output=True, text=True, timeout=600)
+    if "libatomic.so" in done.stderr:
+        missing("libcosimpy's libcosimc needs libatomic1 (Debian: apt-get install libatomic1)")
+    assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    data = read_csv(out, lambda h: h)
+    check_flight(data, 0.3, 3.0)
+    return data
 
 
 def run_ecos(archive, tmp_path, parallel):

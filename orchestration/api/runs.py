@@ -78,7 +78,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     faster; the figures in ``summary["real_time"]``, a warning if it did not keep up),
     as ``--real-time``. ``native=True`` flies the native C FMUs (``--native``).
     ``coupling="jacobi"`` passes every value from the previous communication point, as
-    Ecos and libcosim do (``--coupling``); ``ssd`` names the archive's SSD to run if not
+    Ecos does, ``"jacobi-ns"`` as libcosim does (``--coupling``); ``ssd`` names the archive's SSD to run if not
     SystemStructure.ssd (``--ssd``). With
     ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is

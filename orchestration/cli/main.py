@@ -146,7 +146,8 @@ def _add_run_options(p, out=True):
         p.add_argument("--coupling", choices=COUPLINGS, default="ordered",
                        help="ordered: inputs in dependency order within a communication "
                        "point (default); jacobi: every input from the previous point, as "
-                       "Ecos and libcosim")
+                       "Ecos does (its clock and recording); jacobi-ns: the same with "
+                       "libcosim's integer-nanosecond clock and recording")
         p.add_argument("--out", required=True, help="output folder")
 
 

@@ -22,7 +22,11 @@ algebraic loop. The recorders get each output as its FMU gives it at t_k once it
 at t_k are set (what Ecos writes), and the points are t_(k+1) = t_k + h, a sum, as
 Ecos advances its clock (it differs from t_0 + k h in the last bits, which is enough to
 move an encoder count a hundred seconds later): so a run reproduces Ecos's to the digits
-it prints. The jacobi coupling runs in the Python loop.
+it prints. ``jacobi-ns`` is the same coupling with libcosim's conventions: its clock
+counts integer nanoseconds (t_k = (t_0 + k h in ns) / 1e9, each step h_k = t_(k+1) - t_k)
+and it records each output as read, before the point's inputs are set (the value passed
+on); with them a run reproduces libcosim's to the last bit. The jacobi couplings run in
+the Python loop.
 """
 import time as _time
 from dataclasses import dataclass
@@ -36,13 +40,13 @@ class AlgebraicLoopError(ComponentError):
     pass
 
 
-COUPLINGS = ("ordered", "jacobi")
+COUPLINGS = ("ordered", "jacobi", "jacobi-ns")
 
 
 def checked_coupling(coupling):
     """``coupling`` if it is one the master knows; a ValueError naming them otherwise."""
     if coupling not in COUPLINGS:
-        raise ValueError(f"coupling '{coupling}': the master knows {' and '.join(COUPLINGS)}")
+        raise ValueError(f"coupling '{coupling}': the master knows {', '.join(COUPLINGS)}")
     return coupling
 
 
@@ -189,8 +193,9 @@ class Master:
         self._plan, self._feedthrough = propagation_plan(self.components,
                                                          self.system.connections)
         self._reread = []                   # jacobi: re-read for the record only
-        if self.coupling == "jacobi":        # every output as read, no re-read, no loop
-            self._reread = [n for n, through in self._feedthrough.items() if through]
+        if self.coupling != "ordered":       # every output as read, no loop
+            if self.coupling == "jacobi":    # (re-read after the feed, as Ecos records)
+                self._reread = [n for n, through in self._feedthrough.items() if through]
             self._plan = [([name], False) for name in self.components]
             self._feedthrough = dict.fromkeys(self.components, False)
         self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
@@ -324,9 +329,14 @@ class Master:
                 return RunResult(True, stop_time, last, k)
             self.loop_used = "python"
             t = start_time
+            t0_ns, h_ns = round(start_time * 1e9), round(h * 1e9)     # (jacobi-ns)
             while True:
+                step = h
                 if self.coupling == "jacobi":
                     t = start_time if k == 0 else t + h
+                elif self.coupling == "jacobi-ns":
+                    t = (t0_ns + k * h_ns) / 1e9
+                    step = (t0_ns + (k + 1) * h_ns) / 1e9 - t
                 else:
                     t = start_time + k * h
                 if self.watch is not None:
@@ -350,7 +360,7 @@ class Master:
                     break
                 for comp in self.components.values():
                     self._mark(comp.name, stepper.CALL_STEP)
-                    comp.do_step(t, h)
+                    comp.do_step(t, step)
                 self.timing["doStep"] += clock() - c
                 k += 1
                 if progress:

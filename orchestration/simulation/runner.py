@@ -216,8 +216,9 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling)
     att = system.parameters.get("attitude_ctrl", {})
     n = int(round(stop_time / step_size))
+    expected = n // record_every + 1 + (n % record_every > 0) if record_every >= 1 else None
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)),
-                        stops=plant_stops(system), rows=n // record_every + 1 + (n % record_every > 0))
+                        stops=plant_stops(system), rows=expected)   # (master.run checks)
     recorders = [loop] + ([rows] if rows is not None else [])
     if out_dir is not None:
         out_dir = Path(out_dir)
@@ -278,7 +279,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
     ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
     ``native`` flies the native C FMUs; ``fmi_version`` chooses the standard of our
-    blocks (2 or 3); ``coupling``: "ordered" or "jacobi" (master.py)."""
+    blocks (2 or 3); ``coupling``: "ordered", "jacobi" or "jacobi-ns" (master.py)."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
