@@ -8,9 +8,10 @@ import pytest
 from heli_cosim.campaigns.montecarlo import ASSUMPTION_MARGIN, GAINS, draw, make_cases
 from heli_cosim.campaigns.worker import Settings
 from heli_cosim.cli.main import make_system
-from heli_cosim.campaigns.cluster import dask_client, run_cases
+from heli_cosim.campaigns.cluster import dask_client
 from heli_cosim.campaigns.sweep import fitted_slope, parse_couple
 
+from collect import collected
 from test_cli import cli
 
 SHORT = ["--mission", "square", "--stop-time", "3"]
@@ -73,14 +74,14 @@ def test_a_failing_run_is_recorded_and_the_others_complete(client):
     settings = Settings("square", 1, 2.0, 0.01, system.parameters)
     cases = make_cases(4, 5, 0.3)
     cases[2].parameters["plant"]["Vop"] = -1.0          # outside the valid range
-    results = run_cases(client, cases, system.components, settings, progress=False)
+    results = collected(client, cases, system.components, settings)
     rows = [r[0] for r in results]
     assert [r["run"] for r in rows] == [0, 1, 2, 3]
     assert [r["status"] for r in rows] == ["completed", "completed", "failed", "completed"]
     assert "Vop" in rows[2]["error"] and "must be > 0" in rows[2]["error"]
     assert results[2][1] is None and results[3][1] is not None
     # the worker that saw the failure went on with fresh instances: same figures as alone
-    again = run_cases(client, [cases[3]], system.components, settings, progress=False)
+    again = collected(client, [cases[3]], system.components, settings)
     assert again[0][0]["travel_peak_deg"] == rows[3]["travel_peak_deg"]
 
 
@@ -90,8 +91,7 @@ def test_reused_instances_give_the_same_rows_as_reloaded_ones(client):
     rows = {}
     for reuse in (True, False):
         settings = Settings("square", 1, 2.0, 0.01, system.parameters, reuse_instances=reuse)
-        rows[reuse] = [r[0] for r in run_cases(client, cases, system.components, settings,
-                                               progress=False)]
+        rows[reuse] = [r[0] for r in collected(client, cases, system.components, settings)]
     def plain(rows):                    # NaN (no steady window in 2 s) compares unequal
         return [{k: None if isinstance(v, float) and math.isnan(v) else v
                  for k, v in r.items()} for r in rows]
@@ -174,7 +174,7 @@ def test_a_run_whose_fmu_went_fatal_retires_its_runner_process(tmp_path):
     settings = Settings(mission="hover", mission_code=0, stop_time=1.0)
     with dask_client(workers=2) as c:
         before = set(c.run(os.getpid).values())
-        results = run_cases(c, cases, paths, settings, progress=False)
+        results = collected(c, cases, paths, settings)
         after = worker_pids_once_settled(c)
     rows = [row for row, _, _ in results]
     assert [r["run"] for r in rows] == list(range(6))

@@ -8,7 +8,9 @@ import pytest
 from pythonfmu import FmuBuilder
 
 from heli_cosim.build import python_fmus as build
-from heli_cosim.campaigns.cluster import dask_client, run_cases
+from heli_cosim.campaigns.cluster import dask_client
+
+from collect import collected
 from heli_cosim.campaigns.worker import Case, Settings
 
 
@@ -25,7 +27,7 @@ def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):
     settings = Settings(mission="hover", mission_code=0, stop_time=1.0, run_timeout=20.0)
     with dask_client(workers=2) as client:
         before = set(client.run(os.getpid).values())
-        results = run_cases(client, cases, misbehaving, settings, progress=False)
+        results = collected(client, cases, misbehaving, settings)
         after = set(client.run(os.getpid).values())
     rows = [row for row, _, _ in results]
     assert [r["run"] for r in rows] == list(range(6))

@@ -72,7 +72,8 @@ def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
     with _folder(output_dir) as out:
         done = _ours(campaign, out, runs, spread, seed, flight,
                      Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
-    return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
+        rows = done.rows                       # (read from runs.csv, before it goes)
+    return CampaignResult(rows, table_columns(rows), done.report, output_dir)
 
 
 def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,

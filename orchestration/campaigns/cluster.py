@@ -10,6 +10,7 @@ keeps its instances between runs. (A broadcast ``scatter`` of the FMU bytes hung
 workers' transfers here, in a process that had run a cluster before.)
 """
 import hashlib
+import itertools
 import os
 import sys
 import time
@@ -17,7 +18,7 @@ from contextlib import contextmanager
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .isolation import evaluate, receive_fmus
+from .isolation import evaluate_batch, receive_fmus
 
 
 class FmuPlugin(WorkerPlugin):
@@ -64,46 +65,89 @@ def fmu_payload(paths):
 
 
 def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=None,
-              on_result=None):
-    """Run every case on the cluster; returns [(row, trajectory, seconds)] in run order;
-    ``on_result(result)`` is told of each as it finishes (the journal writes its row).
-    A case that fails is a row with status 'failed' and its message; the others go on.
-    ``interrupted()``, if given, is asked after every finished run: True cancels the runs
-    not yet done, and only the runs done are returned (in run order)."""
+              on_result=None, batch=None, total=None):
+    """Run every case (any iterable, read as it goes) on the cluster; ``on_result(result)``
+    is told of each (row, trajectory, seconds) as it finishes (the journal writes its
+    row); nothing of a run is kept here after that, so the client's memory does not grow
+    with the runs. Returns (runs done, their CPU seconds summed, how many had a time).
+
+    The cases go in tasks of ``batch`` runs (default: one at first, then as many as take
+    about TASK_SECONDS by the runs' mean time so far, at most BATCH, and fewer where few
+    cases are left a worker: a short native run is then not dwarfed by a task's cost, nor
+    a long run's campaign slowed at its end), at most IN_FLIGHT tasks a worker in
+    flight, the next submitted as one finishes. A case that fails is a row with status 'failed' and its message; the
+    others go on. ``interrupted()``, if given, is asked after every finished task: True
+    cancels the tasks not yet done (the runs done are kept). ``total``: the number of
+    cases, for the progress bar and the batch size, where ``cases`` has no len()."""
     from dask.distributed import as_completed
     blobs, key = fmu_payload(fmu_paths)
     client.register_plugin(FmuPlugin(blobs, key))
-    futures = {client.submit(evaluate, case, settings, key, pure=False): case
-               for case in cases}
-    bar = _bar(len(cases)) if progress else None
-    results = {}
+    workers = max(1, len(client.scheduler_info()["workers"]))
+    total = len(cases) if total is None else total
+    size = [batch or 1]
+    batches = _batches(cases, size)
+    bar = _bar(total) if progress else None
+    done, cpu, timed = 0, 0.0, 0
+    pending = as_completed()
+    futures = {}
+
+    def submit():
+        group = next(batches, None)
+        if group is not None:
+            future = client.submit(evaluate_batch, group, settings, key, pure=False)
+            futures[future] = group
+            pending.add(future)
+
+    for _ in range(IN_FLIGHT * workers):
+        submit()
     try:
-        for future in as_completed(list(futures)):
-            case = futures.pop(future)
+        for future in pending:
+            group = futures.pop(future)
             try:
-                row, trajectory, seconds, retire = future.result()
-                results[case.run] = (row, trajectory, seconds)
+                results, retire = future.result()
                 future.release()              # held here now: no recomputation if lost
                 if retire:                    # an FMU went fatal in that process: end it
                     _forgotten(client, future.key)
                     client.run(_end_process, workers=[retire], wait=False)
             except Exception as error:        # the worker itself died or the task broke
-                row = dict(case.row(), status="failed",
-                           error=" ".join(f"{type(error).__name__}: {error}".split()))
-                results[case.run] = (row, None, float("nan"))
-            if on_result is not None:
-                on_result(results[case.run])      # (it keeps the trajectory, on disk)
-                row, _, seconds = results[case.run]
-                results[case.run] = (row, None, seconds)
+                message = " ".join(f"{type(error).__name__}: {error}".split())
+                results = [(dict(case.row(), status="failed", error=message), None,
+                            float("nan")) for case in group]
+            for result in results:
+                if on_result is not None:
+                    on_result(result)
+                done += 1
+                if result[2] == result[2]:
+                    cpu, timed = cpu + result[2], timed + 1
+            if not batch and timed:
+                left = max(0, total - done) // (IN_FLIGHT * workers)
+                size[0] = max(1, min(BATCH, int(TASK_SECONDS * timed / cpu) if cpu else BATCH,
+                                     left))
             if bar is not None:
-                bar.update(1)
+                bar.update(len(results))
             if interrupted is not None and interrupted():
                 client.cancel(list(futures))
                 break
+            submit()
     finally:
         if bar is not None:
             bar.close()
-    return [results[case.run] for case in cases if case.run in results]
+    return done, cpu, timed
+
+
+BATCH = 16           # runs a task at most
+TASK_SECONDS = 0.5   # what a task's runs should take: Dask's cost a task is ~1-5 ms
+IN_FLIGHT = 3        # tasks a worker submitted at once: queued ahead, bounded
+
+
+def _batches(cases, size):
+    """Groups of ``size[0]`` cases (read when each group is made)."""
+    cases = iter(cases)
+    while True:
+        group = list(itertools.islice(cases, size[0]))
+        if not group:
+            return
+        yield group
 
 
 def _forgotten(client, key, seconds=10.0):

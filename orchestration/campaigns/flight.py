@@ -20,7 +20,7 @@ class Flight:
     ``parameters`` and ``replace`` are "component.variable=value" and "component=path.fmu"
     texts; ``stop_time``, ``step_size`` None for the mission's own; ``native``,
     ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
-    between runs instead of loading the FMUs again; ``coupling``: "ordered" or "jacobi"
+    between runs instead of loading the FMUs again; ``coupling``: "ordered", "jacobi" or "jacobi-ns"
     (simulation.master)."""
     mission: str = "square"
     rcita: bool = True
@@ -62,26 +62,25 @@ def prepared(flight, cluster):
     return settings, system.components
 
 
-def fly_cases(cases, settings, fmus, cluster, on_result=None):
-    """The cases on the cluster: (results in case order, timing). Ctrl-C cancels the runs
-    not yet done: the runs done are returned and kept, the cluster is shut down as always,
-    and ``interrupted`` in the timing says so. ``on_result(result)``: each run as it
-    finishes (the journal)."""
+def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
+    """The cases (any iterable; ``total`` their number where it has no len()) on the
+    cluster, each result told to ``on_result(result)`` as it finishes (the journal), none
+    kept here: returns the timing. Ctrl-C cancels the runs not yet done: the runs done
+    are kept, the cluster is shut down as always, and ``interrupted`` in the timing says
+    so."""
     began = time.perf_counter()
     from .cluster import dask_client, run_cases      # (Dask only where it is used)
     with catching_sigint() as interrupted:
         with dask_client(cluster.workers, cluster.scheduler) as client:
             workers = len(client.scheduler_info()["workers"])
-            results = run_cases(client, cases, fmus, settings, interrupted=interrupted,
-                                on_result=on_result) if cases else []
+            done, cpu, timed = run_cases(client, cases, fmus, settings,
+                                         interrupted=interrupted, on_result=on_result,
+                                         total=total)
         stopped = interrupted()
     wall = time.perf_counter() - began
-    return results, {"workers": workers, "wall_time_s": wall,
-                     "runs_per_minute": 60 * len(results) / wall if wall else None,
-                     "run_cpu_s_mean": _mean([r[2] for r in results]),
-                     "interrupted": stopped, "runs_done": len(results)}
+    return {"workers": workers, "wall_time_s": wall,
+            "runs_per_minute": 60 * done / wall if wall else None,
+            "run_cpu_s_mean": cpu / timed if timed else None,
+            "interrupted": stopped, "runs_done": done}
 
 
-def _mean(values):
-    values = [v for v in values if v == v]
-    return sum(values) / len(values) if values else None

@@ -147,11 +147,12 @@ def receive_fmus(key, blobs):
     _FMUS[key] = blobs
 
 
-def evaluate(case, settings, key):
+def evaluate_batch(cases, settings, key):
     """Entry point on a worker: one runner process per campaign and worker, kept between
-    runs, which runs the case (isolation.Runner: a crash or a hang of an FMU costs a row,
-    not this worker). Returns (row, trajectory, seconds, retire); retire is None: a
-    runner whose FMU went fatal is replaced by the Runner itself."""
+    runs and tasks, which runs the cases one after the other (isolation.Runner: a crash
+    or a hang of an FMU costs a row, not this worker nor the rest of the batch). Returns
+    ([(row, trajectory, seconds)], retire); retire is None: a runner whose FMU went fatal
+    is replaced by the Runner itself."""
     runner = _RUNNERS.get((key, repr(settings)))
     if runner is None:
         if key not in _FMUS:
@@ -160,8 +161,7 @@ def evaluate(case, settings, key):
             _RUNNERS.pop(old).close()
         runner = Runner(_FMUS[key], settings, settings.run_timeout)
         _RUNNERS[(key, repr(settings))] = runner
-    row, trajectory, seconds, _ = runner.run(case)
-    return row, trajectory, seconds, None
+    return [runner.run(case)[:3] for case in cases], None
 
 
 def _how(code):

@@ -11,9 +11,11 @@ uninterrupted campaign writes, to the character (the draw of a run depends only 
 (seed, run)). The rows read back are typed again (numbers, booleans) for the summaries.
 """
 import csv
+import io
 import json
 import math
 import os
+import time
 from pathlib import Path
 
 from ..errors import UsageError
@@ -41,16 +43,25 @@ def typed(text):
         return text
 
 
+SYNC_EVERY = 1.0          # s: rows are flushed at once (a kill loses none), synced this often
+
+
 class Journal:
     """``path``: the table; ``columns``: its header; ``manifest``: a JSON-able dict of
-    what the campaign is; ``resume``: go on with the rows already there."""
+    what the campaign is; ``resume``: go on with the rows already there.
+
+    What it keeps in memory is where each row's line starts in the file, not the row: a
+    campaign's memory does not grow with its rows' text. Rows are flushed as they come, so
+    a kill of the process loses none; they are synced to the disk at most every
+    SYNC_EVERY seconds (and at the end), so a machine that goes down loses at most that
+    last second's rows, which --resume flies again."""
 
     def __init__(self, path, columns, manifest, resume=False, key="run",
                  text_columns=("status", "error", "verdict")):
         self.path, self.columns, self.key = Path(path), list(columns), key
         self.text_columns = set(text_columns)
         self.manifest_path = self.path.with_name(f".{self.path.name}.manifest.json")
-        self.rows = {}                            # key -> {column: text}
+        self.offsets = {}                         # key -> where its line starts
         manifest = json.loads(json.dumps(manifest))
         if resume:
             self._resume(manifest)
@@ -60,6 +71,8 @@ class Journal:
             with open(self.path, "w", newline="") as f:
                 csv.writer(f).writerow(self.columns)
                 _sync(f)
+        self._file = open(self.path, "ab")
+        self._synced = time.monotonic()
 
     def _resume(self, manifest):
         if not self.manifest_path.is_file() or not self.path.is_file():
@@ -72,52 +85,87 @@ class Journal:
             k = differ[0]
             raise UsageError(f"--resume: {self.path.parent} is another campaign: {k} was "
                              f"{before.get(k)!r}, now {manifest.get(k)!r}")
-        with open(self.path, newline="") as f:
-            text = f.read()
-        lines = text.splitlines(keepends=True)
-        whole = [line for line in lines if line.endswith("\n")]    # a torn last line: gone
-        reader = csv.reader(whole)
-        header = next(reader, None)
-        if header != self.columns:
-            raise UsageError(f"--resume: {self.path} has other columns than this campaign")
-        for values in reader:
-            if len(values) == len(self.columns):
-                row = dict(zip(self.columns, values))
-                self.rows[typed(row[self.key])] = row
-        with open(self.path, "w", newline="") as f:           # without the torn line
-            writer = csv.writer(f)
-            writer.writerow(self.columns)
-            writer.writerows([row[c] for c in self.columns] for row in self.rows.values())
-            _sync(f)
+        whole = 0                                 # the end of the last whole line
+        with open(self.path, "rb") as f:
+            header = f.readline()
+            if list(next(csv.reader([header.decode()]), [])) != self.columns:
+                raise UsageError(f"--resume: {self.path} has other columns than this "
+                                 f"campaign")
+            whole = f.tell()
+            for line in iter(f.readline, b""):
+                if not line.endswith(b"\n"):      # a line torn by the kill: gone
+                    break
+                values = next(csv.reader([line.decode()]), [])
+                if len(values) == len(self.columns):
+                    self.offsets[typed(values[self.columns.index(self.key)])] = whole
+                whole = f.tell()
+        with open(self.path, "r+b") as f:          # without the torn line
+            f.truncate(whole)
 
     def done(self):
         """The keys of the rows already in the table."""
-        return set(self.rows)
+        return set(self.offsets)
 
-    def typed_rows(self):
-        """The rows already there, typed again."""
-        return [{c: v if c in self.text_columns else (typed(v) if v != "" else math.nan)
-                 for c, v in row.items()} for row in self.rows.values()]
+    def __len__(self):
+        return len(self.offsets)
 
     def add(self, row):
-        """A finished run's row, on disk at once."""
-        text = {c: cell(row.get(c, "")) for c in self.columns}
-        self.rows[row[self.key]] = text
-        with open(self.path, "a", newline="") as f:
-            csv.writer(f).writerow([text[c] for c in self.columns])
-            _sync(f)
+        """A finished run's row, in the file at once (flushed; synced every second)."""
+        line = io.StringIO()
+        csv.writer(line).writerow([cell(row.get(c, "")) for c in self.columns])
+        self.offsets[row[self.key]] = self._file.tell()
+        self._file.write(line.getvalue().encode())
+        self._file.flush()
+        if time.monotonic() - self._synced >= SYNC_EVERY:
+            os.fsync(self._file.fileno())
+            self._synced = time.monotonic()
 
     def finish(self):
-        """The table rewritten in key order; the manifest stays (a later --resume of a
-        finished campaign flies nothing)."""
-        ordered = sorted(self.rows.values(), key=lambda r: typed(r[self.key]))
+        """The table rewritten in key order, each row's own text copied; the manifest
+        stays (a later --resume of a finished campaign flies nothing)."""
+        _sync(self._file)
+        self._file.close()
         partial = self.path.with_name(f".{self.path.name}.partial")
-        with open(partial, "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(self.columns)
-            writer.writerows([row[c] for c in self.columns] for row in ordered)
+        with open(self.path, "rb") as source, open(partial, "wb") as f:
+            f.write(source.readline())
+            for key in sorted(self.offsets):
+                source.seek(self.offsets[key])
+                f.write(source.readline())
             _sync(f)
         partial.replace(self.path)
+        with open(self.path, "rb") as f:                # (where each row is now)
+            f.readline()
+            for key in sorted(self.offsets):
+                self.offsets[key] = f.tell()
+                f.readline()
+        self._file = open(self.path, "ab")
+
+    def close(self):
+        if not self._file.closed:
+            _sync(self._file)
+            self._file.close()
+
+    def typed_rows(self):
+        """The rows in the table, typed again (a list)."""
+        return list(self.rows())
+
+    def rows(self, columns=None):
+        """The rows in the table one at a time, typed again (only ``columns``, if given):
+        what a summary of any number of runs reads."""
+        if not self._file.closed:
+            self._file.flush()
+        with open(self.path, newline="") as f:
+            reader = csv.reader(f)
+            header = next(reader)
+            wanted = [(i, c) for i, c in enumerate(header) if columns is None or c in columns]
+            for values in reader:
+                if len(values) == len(header):
+                    yield {c: self._typed(c, values[i]) for i, c in wanted}
+
+    def _typed(self, column, text):
+        if column in self.text_columns:
+            return text
+        return typed(text) if text != "" else math.nan
 
 
 def _sync(f):

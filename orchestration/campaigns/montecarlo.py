@@ -17,7 +17,8 @@ the cases, runs them (``montecarlo``) and summarises the results; a run on a wor
 import json
 import math
 import os
-from dataclasses import asdict, dataclass
+from array import array
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +58,14 @@ def draw(seed, run, spread):
 
 
 def make_cases(runs, seed, spread):
-    return [Case(i, {"plant": draw(seed, i, spread)}) for i in range(runs)]
+    return list(cases_of(range(runs), seed, spread))
+
+
+def cases_of(runs, seed, spread):
+    """The cases of the runs ``runs`` (an iterable of run numbers), drawn as they are
+    read: a million runs' cases are never all in memory."""
+    for i in runs:
+        yield Case(i, {"plant": draw(seed, i, spread)})
 
 
 # -- the table -------------------------------------------------------------------------------
@@ -77,25 +85,53 @@ def table_columns(rows):
     return ["run", *drawn, *FIGURE_COLUMNS]
 
 
-def percentiles(rows, keys=("travel_steady_max_deg", "travel_peak_deg",
-                            "elevation_steady_max_deg", "elevation_peak_deg",
-                            "saturation_time_s")):
-    """{figure: {p5, p50, p95, max}} over the completed runs."""
-    done = [r for r in rows if r["status"] == "completed"]
+PERCENTILE_KEYS = ("travel_steady_max_deg", "travel_peak_deg", "elevation_steady_max_deg",
+                   "elevation_peak_deg", "saturation_time_s")
+
+
+class Figures:
+    """What the campaign's summary and figure need of its rows, whatever their number: the
+    counts, and the percentile figures of the completed runs as float arrays (8 bytes a
+    run and figure), read from the table one row at a time."""
+
+    def __init__(self, rows):
+        self.runs = self.failed = self.within = 0
+        values = {key: array("d") for key in PERCENTILE_KEYS}
+        for row in rows:
+            self.runs += 1
+            self.within += row.get("within_paper_envelope") is True
+            if row["status"] != "completed":
+                self.failed += 1
+                continue
+            for key in PERCENTILE_KEYS:
+                value = row.get(key, math.nan)
+                if not math.isnan(value):
+                    values[key].append(value)
+        self.values = {key: np.frombuffer(v, dtype=float) if len(v) else np.zeros(0)
+                       for key, v in values.items()}
+
+    @classmethod
+    def of_table(cls, journal):
+        return cls(journal.rows(("status", "within_paper_envelope") + PERCENTILE_KEYS))
+
+
+def percentiles(figures):
+    """{figure: {p5, p50, p95, max}} over the completed runs (a Figures, or rows)."""
+    if not isinstance(figures, Figures):
+        figures = Figures(figures)
     out = {}
-    for key in keys:
-        values = np.array([r[key] for r in done if not math.isnan(r[key])])
+    for key, values in figures.values.items():
         if len(values):
             out[key] = {f"p{q}": float(np.percentile(values, q)) for q in (5, 50, 95)}
             out[key]["max"] = float(values.max())
     return out
 
 
-def format_percentiles(rows, table):
-    failed = sum(r["status"] != "completed" for r in rows)
-    within = sum(r.get("within_paper_envelope") is True for r in rows)
-    lines = [f"{len(rows)} runs: {len(rows) - failed} completed, {failed} failed; "
-             f"{within} within the paper's error envelope "
+def format_percentiles(figures, table):
+    if not isinstance(figures, Figures):
+        figures = Figures(figures)
+    lines = [f"{figures.runs} runs: {figures.runs - figures.failed} completed, "
+             f"{figures.failed} failed; {figures.within} within the paper's error envelope "
              f"(elevation {PAPER_ENVELOPE['elevation']}°, travel {PAPER_ENVELOPE['travel']}°)",
              f"{'figure':28s} {'p5':>9s} {'p50':>9s} {'p95':>9s} {'max':>9s}"]
     for key, p in table.items():
@@ -103,17 +139,16 @@ def format_percentiles(rows, table):
     return "\n".join(lines)
 
 
-def plot_campaign(rows, bands, path, title):
-    """Error distributions and the envelope of the travel trajectories (``bands``:
-    Trajectories.bands(), or None where no run completed)."""
+def plot_campaign(figures, bands, path, title):
+    """Error distributions (``figures``: a Figures) and the envelope of the travel
+    trajectories (``bands``: Trajectories.bands(), or None where no run completed)."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib.pyplot as plt
-    done = [r for r in rows if r["status"] == "completed"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     for ax, key, label in ((axes[0], "travel_steady_max_deg", "steady travel error, max [°]"),
                            (axes[1], "elevation_peak_deg", "peak elevation error [°]")):
-        values = [r[key] for r in done if not math.isnan(r[key])]
-        if values:
+        values = figures.values[key]
+        if len(values):
             ax.hist(values, bins=30, color="tab:blue", alpha=0.8)
         else:
             ax.text(0.5, 0.5, "no data (no steady state reached)", ha="center",
@@ -139,52 +174,65 @@ def plot_campaign(rows, bands, path, title):
     return path
 
 
-@dataclass
 class Campaign:
-    """A finished (or interrupted) campaign: ``rows`` in run order (runs.csv), ``text`` the
-    percentiles as printed, ``report`` campaign.json's dict."""
-    rows: list
-    text: str
-    report: dict
+    """A finished (or interrupted) campaign: ``text`` the percentiles as printed,
+    ``report`` campaign.json's dict, ``rows`` runs.csv's rows in run order (read from the
+    file when asked: a campaign of any size keeps none of them in memory)."""
+
+    def __init__(self, journal, text, report):
+        self._journal, self.text, self.report = journal, text, report
+
+    @property
+    def rows(self):
+        return self._journal.typed_rows()
 
 
 def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, resume=False):
     """Fly ``runs`` plants drawn within ±``spread`` of the defaults (campaign ``seed``)
     through ``flight`` (default: the square mission) on ``cluster``; writes runs.csv (each
     row as its run finishes), campaign.png and campaign.json into ``out``. ``resume``:
-    go on with the campaign that ``out`` holds, flying only its missing runs (journal)."""
+    go on with the campaign that ``out`` holds, flying only its missing runs (journal).
+    Nothing kept in memory grows with the runs but the percentile figures (8 bytes a run
+    and figure) and the table's index (where each row starts)."""
     flight, cluster = flight or Flight(), cluster or Cluster()
     if runs < 1:
         raise UsageError(f"--runs must be at least 1, got {runs}")
-    cases = make_cases(runs, seed, spread)      # a bad spread fails first
+    first = next(cases_of([0], seed, spread))          # a bad spread fails first
     settings, fmus = prepared(flight, cluster)
     out = Path(out)
     manifest = {"kind": "montecarlo", "runs": runs, "seed": seed, "spread": spread,
                 "flight": asdict(flight)}
-    journal = Journal(out / "runs.csv", table_columns([cases[0].row()]), manifest, resume)
-    kept = Trajectories(out, resume)
+    journal = Journal(out / "runs.csv", table_columns([first.row()]), manifest, resume)
+    kept = Trajectories(out, resume, runs)
     done_before = journal.done()
 
     def finished(result):
-        journal.add(result[0])
-        if result[1] is not None:
+        if result[1] is not None:                 # (before its row: a row means it is kept)
             kept.add(result[0]["run"], result[1])
+        journal.add(result[0])
 
-    results, timing = fly_cases([c for c in cases if c.run not in done_before], settings,
-                                fmus, cluster, on_result=finished)
+    todo = [i for i in range(runs) if i not in done_before]
+    timing = fly_cases(cases_of(todo, seed, spread), settings, fmus, cluster,
+                       on_result=finished, total=len(todo))
+    del todo
     journal.finish()
-    rows = sorted(journal.typed_rows(), key=lambda r: r["run"])
-    stats = percentiles(rows)
-    text = format_percentiles(rows, stats)
-    plot_campaign(rows, kept.bands(), out / "campaign.png",
+    kept.close()
+    figures = Figures.of_table(journal)
+    stats = percentiles(figures)
+    text = format_percentiles(figures, stats)
+    bands = kept.bands()
+    if bands is not None:
+        bands["runs"] = figures.runs - figures.failed
+    plot_campaign(figures, bands, out / "campaign.png",
                   f"{runs} {flight.mission} missions, spread ±{spread:g}, seed {seed}")
     report = {"runs": runs, "seed": seed, "spread": spread,
               "mission": flight.mission, "rcita": flight.rcita,
-              "completed": sum(r["status"] == "completed" for r in rows),
-              "within_paper_envelope": sum(r.get("within_paper_envelope") is True for r in rows),
+              "completed": figures.runs - figures.failed,
+              "within_paper_envelope": figures.within,
               "percentiles": stats, **timing, "runs_resumed": len(done_before)}
     (out / "campaign.json").write_text(json.dumps(report, indent=2))
-    return Campaign(rows, text, report)
+    journal.close()
+    return Campaign(journal, text, report)
 
 
 PERCENTILE_SAMPLE = 2000       # runs whose trajectories the 5..95 % band is drawn from
@@ -192,44 +240,75 @@ PERCENTILE_SAMPLE = 2000       # runs whose trajectories the 5..95 % band is dra
 
 class Trajectories:
     """Each completed run's travel trajectory (every TRAJECTORY_EVERY-th point, float32),
-    one small file a run in ``out/.trajectories``, so that a resumed campaign's envelope
-    figure has every run's, as an uninterrupted one has."""
+    appended as one record (the run, then the points) to a single file in
+    ``out/.trajectories``, so that a resumed campaign's envelope figure has every run's,
+    as an uninterrupted one has, and a million runs make one file, not a million. The
+    time and the reference, the same in every run, are written once beside it."""
 
-    def __init__(self, out, resume):
+    def __init__(self, out, resume, runs):
         self.folder = Path(out) / ".trajectories"
-        if not resume and self.folder.exists():
-            for old in self.folder.glob("run-*.npz"):
-                old.unlink()
         self.folder.mkdir(parents=True, exist_ok=True)
+        self.path, self.common = self.folder / "travel.f32", self.folder / "common.npz"
+        self.every = max(1, math.ceil(runs / PERCENTILE_SAMPLE))
+        if not resume:
+            for old in (self.path, self.common):
+                if old.exists():
+                    old.unlink()
+        self.points = None
+        if self.common.exists():
+            with np.load(self.common) as data:
+                self.points = len(data["time"])
+            record = 8 + 4 * self.points
+            size = self.path.stat().st_size if self.path.exists() else 0
+            with open(self.path, "ab") as f:
+                f.truncate(size - size % record)         # a record torn by the kill: gone
+        self._file = open(self.path, "ab")
 
     def add(self, run, trajectory):
-        partial = self.folder / f".run-{run:09d}.npz"
-        with open(partial, "wb") as f:
-            np.savez(f, **trajectory)
-        partial.replace(self.folder / f"run-{run:09d}.npz")
+        if self.points is None:
+            partial = self.folder / ".common.npz"
+            with open(partial, "wb") as f:
+                np.savez(f, time=trajectory["time"],
+                         reference=trajectory["reference.travel_ref"])
+            partial.replace(self.common)
+            self.points = len(trajectory["time"])
+        travel = np.asarray(trajectory["plant.travel"], dtype="<f4")
+        if len(travel) != self.points:
+            raise ValueError(f"run {run}: {len(travel)} trajectory points, the campaign's "
+                             f"runs have {self.points}")
+        self._file.write(np.int64(run).astype("<i8").tobytes() + travel.tobytes())
+        self._file.flush()
 
-    def bands(self, sample=PERCENTILE_SAMPLE):
-        """The envelope figure's bands, in memory bounded by ``sample`` runs whatever the
-        campaign's size: min and max over every run (read one at a time), the 5..95 %
-        band over every ``every``-th run (all of them up to ``sample``); None if none."""
-        paths = sorted(self.folder.glob("run-*.npz"))
-        if not paths:
+    def close(self):
+        self._file.close()
+
+    def bands(self, chunk=512):
+        """The envelope figure's bands, in memory bounded by PERCENTILE_SAMPLE runs
+        whatever the campaign's size: min and max over every run (the file read
+        ``chunk`` records at a time), the 5..95 % band over the runs whose number is a
+        multiple of ``every`` (all of them up to PERCENTILE_SAMPLE runs); None if none."""
+        if self.points is None or not self.path.exists():
             return None
-        every = max(1, math.ceil(len(paths) / sample))
-        low = high = first = None
-        kept = []
-        for i, path in enumerate(paths):
-            with np.load(path) as data:
-                travel = data["plant.travel"]
-                if first is None:
-                    first = {"time": data["time"], "reference": data["reference.travel_ref"]}
-                    low, high = travel.copy(), travel.copy()
-                else:
-                    np.minimum(low, travel, out=low)
-                    np.maximum(high, travel, out=high)
-                if i % every == 0:
-                    kept.append(travel)
-        stack = np.vstack(kept)
+        record = np.dtype([("run", "<i8"), ("travel", "<f4", (self.points,))])
+        low = high = None
+        sampled = {}
+        with open(self.path, "rb") as f:
+            while True:
+                block = np.fromfile(f, dtype=record, count=chunk)
+                if not len(block):
+                    break
+                travel = block["travel"]
+                low = travel.min(axis=0) if low is None else np.minimum(low, travel.min(axis=0))
+                high = travel.max(axis=0) if high is None else np.maximum(high, travel.max(axis=0))
+                for run, line in zip(block["run"].tolist(), travel):
+                    if run % self.every == 0:
+                        sampled[run] = line.copy()      # (a run flown twice: once)
+        if low is None:
+            return None
+        with np.load(self.common) as data:
+            common = {"time": data["time"], "reference": data["reference"]}
+        stack = np.vstack([sampled[r] for r in sorted(sampled)]) if sampled else \
+            np.vstack([low, high])
         p5, p95 = np.percentile(stack, [5, 95], axis=0)
-        return {**first, "min": low, "max": high, "p5": p5, "p95": p95,
-                "runs": len(paths), "sampled": len(kept), "every": every}
+        return {**common, "min": low, "max": high, "p5": p5, "p95": p95,
+                "sampled": len(sampled), "every": self.every}

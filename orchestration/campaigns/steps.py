@@ -99,7 +99,7 @@ def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=F
         known = {r["step_size"] for r in rows}
         todo = [v for v in values if v not in known]
         cases = [_case(len(rows) + i, step, plant_has_substeps) for i, step in enumerate(todo)]
-        _, timing = fly_cases(cases, settings, fmus, cluster, on_result=finished)
+        timing = fly_cases(cases, settings, fmus, cluster, on_result=finished)
         timings.append(timing)
         by_step = {r["step_size"]: r for r in rows}
         return [by_step[v] for v in values if v in by_step], timing["interrupted"]
@@ -113,6 +113,7 @@ def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=F
             else (bracket[0], middle)
     journal.finish()
     rows = sorted(journal.typed_rows(), key=lambda r: r["step_size"])
+    journal.close()
     report = {
         "mission": flight.mission, "rcita": flight.rcita, "coupling": flight.coupling,
         "steps": grid, "resolution_s": resolution,

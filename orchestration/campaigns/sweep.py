@@ -127,10 +127,11 @@ def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=F
                 "couple": [list(c) for c in couples], "flight": asdict(flight)}
     journal = Journal(out / "sweep.csv", table_columns([cases[0].row()]), manifest, resume)
     before = journal.done()
-    results, timing = fly_cases([c for c in cases if c.run not in before], settings, fmus,
-                                cluster, on_result=lambda result: journal.add(result[0]))
+    timing = fly_cases([c for c in cases if c.run not in before], settings, fmus, cluster,
+                       on_result=lambda result: journal.add(result[0]))
     journal.finish()
     rows = sorted(journal.typed_rows(), key=lambda r: r["run"])
+    journal.close()
     done = {r["run"]: r for r in rows}             # (all of them unless interrupted)
     errors = [done[i].get(f"{channel}_steady_max_deg") if i in done else None
               for i in range(len(values))]
