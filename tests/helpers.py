@@ -3,7 +3,7 @@
 import numpy as np
 from fmpy import read_model_description
 
-from heli_cosim.fmi.component import initialised
+from heli_cosim.fmi.instances import initialised
 from heli_cosim.validation.references import drive
 
 STEP = 0.01

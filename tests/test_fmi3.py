@@ -98,7 +98,7 @@ def test_kept_fmi3_instances_are_reset_for_the_next_run(c_reference):
 def test_fmi3_fmu_state_goes_back_to_a_saved_point(c_reference):
     """fmi3GetFMUState / SetFMUState / FreeFMUState through the Component, as for FMI 2.0:
     stepping on from a restored state repeats the outputs exactly."""
-    from heli_cosim.fmi.component import initialised
+    from heli_cosim.fmi.instances import initialised
     with initialised("reference", c_reference, stop_time=60.0) as c:
         for k in range(2000):
             c.do_step(k * 0.01, 0.01)
@@ -198,14 +198,11 @@ def _edit(old, new):
 
 COSIM = model_description().split("<CoSimulation")[1].split("/>")[0]
 BAD = {
-    "ModelExchangeOnly": (
-        _edit(f"<CoSimulation{COSIM}/>", '<ModelExchange modelIdentifier="MissionReference3"/>'),
-        "reference: {path} offers no co-simulation interface (FMI 3.0 model exchange only)"),
     "ScheduledOnly": (
         _edit(f"<CoSimulation{COSIM}/>",
               '<ScheduledExecution modelIdentifier="MissionReference3"/>'),
-        "reference: {path} offers no co-simulation interface (FMI 3.0 scheduled execution "
-        "only)"),
+        "reference: {path} offers neither co-simulation nor model exchange (FMI 3.0 "
+        "scheduled execution only)"),
     "ArrayOutput": (
         _edit('unit="rad" description="travel reference"/>',
               'unit="rad" description="travel reference"><Dimension start="3"/></Float64>'),
@@ -312,12 +309,12 @@ def test_validate_fails_a_broken_fmi3_fmu_with_a_clear_line(edit, line, tmp_path
     assert "result: FAIL" in out
 
 
-def test_validate_refuses_a_model_exchange_only_fmi3_fmu(tmp_path, capsys):
-    edit, message = BAD["ModelExchangeOnly"]
+def test_validate_names_a_model_exchange_only_fmi3_fmu_s_interface(tmp_path, capsys):
+    """(Model exchange runs in the master: test_model_exchange.py.)"""
+    edit = _edit(f"<CoSimulation{COSIM}/>", '<ModelExchange modelIdentifier="MissionReference3"/>')
     fmu = fake_fmu(tmp_path, "MeOnly", model_description(edit=edit))
     code, out, err = cli(capsys, "validate", fmu, "--block", "reference")
-    assert code == 2 and err.count("\n") == 1
-    assert "offers no co-simulation interface (FMI 3.0 model exchange only)" in err
+    assert "FMI 3.0 model exchange, model identifier MissionReference3" in out, out + err
 
 
 def test_an_fmi3_run_in_a_fresh_process_exits_cleanly(c_reference, tmp_path):

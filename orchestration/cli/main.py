@@ -75,6 +75,10 @@ def _cmd_run(args):
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
+    for name, how in report.get("model_exchange", {}).items():
+        events = ", ".join(f"{n} {what}" for what, n in how["events"].items() if n)
+        print(f"{name}: model exchange, integrated by {how['integrator']}, relative "
+              f"tolerance {how['relative_tolerance']:g}; events: {events or 'none'}")
     if "errors_deg" not in report:
         print(f"completed {report['steps']} steps; the system lacks the paper's loop "
               f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")

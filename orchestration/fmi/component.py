@@ -1,4 +1,5 @@
-"""One FMU instance in the system, on fmpy's FMI 2.0 or 3.0 co-simulation classes.
+"""One FMU instance in the system, on fmpy's FMI 2.0 or 3.0 co-simulation classes (a
+model-exchange FMU: ``exchange``, the same class with an integrator).
 
 A ``Component`` knows its FMU's variables by name, sets and gets them by name (and, on
 the master's hot path, in batches on preallocated arrays, ``values``), keeps what the FMU
@@ -16,7 +17,6 @@ FreeInstance may be called; after Fatal no function of that FMU may be called ag
 even FreeInstance on any of its instances, so its library stays loaded and its callbacks
 alive for the rest of the process. ``close`` ends every instance as its state allows.
 """
-import contextlib
 import re
 import zipfile
 from pathlib import Path
@@ -29,7 +29,7 @@ from ..errors import HeliCosimError
 from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
 from .unpack import unpacked
 
-__all__ = ["Component", "ComponentError", "initialised", "load_model_description",
+__all__ = ["Component", "ComponentError", "load_model_description",
            "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
 # FMU files (resolved paths) that returned fmi2Fatal or fmi3Fatal in this process, and the
@@ -56,18 +56,6 @@ def fatal_fmus():
     return set(_FATAL_FMUS)
 
 
-@contextlib.contextmanager
-def initialised(name, path, model_description=None, stop_time=None, parameters=None):
-    """One instance, instantiated, its parameters set and initialised; freed afterwards."""
-    with Component(name, path, model_description) as c:
-        c.instantiate()
-        for variable, value in (parameters or {}).items():
-            c.set(variable, value)
-        c.setup(0.0, stop_time)
-        c.exit_initialization()
-        yield c
-
-
 def load_model_description(path, component="FMU"):
     path = Path(path)
     if not path.is_file():
@@ -82,16 +70,17 @@ def load_model_description(path, component="FMU"):
     if md.fmiVersion != "2.0" and not str(md.fmiVersion).startswith("3."):
         raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 or 3.0 "
                              "is needed")
-    if md.coSimulation is None:
-        offered = [what for what, interface in (
-            ("model exchange", md.modelExchange),
-            ("scheduled execution", getattr(md, "scheduledExecution", None))) if interface]
-        only = f" (FMI {md.fmiVersion} {' and '.join(offered)} only)" if offered else ""
-        raise ComponentError(f"{component}: {path} offers no co-simulation interface{only}")
+    if md.coSimulation is None and md.modelExchange is None:
+        offered = " (FMI 3.0 scheduled execution only)" if getattr(
+            md, "scheduledExecution", None) else ""
+        raise ComponentError(f"{component}: {path} offers neither co-simulation nor model "
+                             f"exchange{offered}")
     return md
 
 
 class Component:
+    integrated = False             # a model-exchange FMU the master integrates: exchange.py
+
     def __init__(self, name, path, model_description=None):
         self.name = name
         self.path = Path(path)
@@ -173,17 +162,23 @@ class Component:
                                  f"{std.status_name(FATAL)} earlier in this process; "
                                  f"FMI {std.version}.0 allows no further call to it", FATAL)
         self._unzipped = unpacked(self.path)
+        fmu_class, identifier, instantiate = self._interface()
         try:
-            self._fmu = std.slave(guid=self.md.guid, unzipDirectory=self._unzipped,
-                                  modelIdentifier=self.md.coSimulation.modelIdentifier,
-                                  instanceName=self.name)
+            self._fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._unzipped,
+                                  modelIdentifier=identifier, instanceName=self.name)
         except Exception as error:       # no binary here, or one that does not load
             raise ComponentError(f"{self.name}: cannot load {std.binary(self.md)} of "
                                  f"{self.path.name}: {error}") from None
         self._callbacks = std.callbacks(self._log)
-        self._call("instantiate", std.instantiate, self._fmu, self._callbacks)
+        self._call("instantiate", instantiate, self._fmu, self._callbacks)
         self._instantiated = True
         self._step = std.stepper(self._fmu)
+
+    def _interface(self):
+        """(fmpy's class, the model identifier, how it is instantiated) of the FMU's
+        interface the master drives: co-simulation here, model exchange in exchange.py."""
+        return (self.standard.slave, self.md.coSimulation.modelIdentifier,
+                self.standard.instantiate)
 
     @property
     def reusable(self):

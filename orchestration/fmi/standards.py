@@ -3,7 +3,9 @@
 ``Component`` is one class for both standards; it asks ``standard(md)`` for the few
 things that differ: fmpy's slave class, instantiation and the callbacks it takes, how
 initialisation is entered, what doStep returns, the names of the status codes and of the
-FMU-state calls. The master uses FMI 3.0 the way it uses FMI 2.0: co-simulation only,
+FMU-state calls; and for model exchange (fmi.exchange) fmpy's model class, its
+instantiation and the name of the discrete-state update. The master uses FMI 3.0's
+co-simulation the way it uses FMI 2.0's:
 fmi3InstantiateCoSimulation with eventModeUsed and earlyReturnAllowed false and no
 intermediate update callback (so no event mode, no early return, no clocks); doStep's
 terminateSimulation is passed up as a request to end the run.
@@ -11,10 +13,10 @@ terminateSimulation is passed up as a request to end the run.
 from ctypes import byref
 
 from fmpy import calloc, free, platform, platform_tuple, sharedLibraryExtension
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
+from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean, fmi3Float64
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal"]
@@ -29,8 +31,9 @@ class _Standard:
     state_word = None                 # FMUstate (FMI 2.0), FMUState (FMI 3.0)
 
     def binary(self, model_description):
-        """The path inside the FMU of the co-simulation binary fmpy loads here."""
-        identifier = model_description.coSimulation.modelIdentifier
+        """The path inside the FMU of the binary fmpy loads here (of the interface the
+        master drives: interface())."""
+        identifier = model_identifier(model_description)
         return f"binaries/{self.platform}/{identifier}{sharedLibraryExtension}"
 
     def status_name(self, status):
@@ -50,14 +53,17 @@ class _Standard:
 
 class _Fmi2(_Standard):
     version = 2
-    slave = FMU2Slave
+    slave, model = FMU2Slave, FMU2Model
     platform, state_word = platform, "FMUstate"
+    update_discrete_states = "newDiscreteStates"
 
     def callbacks(self, log):
         return _fmi2_callbacks(log)
 
     def instantiate(self, fmu, callbacks):
         fmu.instantiate(False, callbacks, True)
+
+    instantiate_model = instantiate             # (fmpy's FMU2Model takes the same)
 
     def setup(self, fmu, start_time, stop_time):
         return [("setupExperiment", lambda: fmu.setupExperiment(startTime=start_time,
@@ -78,8 +84,9 @@ class _Fmi2(_Standard):
 
 class _Fmi3(_Standard):
     version = 3
-    slave = FMU3Slave
+    slave, model = FMU3Slave, FMU3Model
     platform, state_word = platform_tuple, "FMUState"
+    update_discrete_states = "updateDiscreteStates"
 
     def callbacks(self, log):
         """FMI 3.0's logger gets the message formatted: one callback per instance."""
@@ -88,6 +95,9 @@ class _Fmi3(_Standard):
     def instantiate(self, fmu, callbacks):
         fmu.instantiate(visible=False, loggingOn=True, eventModeUsed=False,
                         earlyReturnAllowed=False, logMessage=callbacks)
+
+    def instantiate_model(self, fmu, callbacks):
+        fmu.instantiate(visible=False, loggingOn=True, logMessage=callbacks)
 
     def setup(self, fmu, start_time, stop_time):
         return [("enterInitializationMode", lambda: fmu.enterInitializationMode(
@@ -112,6 +122,17 @@ class _Fmi3(_Standard):
 
 
 _STANDARDS = {2: _Fmi2(), 3: _Fmi3()}
+
+
+def interface(model_description):
+    """The FMU's interface the master drives: co-simulation where it has it, else model
+    exchange (integrated by the master, fmi.exchange)."""
+    return "co-simulation" if model_description.coSimulation is not None else "model exchange"
+
+
+def model_identifier(model_description):
+    """The model identifier (its binary's name) of that interface."""
+    return (model_description.coSimulation or model_description.modelExchange).modelIdentifier
 
 
 def standard(model_description):

@@ -32,7 +32,8 @@ import time as _time
 from dataclasses import dataclass
 
 from . import stepper
-from ..fmi.component import Component, ComponentError
+from ..fmi.component import ComponentError
+from ..fmi.instances import make_component
 from .interrupt import is_interruption
 
 
@@ -154,6 +155,7 @@ class Master:
         self.loop_used = None           # "compiled" or "python", after a run
         self.components = {}
         self.timing = {"doStep": 0.0, "get/set": 0.0, "recording": 0.0, "total": 0.0}
+        self.integration = {}           # after a run: each model-exchange FMU's integrator
 
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
@@ -163,7 +165,7 @@ class Master:
         if not reuse:
             self.close()
             for name, path in self.system.components.items():
-                self.components[name] = Component(name, path, descriptions[name])
+                self.components[name] = make_component(name, path, descriptions[name])
         for name, c in self.components.items():
             if reuse:
                 c.reset()
@@ -379,6 +381,8 @@ class Master:
             return RunResult(False, stop_time, last, k, str(error), error.fatal)
         finally:
             self.timing["total"] = clock() - began
+            self.integration = {n: c.integration() for n, c in self.components.items()
+                                if c.integrated}        # (model exchange: what integrated it)
             for r in recorders:
                 r.close()
             if failed or not self.keep_instances:

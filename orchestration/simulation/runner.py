@@ -239,6 +239,8 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         data = loop.series.arrays() if report else {}
         report.update(completed=result.completed, error=result.error, steps=result.steps,
                       coupling=coupling, wall_time_s=master.timing["total"])
+        if master.integration:                 # model-exchange FMUs: how they were integrated
+            report["model_exchange"] = master.integration
         if pacer is not None:
             report["real_time"] = pacer.figures()
             shortfall = pacer.shortfall()

@@ -165,7 +165,7 @@ def applicable(master):
             or master.coupling != "ordered" or any(any(t) for t in master._changes.values()):
         return False
     for name, c in master.components.items():
-        if not hasattr(c.instance, "dll"):
+        if not hasattr(c.instance, "dll") or c.integrated:
             return False
         if any(kind(c.variable(o)) != "Real" for o in master._outputs[name]):
             return False

@@ -9,7 +9,7 @@ import math
 import sys
 
 from ..build.python_fmus import FMU_SOURCES, build_all
-from ..fmi.component import initialised
+from ..fmi.instances import initialised
 
 STEP = 0.01
 

@@ -15,11 +15,12 @@ from typing import NamedTuple
 
 from fmpy.validation import validate_fmu
 
-from ..fmi.component import ComponentError, initialised, load_model_description
+from ..fmi.component import ComponentError, load_model_description
+from ..fmi.instances import initialised
 from ..build.python_fmus import BLOCKS
 from .contract import block_contract
 from ..errors import UsageError
-from ..fmi.standards import standard
+from ..fmi.standards import interface, model_identifier, standard
 from ..simulation.system import missing_binary
 from .references import STEP, drive
 from ..fmi.values import kind, unsupported
@@ -131,12 +132,12 @@ def _smoke(path, md, block, contract):
 # -- the checks ---------------------------------------------------------------------------
 
 def _check_file(report, path):
-    # raises ComponentError if unreadable, not FMI 2.0 or 3.0, or without co-simulation
+    # raises ComponentError if unreadable, not FMI 2.0 or 3.0, or with neither interface
     md = load_model_description(path, report.block)
     binary = standard(md).binary(md)
     platforms = carried_platforms(path)
-    report.add("ok", f"FMI {md.fmiVersion} co-simulation, model identifier "
-                     f"{md.coSimulation.modelIdentifier}; binaries for "
+    report.add("ok", f"FMI {md.fmiVersion} {interface(md)}, model identifier "
+                     f"{model_identifier(md)}; binaries for "
                      f"{', '.join(platforms) or 'no platform'}")
     if missing_binary(path, md):
         report.add("warn", f"no binary for this machine ({binary}): its behaviour cannot "
