@@ -1,60 +1,137 @@
-"""Benchmark: a Monte-Carlo campaign on 1 and 2 local worker processes (runs per minute,
-parallel efficiency), reused against reloaded FMU instances, and the cost of one run
-against a single ``heli-cosim run``. Prints figures; asserts nothing.
+"""Benchmark: what a campaign run costs against the loop's own cost, and the client's memory
+against the number of runs. Prints figures; asserts nothing.
 
-    python benchmarks/bench_campaign.py [--runs N] [--stop-time S]
+* native FMUs: a campaign's cost per run (its wall time x workers / runs, after a warm-up:
+  everything a run costs a worker, Dask and the runner process included) beside a plain C
+  loop over the same four native FMUs (tests/harness/host.c) and beside our master's own
+  time for one run (FMUs loaded before, every output recorded in memory);
+* Python FMUs: the same, beside our master's own time for one run;
+* ``heli-cosim run --native``: the master's time (results.csv and the summary's recorders)
+  beside the same loop with the memory recorder;
+* with ``--memory 500,2000``: the client's peak RSS (VmHWM of the ``heli-cosim
+  montecarlo`` process alone, not its workers) for campaigns of those sizes.
+
+    python benchmarks/bench_campaign.py [--runs N] [--workers W] [--stop-time S]
+                                        [--memory 500,2000,10000]
 """
 import argparse
+import json
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
-from heli_cosim.campaigns.montecarlo import make_cases
-from heli_cosim.campaigns.worker import Settings
-from heli_cosim.cli.main import make_system
-from heli_cosim.campaigns.cluster import dask_client, run_cases
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from bench_cosim import whole_process  # noqa: E402
+from chost import build_host, clean_environment, run_host, write_plan  # noqa: E402
+from heli_cosim.campaigns.cluster import dask_client, run_cases  # noqa: E402
+from heli_cosim.campaigns.montecarlo import make_cases  # noqa: E402
+from heli_cosim.campaigns.worker import Settings  # noqa: E402
+from heli_cosim.cli.main import make_system  # noqa: E402
+from heli_cosim.simulation.master import Master  # noqa: E402
+from heli_cosim.simulation.recorders import MemoryRecorder  # noqa: E402
 
 
-def campaign(workers, runs, stop, reuse=True):
-    system = make_system("square")
-    settings = Settings("square", 1, stop, 0.01, system.parameters, reuse_instances=reuse)
-    cases = make_cases(runs, 1, 0.3)
+def campaign_cost(system, runs, workers, stop):
+    """Seconds a run costs a worker in a campaign: wall x workers / runs, after a warm-up
+    (the workers have loaded the FMUs)."""
+    settings = Settings("square", 1, stop, 0.01, system.parameters)
     with dask_client(workers=workers) as client:
-        run_cases(client, make_cases(workers, 99, 0.3), system.components, settings,
-                  progress=False)                    # warm-up: workers load the FMUs
+        run_cases(client, make_cases(2 * workers, 99, 0.3), system.components, settings,
+                  progress=False)
+        statuses = []
         began = time.perf_counter()
-        results = run_cases(client, cases, system.components, settings, progress=False)
+        run_cases(client, make_cases(runs, 1, 0.3), system.components, settings,
+                  progress=False, on_result=lambda r: statuses.append(r[0]["status"]))
         wall = time.perf_counter() - began
-    assert all(r[0]["status"] == "completed" for r in results)
-    return wall, sum(r[2] for r in results) / runs
+    assert statuses.count("completed") == runs, set(statuses)
+    return wall * workers / runs, 60 * runs / wall
+
+
+def master_run(system, stop, repeat):
+    """Our master's own time for one run (FMUs loaded before), the median of ``repeat``."""
+    seconds = []
+    for _ in range(repeat):
+        master = Master(system)
+        assert master.run(stop, [MemoryRecorder()]).completed
+        seconds.append(master.timing["total"])
+    return statistics.median(seconds)
+
+
+def c_loop(system, stop, repeat, folder):
+    """The plain C host's loop over the same FMUs (two columns recorded), the median."""
+    folder.mkdir(parents=True, exist_ok=True)
+    host = build_host(folder)
+    seconds = []
+    for k in range(repeat):
+        plan = write_plan(system, folder / f"plan-{k}", stop,
+                          record=["plant.elevation", "plant.travel"])
+        done, timing, _ = run_host(host, plan, folder / f"out-{k}.csv", env=clean_environment())
+        if done.returncode != 0:
+            raise SystemExit(f"C host failed: {done.stderr[-2000:]}")
+        seconds.append(timing["loop_s"])
+    return statistics.median(seconds)
+
+
+def client_peak_rss(runs, workers, stop, folder):
+    """Peak RSS (MB) of the montecarlo process itself, read from /proc while it runs."""
+    command = [sys.executable, "-m", "heli_cosim.cli.main", "montecarlo", "--native",
+               "--runs", str(runs), "--workers", str(workers), "--stop-time", str(stop),
+               "--out", str(folder)]
+    began = time.perf_counter()
+    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    peak = 0
+    while child.poll() is None:
+        try:
+            for line in Path(f"/proc/{child.pid}/status").read_text().splitlines():
+                if line.startswith("VmHWM:"):
+                    peak = max(peak, int(line.split()[1]))
+        except OSError:
+            pass
+        time.sleep(0.2)
+    if child.returncode != 0:
+        raise SystemExit(f"montecarlo of {runs} runs failed: {child.stderr.read().decode()}")
+    report = json.loads((Path(folder) / "campaign.json").read_text())
+    return peak / 1024, time.perf_counter() - began, report["runs_per_minute"]
 
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--runs", type=int, default=40)
+    p.add_argument("--runs", type=int, default=200)
+    p.add_argument("--workers", type=int, default=2)
     p.add_argument("--stop-time", type=float, default=200.0)
+    p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--memory", default="", help="campaign sizes for the client's peak RSS")
     args = p.parse_args()
-    n, stop = args.runs, args.stop_time
-    one, run_1 = campaign(1, n, stop)
-    two, run_2 = campaign(2, n, stop)
-    reload_two, run_reload = campaign(2, n, stop, reuse=False)
+    stop, n, w = args.stop_time, args.runs, args.workers
+    native, python = make_system("square", native=True), make_system("square")
     with tempfile.TemporaryDirectory() as tmp:
-        began = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission", "square",
-                        "--stop-time", str(stop), "--out", tmp], check=True,
-                       capture_output=True)
-        single = time.perf_counter() - began
-    print(f"campaign of {n} square missions of {stop:g} s, spread 0.3 (after a warm-up)")
-    print(f"  1 worker process:  {one:7.1f} s  {60 * n / one:6.1f} runs/min")
-    print(f"  2 worker processes: {two:6.1f} s  {60 * n / two:6.1f} runs/min")
-    print(f"  parallel efficiency on 2: {one / (2 * two):.2f}  (speed-up {one / two:.2f})")
-    print(f"  one run inside a worker: {run_1:.3f} s (1 worker), {run_2:.3f} s (2 workers)")
-    print(f"  2 workers, instances reloaded for every run: {reload_two:.1f} s "
-          f"({60 * n / reload_two:.1f} runs/min; a run {run_reload:.3f} s) against "
-          f"{two:.1f} s with reset")
-    print(f"  a single 'heli-cosim run' (new process, build cache warm, results and "
-          f"figure written): {single:.2f} s")
+        tmp = Path(tmp)
+        loop = c_loop(native, stop, args.repeat, tmp / "host")
+        own_native = master_run(native, stop, args.repeat)
+        own_python = master_run(python, stop, max(1, args.repeat // 2))
+        cost_native, rate_native = campaign_cost(native, n, w, stop)
+        cost_python, rate_python = campaign_cost(python, max(w, n // 20), w, stop)
+        _, summary = whole_process(tmp / "run-native", "--native")
+        print(f"square mission of {stop:g} s; campaign spread 0.3 on {w} local workers "
+              f"(medians of {args.repeat} where repeated)")
+        print(f"  native FMUs: a campaign run costs {cost_native * 1e3:7.1f} ms "
+              f"({rate_native:.0f} runs/min); the C loop {loop * 1e3:.1f} ms: "
+              f"x{cost_native / loop:.2f}; our master alone {own_native * 1e3:.1f} ms: "
+              f"x{cost_native / own_native:.2f}")
+        print(f"  Python FMUs: a campaign run costs {cost_python:7.3f} s "
+              f"({rate_python:.1f} runs/min); our master alone {own_python:.3f} s: "
+              f"x{cost_python / own_python:.2f}")
+        print(f"  heli-cosim run --native: the master's time {summary['wall_time_s'] * 1e3:.1f} ms "
+              f"(results.csv and the summary recorded); with the memory recorder "
+              f"{own_native * 1e3:.1f} ms: x{summary['wall_time_s'] / own_native:.2f}")
+        for runs in [int(v) for v in args.memory.split(",") if v]:
+            rss, wall, rate = client_peak_rss(runs, w, stop, tmp / f"mc-{runs}")
+            print(f"  montecarlo --native --runs {runs}: client peak RSS {rss:.0f} MB, "
+                  f"{wall:.0f} s, {rate:.0f} runs/min")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ from chost import (build_host, clean_environment, python_environment, run_host, 
                    write_plan)
 from heli_cosim.build import python_fmus as build  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
-from heli_cosim.fmi.component import initialised  # noqa: E402
+from heli_cosim.fmi.instances import initialised  # noqa: E402
 from heli_cosim.build.native import ensure_native  # noqa: E402
 
 STOP = 200.0
