@@ -37,3 +37,17 @@ def test_campaigns_fly_the_coupling_asked_for():
                                        coupling=c).table for c in ("ordered", "jacobi")}
     assert (tables["ordered"]["elevation_peak_deg"]
             != tables["jacobi"]["elevation_peak_deg"]).all()
+
+
+@pytest.mark.parametrize("coupling", ["ordered", "jacobi", "jacobi-ns"])
+def test_an_fmu_that_refuses_steps_past_its_stop_time_runs_under_every_coupling(coupling):
+    """OpenModelica's co-simulation FMUs refuse a doStep that ends past the stop time they
+    were given. jacobi's clock sums the steps (as Ecos's does): 100 steps of 10 ms end a
+    bit past 1 s, so the FMUs are told the time the clock reaches (it failed at 0.99 s)."""
+    from foreign import fmus
+    from heli_cosim.simulation.system import Connection, System
+    om = fmus("openmodelica")
+    system = System({"s1": om["MassSpringSubSystem1"], "s2": om["MassSpringSubSystem2"]},
+                    [Connection("s1", "x1", "s2", "x1"), Connection("s2", "x2", "s1", "x2")])
+    result = Master(system, 0.01, coupling=coupling).run(1.0, [])
+    assert result.completed, result.error

@@ -297,6 +297,19 @@ class Master:
             if interrupted and interrupted():
                 raise _Interrupted
 
+    def _clock_end(self, start_time, h, n):
+        """The time the run's clock reaches, which the FMUs are told as their stop time:
+        jacobi's sum of n steps can pass t_0 + n h by a bit, and an FMU may refuse a step
+        past the stop time it was given (OpenModelica's do)."""
+        if self.coupling == "jacobi":
+            t = start_time
+            for _ in range(n):
+                t += h
+            return t
+        if self.coupling == "jacobi-ns":
+            return (round(start_time * 1e9) + n * round(h * 1e9)) / 1e9
+        return start_time + n * h
+
     # -- the run ---------------------------------------------------------------------------
     def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0,
             interrupted=None, pacer=None):
@@ -320,7 +333,7 @@ class Master:
         self.timing = dict.fromkeys(self.timing, 0.0)
         failed = True
         try:
-            self._open(start_time, stop_time)
+            self._open(start_time, max(stop_time, self._clock_end(start_time, h, n)))
             for r in recorders:
                 r.open(self.columns)
             if self.compiled and pacer is None and stepper.applicable(self):
