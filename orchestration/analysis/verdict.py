@@ -67,13 +67,14 @@ class VerdictAccumulator:
             low, high = float(np.min(gap)), float(np.max(gap))
             self.low[axis] = low if self.low[axis] is None else min(self.low[axis], low)
             self.high[axis] = high if self.high[axis] is None else max(self.high[axis], high)
-            if steady.any():
+            if steady.any():                   # (t in order: each window's rows adjoin)
                 buckets = np.floor(t[steady] / WINDOW_S).astype(np.int64)
                 magnitude = np.abs(err[axis][steady])
-                for bucket in np.unique(buckets):
-                    peak = float(np.max(magnitude[buckets == bucket]))
-                    old = self.windows[axis].get(int(bucket))
-                    self.windows[axis][int(bucket)] = peak if old is None else max(old, peak)
+                first = np.flatnonzero(np.r_[True, buckets[1:] != buckets[:-1]])
+                peaks = np.maximum.reduceat(magnitude, first)
+                for bucket, peak in zip(buckets[first].tolist(), peaks.tolist()):
+                    old = self.windows[axis].get(bucket)
+                    self.windows[axis][bucket] = peak if old is None else max(old, peak)
         at_stop = np.zeros(len(t), dtype=bool)
         for axis, (low, high) in self.stops.items():
             reading = readings[axis]

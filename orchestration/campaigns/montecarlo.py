@@ -235,7 +235,7 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, res
     return Campaign(journal, text, report)
 
 
-PERCENTILE_SAMPLE = 2000       # runs whose trajectories the 5..95 % band is drawn from
+PERCENTILE_SAMPLE = 500        # runs whose trajectories the 5..95 % band is drawn from
 
 
 class Trajectories:
@@ -309,6 +309,10 @@ class Trajectories:
             common = {"time": data["time"], "reference": data["reference"]}
         stack = np.vstack([sampled[r] for r in sorted(sampled)]) if sampled else \
             np.vstack([low, high])
-        p5, p95 = np.percentile(stack, [5, 95], axis=0)
+        count = len(sampled)
+        del sampled
+        p5, p95 = np.empty(self.points), np.empty(self.points)
+        for i in range(0, self.points, 256):         # (no copy of the whole stack at once)
+            p5[i:i + 256], p95[i:i + 256] = np.percentile(stack[:, i:i + 256], [5, 95], axis=0)
         return {**common, "min": low, "max": high, "p5": p5, "p95": p95,
-                "sampled": len(sampled), "every": self.every}
+                "sampled": count, "every": self.every}

@@ -63,6 +63,8 @@ class System:
     connections: list
     parameters: dict = field(default_factory=dict)   # component -> {variable: value}
     _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
+    _by_name: dict = field(default_factory=dict, repr=False)        # path -> {name: var}
+    _checked: tuple = field(default=None, repr=False)   # the structure last found right
 
     def description(self, component):
         """The component's model description, read once per FMU file."""
@@ -90,7 +92,23 @@ class System:
         """Connectors exist with the right causality and type, every input is fed once, and
         every parameter set exists; returns the model descriptions by component."""
         mds = {name: self.description(name) for name in self.components}
-        variables = {name: {v.name: v for v in md.modelVariables} for name, md in mds.items()}
+        variables = {name: self._variables(name) for name in mds}
+        structure = (tuple((n, str(p)) for n, p in self.components.items()),
+                     tuple((c.source, c.output, c.target, c.input, id(c.transformation),
+                            c.unit) for c in self.connections))
+        if structure != self._checked:           # (a campaign checks it once, not a run)
+            self._check_structure(mds, variables)
+            self._checked = structure
+        self._check_parameters(variables)
+        return mds
+
+    def _variables(self, component):
+        path = self.components[component]
+        if path not in self._by_name:
+            self._by_name[path] = {v.name: v for v in self.description(component).modelVariables}
+        return self._by_name[path]
+
+    def _check_structure(self, mds, variables):
 
         def lookup(component, name, causality, role):
             var = variables[component].get(name)
@@ -137,7 +155,14 @@ class System:
                     f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
                     f"and by {c}")
             fed[c.target, c.input] = c
+        for name, md in mds.items():
+            self._require_binary(name, md)
+
+    def _check_parameters(self, variables):
         for component, values in self.parameters.items():
+            if component not in variables:
+                raise SystemDescriptionError(f"unknown component '{component}' to set values "
+                                             f"of; the system has {', '.join(variables)}")
             for name in values:
                 var = variables[component].get(name)
                 if var is None:
@@ -147,9 +172,6 @@ class System:
                     raise SystemDescriptionError(
                         f"{component}.{name}: is an {var.causality}; only "
                         "parameters and start values can be set")
-        for name, md in mds.items():
-            self._require_binary(name, md)
-        return mds
 
     def _require_binary(self, component, md):
         """The FMU has the binary this machine loads (bad input otherwise, before anything

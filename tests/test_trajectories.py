@@ -1,0 +1,53 @@
+"""The campaign figure's trajectories (montecarlo.Trajectories): one append-only file of
+fixed-size records whatever the campaign's size, a record torn by a kill dropped on
+--resume, the envelope over every run and the percentile band over a bounded sample."""
+import numpy as np
+
+from heli_cosim.campaigns import montecarlo
+from heli_cosim.campaigns.montecarlo import Trajectories
+
+POINTS = 7
+
+
+def trajectory(run):
+    rng = np.random.default_rng(run)
+    return {"time": np.arange(POINTS) * 0.1, "reference.travel_ref": np.ones(POINTS),
+            "plant.travel": rng.normal(size=POINTS).astype(np.float32)}
+
+
+def test_the_envelope_covers_every_run_and_the_band_a_bounded_sample(tmp_path, monkeypatch):
+    monkeypatch.setattr(montecarlo, "PERCENTILE_SAMPLE", 10)
+    kept = Trajectories(tmp_path, resume=False, runs=40)
+    for run in range(40):
+        kept.add(run, trajectory(run))
+    kept.close()
+    assert sorted(p.name for p in (tmp_path / ".trajectories").iterdir()) == \
+        ["common.npz", "travel.f32"]                  # two files, not a file a run
+    bands = kept.bands(chunk=3)                       # (read a few records at a time)
+    every = np.vstack([trajectory(r)["plant.travel"] for r in range(40)])
+    np.testing.assert_array_equal(bands["min"], every.min(axis=0))
+    np.testing.assert_array_equal(bands["max"], every.max(axis=0))
+    assert bands["every"] == 4 and bands["sampled"] == 10
+    sample = every[::4]
+    np.testing.assert_allclose(bands["p5"], np.percentile(sample, 5, axis=0))
+    np.testing.assert_array_equal(bands["reference"], np.ones(POINTS))
+
+
+def test_a_torn_record_is_dropped_and_a_run_flown_twice_counts_once(tmp_path, monkeypatch):
+    monkeypatch.setattr(montecarlo, "PERCENTILE_SAMPLE", 100)
+    kept = Trajectories(tmp_path, resume=False, runs=5)
+    for run in range(3):
+        kept.add(run, trajectory(run))
+    kept.close()
+    with open(tmp_path / ".trajectories" / "travel.f32", "ab") as f:
+        f.write(b"\x01\x02\x03")                      # killed while writing run 3
+    again = Trajectories(tmp_path, resume=True, runs=5)
+    again.add(2, trajectory(2))                       # its row was not written: flown again
+    again.add(3, trajectory(3))
+    again.close()
+    bands = again.bands()
+    assert bands["sampled"] == 4                      # runs 0..3, run 2 once
+    every = np.vstack([trajectory(r)["plant.travel"] for r in range(4)])
+    np.testing.assert_array_equal(bands["max"], every.max(axis=0))
+    size = (tmp_path / ".trajectories" / "travel.f32").stat().st_size
+    assert size == 5 * (8 + 4 * POINTS)
