@@ -22,6 +22,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from ..simulation.stepper import CALL_GET, CALL_SET, CALL_STEP, Watch, fmi_function
@@ -140,7 +141,7 @@ class Runner:
 
 
 _FMUS = {}            # on a worker: campaign key -> FMU blobs (from the worker plugin)
-_RUNNERS = {}         # (campaign key, settings) -> isolation.Runner
+_RUNNERS = {}         # (worker thread, campaign key, settings) -> isolation.Runner
 
 
 def receive_fmus(key, blobs):
@@ -148,19 +149,22 @@ def receive_fmus(key, blobs):
 
 
 def evaluate_batch(cases, settings, key):
-    """Entry point on a worker: one runner process per campaign and worker, kept between
-    runs and tasks, which runs the cases one after the other (isolation.Runner: a crash
-    or a hang of an FMU costs a row, not this worker nor the rest of the batch). Returns
-    ([(row, trajectory, seconds)], retire); retire is None: a runner whose FMU went fatal
-    is replaced by the Runner itself."""
-    runner = _RUNNERS.get((key, repr(settings)))
+    """Entry point on a worker: one runner process per campaign and worker thread, kept
+    between runs and tasks, which runs the cases one after the other (isolation.Runner: a
+    crash or a hang of an FMU costs a row, not this worker nor the rest of the batch).
+    A worker of several threads (``dask worker``'s default is one a core) has a runner for
+    each: a runner's pipe carries one case at a time. Returns ([(row, trajectory,
+    seconds)], retire); retire is None: a runner whose FMU went fatal is replaced by the
+    Runner itself."""
+    thread = threading.get_ident()
+    runner = _RUNNERS.get((thread, key, repr(settings)))
     if runner is None:
         if key not in _FMUS:
             raise RuntimeError(f"this worker has not received the FMUs of campaign {key}")
-        for old in list(_RUNNERS):
+        for old in [old for old in _RUNNERS if old[0] == thread]:
             _RUNNERS.pop(old).close()
         runner = Runner(_FMUS[key], settings, settings.run_timeout)
-        _RUNNERS[(key, repr(settings))] = runner
+        _RUNNERS[(thread, key, repr(settings))] = runner
     return [runner.run(case)[:3] for case in cases], None
 
 
@@ -176,7 +180,6 @@ def _how(code):
 def main(progress_path):
     """The runner process: the FMUs and settings, then cases, one result each."""
     import faulthandler
-    import threading
     faulthandler.enable()                    # a crash's Python traceback on stderr
     parent = os.getppid()
 
