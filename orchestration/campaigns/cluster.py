@@ -18,7 +18,7 @@ from contextlib import contextmanager
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .isolation import evaluate_batch, receive_fmus
+from .isolation import evaluate_batch, forget_fmus, receive_fmus
 
 
 class FmuPlugin(WorkerPlugin):
@@ -30,6 +30,9 @@ class FmuPlugin(WorkerPlugin):
 
     def setup(self, worker):
         receive_fmus(self.key, self.blobs)
+
+    def teardown(self, worker):
+        forget_fmus(self.key)
 
 
 @contextmanager
@@ -75,14 +78,18 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
     about TASK_SECONDS by the runs' mean time so far, at most BATCH, and fewer where few
     cases are left a worker: a short native run is then not dwarfed by a task's cost, nor
     a long run's campaign slowed at its end), at most IN_FLIGHT tasks a worker in
-    flight, the next submitted as one finishes. A case that fails is a row with status 'failed' and its message; the
+    flight (a worker of several threads counts as that many; workers that join or leave
+    are counted again every few seconds), the next submitted as one finishes. At the end
+    the plugin is unregistered: a cluster that outlives the campaign does not keep its
+    FMUs. A case that fails is a row with status 'failed' and its message; the
     others go on. ``interrupted()``, if given, is asked after every finished task: True
     cancels the tasks not yet done (the runs done are kept). ``total``: the number of
     cases, for the progress bar and the batch size, where ``cases`` has no len()."""
     from dask.distributed import as_completed
     blobs, key = fmu_payload(fmu_paths)
-    client.register_plugin(FmuPlugin(blobs, key))
-    workers = max(1, len(client.scheduler_info()["workers"]))
+    plugin = FmuPlugin(blobs, key)
+    client.register_plugin(plugin)
+    slots = [threads(client), time.monotonic() + RECOUNT]
     total = len(cases) if total is None else total
     size = [batch or 1]
     batches = _batches(cases, size)
@@ -92,14 +99,18 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
     futures = {}
 
     def submit():
-        group = next(batches, None)
-        if group is not None:
+        """Tasks submitted until IN_FLIGHT a worker thread are in flight."""
+        if time.monotonic() >= slots[1]:
+            slots[:] = threads(client), time.monotonic() + RECOUNT
+        while len(futures) < IN_FLIGHT * slots[0]:
+            group = next(batches, None)
+            if group is None:
+                return
             future = client.submit(evaluate_batch, group, settings, key, pure=False)
             futures[future] = group
             pending.add(future)
 
-    for _ in range(IN_FLIGHT * workers):
-        submit()
+    submit()
     try:
         for future in pending:
             group = futures.pop(future)
@@ -120,7 +131,7 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
                 if result[2] == result[2]:
                     cpu, timed = cpu + result[2], timed + 1
             if not batch and timed:
-                left = max(0, total - done) // (IN_FLIGHT * workers)
+                left = max(0, total - done) // (IN_FLIGHT * slots[0])
                 size[0] = max(1, min(BATCH, int(TASK_SECONDS * timed / cpu) if cpu else BATCH,
                                      left))
             if bar is not None:
@@ -132,12 +143,22 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
     finally:
         if bar is not None:
             bar.close()
+        try:
+            client.unregister_worker_plugin(plugin.name)
+        except Exception:                     # (the cluster gone, or already without it)
+            pass
     return done, cpu, timed
+
+
+def threads(client):
+    """The worker threads of the cluster now (at least 1: tasks wait for a worker)."""
+    return max(1, sum(client.nthreads().values()))
 
 
 BATCH = 16           # runs a task at most
 TASK_SECONDS = 0.5   # what a task's runs should take: Dask's cost a task is ~1-5 ms
-IN_FLIGHT = 3        # tasks a worker submitted at once: queued ahead, bounded
+IN_FLIGHT = 3        # tasks a worker thread submitted at once: queued ahead, bounded
+RECOUNT = 2.0        # s: how often the worker threads are counted again
 
 
 def _batches(cases, size):

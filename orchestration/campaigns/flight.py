@@ -72,7 +72,7 @@ def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
     from .cluster import dask_client, run_cases      # (Dask only where it is used)
     with catching_sigint() as interrupted:
         with dask_client(cluster.workers, cluster.scheduler) as client:
-            workers = len(client.scheduler_info()["workers"])
+            workers = len(client.nthreads())
             done, cpu, timed = run_cases(client, cases, fmus, settings,
                                          interrupted=interrupted, on_result=on_result,
                                          total=total)

@@ -148,6 +148,12 @@ def receive_fmus(key, blobs):
     _FMUS[key] = blobs
 
 
+def forget_fmus(key):
+    """The campaign's plugin unregistered: its FMUs no longer kept (a runner that has
+    them goes on until the next campaign on its thread replaces it)."""
+    _FMUS.pop(key, None)
+
+
 def evaluate_batch(cases, settings, key):
     """Entry point on a worker: one runner process per campaign and worker thread, kept
     between runs and tasks, which runs the cases one after the other (isolation.Runner: a
