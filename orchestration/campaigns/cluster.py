@@ -14,11 +14,17 @@ import itertools
 import os
 import sys
 import time
+from concurrent.futures import CancelledError
 from contextlib import contextmanager
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from .isolation import evaluate_batch, forget_fmus, receive_fmus
+
+
+class ClusterLost(RuntimeError):
+    """The scheduler went away part way: the runs not done are not rows (they are not
+    the runs' failures), so that --resume flies them."""
 
 
 class FmuPlugin(WorkerPlugin):
@@ -83,7 +89,8 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
     the plugin is unregistered: a cluster that outlives the campaign does not keep its
     FMUs. A case that fails is a row with status 'failed' and its message; the
     others go on. ``interrupted()``, if given, is asked after every finished task: True
-    cancels the tasks not yet done (the runs done are kept). ``total``: the number of
+    cancels the tasks not yet done (the runs done are kept). A scheduler lost part way raises
+    ClusterLost. ``total``: the number of
     cases, for the progress bar and the batch size, where ``cases`` has no len()."""
     from dask.distributed import as_completed
     blobs, key = fmu_payload(fmu_paths)
@@ -120,7 +127,10 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
                 if retire:                    # an FMU went fatal in that process: end it
                     _forgotten(client, future.key)
                     client.run(_end_process, workers=[retire], wait=False)
-            except Exception as error:        # the worker itself died or the task broke
+            except CancelledError as error:   # not by us: the scheduler was lost
+                raise ClusterLost(f"the campaign lost its Dask cluster ({error}); the runs "
+                                  f"done are kept: --resume flies the rest") from None
+            except Exception as error:        # the task broke, or its workers kept dying
                 message = " ".join(f"{type(error).__name__}: {error}".split())
                 results = [(dict(case.row(), status="failed", error=message), None,
                             float("nan")) for case in group]
