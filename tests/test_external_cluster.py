@@ -220,3 +220,29 @@ def test_a_worker_of_two_threads_runs_a_runner_for_each(local_table, tmp_path):
         runners = client.run(lambda: sorted({thread for thread, _, _ in isolation._RUNNERS}))
     assert [len(threads) for threads in runners.values()] == [2]
     assert (tmp_path / "runs.csv").read_bytes() == local_table
+
+
+def test_a_scheduler_lost_part_way_writes_no_row_of_it_and_resumes(external, local_table,
+                                                                   tmp_path):
+    """The runs under way when the scheduler goes are no rows (they did not fail): the
+    command ends with an error and --resume on another scheduler flies them."""
+    (tmp_path / "doomed").mkdir()
+    doomed = External(tmp_path / "doomed", workers=1)
+    out = tmp_path / "c"
+    try:
+        campaign = heli_cosim(*CAMPAIGN, "--scheduler", doomed.address, "--out", out)
+        deadline = time.monotonic() + WAIT
+        while len(rows_in(out / "runs.csv")) < RUNS // 4:
+            assert campaign.poll() is None and time.monotonic() < deadline, \
+                campaign.stderr.read()
+            time.sleep(0.02)
+        os.killpg(doomed.processes[0].pid, signal.SIGKILL)     # the scheduler
+        _, err = campaign.communicate(timeout=WAIT)
+    finally:
+        doomed.close()
+    kept = rows_in(out / "runs.csv")
+    print(f"scheduler killed: {len(kept)} rows kept; {err.strip().splitlines()[-1]}")
+    assert campaign.returncode == 2 and "lost its Dask cluster" in err, err
+    assert len(kept) < RUNS and not [row for row in kept if ",failed," in row]
+    finished(heli_cosim(*CAMPAIGN, "--scheduler", external.address, "--resume", "--out", out))
+    assert (out / "runs.csv").read_bytes() == local_table
