@@ -122,11 +122,8 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
         for future in pending:
             group = futures.pop(future)
             try:
-                results, retire = future.result()
+                results = future.result()
                 future.release()              # held here now: no recomputation if lost
-                if retire:                    # an FMU went fatal in that process: end it
-                    _forgotten(client, future.key)
-                    client.run(_end_process, workers=[retire], wait=False)
             except CancelledError as error:   # not by us: the scheduler was lost
                 raise ClusterLost(f"the campaign lost its Dask cluster ({error}); the runs "
                                   f"done are kept: --resume flies the rest") from None
@@ -179,26 +176,6 @@ def _batches(cases, size):
         if not group:
             return
         yield group
-
-
-def _forgotten(client, key, seconds=10.0):
-    """Wait until the scheduler has forgotten ``key`` (released above): a worker that ends
-    while it still holds the key would make the scheduler compute it again elsewhere,
-    and so run the fatal case on a second process."""
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if not client.run_on_scheduler(_knows, key):
-            return
-        time.sleep(0.02)
-
-
-def _knows(key, dask_scheduler=None):
-    return key in dask_scheduler.tasks
-
-
-async def _end_process():
-    """Run on a worker whose FMU went fatal: the process ends; its nanny starts anew."""
-    os._exit(70)
 
 
 def _bar(total):

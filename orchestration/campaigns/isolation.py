@@ -159,9 +159,8 @@ def evaluate_batch(cases, settings, key):
     between runs and tasks, which runs the cases one after the other (isolation.Runner: a
     crash or a hang of an FMU costs a row, not this worker nor the rest of the batch).
     A worker of several threads (``dask worker``'s default is one a core) has a runner for
-    each: a runner's pipe carries one case at a time. Returns ([(row, trajectory,
-    seconds)], retire); retire is None: a runner whose FMU went fatal is replaced by the
-    Runner itself."""
+    each: a runner's pipe carries one case at a time. Returns [(row, trajectory,
+    seconds)]; a runner whose FMU went fatal is replaced by the Runner itself."""
     thread = threading.get_ident()
     runner = _RUNNERS.get((thread, key, repr(settings)))
     if runner is None:
@@ -171,7 +170,7 @@ def evaluate_batch(cases, settings, key):
             _RUNNERS.pop(old).close()
         runner = Runner(_FMUS[key], settings, settings.run_timeout)
         _RUNNERS[(thread, key, repr(settings))] = runner
-    return [runner.run(case)[:3] for case in cases], None
+    return [runner.run(case)[:3] for case in cases]
 
 
 def _how(code):
