@@ -22,10 +22,15 @@ algebraic loop. The recorders get each output as its FMU gives it at t_k once it
 at t_k are set (what Ecos writes), and the points are t_(k+1) = t_k + h, a sum, as
 Ecos advances its clock (it differs from t_0 + k h in the last bits, which is enough to
 move an encoder count a hundred seconds later): so a run reproduces Ecos's to the digits
-it prints. ``jacobi-ns`` is the same coupling with libcosim's conventions: its clock
+it prints (the last step is cut to end on t_0 + n h, which the sum may pass by an ulp:
+FMUs that were told the stop time refuse a step past it, MapleSim's and OpenModelica's
+do). ``jacobi-ns`` is the same coupling with libcosim's conventions: its clock
 counts integer nanoseconds (t_k = (t_0 + k h in ns) / 1e9, each step h_k = t_(k+1) - t_k)
 and it records each output as read, before the point's inputs are set (the value passed
-on); with them a run reproduces libcosim's to the last bit. The jacobi couplings run in
+on); with them a run reproduces libcosim's to the last bit. Before t_0 is recorded it
+makes libcosim's initial passes too, as many rounds of reading every output and passing
+it on as there are components: an output that depends directly on connected inputs is
+recorded at t_0 with their values, not their start values. The jacobi couplings run in
 the Python loop.
 """
 import time as _time
@@ -245,6 +250,16 @@ class Master:
             values[name] = self._read[name]()
         return values
 
+    def _settle(self, t):
+        """libcosim's initial passes (jacobi-ns, before the point t_0 is recorded): as many
+        rounds as there are components, each reading every output and passing it on, so
+        that an output that depends directly on inputs is recorded at t_0 with its
+        connected inputs, not with their start values; the last round is _propagate's."""
+        for _ in range(len(self.components) - 1):
+            values = {n: self._read[n]() for n in self.components}
+            for name in self.components:
+                self._feed(name, values)
+
     def _solve_loop(self, group, values, t):
         """Fixed-point iteration of an algebraic loop at the communication point."""
         for _ in range(self.loop_iterations):
@@ -330,10 +345,13 @@ class Master:
             self.loop_used = "python"
             t = start_time
             t0_ns, h_ns = round(start_time * 1e9), round(h * 1e9)     # (jacobi-ns)
+            end = start_time + n * h                                  # (jacobi)
             while True:
                 step = h
                 if self.coupling == "jacobi":
-                    t = start_time if k == 0 else t + h
+                    t = start_time if k == 0 else end if k == n else t + h
+                    if k == n - 1:    # the sum may pass the stop time by an ulp, and an
+                        step = end - t          # FMU refuse a step past it: end on it
                 elif self.coupling == "jacobi-ns":
                     t = (t0_ns + k * h_ns) / 1e9
                     step = (t0_ns + (k + 1) * h_ns) / 1e9 - t
@@ -344,6 +362,8 @@ class Master:
                 if pacer is not None:
                     pacer.wait(k)
                 a = clock()
+                if k == 0 and self.coupling == "jacobi-ns":
+                    self._settle(t)
                 values = self._propagate(t)
                 b = clock()
                 if k % record_every == 0 or k == n:
