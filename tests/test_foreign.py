@@ -194,9 +194,13 @@ def deviation(a, b, columns=None):
     the rows both have, their times equal; and the columns compared."""
     shared = columns or sorted(k for k in a if k in b and k != "time")
     n = min(len(a["time"]), len(b["time"]))
-    assert n >= max(len(a["time"]), len(b["time"])) - 1     # (Ecos may stop one short)
+    # Ecos leaves out a last step its summed clock would end past the stop time (1 s:
+    # 100 steps of 0.01 sum to 1.0000000000000007): its table ends a row short
+    assert n >= max(len(a["time"]), len(b["time"])) - 1
     assert np.max(np.abs(a["time"][:n] - b["time"][:n])) < 1e-9
-    return max(float(np.max(np.abs(a[k][:n] - b[k][:n]))) for k in shared), shared
+    worst = max(float(np.max(np.abs(a[k][:n] - b[k][:n]))) for k in shared)
+    print(f"largest deviation {worst:.3g} over {n} rows of {', '.join(shared)}")
+    return worst, shared
 
 
 # -- 1. the archives -----------------------------------------------------------------------
