@@ -43,7 +43,7 @@ def test_campaigns_fly_the_coupling_asked_for():
 def test_an_fmu_that_refuses_steps_past_its_stop_time_runs_under_every_coupling(coupling):
     """OpenModelica's co-simulation FMUs refuse a doStep that ends past the stop time they
     were given. jacobi's clock sums the steps (as Ecos's does): 100 steps of 10 ms end a
-    bit past 1 s, so the FMUs are told the time the clock reaches (it failed at 0.99 s)."""
+    bit past 1 s, so its last step is cut to end on it (it failed at 0.99 s)."""
     from foreign import fmus
     from heli_cosim.simulation.system import Connection, System
     om = fmus("openmodelica")
