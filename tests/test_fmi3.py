@@ -196,6 +196,14 @@ def _edit(old, new):
     return edit
 
 
+def _edits(*edits):
+    def edit(text):
+        for one in edits:
+            text = one(text)
+        return text
+    return edit
+
+
 COSIM = model_description().split("<CoSimulation")[1].split("/>")[0]
 BAD = {
     "ModelExchangeOnly": (
@@ -209,12 +217,24 @@ BAD = {
     "ArrayOutput": (
         _edit('unit="rad" description="travel reference"/>',
               'unit="rad" description="travel reference"><Dimension start="3"/></Float64>'),
-        "reference: the FMU ArrayOutput.fmu: output 'travel_ref' is an array "
-        "(1 <Dimension>); connectors are scalars"),
+        "connection reference.travel_ref -> position_ctrl.travel_ref: shapes do not match: "
+        "3 output, a scalar input (arrays are connected whole, element by element)"),
     "Float32Output": (
         _edit('<Float64 name="travel_ref_dot"', '<Float32 name="travel_ref_dot"'),
-        "reference: the FMU Float32Output.fmu: output 'travel_ref_dot' is of type Float32; "
-        "connectors are Float64, Int32, Enumeration, Boolean or String"),
+        "connection reference.travel_ref_dot -> position_ctrl.travel_ref_dot: types do not "
+        "match: Float32 output, Real input"),
+    "ClockInput": (
+        _edit("</ModelVariables>", '<Clock name="tick" valueReference="900" causality="input" '
+              'intervalVariability="triggered"/></ModelVariables>'),
+        "reference: the FMU ClockInput.fmu: input 'tick' is a Clock; an FMU with clocks "
+        "needs event mode (FMI 3.0 §4.2.1), which the master does not use"),
+    "ClockedOutput": (
+        _edits(_edit("</ModelVariables>", '<Clock name="tick" valueReference="900" '
+                     'causality="local" intervalVariability="triggered"/></ModelVariables>'),
+               _edit('<Float64 name="travel_ref_dot"',
+                     '<Float64 clocks="900" name="travel_ref_dot"')),
+        "reference: the FMU ClockedOutput.fmu: output 'travel_ref_dot' is clocked (clocks: "
+        "tick); an FMU with clocks needs event mode"),
 }
 
 
@@ -228,7 +248,7 @@ def test_bad_fmi3_input_is_one_line_exit_2(name, tmp_path, capsys):
                          "--replace", f"reference={fmu}", "--out", tmp_path / "out")
     assert code == 2 and err.count("\n") == 1, err
     assert message.format(path=fmu) in err
-    with pytest.raises(heli_cosim.HeliCosimError, match="reference: "):
+    with pytest.raises(heli_cosim.HeliCosimError, match=r"reference(: |\.travel_ref)"):
         heli_cosim.simulate("square", replace={"reference": str(fmu)}, stop_time=1,
                             output_dir=None)
 
@@ -250,9 +270,10 @@ def test_a_wrong_instantiation_token_fails_instantiation_with_the_fmu_s_message(
                             "token {00000000-2b7d-4e0a-9f3b-7d2e8a4c6b10}")
 
 
-def test_an_fmi3_array_input_is_refused_on_a_connection(c_reference, tmp_path, capsys):
+def test_an_fmi3_array_input_fed_by_a_scalar_is_refused(c_reference, tmp_path, capsys):
     """A connected input with a <Dimension> (here: the attitude controller's place taken
-    by a description with an array input) is refused before anything is loaded."""
+    by a description with an array input) fed by a scalar is refused, naming both ends,
+    before anything is loaded."""
     text = model_description(edit=_edit(
         '<Float64 name="elevation_ref" valueReference="6" causality="output"',
         '<Float64 name="elevation" valueReference="12" causality="input" start="0">'
@@ -263,8 +284,8 @@ def test_an_fmi3_array_input_is_refused_on_a_connection(c_reference, tmp_path, c
     system.components["reference"] = fmu
     from heli_cosim.simulation.system import Connection, SystemDescriptionError
     system.connections.append(Connection("plant", "elevation", "reference", "elevation"))
-    with pytest.raises(SystemDescriptionError, match=r"reference: the FMU ArrayInput.fmu: "
-                       r"input 'elevation' is an array \(1 <Dimension>\)"):
+    with pytest.raises(SystemDescriptionError, match=r"connection plant.elevation -> "
+                       r"reference.elevation: shapes do not match: a scalar output, 2 input"):
         system.check()
 
 
@@ -299,8 +320,7 @@ def test_validate_passes_the_c_fmi3_fmu(c_reference, capsys):
            'reference"'), "[FAIL] output 'travel_ref': unit is 'deg', 'rad' expected"),
     (_edit('unit="rad" description="travel reference"/>',
            'unit="rad" description="travel reference"><Dimension start="2"/></Float64>'),
-     "[FAIL] output 'travel_ref': an array (1 <Dimension>); connectors are scalars; a scalar "
-     "Real expected"),
+     "[FAIL] output 'travel_ref': an array of 2 elements; a scalar Real expected"),
     (_edit('<Int32 name="mission"', '<Float64 name="mission"'),
      "[FAIL] parameter 'mission': of type Float64; a scalar Integer expected"),
 ])

@@ -281,14 +281,25 @@ class Component:
         return check
 
     def set(self, name, value):
+        """Set a variable: a value of its type, or for an array a sequence of all its
+        elements, row-major."""
         write = self._accessor(name, "Set")
+        var = self.variables[name]
         try:
-            write([value])
+            if not values.shape(var):
+                write([value])
+            elif isinstance(value, (str, bytes)) or len(value) != values.size(var):
+                raise ValueError(f"an array of {values.size(var)} elements needs "
+                                 f"{values.size(var)} values")
+            else:
+                write(list(value))
         except (TypeError, ValueError) as error:    # a value its type cannot take
             raise ComponentError(f"{self.name}.{name}: cannot set {value!r}: {error}") from None
 
     def get(self, name):
-        return self._accessor(name, "Get")()[0]
+        """A variable's value; an array's as a list of its elements, row-major."""
+        got = self._accessor(name, "Get")()
+        return got if values.shape(self.variables[name]) else got[0]
 
     def reader(self, names):
         """A function returning the current values of the variables ``names``, any type."""

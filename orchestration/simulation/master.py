@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 from . import stepper
 from ..fmi.component import Component, ComponentError
+from ..fmi.values import element_names, size
 from .interrupt import is_interruption
 
 
@@ -121,9 +122,19 @@ def propagation_plan(components, connections):
     return plan, feedthrough
 
 
+def _positions(component, outputs):
+    """Output name -> the position of its first value in the component's flat outputs."""
+    positions, position = {}, 0
+    for name in outputs:
+        positions[name] = position
+        position += size(component.variable(name))
+    return positions
+
+
 def _change(new, old):
-    """How far an iterate moved: the difference of numbers, any change of a string."""
-    if isinstance(new, str):
+    """How far an iterate moved: the difference of numbers, any change of a string or a
+    Binary value."""
+    if isinstance(new, (str, bytes)):
         return 0.0 if new == old else float("inf")
     return abs(new - old)
 
@@ -177,18 +188,21 @@ class Master:
         self._wire()
 
     def _wire(self):
+        """Readers, writers and the flat positions of every value: a component's outputs
+        are read as one flat list, an array's elements in its place (row-major), and a
+        connection of arrays feeds its input element by element."""
         comps = list(self.components.values())
         self._outputs = {c.name: c.names("output") for c in comps}
         self._read = {c.name: c.reader(self._outputs[c.name]) for c in comps}
-        self._position = {c.name: {n: i for i, n in enumerate(self._outputs[c.name])}
-                          for c in comps}
-        self._inputs = {c.name: [] for c in comps}      # (input, source, position)
+        self._position = {c.name: _positions(c, self._outputs[c.name]) for c in comps}
+        self._inputs = {c.name: [] for c in comps}      # (input, source, position) a value
         self._changes = {c.name: [] for c in comps}     # the connections' transformations
         for conn in self.system.connections:
-            self._inputs[conn.target].append(
-                (conn.input, conn.source, self._position[conn.source][conn.output]))
-            self._changes[conn.target].append(conn.transformation)
-        self._write = {c.name: c.writer([i[0] for i in self._inputs[c.name]])
+            start = self._position[conn.source][conn.output]
+            for i in range(size(self.components[conn.target].variable(conn.input))):
+                self._inputs[conn.target].append((conn.input, conn.source, start + i))
+                self._changes[conn.target].append(conn.transformation)
+        self._write = {c.name: c.writer(list(dict.fromkeys(i[0] for i in self._inputs[c.name])))
                        for c in comps}
         self._plan, self._feedthrough = propagation_plan(self.components,
                                                          self.system.connections)
@@ -198,7 +212,9 @@ class Master:
                 self._reread = [n for n, through in self._feedthrough.items() if through]
             self._plan = [([name], False) for name in self.components]
             self._feedthrough = dict.fromkeys(self.components, False)
-        self.columns = ["time"] + [f"{c}.{o}" for c in self.components for o in self._outputs[c]]
+        self.columns = ["time"] + [f"{name}.{element}" for name, c in self.components.items()
+                                   for o in self._outputs[name]
+                                   for element in element_names(c.variable(o))]
         self._index = {name: i for i, name in enumerate(self.components)}
 
     def close(self):

@@ -33,7 +33,9 @@ class CsvRecorder:
         self._file.flush()
 
     def record(self, row):
-        self._writer.writerow([v if type(v) is str else repr(v) for v in row])
+        """One row: a float as its repr (17 digits, exact), an int as its digits (exact,
+        a UInt64 beyond 2^53 too), a String as its text, a Binary value as hex."""
+        self._writer.writerow([cell(v) for v in row])
         self._file.flush()
 
     def record_rows(self, rows):
@@ -94,6 +96,16 @@ class CsvRecorder:
             self._file = None
 
 
+def cell(value):
+    """A recorded value as results.csv's text (see CsvRecorder.record)."""
+    kind = type(value)
+    if kind is str:
+        return value
+    if kind is bytes:
+        return value.hex()
+    return repr(value)
+
+
 def _start_writer(path):
     try:
         # a session of its own: a terminal's Ctrl-C goes to the run, which ends the
@@ -143,21 +155,31 @@ class MemoryRecorder:
             return {"time": np.zeros(0)}
         parts = self._parts + ([self._pending] if self._pending else [])
         width = len(self.columns)
-        try:
-            blocks = [p if isinstance(p, np.ndarray) else
-                      np.array(p, dtype=float).reshape(-1, width) for p in parts]
-        except ValueError:                   # a String column: each column on its own
-            rows = self.rows
+        if any(_inexact(p) for p in parts if not isinstance(p, np.ndarray)):
+            rows = self.rows                 # each column on its own
             return {name: _column([row[i] for row in rows])
                     for i, name in enumerate(self.columns)}
+        blocks = [p if isinstance(p, np.ndarray) else
+                  np.array(p, dtype=float).reshape(-1, width) for p in parts]
         data = np.concatenate(blocks) if blocks else np.zeros((0, width))
         return {name: data[:, i] for i, name in enumerate(self.columns)}
 
 
+def _inexact(rows):
+    """Whether rows hold a value a float array would change: text, bytes, or an integer
+    beyond 2^53 (a UInt64 or Int64 output)."""
+    return any(type(v) in (str, bytes) or (type(v) is int and not -2**53 <= v <= 2**53)
+               for row in rows for v in row)
+
+
 def _column(values):
-    """A float array of numbers; an array of str for a String output."""
-    if any(isinstance(v, str) for v in values):
-        return np.array(values, dtype=str)
+    """A float array of numbers; an array of str for a String output (hex text for a
+    Binary one); int64 or uint64 for integers a double would round."""
+    if any(isinstance(v, (str, bytes)) for v in values):
+        return np.array([cell(v) if isinstance(v, bytes) else v for v in values], dtype=str)
+    if any(type(v) is int and not -2**53 <= v <= 2**53 for v in values) and \
+            all(type(v) is int for v in values):
+        return np.array(values, dtype=np.uint64 if max(values) > 2**63 - 1 else np.int64)
     return np.array(values, dtype=float)
 
 

@@ -8,7 +8,6 @@ API) differ.
 """
 import contextlib
 import json
-import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,31 +37,24 @@ def _parse_assignment(text, what):
 
 
 def _typed(system, component, variable, text):
-    """The value of --set converted to the variable's FMI type."""
+    """The value of --set converted to the variable's FMI type (values.from_text: every
+    FMI 2.0 and 3.0 type but Clock; an array's elements separated by spaces)."""
     md = system.description(component)
     var = next((v for v in md.modelVariables if v.name == variable), None)
     if var is None:
         raise UsageError(f"--set {component}.{variable}: {component} has no variable "
                          f"'{variable}'")
-    kind = values.kind(var)               # FMI 2.0 and 3.0 type names alike
-    if kind is None:
-        raise UsageError(f"--set {component}.{variable}: {values.unsupported(var)}")
-    if kind == "String":
-        return text
+    problem = values.unsupported(var)
+    if problem:
+        raise UsageError(f"--set {component}.{variable}: {problem}")
     try:
-        if kind == "Boolean":
-            if text.lower() not in ("true", "false", "1", "0"):
-                raise ValueError
-            return text.lower() in ("true", "1")
-        if kind in ("Integer", "Enumeration"):
-            return int(text)
-        value = float(text)
-        if not math.isfinite(value):
-            raise ValueError
-        return value
-    except ValueError:
+        return values.from_text(var, text)
+    except ValueError as error:
+        why = str(error)
+        because = f" ({why})" if why and "invalid literal" not in why and \
+            "could not convert" not in why and "non-hexadecimal" not in why else ""
         raise UsageError(f"--set {component}.{variable}={text}: not a valid "
-                         f"{var.type} value") from None
+                         f"{var.type} value{because}") from None
 
 
 def our_fmus(native=False, fmi_version=2, platforms=None):

@@ -62,17 +62,33 @@ class Experiment:
 
 # -- writing ----------------------------------------------------------------------------
 
+# FMI 3.0 kinds as SSP 1.0 writes their values (it has no type of their own)
+SSP1_VALUE = {"Float32": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
+              "UInt16": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
+              "Enumeration": "Integer"}
+
+
 def _typed_value(parent, prefix, var, value):
-    """<ssv:Real value=..> or <ssc:Real/> style element of the variable's type."""
+    """<ssv:Real value=..> or <ssc:Real/> style element of the variable's type. SSP 1.0
+    has no FMI 3.0 type of its own: such a connector is written untyped (SSP 1.0 allows
+    it), a value as an ssv:Real or ssv:Integer that holds it exactly (an integer beyond
+    32 bits is refused), Binary as hex; arrays are not written."""
     kind = value_kind(var)                 # FMI 3.0's Float64 is an ssc:Real, ...
-    if kind is None:
-        raise SystemDescriptionError(f"{var.name}: {unsupported(var)}")
-    kind = "Integer" if kind == "Enumeration" else kind
+    if kind is None or getattr(var, "dimensions", None):
+        raise SystemDescriptionError(f"{var.name}: {unsupported(var) or 'an array'}: "
+                                     "export-ssp writes SSP 1.0, which has no such value")
     if value is None:
-        return _sub(parent, f"{prefix}:{kind}")
+        return None if kind in SSP1_VALUE and kind != "Enumeration" else \
+            _sub(parent, f"{prefix}:{SSP1_VALUE.get(kind, kind)}")
+    kind = SSP1_VALUE.get(kind, kind)
+    if kind == "Integer" and not -2**31 <= int(value) < 2**31:
+        raise SystemDescriptionError(f"{var.name}: the {var.type} value {value} does not fit "
+                                     "SSP 1.0's 32-bit ssv:Integer")
     text = (("true" if value else "false") if kind == "Boolean"
             else str(int(value)) if kind == "Integer"
-            else str(value) if kind == "String" else repr(float(value)))
+            else str(value) if kind == "String"
+            else (value.hex() if isinstance(value, bytes) else str(value)) if kind == "Binary"
+            else repr(float(value)))
     return _sub(parent, f"{prefix}:{kind}", value=text)
 
 

@@ -2,7 +2,8 @@
 ``Master``'s Python loop, without a Python call between two FMI calls.
 
 Used where it gives the same results by construction: every output read and every
-connection Real, no algebraic loop, each FMU's functions reachable as C pointers (fmpy's
+connection a scalar Real (FMI 2.0 Real, FMI 3.0 Float64: the doubles it keeps; a Float32,
+an integer beyond 2^53 or an array would not be exact there), no algebraic loop, each FMU's functions reachable as C pointers (fmpy's
 FMU2Slave or FMU3Slave: FMI 2.0 and 3.0 components alike, mixed in one system). Anything
 else runs in the Python loop, which remains the reference (the tests compare the two bit
 for bit). The library is compiled once per source version into
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..build.toolchain import BuildError, compiler
-from ..fmi.values import kind
+from ..fmi.values import kind, shape
 
 SOURCE = Path(__file__).with_name("stepper.c")
 CHUNK_ROWS = 500          # rows a chunk: what a crash of the process could lose
@@ -167,8 +168,8 @@ def applicable(master):
     for name, c in master.components.items():
         if not hasattr(c.instance, "dll"):
             return False
-        if any(kind(c.variable(o)) != "Real" for o in master._outputs[name]):
-            return False
-        if any(kind(c.variable(i)) != "Real" for i, _, _ in master._inputs[name]):
-            return False
-    return True
+        variables = [c.variable(o) for o in master._outputs[name]] + \
+            [c.variable(i) for i, _, _ in master._inputs[name]]
+        if any(kind(v) != "Real" or shape(v) for v in variables):
+            return False            # (a Float32 or an integer is not a double; an array
+    return True                     # is nValues > nvr)

@@ -9,9 +9,11 @@ Before anything is instantiated, ``check`` compares every connection with the FM
 model descriptions, so a replacement with a missing connector, a wrong causality or an
 incompatible type fails with an error that names them. Components may be FMI 2.0 or 3.0
 FMUs, mixed. Connections carry any FMI 2.0 type (Real, Integer or Enumeration, Boolean,
-String) and their FMI 3.0 counterparts (Float64, Int32, Enumeration, Boolean, String);
-other FMI 3.0 types and arrays are refused on a connector, and every output is one (the
-master records them all). An input that no connection feeds keeps its start value or the
+String) and every FMI 3.0 type but Clock (Float32, Float64, the eight integer types,
+Enumeration, Boolean, String, Binary), scalars and arrays; a connection joins one type
+(an Enumeration and an Integer/Int32 either way, as before FMI 3.0) and arrays of one
+shape, element by element. An FMU with clocks is refused (it needs event mode), and every
+output is a connector (the master records them all). An input that no connection feeds keeps its start value or the
 value set for it (``unconnected_inputs`` lists them).
 """
 import zipfile
@@ -21,7 +23,7 @@ from pathlib import Path
 from ..fmi.component import ComponentError, load_model_description
 from ..fmi.standards import standard
 from ..errors import HeliCosimError
-from ..fmi.values import compatible, narrowing, unsupported
+from ..fmi.values import mismatch, narrowing, unfit, unsupported
 from .ssd import read_structure
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
@@ -105,6 +107,7 @@ class System:
             return var
 
         for name, md in mds.items():
+            self._refuse_clocks(name, md)
             for var in md.modelVariables:
                 if var.causality == "output":
                     self._refuse_unsupported(name, var, "the master records every output")
@@ -116,10 +119,9 @@ class System:
             out = lookup(c.source, c.output, "output", f"connection {c}")
             inp = lookup(c.target, c.input, "input", f"connection {c}")
             self._refuse_unsupported(c.target, inp, f"connection {c}")
-            if not compatible(out.type, inp.type):
-                raise SystemDescriptionError(
-                    f"connection {c}: types do not match: {out.type} output, "
-                    f"{inp.type} input")
+            problem = mismatch(out, inp)
+            if problem:
+                raise SystemDescriptionError(f"connection {c}: {problem}")
             narrow = narrowing(out, standard(mds[c.source]).version, inp,
                                standard(mds[c.target]).version)
             if narrow:
@@ -143,6 +145,10 @@ class System:
                 if var is None:
                     raise SystemDescriptionError(f"{component}: no variable '{name}' to set")
                 self._refuse_unsupported(component, var, "a value set")
+                problem = unfit(var, values[name])
+                if problem:
+                    raise SystemDescriptionError(f"{component}.{name}: the value set "
+                                                 f"{values[name]!r}: {problem}")
                 if var.causality not in ("parameter", "input") and var.initial != "exact":
                     raise SystemDescriptionError(
                         f"{component}.{name}: is an {var.causality}; only "
@@ -160,6 +166,16 @@ class System:
             raise SystemDescriptionError(
                 f"{component}: the FMU {Path(path).name} has no binary for this platform "
                 f"({binary})")
+
+    def _refuse_clocks(self, component, md):
+        """An FMU with a Clock, or a variable clocked by one, needs event mode (FMI 3.0
+        §4.2.1: eventModeUsed is required for FMUs with clocks), which the master does
+        not use: refused, naming the first such variable, whatever its causality."""
+        for var in md.modelVariables:
+            if var.type == "Clock" or getattr(var, "clocks", None):
+                raise SystemDescriptionError(
+                    f"{component}: the FMU {self.components[component].name}: "
+                    f"{var.causality} '{var.name}' is {unsupported(var)}")
 
     def _refuse_unsupported(self, component, var, role):
         problem = unsupported(var)

@@ -22,7 +22,7 @@ from ..errors import UsageError
 from ..fmi.standards import standard
 from ..simulation.system import missing_binary
 from .references import STEP, drive
-from ..fmi.values import kind, unsupported
+from ..fmi.values import kind, shape, unsupported
 
 
 class Check(NamedTuple):
@@ -168,8 +168,10 @@ def _check_contract(report, md, contract):
         if causality != port.causality:
             report.add("FAIL", f"{label}: causality is '{causality}'")
             failed = True
-        elif unsupported(var) or kind(var) != port.type:
-            problem = unsupported(var) or f"of type {var.type}"
+        elif unsupported(var) or kind(var) != port.type or shape(var):
+            problem = unsupported(var) or (
+                f"an array of {'x'.join(map(str, shape(var)))} elements" if shape(var)
+                else f"of type {var.type}")
             report.add("FAIL", f"{label}: {problem}; a scalar {port.type} expected")
             failed = True
         elif port.unit and var.unit and var.unit != port.unit:
