@@ -77,14 +77,26 @@ def test_every_scalar_type_flows_and_is_recorded_exactly(reference3):
     assert data["b.Binary_output"][0] == "00ff10666f"
 
 
-def archive_ssd(parameters):
-    """An SSP 2.0 SystemStructure.ssd: two Feedthrough components, every connected
-    connector typed as SSP 2.0 types it, the values bound inline at the system level."""
+# SSP 1.0's names of the types it has (FMI 3.0's others it does not type)
+SSP1 = {"Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
+        "Enumeration": "Integer", "Binary": "Binary",
+        **dict.fromkeys(("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
+                         "UInt64"), "Integer")}
+
+
+def archive_ssd(parameters, version="2.0", types=None):
+    """A SystemStructure.ssd: two Feedthrough components, every connected connector
+    typed as SSP 2.0 types it (SSP 1.0: as its Real or Integer, as Ecos reads it), the values
+    bound inline at the system level; ``types``: connect only these FMI types."""
+    def ssp_type(name):
+        fmi_type = name.split("_")[0]
+        return fmi_type if version == "2.0" else SSP1.get(fmi_type)
+
     def connector(name):
         kind = "output" if name.endswith("_output") else "input"
-        ssp_type = name.split("_")[0]
-        return f'<ssd:Connector name="{name}" kind="{kind}"><ssc:{ssp_type}/></ssd:Connector>'
-    inputs = list(VALUES)
+        typed = f"<ssc:{ssp_type(name)}/>" if ssp_type(name) else ""
+        return f'<ssd:Connector name="{name}" kind="{kind}">{typed}</ssd:Connector>'
+    inputs = [n for n in VALUES if types is None or n.split("_")[0] in types]
     outputs = [n.replace("_input", "_output") for n in inputs]
     connectors = "".join(connector(n) for n in inputs + outputs)
     components = "".join(
@@ -94,34 +106,43 @@ def archive_ssd(parameters):
     connections = "".join(
         f'<ssd:Connection startElement="a" startConnector="{o}" endElement="b" '
         f'endConnector="{i}"/>' for i, o in zip(inputs, outputs))
-    values = "".join(f'<ssv:Parameter name="a.{name}"><ssv:{name.split("_")[0]} '
+    values = "".join(f'<ssv:Parameter name="a.{name}"><ssv:{ssp_type(name)} '
                      f'value="{_xml(text)}"/></ssv:Parameter>'
                      for name, text in parameters.items())
-    return f'''<?xml version="1.0" encoding="UTF-8"?>
-<ssd:SystemStructureDescription version="2.0" name="types"
+    parameter_set = (f'<ssv:ParameterSet version="{version}" name="values" '
+                     'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">'
+                     f'<ssv:Parameters>{values}</ssv:Parameters></ssv:ParameterSet>')
+    if version == "1.0":              # (Ecos reads a binding's values from a file only)
+        binding = ('<ssd:ParameterBinding source="resources/values.ssv" '
+                   'type="application/x-ssp-parameter-set"/>')
+    else:
+        binding = (f'<ssd:ParameterBinding><ssd:ParameterValues>{parameter_set}'
+                   '</ssd:ParameterValues></ssd:ParameterBinding>')
+    ssd = f'''<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="{version}" name="types"
     xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
-    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
-    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon">
   <ssd:System name="pair">
-    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-      <ssv:ParameterSet version="2.0" name="values"><ssv:Parameters>{values}
-      </ssv:Parameters></ssv:ParameterSet>
-    </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    <ssd:ParameterBindings>{binding}</ssd:ParameterBindings>
     <ssd:Elements>{components}</ssd:Elements>
     <ssd:Connections>{connections}</ssd:Connections>
   </ssd:System>
   <ssd:DefaultExperiment startTime="0" stopTime="{STOP}"/>
 </ssd:SystemStructureDescription>
 '''
+    return ssd, parameter_set
 
 
 def _xml(text):
     return text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;")
 
 
-def write_archive(path, reference3, parameters):
+def write_archive(path, reference3, parameters, version="2.0", types=None):
+    ssd, parameter_set = archive_ssd(parameters, version, types)
     with zipfile.ZipFile(path, "w") as z:
-        z.writestr("SystemStructure.ssd", archive_ssd(parameters))
+        z.writestr("SystemStructure.ssd", ssd)
+        if version == "1.0":
+            z.writestr("resources/values.ssv", parameter_set)
         z.write(reference3["Feedthrough"], "resources/Feedthrough.fmu")
     return path
 
@@ -290,7 +311,7 @@ def test_clocks_are_refused_naming_the_variable_and_the_fmu(reference3, tmp_path
     assert message in str(error.value)
     archive = tmp_path / "clocked.ssp"
     with zipfile.ZipFile(archive, "w") as z:
-        z.writestr("SystemStructure.ssd", archive_ssd({}))
+        z.writestr("SystemStructure.ssd", archive_ssd({})[0])
         z.write(clocked, "resources/Feedthrough.fmu")
     done = heli_cosim("run", "--system", archive, "--out", tmp_path / "out")
     assert done.returncode == 2 and message in done.stderr, done.stderr
@@ -300,25 +321,54 @@ def test_clocks_are_refused_naming_the_variable_and_the_fmu(reference3, tmp_path
 # -- Ecos ----------------------------------------------------------------------------------
 
 def test_ecos_on_the_archive_of_every_type(reference3, tmp_path):
-    """Ecos 0.7 runs the archive to exit 0 and records what it carries: Float64, Int32,
-    Boolean and String (its values are double, int, bool, string); the other FMI 3.0
-    types it skips ("of unsupported type, skipping"): no column, no connection."""
+    """Ecos 0.7 reads SSP 1.0 only ("Unsupported SSP version: '2.0'"), so it gets the
+    archive as SSP 1.0, each FMI 3.0 number type as an ssc:Real or ssc:Integer (an
+    untyped connector is a Real to it: "No such real property: a::Int8_output"). Its
+    values are double, int, bool and string: it records and connects Float32 as a
+    double and every integer type as an int; Enumeration and Binary it skips ("of
+    unsupported type, skipping": no column, no connection). SSP 1.0 binds values of
+    32 bits, so UInt32, Int64 and UInt64 are not bound. It runs to exit 0 and records
+    our run's values where no binding is involved; the values bound to inputs it does
+    not set (it leaves every input at its start value), so the outputs they feed are
+    the only differences."""
     ecos, why_not = ecos_binary(tmp_path)
     if ecos is None:
         missing(why_not)
-    archive = write_archive(tmp_path / "types.ssp", reference3,
-                            {n: TEXT[n] for n in VALUES})
+    carried = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+               "Int64", "UInt64", "Boolean", "String")
+    bound = {n: TEXT[n] for n in VALUES
+             if n.split("_")[0] in carried and n.split("_")[0] not in ("UInt32", "Int64",
+                                                                       "UInt64")}
+    archive = write_archive(tmp_path / "types.ssp", reference3, bound, "1.0", carried)
+    # (2 s of 0.01 s steps: Ecos dies of SIGFPE on a run of 5 steps, in its progress
+    # report, before the first step)
     done = subprocess.run([str(ecos), "simulate", "--path", str(archive), "--stopTime",
-                           str(STOP), "--stepSize", str(STEP)], cwd=tmp_path,
+                           "2", "--stepSize", "0.01"], cwd=tmp_path,
                           capture_output=True, text=True, env=clean_environment(),
                           timeout=300)
-    print(done.stdout[-3000:], done.stderr[-3000:])
     assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    ours = heli_cosim("run", "--system", archive, "--stop-time", "2", "--step-size", "0.01",
+                      "--coupling", "jacobi", "--out", tmp_path / "ours")
+    assert ours.returncode == 0, ours.stderr
+    ours = results(tmp_path / "ours")
     (table,) = tmp_path.glob("*.csv")
     rows = list(csv.reader(table.open(newline=""), skipinitialspace=True))
-    head = [h.strip() for h in rows[0]]
-    print(head)
-    ECOS_RESULT.update(head=head, last=rows[-1])
-
-
-ECOS_RESULT = {}
+    recorded = {h.strip().split("[")[0].replace("::", "."): i for i, h in enumerate(rows[0])}
+    outputs = {name for name in recorded if name.endswith("_output")}
+    assert {o.split(".")[1].split("_")[0] for o in outputs} == set(carried)
+    differ = set()
+    for name in outputs:
+        theirs, mine = rows[-1][recorded[name]].strip(), ours[-1][ours[0].index(name)]
+        if name.split(".")[1].startswith("Float"):       # (Ecos prints 6 decimals)
+            same = float(theirs) == pytest.approx(float(mine), abs=5e-7)
+        elif name.split(".")[1].startswith("Boolean"):
+            same = theirs in ("1", "true") and mine == "1"
+        else:
+            same = theirs == mine
+        if not same:
+            differ.add(name)
+            print(name, "Ecos", theirs, "ours", mine)
+    # Ecos sets none of the values an SSP binding gives to an input (ours are inputs
+    # with start values: it leaves them at their start), so only those outputs differ
+    fed_by_bound = {f"{c}.{n.replace('_input', '_output')}" for n in bound for c in "ab"}
+    assert differ == fed_by_bound, sorted(differ ^ fed_by_bound)
