@@ -254,6 +254,37 @@ def test_state_space_arrays_are_recorded_element_wise_as_fmpy_gives_them(referen
     assert (ours[-1, 1:] != 0).all()
 
 
+def test_an_array_is_set_from_the_command_line_and_recorded_in_results_csv(reference3,
+                                                                            tmp_path):
+    """--set ss.u="1.5 -2 0.25" (the elements as an FMI 3.0 start attribute lists
+    them) on an archive of one StateSpace; results.csv has y[1] .. y[3], the values of
+    the API's run; a value of another length is one line, exit 2."""
+    ssd = ('<?xml version="1.0" encoding="UTF-8"?><ssd:SystemStructureDescription '
+           'version="2.0" name="one" '
+           'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription">'
+           '<ssd:System name="s"><ssd:Elements><ssd:Component name="ss" '
+           'source="resources/StateSpace.fmu" type="application/x-fmu-sharedlibrary"/>'
+           '</ssd:Elements></ssd:System></ssd:SystemStructureDescription>')
+    archive = tmp_path / "one.ssp"
+    with zipfile.ZipFile(archive, "w") as z:
+        z.writestr("SystemStructure.ssd", ssd)
+        z.write(reference3["StateSpace"], "resources/StateSpace.fmu")
+    done = heli_cosim("run", "--system", archive, "--set", "ss.u=1.5 -2 0.25",
+                      "--stop-time", "1", "--step-size", STEP, "--out", tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    rows = results(tmp_path / "out")
+    assert rows[0] == ["time", "ss.y[1]", "ss.y[2]", "ss.y[3]"]
+    memory = MemoryRecorder()
+    system = System({"ss": reference3["StateSpace"]}, [], {"ss": {"u": [1.5, -2.0, 0.25]}})
+    assert Master(system, STEP).run(1.0, [memory]).completed
+    assert [[float(v) for v in row] for row in rows[1:]] == memory.rows
+    done = heli_cosim("run", "--system", archive, "--set", "ss.u=1 2", "--out",
+                      tmp_path / "bad")
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1
+    assert "--set ss.u=1 2: not a valid Float64 value (u has 3 elements (3), the value 2)" \
+        in done.stderr, done.stderr
+
+
 def test_arrays_connect_element_by_element(reference3):
     """One StateSpace's y feeds another's u (both 3): the second one's outputs are the
     first one's passed through its own dynamics; a shape mismatch is named."""
