@@ -390,7 +390,7 @@ def test_reference_feedthrough_2_passes_its_inputs_on(tmp_path):
     assert np.array_equal(table["ft.Float64_continuous_output"], table["vdp.x0"])
 
 
-# -- 2. what our master refuses --------------------------------------------------------------
+# -- 2. model exchange (FMI 3.0's other types and arrays: test_fmi3_types.py) ----------------
 def model_exchange_only(fmu, target):
     """A copy of ``fmu`` whose modelDescription.xml has no <CoSimulation>."""
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -404,14 +404,6 @@ def model_exchange_only(fmu, target):
                 data = ET.tostring(root, encoding="utf-8", xml_declaration=True)
             out.writestr(item, data)
     return target
-
-
-def refusal(archive, tmp_path, capsys):
-    capsys.readouterr()
-    assert main(["run", "--system", str(archive), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "Traceback" not in err[0], err
-    return err[0]
 
 
 @pytest.mark.parametrize("version", ["2", "3"])
@@ -429,14 +421,3 @@ def test_a_model_exchange_only_fmu_runs_and_agrees_with_fmpy(tmp_path, version):
                                 - table["ball.h"])))
     print("model exchange: largest deviation from fmpy", worst)
     assert worst < 1e-4
-
-
-@pytest.mark.parametrize("model, variable, why", [
-    ("Feedthrough", "Float32_continuous_output", "is of type Float32"),
-    ("StateSpace", "y", "is an array")])
-def test_fmi3_types_not_carried_out_are_refused_by_name(tmp_path, capsys, model, variable,
-                                                         why):
-    archive = write_archive(tmp_path / f"{model}.ssp",
-                            {"c": fmu_set("reference3")[model]}, [], 1.0)
-    line = refusal(archive, tmp_path, capsys)
-    assert f"c: the FMU {model}.fmu: output '{variable}' {why}" in line
