@@ -3,7 +3,8 @@ against the number of runs. Prints figures; asserts nothing.
 
 * native FMUs: a campaign's cost per run (its wall time x workers / runs, after a warm-up:
   everything a run costs a worker, Dask and the runner process included) beside a plain C
-  loop over the same four native FMUs (tests/harness/host.c) and beside our master's own
+  loop over the same four native FMUs (tests/harness/host.c, writing the time column
+  only) and beside our master's own
   time for one run (FMUs loaded before, every output recorded in memory);
 * Python FMUs: the same, beside our master's own time for one run;
 * ``heli-cosim run --native``: the master's time (results.csv and the summary's recorders)
@@ -27,9 +28,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from bench_cosim import whole_process  # noqa: E402
 from chost import build_host, clean_environment, run_host, write_plan  # noqa: E402
-from heli_cosim.campaigns.cluster import dask_client, run_cases  # noqa: E402
+from heli_cosim.campaigns.cluster import dask_client, fmu_payload, run_cases  # noqa: E402
 from heli_cosim.campaigns.montecarlo import make_cases  # noqa: E402
-from heli_cosim.campaigns.worker import Settings  # noqa: E402
+from heli_cosim.campaigns.worker import Evaluator, Settings  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
 from heli_cosim.simulation.master import Master  # noqa: E402
 from heli_cosim.simulation.recorders import MemoryRecorder  # noqa: E402
@@ -51,6 +52,24 @@ def campaign_cost(system, runs, workers, stop):
     return wall * workers / runs, 60 * runs / wall
 
 
+def machinery(system, stop, runs):
+    """What the campaign adds to a run inside a worker, measured in one process and so
+    without the machine's run-to-run noise: the evaluator's wall time (parameters set,
+    instances reset, the run, its figures and trajectory) minus the master's own time,
+    the mean over ``runs`` runs after one."""
+    blobs, _ = fmu_payload(system.components)
+    evaluator = Evaluator(blobs, Settings("square", 1, stop, 0.01, system.parameters))
+    try:
+        added = []
+        for case in make_cases(runs + 1, 3, 0.3):
+            began = time.perf_counter()
+            _, _, seconds = evaluator(case)
+            added.append(time.perf_counter() - began - seconds)
+        return statistics.mean(added[1:]), seconds
+    finally:
+        evaluator.close()
+
+
 def master_run(system, stop, repeat):
     """Our master's own time for one run (FMUs loaded before), the median of ``repeat``."""
     seconds = []
@@ -62,13 +81,13 @@ def master_run(system, stop, repeat):
 
 
 def c_loop(system, stop, repeat, folder):
-    """The plain C host's loop over the same FMUs (two columns recorded), the median."""
+    """The plain C host's loop over the same FMUs, the median: its FMI calls one value
+    each, its clock read around each call, and the time column written (as text) only."""
     folder.mkdir(parents=True, exist_ok=True)
     host = build_host(folder)
     seconds = []
     for k in range(repeat):
-        plan = write_plan(system, folder / f"plan-{k}", stop,
-                          record=["plant.elevation", "plant.travel"])
+        plan = write_plan(system, folder / f"plan-{k}", stop)
         done, timing, _ = run_host(host, plan, folder / f"out-{k}.csv", env=clean_environment())
         if done.returncode != 0:
             raise SystemExit(f"C host failed: {done.stderr[-2000:]}")
@@ -115,7 +134,11 @@ def main():
         own_python = master_run(python, stop, max(1, args.repeat // 2))
         cost_native, rate_native = campaign_cost(native, n, w, stop)
         cost_python, rate_python = campaign_cost(python, max(w, n // 20), w, stop)
+        alone_native, _ = campaign_cost(native, n // 2, 1, stop)
+        alone_python, _ = campaign_cost(python, max(1, n // 40), 1, stop)
         _, summary = whole_process(tmp / "run-native", "--native")
+        added_native, run_native = machinery(native, stop, args.repeat)
+        added_python, run_python = machinery(python, stop, 2)
         print(f"square mission of {stop:g} s; campaign spread 0.3 on {w} local workers "
               f"(medians of {args.repeat} where repeated)")
         print(f"  native FMUs: a campaign run costs {cost_native * 1e3:7.1f} ms "
@@ -125,6 +148,14 @@ def main():
         print(f"  Python FMUs: a campaign run costs {cost_python:7.3f} s "
               f"({rate_python:.1f} runs/min); our master alone {own_python:.3f} s: "
               f"x{cost_python / own_python:.2f}")
+        print(f"  on 1 worker (the other core free, as for the master alone): native "
+              f"{alone_native * 1e3:.1f} ms, x{alone_native / own_native:.2f} of our master, "
+              f"x{alone_native / loop:.2f} of the C loop; Python {alone_python:.3f} s, "
+              f"x{alone_python / own_python:.2f} of our master")
+        print(f"  what the campaign adds to a run in a worker (figures, trajectory, reset): "
+              f"native {added_native * 1e3:.1f} ms to {run_native * 1e3:.1f} ms "
+              f"(x{1 + added_native / run_native:.2f}), Python {added_python * 1e3:.1f} ms to "
+              f"{run_python:.3f} s (x{1 + added_python / run_python:.3f})")
         print(f"  heli-cosim run --native: the master's time {summary['wall_time_s'] * 1e3:.1f} ms "
               f"(results.csv and the summary recorded); with the memory recorder "
               f"{own_native * 1e3:.1f} ms: x{summary['wall_time_s'] / own_native:.2f}")

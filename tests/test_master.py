@@ -125,7 +125,7 @@ def test_results_csv_is_the_same_text_from_either_loop(tmp_path):
 
 
 def test_the_summary_and_figure_series_are_the_same_from_either_loop():
-    """LoopRecorder takes the compiled loop's blocks in the same 1000-row chunks as rows
+    """LoopRecorder takes the compiled loop's blocks in the same 5000-row chunks as rows
     one by one: the same summary dict and series, to the last bit."""
     import json
     from heli_cosim.simulation.recorders import LoopRecorder

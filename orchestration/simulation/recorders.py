@@ -192,7 +192,9 @@ class LoopRecorder:
     A system without the loop's columns is not analysable: nothing is recorded, and
     report() is empty. The motor saturation time needs v_limits and the voltage columns."""
 
-    def __init__(self, mission, v_limits=None, chunk=1000, stops=None, rows=None):
+    def __init__(self, mission, v_limits=None, chunk=5000, stops=None, rows=None):
+        # (chunks of 5000 rows: a 200 s native run's summary and figure series in 5 calls,
+        # 13 ms, where 1000-row chunks took 50 ms, as long as the run's loop itself)
         self.mission, self.v_limits, self.chunk, self.stops = mission, v_limits, chunk, stops
         self.expected_rows = rows                   # the rows to come, where known
         self.analysable = False
