@@ -164,3 +164,24 @@ def ecos_binary(folder):
         copy.chmod(copy.stat().st_mode | stat.S_IXUSR)
         binary = copy
     return binary, ""
+
+
+def libcosim_process(archive, out_csv, stop, step, timeout=600):
+    """libcosim (libcosimpy) run on the archive by tests/run_libcosim.py in a process of its
+    own (a crash fails the test, not pytest), every Real output to out_csv; the completed
+    process. Skips where libcosimpy cannot run here (missing(): a failure in CI)."""
+    import importlib.util
+    import platform
+    import pytest
+    from system import missing
+    if platform.system() != "Linux" or platform.machine() != "x86_64":
+        pytest.skip("libcosimpy's wheel is for x86_64 Linux only")
+    if importlib.util.find_spec("libcosimpy") is None:
+        missing("libcosimpy is not installed (pip install '.[test]' installs it)")
+    Path(out_csv).parent.mkdir(parents=True, exist_ok=True)
+    done = subprocess.run([sys.executable, str(Path(__file__).parent / "run_libcosim.py"),
+                           str(archive), str(out_csv), repr(float(stop)), repr(float(step))],
+                          capture_output=True, text=True, timeout=timeout)
+    if "libatomic.so" in done.stderr:
+        missing("libcosimpy's libcosimc needs libatomic1 (Debian: apt-get install libatomic1)")
+    return done

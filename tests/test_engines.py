@@ -15,12 +15,8 @@ refuses them ("Unsupported FMI version"); OMSimulator's development version runs
 point HELI_COSIM_OMSIMULATOR_FMI3 at such a binary.
 """
 import csv
-import importlib.util
 import os
-import platform
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,7 +24,7 @@ import pytest
 from heli_cosim.analysis.tracking import summary
 from heli_cosim.cli.main import main
 
-from chost import clean_environment, ecos_binary
+from chost import clean_environment, ecos_binary, libcosim_process
 from system import missing
 
 STOP = 200.0
@@ -122,17 +118,8 @@ def test_libcosim_from_the_registry_runs_the_archive_and_jacobi_ns_reproduces_it
 
 
 def run_libcosim(archive, tmp_path):
-    if platform.system() != "Linux" or platform.machine() != "x86_64":
-        pytest.skip("libcosimpy's wheel is for x86_64 Linux only")
-    if importlib.util.find_spec("libcosimpy") is None:
-        missing("libcosimpy is not installed (pip install '.[test]' installs it)")
-    tmp_path.mkdir(parents=True, exist_ok=True)
     out = tmp_path / "libcosim.csv"
-    done = subprocess.run([sys.executable, str(Path(__file__).parent / "run_libcosim.py"),
-                           str(archive), str(out), str(STOP), "0.01"],
-                          capture_output=True, text=True, timeout=600)
-    if "libatomic.so" in done.stderr:
-        missing("libcosimpy's libcosimc needs libatomic1 (Debian: apt-get install libatomic1)")
+    done = libcosim_process(archive, out, STOP, 0.01)
     assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
     data = read_csv(out, lambda h: h)
     check_flight(data, 0.3, 3.0)

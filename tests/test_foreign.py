@@ -31,10 +31,8 @@ before the first step (an unconnected input loses its start value), so it is com
 an archive without inputs.
 """
 import importlib.util
-import platform
 import re
 import subprocess
-import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -43,7 +41,7 @@ import numpy as np
 import pytest
 
 import foreign
-from chost import clean_environment, ecos_binary
+from chost import clean_environment, ecos_binary, libcosim_process
 from heli_cosim.cli.main import main
 from system import missing
 
@@ -175,17 +173,8 @@ def ecos(archive, folder, stop, *options):
 
 def libcosim(archive, folder, stop):
     """libcosim (libcosimpy) on the archive, every Real output: (table or None, process)."""
-    if platform.system() != "Linux" or platform.machine() != "x86_64":
-        pytest.skip("libcosimpy's wheel is for x86_64 Linux only")
-    if importlib.util.find_spec("libcosimpy") is None:
-        missing("libcosimpy is not installed (pip install '.[test]' installs it)")
-    folder.mkdir(parents=True, exist_ok=True)
     out = folder / "libcosim.csv"
-    done = subprocess.run([sys.executable, str(Path(__file__).parent / "run_libcosim.py"),
-                           str(archive), str(out), repr(stop), repr(STEP)],
-                          capture_output=True, text=True, timeout=300)
-    if "libatomic.so" in done.stderr:
-        missing("libcosimpy's libcosimc needs libatomic1 (Debian: apt-get install libatomic1)")
+    done = libcosim_process(archive, out, stop, STEP, timeout=300)
     return (read_table(out) if done.returncode == 0 else None), done
 
 
