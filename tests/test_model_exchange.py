@@ -104,6 +104,7 @@ def test_coupled_subsystems_converge_to_the_monolithic_model(tmp_path):
     coupled through positions: the coupled run approaches the monolithic one as the
     communication step shrinks (measured 3.3e-3 at 10 ms, 6.4e-4 at 1 ms: the coupling's
     one-step hold), and each input change at a point is an event of its FMU."""
+    # (each half's input changes at every point, t = 0 and the stop time included)
     om = fmus("openmodelica")
     halves = {name: model_exchange_only(om[f"MassSpringSubSystem{i}"], tmp_path / f"{i}.fmu")
               for i, name in ((1, "s1"), (2, "s2"))}
@@ -113,7 +114,7 @@ def test_coupled_subsystems_converge_to_the_monolithic_model(tmp_path):
     worst = {}
     for step in (0.01, 0.001):
         data, how = fly(halves, links, stop=1.0, step=step)
-        assert how["s1"]["events"]["input"] == round(1.0 / step)
+        assert how["s1"]["events"]["input"] == round(1.0 / step) + 1    # at every point
         worst[step] = max(float(np.max(np.abs(np.interp(data["time"], whole["time"],
                                                         whole[v]) - data[f"{c}.{v}"])))
                           for c, v in (("s1", "x1"), ("s2", "x2"), ("s1", "v1"), ("s2", "v2")))

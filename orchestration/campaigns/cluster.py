@@ -81,17 +81,17 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
     with the runs. Returns (runs done, their CPU seconds summed, how many had a time).
 
     The cases go in tasks of ``batch`` runs (default: one at first, then as many as take
-    about TASK_SECONDS by the runs' mean time so far, at most BATCH, and fewer where few
-    cases are left a worker: a short native run is then not dwarfed by a task's cost, nor
-    a long run's campaign slowed at its end), at most IN_FLIGHT tasks a worker in
-    flight (a worker of several threads counts as that many; workers that join or leave
-    are counted again every few seconds), the next submitted as one finishes. At the end
-    the plugin is unregistered: a cluster that outlives the campaign does not keep its
-    FMUs. A case that fails is a row with status 'failed' and its message; the
-    others go on. ``interrupted()``, if given, is asked after every finished task: True
-    cancels the tasks not yet done (the runs done are kept). A scheduler lost part way raises
-    ClusterLost. ``total``: the number of
-    cases, for the progress bar and the batch size, where ``cases`` has no len()."""
+    about TASK_SECONDS by the runs' mean time so far, at most BATCH, fewer where few cases
+    are left a worker: a short native run is then not dwarfed by a task's cost, nor a long
+    run's campaign slowed at its end); at most IN_FLIGHT tasks a worker thread are in
+    flight (the threads counted again every RECOUNT seconds, for workers that join or
+    leave), the next submitted as one finishes. A case that fails is a row with status
+    'failed' and its message; the others go on. ``interrupted()``, if given, is asked
+    after every finished task: True cancels the tasks not yet done (the runs done are
+    kept). A scheduler lost part way raises ClusterLost. At the end the FMU plugin is
+    unregistered: a cluster that outlives the campaign keeps none of its FMUs.
+    ``total``: the number of cases, for the progress bar and the batch size, where
+    ``cases`` has no len()."""
     from dask.distributed import as_completed
     blobs, key = fmu_payload(fmu_paths)
     plugin = FmuPlugin(blobs, key)

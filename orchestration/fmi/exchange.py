@@ -12,10 +12,10 @@ An FMU that offers co-simulation too is run through its co-simulation interface.
   its nominal value times the relative one (fmpy's choice). A well-kept stiff solver
   rather than a fixed-step one of ours: model-exchange FMUs of Modelica tools are often
   stiff, and their states' scales differ by orders of magnitude.
-* Inputs are held over the step (the master sets them at t_k). A change of the inputs at
-  t_k is handled as an event there (discrete inputs may change in event mode only, FMI
-  2.0 §3.2.3), and the integrator restarts at t_k: its history belongs to the inputs
-  before.
+* Inputs are held over the step (the master sets them at t_k). Inputs that change at t_k
+  are set in event mode (discrete inputs may change there only, FMI 2.0 §3.2.3), the
+  event iteration follows and the integrator restarts at t_k: its history belongs to the
+  inputs before.
 * Time events (nextEventTime), state events (a root of an event indicator, found by
   CVODE's root finding) and step events (completedIntegratorStep's enterEventMode) stop
   the integration where they are, run the event iteration (FMI 2.0 newDiscreteStates,
@@ -59,7 +59,6 @@ class ExchangeComponent(Component):
         self.indicators = int(self.md.numberOfEventIndicators or 0)
         self.events = dict.fromkeys(("time", "state", "step", "input"), 0)
         self._solver, self._start, self._next_event = None, 0.0, math.inf
-        self._inputs_changed = False
 
     def integration(self):
         """What integrates it and what it met, for the run's summary."""
@@ -93,7 +92,6 @@ class ExchangeComponent(Component):
             get_z=fmu.getEventIndicators, get_nominals=fmu.getNominalsOfContinuousStates,
             set_time=fmu.setTime, input=_HeldInputs(), startTime=self._start,
             relativeTolerance=self.relative_tolerance, maxNumSteps=100_000)
-        self._inputs_changed = False
 
     def reset(self):
         self._solver = None
@@ -117,30 +115,37 @@ class ExchangeComponent(Component):
 
     def _event(self, t):
         self._call("enterEventMode", self._fmu.enterEventMode)
+        self._after_event(t)
+
+    def _after_event(self, t):
         self._event_iteration(t)
         self._call("enterContinuousTimeMode", self._fmu.enterContinuousTimeMode)
         self._solver.reset(t)
 
     # -- the master's inputs ---------------------------------------------------------------
     def writer(self, names):
+        """The master's writer of these inputs: values that change are set in event mode
+        (discrete inputs may change there only, FMI 2.0 §3.2.3), followed by the event
+        iteration and a restart of the integrator, so that outputs read after the feed
+        are those of the new inputs."""
         write = super().writer(names)
-
         last = [None]
 
         def held(inputs):
             inputs = list(inputs)
-            if inputs != last[0]:
-                self._inputs_changed, last[0] = True, inputs
+            if inputs == last[0]:
+                return
+            last[0] = inputs
+            t = self.time if self.time is not None else self._start
+            self.events["input"] += 1
+            self._call("enterEventMode", self._fmu.enterEventMode)
             write(inputs)
+            self._after_event(t)
         return held
 
     # -- a communication step ----------------------------------------------------------------
     def do_step(self, t, h):
         self.time = t
-        if self._inputs_changed:                      # held from here on: an event at t
-            self.events["input"] += 1
-            self._event(t)
-            self._inputs_changed = False
         end, now = t + h, t
         while now < end and not _same(now, end):
             target = end
