@@ -9,29 +9,12 @@ the figure is drawn in this process as before.
     python -m heli_cosim.simulation.painter     (reads one job, a JSON line, from standard input)
 """
 import json
-import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-
-
-def _yielding():
-    """The painter's imports take what CPU the run leaves: on a machine of two cores the
-    run and its CSV writer come first (at the same priority they lost ~80 ms of a 100 ms
-    native run to it). Its session is its own, so the niceness goes to the session's
-    scheduling group too, where Linux groups sessions (autogroup)."""
-    os.nice(PAINTER_NICENESS)
-    try:
-        with open("/proc/self/autogroup", "w") as group:
-            group.write(str(PAINTER_NICENESS))
-    except OSError:
-        pass
-
-
-PAINTER_NICENESS = 10
 
 
 class Painter:
@@ -43,8 +26,7 @@ class Painter:
             self._process = subprocess.Popen(
                 [sys.executable, "-m", "heli_cosim.simulation.painter"], stdin=subprocess.PIPE,
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                start_new_session=True,      # Ctrl-C is the run's to handle, not its own
-                preexec_fn=_yielding if os.name == "posix" else None)
+                start_new_session=True)      # Ctrl-C is the run's to handle, not its own
         except OSError:
             self._process = None
 
