@@ -130,14 +130,11 @@ class Journal:
             f.write(source.readline())
             for key in sorted(self.offsets):
                 source.seek(self.offsets[key])
-                f.write(source.readline())
+                line = source.readline()
+                self.offsets[key] = f.tell()            # (where the row is from now on)
+                f.write(line)
             _sync(f)
         partial.replace(self.path)
-        with open(self.path, "rb") as f:                # (where each row is now)
-            f.readline()
-            for key in sorted(self.offsets):
-                self.offsets[key] = f.tell()
-                f.readline()
         self._file = open(self.path, "ab")
 
     def close(self):

@@ -2,17 +2,16 @@
 ExchangeComponent (exchange.py) for an FMU that offers model exchange only."""
 import contextlib
 
-from .component import Component
+from .component import Component, load_model_description
 from .exchange import ExchangeComponent
 from .standards import interface
 
 
 def make_component(name, path, model_description=None):
     """The component for the FMU's interface the master drives (standards.interface)."""
-    component = Component(name, path, model_description)
-    if interface(component.md) == "model exchange":
-        return ExchangeComponent(name, path, component.md)
-    return component
+    md = model_description or load_model_description(path, name)
+    kind = ExchangeComponent if interface(md) == "model exchange" else Component
+    return kind(name, path, md)
 
 
 @contextlib.contextmanager

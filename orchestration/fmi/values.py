@@ -290,10 +290,9 @@ class _Group:
         """Fill the buffer from ``values`` at their positions; call the setter."""
         convert, buffer = self.convert, self.buffer
         for i, position in enumerate(self.positions):
-            buffer[i] = convert(values[position])
-        if self.kind == "Binary":
-            for i, position in enumerate(self.positions):
-                self.sizes[i] = len(_to_binary(values[position]))
+            buffer[i] = value = convert(values[position])
+            if self.kind == "Binary":
+                self.sizes[i] = len(value)
         status = self.call(*self.args)
         if status:
             check(self.name, status)
