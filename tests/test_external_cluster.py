@@ -136,16 +136,23 @@ def _runs_under_way(external, address):
     return external.client.run_on_scheduler(runs, keys) if keys else 0
 
 
+def a_quarter_done(address, out):
+    """The campaign started on the scheduler at ``address``, once a quarter of its rows
+    are in ``out``'s table (the process, still running)."""
+    campaign = heli_cosim(*CAMPAIGN, "--scheduler", address, "--out", out)
+    deadline = time.monotonic() + WAIT
+    while len(rows_in(out / "runs.csv")) < RUNS // 4:
+        assert campaign.poll() is None and time.monotonic() < deadline, campaign.stderr.read()
+        time.sleep(0.02)
+    return campaign
+
+
 def test_a_worker_killed_part_way_costs_no_run_and_changes_no_byte(external, local_table,
                                                                    tmp_path):
     pids = external.wait_for(2)
     out = tmp_path / "a"
     began = time.monotonic()
-    campaign = heli_cosim(*CAMPAIGN, "--scheduler", external.address, "--out", out)
-    deadline = time.monotonic() + WAIT
-    while len(rows_in(out / "runs.csv")) < RUNS // 4:
-        assert campaign.poll() is None and time.monotonic() < deadline, campaign.stderr.read()
-        time.sleep(0.02)
+    campaign = a_quarter_done(external.address, out)
     victim = sorted(pids)[0]
     under_way = _runs_under_way(external, victim)
     os.kill(pids[victim], signal.SIGKILL)                # the worker, not its nanny
@@ -189,11 +196,7 @@ def test_a_client_killed_part_way_resumes_on_the_same_scheduler(external, local_
     external.wait_for(2)
     out = tmp_path / "c"
     began = time.monotonic()
-    killed = heli_cosim(*CAMPAIGN, "--scheduler", external.address, "--out", out)
-    deadline = time.monotonic() + WAIT
-    while len(rows_in(out / "runs.csv")) < RUNS // 4:
-        assert killed.poll() is None and time.monotonic() < deadline, killed.stderr.read()
-        time.sleep(0.02)
+    killed = a_quarter_done(external.address, out)
     os.killpg(killed.pid, signal.SIGKILL)
     killed.wait(timeout=WAIT)
     kept = len(rows_in(out / "runs.csv"))
@@ -230,12 +233,7 @@ def test_a_scheduler_lost_part_way_writes_no_row_of_it_and_resumes(external, loc
     doomed = External(tmp_path / "doomed", workers=1)
     out = tmp_path / "c"
     try:
-        campaign = heli_cosim(*CAMPAIGN, "--scheduler", doomed.address, "--out", out)
-        deadline = time.monotonic() + WAIT
-        while len(rows_in(out / "runs.csv")) < RUNS // 4:
-            assert campaign.poll() is None and time.monotonic() < deadline, \
-                campaign.stderr.read()
-            time.sleep(0.02)
+        campaign = a_quarter_done(doomed.address, out)
         os.killpg(doomed.processes[0].pid, signal.SIGKILL)     # the scheduler
         _, err = campaign.communicate(timeout=WAIT)
     finally:

@@ -15,12 +15,18 @@ def trajectory(run):
             "plant.travel": rng.normal(size=POINTS).astype(np.float32)}
 
 
-def test_the_envelope_covers_every_run_and_the_band_a_bounded_sample(tmp_path, monkeypatch):
-    monkeypatch.setattr(montecarlo, "PERCENTILE_SAMPLE", 10)
-    kept = Trajectories(tmp_path, resume=False, runs=40)
-    for run in range(40):
+def stored(folder, runs, flown, resume=False):
+    """The store of a campaign of ``runs`` runs, the runs ``flown`` added, closed."""
+    kept = Trajectories(folder, resume=resume, runs=runs)
+    for run in flown:
         kept.add(run, trajectory(run))
     kept.close()
+    return kept
+
+
+def test_the_envelope_covers_every_run_and_the_band_a_bounded_sample(tmp_path, monkeypatch):
+    monkeypatch.setattr(montecarlo, "PERCENTILE_SAMPLE", 10)
+    kept = stored(tmp_path, 40, range(40))
     assert sorted(p.name for p in (tmp_path / ".trajectories").iterdir()) == \
         ["common.npz", "travel.f32"]                  # two files, not a file a run
     bands = kept.bands(chunk=3)                       # (read a few records at a time)
@@ -35,16 +41,10 @@ def test_the_envelope_covers_every_run_and_the_band_a_bounded_sample(tmp_path, m
 
 def test_a_torn_record_is_dropped_and_a_run_flown_twice_counts_once(tmp_path, monkeypatch):
     monkeypatch.setattr(montecarlo, "PERCENTILE_SAMPLE", 100)
-    kept = Trajectories(tmp_path, resume=False, runs=5)
-    for run in range(3):
-        kept.add(run, trajectory(run))
-    kept.close()
+    stored(tmp_path, 5, range(3))
     with open(tmp_path / ".trajectories" / "travel.f32", "ab") as f:
         f.write(b"\x01\x02\x03")                      # killed while writing run 3
-    again = Trajectories(tmp_path, resume=True, runs=5)
-    again.add(2, trajectory(2))                       # its row was not written: flown again
-    again.add(3, trajectory(3))
-    again.close()
+    again = stored(tmp_path, 5, [2, 3], resume=True)  # run 2's row was not written: again
     bands = again.bands()
     assert bands["sampled"] == 4                      # runs 0..3, run 2 once
     every = np.vstack([trajectory(r)["plant.travel"] for r in range(4)])
