@@ -68,7 +68,7 @@ def _texts(pairs, what):
 def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parameters=None,
              replace=None, system=None, record_every=1, output_dir=None,
              loop_tolerance=1e-10, loop_iterations=50, real_time=None, fmi_version=2,
-             native=False, coupling="ordered", ssd=None):
+             native=False, coupling="ordered", ssd=None, allow_ignored_values=False):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -79,7 +79,10 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     as ``--real-time``. ``native=True`` flies the native C FMUs (``--native``).
     ``coupling="jacobi"`` passes every value from the previous communication point, as
     Ecos does, ``"jacobi-ns"`` as libcosim does (``--coupling``); ``ssd`` names the archive's SSD to run if not
-    SystemStructure.ssd (``--ssd``). With
+    SystemStructure.ssd (``--ssd``). Every value set is read back after initialisation:
+    one an FMU does not hold raises HeliCosimError naming it, unless
+    ``allow_ignored_values`` (``--allow-ignored-values``: a warning, and
+    ``summary["values_set"]["ignored"]``). With
     ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
@@ -90,7 +93,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
                         output_dir, record_every, loop_tolerance, loop_iterations,
                         keep_rows=True, warn=_warn, real_time=real_time,
                         fmi_version=fmi_version, native=native, coupling=coupling,
-                        ssd_name=ssd))
+                        ssd_name=ssd, allow_ignored_values=allow_ignored_values))
 
 
 def validate(path, block):

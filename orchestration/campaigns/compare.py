@@ -38,7 +38,8 @@ def compare(out, flight=None):
         folder = Path(out) / ("rcita" if rcita else "no_rcita")
         result, data, report = simulate_system(system, mission, stop, step, folder,
                                                f"{mission}, {label}",
-                                               coupling=flight.coupling)
+                                               coupling=flight.coupling,
+                                               allow_ignored_values=flight.allow_ignored_values)
         if not result.completed:
             return Comparison(reports, failed=(result, folder, label))
         runs[label], reports[label] = data, report

@@ -21,7 +21,8 @@ class Flight:
     texts; ``stop_time``, ``step_size`` None for the mission's own; ``native``,
     ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
     between runs instead of loading the FMUs again; ``coupling``: "ordered", "jacobi" or "jacobi-ns"
-    (simulation.master)."""
+    (simulation.master); ``allow_ignored_values``: a run goes on where an FMU does not hold
+    a value set (otherwise that run is a failed row naming the value)."""
     mission: str = "square"
     rcita: bool = True
     parameters: list = field(default_factory=list)
@@ -32,6 +33,7 @@ class Flight:
     fmi_version: int = 2
     reuse_instances: bool = True
     coupling: str = "ordered"
+    allow_ignored_values: bool = False
 
 
 @dataclass
@@ -58,7 +60,8 @@ def prepared(flight, cluster):
     settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
                         system.parameters, reuse_instances=flight.reuse_instances,
                         coupling=checked_coupling(flight.coupling),
-                        run_timeout=float(cluster.run_timeout))
+                        run_timeout=float(cluster.run_timeout),
+                        allow_ignored_values=flight.allow_ignored_values)
     return settings, system.components
 
 

@@ -37,6 +37,7 @@ class Settings:
     reuse_instances: bool = True
     coupling: str = "ordered"
     run_timeout: float = 600.0                        # s of wall time per run (isolation)
+    allow_ignored_values: bool = False                # Master's: not held is a warning
 
 
 @dataclass
@@ -107,7 +108,8 @@ class Evaluator:
         self.settings = settings
         self.master = Master(self.system, settings.step_size,
                              keep_instances=settings.reuse_instances,
-                             coupling=settings.coupling, watch=watch)
+                             coupling=settings.coupling, watch=watch,
+                             allow_ignored_values=settings.allow_ignored_values)
         self.fatal = False      # an FMU went fatal here: this process must not run it again
         self.progress = None    # master.run's progress(k, n), the runner's simulated time
 

@@ -17,7 +17,8 @@ def flight_of(args, **fixed):
                    stop_time=args.stop_time, step_size=args.step_size, native=args.native,
                    fmi_version=args.fmi_version,
                    reuse_instances=not getattr(args, "no_reuse", False),
-                   coupling=args.coupling)
+                   coupling=args.coupling,
+                   allow_ignored_values=getattr(args, "allow_ignored_values", False))
     options.update(fixed)
     return Flight(**options)
 

@@ -71,7 +71,8 @@ def _cmd_run(args):
                    args.system, args.stop_time, args.step_size, args.out, args.record_every,
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
                    interrupted=interrupted, real_time=args.real_time, native=args.native,
-                   fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd)
+                   fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
+                   allow_ignored_values=args.allow_ignored_values)
     result, report, out = done.result, done.report, Path(args.out)
     if not result.completed:
         return _report_failure(result, out, "run")
@@ -152,6 +153,10 @@ def _add_run_options(p, out=True):
                        "point (default); jacobi: every input from the previous point, as "
                        "Ecos does (its clock and recording); jacobi-ns: the same with "
                        "libcosim's integer-nanosecond clock and recording")
+        p.add_argument("--allow-ignored-values", action="store_true",
+                       help="run on where an FMU does not hold a value set (read back "
+                       "after initialisation): a warning, listed in the summary, instead "
+                       "of an error (for FMUs known to recompute a value)")
         p.add_argument("--out", required=True, help="output folder")
 
 

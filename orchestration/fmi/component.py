@@ -24,12 +24,12 @@ from pathlib import Path
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-from . import values
+from . import held, values
 from ..errors import HeliCosimError
 from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
 from .unpack import unpacked
 
-__all__ = ["Component", "ComponentError", "load_model_description",
+__all__ = ["Component", "ComponentError", "IgnoredValueError", "load_model_description",
            "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
 # FMU files (resolved paths) that returned fmi2Fatal or fmi3Fatal in this process, and the
@@ -49,6 +49,20 @@ class ComponentError(HeliCosimError, RuntimeError):
     @property
     def fatal(self):
         return self.status == FATAL
+
+
+class IgnoredValueError(ComponentError):
+    """FMUs do not hold values the master set (held.Ignored): bad input for the run,
+    reported before any step (exit 2)."""
+
+    def __init__(self, ignored):
+        self.ignored = list(ignored)
+        first, more = self.ignored[0], len(self.ignored) - 1
+        also = f" (and {more} more: {'; '.join(map(str, self.ignored[1:4]))}" \
+               f"{'; ...' if more > 3 else ''})" if more else ""
+        super().__init__(f"{first} after initialisation{also}; no step was taken "
+                         "(--allow-ignored-values runs it anyway, for an FMU known to "
+                         "recompute a value)")
 
 
 def fatal_fmus():
@@ -80,6 +94,7 @@ def load_model_description(path, component="FMU"):
 
 class Component:
     integrated = False             # a model-exchange FMU the master integrates: exchange.py
+    interface = "co-simulation"    # the FMU's interface it drives (standards.interface)
 
     def __init__(self, name, path, model_description=None):
         self.name = name
@@ -96,6 +111,7 @@ class Component:
         self.time = None
         self._key = str(self.path.resolve())
         self._accessors = {}      # (variable, "Get"/"Set") -> values.reader/writer
+        self.set_values, self.set_again = {}, []      # what start() set (held)
 
     # -- what the FMU declares -------------------------------------------------------
     def variable(self, name):
@@ -167,7 +183,8 @@ class Component:
             self._fmu = fmu_class(guid=self.md.guid, unzipDirectory=self._unzipped,
                                   modelIdentifier=identifier, instanceName=self.name)
         except Exception as error:       # no binary here, or one that does not load
-            raise ComponentError(f"{self.name}: cannot load {std.binary(self.md)} of "
+            raise ComponentError(f"{self.name}: cannot load "
+                                 f"{std.binary(self.md, self.interface)} of "
                                  f"{self.path.name}: {error}") from None
         self._callbacks = std.callbacks(self._log)
         self._call("instantiate", instantiate, self._fmu, self._callbacks)
@@ -192,10 +209,28 @@ class Component:
         self._initialised = False
         self._call("reset", self._fmu.reset)
 
-    def setup(self, start_time, stop_time):
-        """Up to initialisation mode (FMI 2.0: fmi2SetupExperiment first)."""
-        for what, call in self.standard.setup(self._fmu, start_time, stop_time):
+    def start(self, start_time, stop_time, set_values=None):
+        """Up to initialisation mode with ``set_values`` ({variable: value}) set, in the
+        order every FMU takes them (docs/master-and-build.md, 'Start'): FMI 2.0's
+        fmi2SetupExperiment first (an FMU may reset its parameters there), the values,
+        enterInitializationMode; a value the FMU dropped on entering it is set again
+        there where FMI allows it (an input, an exact variable): ``set_again`` lists
+        them. ``ignored()`` reads them all back after initialisation."""
+        std, fmu = self.standard, self._fmu
+        self.set_values = dict(set_values or {})
+        for what, call in std.experiment(fmu, start_time, stop_time):
             self._call(what, call)
+        for name, value in self.set_values.items():
+            self.set(name, value)
+        self._call(*std.enter_initialization(fmu, start_time, stop_time))
+        self.set_again = [i.variable for i in held.lost(self, self.set_values)
+                          if held.settable_in_initialization(self.variables[i.variable])]
+        for name in self.set_again:
+            self.set(name, self.set_values[name])
+
+    def ignored(self):
+        """The values set at the start that the FMU does not hold now (held.Ignored)."""
+        return held.lost(self, self.set_values)
 
     def exit_initialization(self):
         self._initialised = True         # (Terminate is allowed from here on)

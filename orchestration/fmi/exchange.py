@@ -4,7 +4,9 @@ communication step by the master, with its events.
 Many tools (OpenModelica among them) export model exchange only: the FMU gives its
 derivatives and event indicators, and the importer integrates. ``ExchangeComponent`` is a
 ``Component`` whose ``do_step(t, h)`` does that, so the master steps it like any other.
-An FMU that offers co-simulation too is run through its co-simulation interface.
+An FMU that offers co-simulation too is run through it where its component asks for
+model exchange (an SSP component's implementation="ModelExchange"), through its
+co-simulation interface otherwise (standards.interface).
 
 * Integrator: CVODE (SUNDIALS, as fmpy ships and drives it in its own simulate_fmu), BDF
   of variable order and step, dense linear solver; relative tolerance the FMU's
@@ -49,6 +51,7 @@ def _same(a, b):
 
 class ExchangeComponent(Component):
     integrated = True              # stepped by our integrator: the master's Python loop
+    interface = "model exchange"
 
     def __init__(self, name, path, model_description=None):
         super().__init__(name, path, model_description)
@@ -74,9 +77,9 @@ class ExchangeComponent(Component):
         std = self.standard
         return std.model, self.md.modelExchange.modelIdentifier, std.instantiate_model
 
-    def setup(self, start_time, stop_time):
+    def start(self, start_time, stop_time, set_values=None):
         self._start = start_time
-        super().setup(start_time, stop_time)
+        super().start(start_time, stop_time, set_values)
 
     def exit_initialization(self):
         super().exit_initialization()

@@ -1,26 +1,42 @@
 """An instance of any FMU the master runs: a co-simulation Component, or an
-ExchangeComponent (exchange.py) for an FMU that offers model exchange only."""
+ExchangeComponent (exchange.py) for the FMU's model-exchange interface."""
 import contextlib
 
-from .component import Component, load_model_description
+from .component import Component, ComponentError, IgnoredValueError, load_model_description
 from .exchange import ExchangeComponent
-from .standards import interface
+from .standards import IMPLEMENTATIONS, interface, offered
 
 
-def make_component(name, path, model_description=None):
-    """The component for the FMU's interface the master drives (standards.interface)."""
+def chosen_interface(name, path, model_description, implementation="any"):
+    """The interface the component runs (standards.interface), or a ComponentError naming
+    the component, the FMU, what was asked and what the FMU offers."""
+    chosen = interface(model_description, implementation)
+    if chosen is None:
+        raise ComponentError(
+            f"{name}: implementation=\"{implementation}\" asks for "
+            f"{IMPLEMENTATIONS[implementation]}; the FMU {getattr(path, 'name', path)} "
+            f"offers {' and '.join(offered(model_description)) or 'neither interface'}")
+    return chosen
+
+
+def make_component(name, path, model_description=None, implementation="any"):
+    """The component for the FMU's interface that ``implementation`` chooses ("any",
+    "CoSimulation", "ModelExchange": standards.IMPLEMENTATIONS)."""
     md = model_description or load_model_description(path, name)
-    kind = ExchangeComponent if interface(md) == "model exchange" else Component
+    chosen = chosen_interface(name, path, md, implementation)
+    kind = ExchangeComponent if chosen == "model exchange" else Component
     return kind(name, path, md)
 
 
 @contextlib.contextmanager
 def initialised(name, path, model_description=None, stop_time=None, parameters=None):
-    """One instance, instantiated, its parameters set and initialised; freed afterwards."""
+    """One instance, instantiated, its parameters set, initialised and checked (a value it
+    does not hold raises IgnoredValueError); freed afterwards."""
     with make_component(name, path, model_description) as c:
         c.instantiate()
-        for variable, value in (parameters or {}).items():
-            c.set(variable, value)
-        c.setup(0.0, stop_time)
+        c.start(0.0, stop_time, parameters)
         c.exit_initialization()
+        ignored = c.ignored()
+        if ignored:
+            raise IgnoredValueError(ignored)
         yield c

@@ -30,10 +30,10 @@ class _Standard:
     platform = None                   # the binaries/ folder of this machine's binary
     state_word = None                 # FMUstate (FMI 2.0), FMUState (FMI 3.0)
 
-    def binary(self, model_description):
-        """The path inside the FMU of the binary fmpy loads here (of the interface the
-        master drives: interface())."""
-        identifier = model_identifier(model_description)
+    def binary(self, model_description, interface_name=None):
+        """The path inside the FMU of the binary fmpy loads here for that interface (None:
+        the one interface() chooses)."""
+        identifier = model_identifier(model_description, interface_name)
         return f"binaries/{self.platform}/{identifier}{sharedLibraryExtension}"
 
     def status_name(self, status):
@@ -65,10 +65,14 @@ class _Fmi2(_Standard):
 
     instantiate_model = instantiate             # (fmpy's FMU2Model takes the same)
 
-    def setup(self, fmu, start_time, stop_time):
+    def experiment(self, fmu, start_time, stop_time):
+        """The calls before the master's values are set: fmi2SetupExperiment (an FMU may
+        reset its parameters there, as 20-sim's do: values set before it are lost)."""
         return [("setupExperiment", lambda: fmu.setupExperiment(startTime=start_time,
-                                                                stopTime=stop_time)),
-                ("enterInitializationMode", fmu.enterInitializationMode)]
+                                                                stopTime=stop_time))]
+
+    def enter_initialization(self, fmu, start_time, stop_time):
+        return "enterInitializationMode", fmu.enterInitializationMode
 
     def stepper(self, fmu):
         """doStep(t, h), True if the FMU asks to end the simulation (never, in FMI 2.0)."""
@@ -99,9 +103,13 @@ class _Fmi3(_Standard):
     def instantiate_model(self, fmu, callbacks):
         fmu.instantiate(visible=False, loggingOn=True, logMessage=callbacks)
 
-    def setup(self, fmu, start_time, stop_time):
-        return [("enterInitializationMode", lambda: fmu.enterInitializationMode(
-            startTime=start_time, stopTime=stop_time))]
+    def experiment(self, fmu, start_time, stop_time):
+        """None: FMI 3.0 tells the experiment in fmi3EnterInitializationMode."""
+        return []
+
+    def enter_initialization(self, fmu, start_time, stop_time):
+        return "enterInitializationMode", lambda: fmu.enterInitializationMode(
+            startTime=start_time, stopTime=stop_time)
 
     def stepper(self, fmu):
         """doStep(t, h), True if the FMU set terminateSimulation; on out-arguments made
@@ -124,15 +132,38 @@ class _Fmi3(_Standard):
 _STANDARDS = {2: _Fmi2(), 3: _Fmi3()}
 
 
-def interface(model_description):
-    """The FMU's interface the master drives: co-simulation where it has it, else model
-    exchange (integrated by the master, fmi.exchange)."""
-    return "co-simulation" if model_description.coSimulation is not None else "model exchange"
+# An SSP component's implementation attribute (SSP 1.0 5.3.1) -> the interface it asks for
+IMPLEMENTATIONS = {"any": None, "CoSimulation": "co-simulation",
+                   "ModelExchange": "model exchange"}
 
 
-def model_identifier(model_description):
-    """The model identifier (its binary's name) of that interface."""
-    return (model_description.coSimulation or model_description.modelExchange).modelIdentifier
+def offered(model_description):
+    """The interfaces the FMU offers, co-simulation first."""
+    return [name for name, part in (("co-simulation", model_description.coSimulation),
+                                    ("model exchange", model_description.modelExchange))
+            if part is not None]
+
+
+def interface(model_description, implementation="any"):
+    """The FMU's interface the master drives for a component's ``implementation``
+    (IMPLEMENTATIONS): the one asked for, or for "any" co-simulation where the FMU has it,
+    else model exchange (integrated by the master, fmi.exchange); None if the FMU does not
+    offer the one asked for."""
+    asked = IMPLEMENTATIONS[implementation]
+    interfaces = offered(model_description)
+    if asked is None:
+        return interfaces[0] if interfaces else None
+    return asked if asked in interfaces else None
+
+
+def model_identifier(model_description, interface_name=None):
+    """The model identifier (its binary's name) of that interface (None: the one "any"
+    chooses)."""
+    if interface_name is None:
+        interface_name = interface(model_description)
+    part = (model_description.coSimulation if interface_name == "co-simulation"
+            else model_description.modelExchange)
+    return part.modelIdentifier
 
 
 def standard(model_description):

@@ -239,6 +239,28 @@ def _unfit_scalar(var_kind, value):
     return None
 
 
+def as_read(var, value):
+    """The values a getter gives back for ``value`` set to the variable, flat (an array's
+    elements row-major): what the FMU holds if it kept the value. A Float32 as its
+    single-precision value, an integer or Enumeration as an int, a Boolean as 1 or 0, a
+    String as str, a Binary as bytes."""
+    var_kind = kind(var)
+    items = list(value) if shape(var) else [value]
+    to_c, from_c = _TO_C[var_kind], _FROM_C[var_kind]
+    out = []
+    for item in items:
+        v = to_c(item)
+        if var_kind == "Float32":
+            v = c_float(v).value
+        out.append(v if from_c is None or var_kind == "String" else from_c(v))
+    return [v.decode(errors="replace") if var_kind == "String" else v for v in out]
+
+
+def same_value(a, b):
+    """Whether a value read back is the value set: equal, or both NaN."""
+    return a == b or (isinstance(a, float) and isinstance(b, float) and a != a and b != b)
+
+
 def function_name(version, direction, var_kind):
     """fmi2GetReal, fmi3SetFloat64, ...: the FMI function of a kind in a standard."""
     return f"fmi{version}{direction}{ACCESS[version, var_kind][0]}"

@@ -37,7 +37,7 @@ import time as _time
 from dataclasses import dataclass
 
 from . import stepper
-from ..fmi.component import ComponentError
+from ..fmi.component import ComponentError, IgnoredValueError
 from ..fmi.instances import make_component
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
@@ -151,7 +151,8 @@ class Master:
     of one system; call ``close`` at the end. After a failed run they are freed."""
 
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
-                 keep_instances=False, compiled=True, coupling="ordered", watch=None):
+                 keep_instances=False, compiled=True, coupling="ordered", watch=None,
+                 allow_ignored_values=False):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -167,6 +168,9 @@ class Master:
         self.loop_tolerance = loop_tolerance
         self.loop_iterations = loop_iterations
         self.keep_instances = keep_instances
+        # a value set that the FMU does not hold: refused (False) or only reported
+        self.allow_ignored_values = allow_ignored_values
+        self.values_set = {}            # after the start: what was set and read back
         self.compiled = compiled        # the compiled hot path where it applies (stepper)
         self.loop_used = None           # "compiled" or "python", after a run
         self.components = {}
@@ -177,22 +181,39 @@ class Master:
     def _open(self, start_time, stop_time):
         descriptions = self.system.check()
         reuse = (self.components and all(c.reusable for c in self.components.values())
-                 and {n: c.path for n, c in self.components.items()} == self.system.components)
+                 and {n: c.path for n, c in self.components.items()} == self.system.components
+                 and all(c.interface == self.system.interface(n)
+                         for n, c in self.components.items()))
         if not reuse:
             self.close()
             for name, path in self.system.components.items():
-                self.components[name] = make_component(name, path, descriptions[name])
+                self.components[name] = make_component(name, path, descriptions[name],
+                                                       self.system.implementation(name))
         for name, c in self.components.items():
             if reuse:
                 c.reset()
             else:
                 c.instantiate()
-            for variable, value in self.system.parameters.get(name, {}).items():
-                c.set(variable, value)
-            c.setup(start_time, stop_time)
+            c.start(start_time, stop_time, self.system.parameters.get(name, {}))
         for c in self.components.values():
             c.exit_initialization()
+        self._check_held()
         self._wire()
+
+    def _check_held(self):
+        """Every value set at the start read back (held.lost): one the FMU does not hold
+        is an IgnoredValueError before any step, or, with ``allow_ignored_values``, in
+        ``values_set`` for the summary."""
+        ignored = [i for c in self.components.values() for i in c.ignored()]
+        self.values_set = {
+            "count": sum(len(c.set_values) for c in self.components.values()),
+            "read_back": "after initialisation",
+            "set_again_in_initialization_mode": [f"{c.name}.{v}" for c in
+                                                 self.components.values()
+                                                 for v in c.set_again],
+            "ignored": [i.as_dict() for i in ignored]}
+        if ignored and not self.allow_ignored_values:
+            raise IgnoredValueError(ignored)
 
     def _wire(self):
         """Readers, writers and the flat positions of every value: a component's outputs
@@ -407,6 +428,8 @@ class Master:
                     raise _Interrupted
             failed = False
             return RunResult(True, stop_time, t, k)
+        except IgnoredValueError:
+            raise                       # bad input, before any step: not a failed run
         except (ComponentError, _Interrupted) as error:
             if self.loop_used == "compiled":
                 k, last = self._reached

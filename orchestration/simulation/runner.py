@@ -195,7 +195,8 @@ def plant_stops(system):
 
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
                     loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
-                    real_time=None, warn=None, coupling="ordered"):
+                    real_time=None, warn=None, coupling="ordered",
+                    allow_ignored_values=False):
     """Run the system; with an out_dir, write results.csv, the figure and summary.json
     into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
     result, the figures' decimated series of the loop (LoopRecorder; {} for a system
@@ -203,9 +204,12 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     the run's length: results.csv is streamed, the summary and the series are bounded.
     ``interrupted``: Master.run's stop request (Ctrl-C, interrupt.catching_sigint).
     ``real_time``: a factor (1 = wall clock) paces the run (pacing.py); the summary's
-    ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up."""
+    ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up.
+    ``allow_ignored_values``: a value set that an FMU does not hold after initialisation
+    is a warning and in the summary's ``values_set``, not an IgnoredValueError."""
     pacer = Pacer(real_time, step_size) if real_time is not None else None
-    master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling)
+    master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling,
+                    allow_ignored_values=allow_ignored_values)
     att = system.parameters.get("attitude_ctrl", {})
     n = int(round(stop_time / step_size))
     expected = n // record_every + 1 + (n % record_every > 0) if record_every >= 1 else None
@@ -231,6 +235,12 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         data = loop.series.arrays() if report else {}
         report.update(completed=result.completed, error=result.error, steps=result.steps,
                       coupling=coupling, wall_time_s=master.timing["total"])
+        report["interfaces"] = {n: system.interface(n) for n in system.components}
+        report["values_set"] = master.values_set
+        for ignored in master.values_set.get("ignored", []) if warn else ():
+            warn(f"{ignored['component']}.{ignored['variable']}: set {ignored['set']!r}, "
+                 f"the FMU holds {ignored['read']!r} after initialisation (allowed by "
+                 "--allow-ignored-values)")
         if master.integration:                 # model-exchange FMUs: how they were integrated
             report["model_exchange"] = master.integration
         if pacer is not None:
@@ -265,7 +275,8 @@ class Run:
 def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=None,
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
         loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
-        native=False, fmi_version=2, coupling="ordered", ssd_name=None):
+        native=False, fmi_version=2, coupling="ordered", ssd_name=None,
+        allow_ignored_values=False):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -273,7 +284,8 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
     ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
     ``native`` flies the native C FMUs; ``fmi_version`` chooses the standard of our
-    blocks (2 or 3); ``coupling``: "ordered", "jacobi" or "jacobi-ns" (master.py)."""
+    blocks (2 or 3); ``coupling``: "ordered", "jacobi" or "jacobi-ns" (master.py);
+    ``allow_ignored_values``: run on where an FMU does not hold a value set (a warning)."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
@@ -291,5 +303,6 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         result, data, report = simulate_system(system, mission, stop, step, out_dir, label,
                                                record_every, loop_tolerance,
                                                loop_iterations, rows, interrupted,
-                                               real_time, warn, coupling)
+                                               real_time, warn, coupling,
+                                               allow_ignored_values)
     return Run(result, report, data, rows, mission, label, out_dir)

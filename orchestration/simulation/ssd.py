@@ -123,6 +123,8 @@ class Structure:
     unconnected: list = field(default_factory=list)      # flows that lead nowhere
     parameter_units: dict = field(default_factory=dict)  # (component, variable) -> unit
                                           # of a value whose target declares no unit
+    implementations: dict = field(default_factory=dict)  # flat component -> any,
+                                          # CoSimulation or ModelExchange (SSP 1.0 5.3.1)
 
 
 @dataclass(frozen=True)
@@ -177,6 +179,7 @@ class _Reader:
         self.base = posixpath.dirname(ssd_name)
         self.elements, self.unconnected = [], []
         self.components, self.comp_connectors, self.sys_connectors = {}, {}, {}
+        self.implementations = {}
         self.systems, self.edges, self.bindings = {}, [], []
         self.parameters, self.parameter_units, self.bound = {}, {}, set()
         self.oms = None
@@ -255,7 +258,7 @@ class _Reader:
                                         f"{'.'.join(node[1]) or 'top'}' is fed by nothing")
         return Structure(root.get("name"), self.version, self.components, links,
                          self.parameters, experiment, self.elements, self.unconnected,
-                         self.parameter_units)
+                         self.parameter_units, self.implementations)
 
     def system(self, el, path, where):
         if el.find(q("ssd:SignalDictionaries")) is not None:
@@ -295,9 +298,10 @@ class _Reader:
         if kind != "application/x-fmu-sharedlibrary":
             raise SsdError(f"{where}: type=\"{kind}\": only FMUs "
                            "(application/x-fmu-sharedlibrary) are run")
-        if el.get("implementation", "any") not in ("any", "CoSimulation"):
-            raise SsdError(f"{where}: implementation=\"{el.get('implementation')}\"; only "
-                           "CoSimulation (or \"any\") is run")
+        implementation = el.get("implementation", "any")
+        if implementation not in ("any", "CoSimulation", "ModelExchange"):
+            raise SsdError(f"{where}: implementation=\"{implementation}\": SSP knows any, "
+                           "CoSimulation and ModelExchange (ScheduledExecution is not run)")
         if el.get("source") is None:
             raise SsdError(f"{where}: no source (a component without implementation)")
         source = _resolve(self.base, el.get("source"), where)
@@ -307,7 +311,9 @@ class _Reader:
         if flat in self.components:
             raise SsdError(f"{where}: its flat name '{flat}' is another component's")
         self.components[flat] = source
-        self.note(where, f"component {flat} = {source}")
+        self.implementations[flat] = implementation
+        self.note(where, f"component {flat} = {source}" + (
+            "" if implementation == "any" else f", implementation {implementation}"))
         self.comp_connectors[flat] = self.connectors(el, where)
         self.annotations(el, where)
         self.add_bindings(el, ("component", flat), where)

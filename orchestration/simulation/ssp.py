@@ -113,6 +113,8 @@ def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
         variables = {v.name: v for v in md.modelVariables}
         comp_el = _sub(elements, "ssd:Component", name=component, source=sources[component],
                        type="application/x-fmu-sharedlibrary")
+        if system.implementation(component) != "any":
+            comp_el.set("implementation", system.implementation(component))
         connectors = _sub(comp_el, "ssd:Connectors")
         bound = system.parameters.get(component, {})
         for var in md.modelVariables:
@@ -222,7 +224,8 @@ def read_ssp(path, workdir, ssd_name=None):
                 f"{path}: component '{name}': {source} is not in the archive")
         components[name] = fmu
     e = structure.experiment
-    system = System(components, connections_of(structure), structure.parameters)
+    system = System(components, connections_of(structure), structure.parameters,
+                    dict(structure.implementations))
     system.structure = structure
     return system, Experiment(e.start_time, e.stop_time, e.step_size)
 

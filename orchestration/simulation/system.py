@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..fmi.component import ComponentError, load_model_description
+from ..fmi.instances import chosen_interface
 from ..fmi.standards import standard
 from ..errors import HeliCosimError
 from ..fmi.values import mismatch, narrowing, unfit, unsupported
@@ -31,10 +32,11 @@ _HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive h
 
 
 
-def missing_binary(path, md):
-    """The path in the FMU of the binary this machine would load (its standard's platform
-    folder), if the FMU lacks it; None if it has it. Remembered per file version."""
-    binary = standard(md).binary(md)
+def missing_binary(path, md, interface_name=None):
+    """The path in the FMU of the binary this machine would load for that interface (its
+    standard's platform folder), if the FMU lacks it; None if it has it. Remembered per
+    file version."""
+    binary = standard(md).binary(md, interface_name)
     st = Path(path).stat()
     key = (str(path), st.st_mtime_ns, st.st_size, binary)
     if key not in _HAS_BINARY:
@@ -64,6 +66,9 @@ class System:
     components: dict                      # name -> FMU path
     connections: list
     parameters: dict = field(default_factory=dict)   # component -> {variable: value}
+    # component -> the interface it asks for (an SSP component's implementation: any,
+    # CoSimulation, ModelExchange; absent: any)
+    implementations: dict = field(default_factory=dict)
     _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
     _by_name: dict = field(default_factory=dict, repr=False)        # path -> {name: var}
     _checked: tuple = field(default=None, repr=False)   # the structure last found right
@@ -90,12 +95,27 @@ class System:
         self.components[component] = Path(path)
         self.description(component)          # a missing or corrupt FMU is named now
 
+    def implementation(self, component):
+        """What the component asks for: any, CoSimulation or ModelExchange."""
+        return self.implementations.get(component, "any")
+
+    def interface(self, component):
+        """The FMU's interface the component runs (standards.interface), or a
+        SystemDescriptionError naming what it asks for and what the FMU offers."""
+        try:
+            return chosen_interface(component, self.components[component],
+                                    self.description(component),
+                                    self.implementation(component))
+        except ComponentError as error:
+            raise SystemDescriptionError(str(error)) from None
+
     def check(self):
         """Connectors exist with the right causality and type, every input is fed once, and
         every parameter set exists; returns the model descriptions by component."""
         mds = {name: self.description(name) for name in self.components}
         variables = {name: self._variables(name) for name in mds}
-        structure = (tuple((n, str(p)) for n, p in self.components.items()),
+        structure = (tuple((n, str(p), self.implementation(n))
+                           for n, p in self.components.items()),
                      tuple((c.source, c.output, c.target, c.input, id(c.transformation),
                             c.unit) for c in self.connections))
         if structure != self._checked:           # (a campaign checks it once, not a run)
@@ -158,7 +178,7 @@ class System:
                     f"and by {c}")
             fed[c.target, c.input] = c
         for name, md in mds.items():
-            self._require_binary(name, md)
+            self._require_binary(name, md, self.interface(name))
 
     def _check_parameters(self, variables):
         for component, values in self.parameters.items():
@@ -179,11 +199,11 @@ class System:
                         f"{component}.{name}: is an {var.causality}; only "
                         "parameters and start values can be set")
 
-    def _require_binary(self, component, md):
-        """The FMU has the binary this machine loads (bad input otherwise, before anything
-        is instantiated)."""
+    def _require_binary(self, component, md, interface_name):
+        """The FMU has the binary this machine loads for that interface (bad input
+        otherwise, before anything is instantiated)."""
         path = self.components[component]
-        binary = missing_binary(path, md)
+        binary = missing_binary(path, md, interface_name)
         if binary:
             raise SystemDescriptionError(
                 f"{component}: the FMU {Path(path).name} has no binary for this platform "
@@ -238,7 +258,8 @@ def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
     structure = read_structure(ssd_file)
     components = {name: Path((fmus or {}).get(name) or ssd_file.parent / source)
                   for name, source in structure.components.items()}
-    return System(components, connections_of(structure), structure.parameters)
+    return System(components, connections_of(structure), structure.parameters,
+                  dict(structure.implementations))
 
 
 __all__ = ["System", "Connection", "SystemDescriptionError", "read_system", "ComponentError"]
