@@ -86,3 +86,46 @@ def native_plant(quirk, native_plant_fmu, out_dir):
         for member, data in members.items():
             z.writestr(member, built.read_bytes() if member == binary else data)
     return fmu
+
+
+CRANE_SSD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="crane"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssd:System name="crane_system">
+    <ssd:Elements>
+      <ssd:Component name="crane" source="resources/{fmu}" type="application/x-fmu-sharedlibrary">
+        <ssd:Connectors>
+          <ssd:Connector name="mt0_init" kind="parameter"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="mt0" kind="output"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="crane">
+                <ssv:Parameters>
+                  <ssv:Parameter name="mt0_init"><ssv:Real value="{value!r}"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="{stop!r}"/>
+</ssd:SystemStructureDescription>
+"""
+
+
+def crane_archive(fmu, path, value=69.0, stop=0.5):
+    """An SSP 1.0 archive of one component, the FMU as ``crane``, binding ``mt0_init``
+    inline at the component, as the 20-sim crane demo of an engine binds it."""
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", CRANE_SSD.format(fmu=Path(fmu).name, value=value,
+                                                           stop=stop))
+        z.write(fmu, f"resources/{Path(fmu).name}")
+    return Path(path)

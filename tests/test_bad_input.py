@@ -120,7 +120,7 @@ def failure(path, block, act):
 
 
 def _initialised(c):
-    c.setup(0.0, None)
+    c.start(0.0, None)
     c.exit_initialization()
 
 

@@ -94,7 +94,7 @@ AFTER_FATAL = textwrap.dedent('''
     import gc, sys, weakref
     from heli_cosim.fmi.component import Component, ComponentError
     c = Component("plant", sys.argv[1])
-    c.instantiate(); c.set("fail_at", 0.0); c.setup(0.0, 1.0); c.exit_initialization()
+    c.instantiate(); c.set("fail_at", 0.0); c.start(0.0, 1.0); c.exit_initialization()
     cls = sys.modules["fmi3_plant"].HelicopterPlant3
     slave = weakref.ref(next(o for o in gc.get_objects() if type(o) is cls))
     try:

@@ -79,7 +79,7 @@ CALLS_AFTER_FATAL = textwrap.dedent('''
         c.instantiate()
         c.set("fail_in", 1)
         c.set("fail_at", 0.0)
-        c.setup(0.0, 1.0)
+        c.start(0.0, 1.0)
         c.exit_initialization()
         for name in ("terminate", "freeInstance", "reset", "doStep", "getReal"):
             original = getattr(c.instance, name)

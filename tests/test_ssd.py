@@ -442,9 +442,11 @@ def _binding(attrs):
 
 
 REFUSED = {
-    "model exchange": (ssd(elements(component("a", attrs=' implementation="ModelExchange"'))),
-                       r'SystemStructure.ssd: System\[top\]/Elements/Component\[a\]: '
-                       r'implementation="ModelExchange"; only CoSimulation \(or "any"\) is run'),
+    "scheduled execution": (ssd(elements(component(
+        "a", attrs=' implementation="ScheduledExecution"'))),
+        r'SystemStructure.ssd: System\[top\]/Elements/Component\[a\]: '
+        r'implementation="ScheduledExecution": SSP knows any, CoSimulation and '
+        r'ModelExchange \(ScheduledExecution is not run\)'),
     "nested ssp": (ssd(elements(component("a", attrs=' type="application/x-ssp-package"'))),
                    r'Component\[a\]: type="application/x-ssp-package": only FMUs'),
     "no source": (ssd(elements('<ssd:Component name="a"/>')),

@@ -5,7 +5,8 @@ An archive another tool wrote may say more than a master carries out; a run that
 part of it is silently wrong. This lists each element the reader met and what we do with
 it (run it, apply it, list it as without effect), the values bound to each component,
 the flows that lead nowhere, and then checks the system against its FMUs as a run would
-(connectors, causalities, types, units, binaries). An element we do not carry out is not
+(connectors, causalities, types, units, binaries) and says which interface of its FMU
+each component runs. An element we do not carry out is not
 listed: reading the archive fails on it, in one line (exit 2), as the run would.
 """
 import tempfile
@@ -46,6 +47,10 @@ def validate_system(archive, ssd_name=None):
         else:
             report.add("ok", f"system check: {len(system.components)} components and "
                              f"{len(system.connections)} connections fit their FMUs")
+            for name in system.components:
+                asked = system.implementation(name)
+                report.add("ok", f"component {name} runs the FMU's {system.interface(name)}"
+                                 f" interface (implementation {asked})")
             for name in system.unconnected_inputs():
                 report.add("warn", f"input {name} is not connected: it keeps its start or "
                                    "set value")
