@@ -89,7 +89,10 @@ def test_streamed_summary_equals_the_summary_of_results_csv(missions, mission):
     streamed = summary(folder)
     assert streamed["completed"] and streamed["steps"] == len(table) - 1
     assert streamed["coupling"] == "ordered"
-    for key in ("completed", "error", "steps", "wall_time_s", "coupling"):
+    assert streamed["values_set"]["ignored"] == [] and streamed["values_set"]["count"] == 2
+    assert set(streamed["interfaces"].values()) == {"co-simulation"}
+    for key in ("completed", "error", "steps", "wall_time_s", "coupling", "values_set",
+                "interfaces"):
         del streamed[key]
     assert_same_summary(streamed, expected)
     assert json.loads(json.dumps(expected["tracking"])) == streamed["tracking"]

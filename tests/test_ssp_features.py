@@ -128,7 +128,7 @@ def test_a_linear_transformation_on_a_connection(exported, tmp_path):
 @pytest.mark.parametrize("change, refusal", [
     (('<ssc:Real />', '<ssc:Real><ssc:Dimension size="2" /></ssc:Real>'), "Dimension"),
     (('type="application/x-fmu-sharedlibrary"',
-      'type="application/x-fmu-sharedlibrary" implementation="ModelExchange"'),
+      'type="application/x-fmu-sharedlibrary" implementation="ScheduledExecution"'),
      "implementation"),
 ])
 def test_what_we_do_not_carry_out_is_refused_in_one_line(exported, tmp_path, change, refusal):
@@ -162,13 +162,17 @@ def test_validate_system_lists_every_element_and_what_we_do(exported, tmp_path):
     assert "parameter reference.mission = 1" in text
     assert "connection reference.elevation_ref -> attitude_ctrl.elevation_ref: " in text
     assert "system check: 4 components and 11 connections fit their FMUs" in text
+    assert "component plant runs the FMU's co-simulation interface (implementation any)" \
+        in text
     assert text.rstrip().endswith("result: PASS (0 failures, 0 warnings)")
     refused = write(tmp_path / "me.ssp", files, **{"SystemStructure.ssd": ssd(files).replace(
         'type="application/x-fmu-sharedlibrary"',
         'type="application/x-fmu-sharedlibrary" implementation="ModelExchange"', 1)})
     done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "validate", "--system",
                            str(refused)], capture_output=True, text=True, timeout=300)
-    assert done.returncode == 2 and "implementation" in done.stderr
+    # our FMUs offer co-simulation only: the system check fails naming both
+    assert done.returncode == 1 and 'implementation="ModelExchange" asks for model ' \
+        'exchange; the FMU MissionReference' in done.stdout, done.stdout + done.stderr
     wrong = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "validate", "--system",
                             str(archive), "--block", "plant"], capture_output=True, text=True)
     assert wrong.returncode == 2 and "--block is for an FMU" in wrong.stderr

@@ -225,7 +225,9 @@ def dahlquist():
     ("any", "co-simulation")])
 def test_an_archive_component_runs_the_interface_it_asks_for(dahlquist, tmp_path, capsys,
                                                             implementation, interface):
-    system = System({"m": dahlquist}, [], implementations={"m": implementation})
+    """Dahlquist with k = 2 bound (read back in either interface) against e^-2t."""
+    system = System({"m": dahlquist}, [], {"m": {"k": 2.0}},
+                    implementations={"m": implementation})
     archive = export_ssp(system, tmp_path / "d.ssp", Experiment(0.0, 1.0, 0.1))
     assert main(["validate", "--system", str(archive)]) == 0
     assert f"component m runs the FMU's {interface} interface " \
@@ -236,12 +238,13 @@ def test_an_archive_component_runs_the_interface_it_asks_for(dahlquist, tmp_path
     assert ("model_exchange" in summary) == (interface == "model exchange")
     with open(tmp_path / "out" / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    error = max(abs(float(r["m.x"]) - math.exp(-float(r["time"]))) for r in rows)
-    print(f"{implementation}: largest deviation from e^-t {error:.2e}")
+    error = max(abs(float(r["m.x"]) - math.exp(-2 * float(r["time"]))) for r in rows)
+    print(f"{implementation}: largest deviation from e^-2t {error:.2e}")
+    assert summary["values_set"]["count"] == 1 and summary["values_set"]["ignored"] == []
     if interface == "model exchange":        # CVODE at the FMU's tolerance
         assert error < 1e-4
     else:                                    # the FMU's own forward Euler
-        assert 1e-4 < error < 0.05
+        assert 1e-4 < error < 0.1
 
 
 def test_an_interface_the_fmu_lacks_is_refused_naming_both(fmus, tmp_path, capsys):

@@ -18,7 +18,7 @@ def flight_of(args, **fixed):
                    fmi_version=args.fmi_version,
                    reuse_instances=not getattr(args, "no_reuse", False),
                    coupling=args.coupling,
-                   allow_ignored_values=getattr(args, "allow_ignored_values", False))
+                   allow_ignored_values=args.allow_ignored_values)
     options.update(fixed)
     return Flight(**options)
 
