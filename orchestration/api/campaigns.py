@@ -42,14 +42,15 @@ class CampaignResult(Table):
 
 
 def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
-            output_dir=None, native=False, fmi_version=2, coupling="ordered"):
+            output_dir=None, native=False, fmi_version=2, coupling="ordered",
+            allow_ignored_values=False):
     """Fly ``mission`` with and without RCITA, as ``heli-cosim compare`` (``native``,
     ``fmi_version``: which of our FMUs fly); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
     to compare); its rows are in output_dir, if given."""
     from ..campaigns.compare import compare as compared
     flight = Flight(mission or "square", True, _texts(parameters, "parameters"),
                     _texts(replace, "replace"), stop_time, None, native, fmi_version,
-                    coupling=coupling)
+                    coupling=coupling, allow_ignored_values=allow_ignored_values)
     with _folder(output_dir) as out:
         done = _ours(compared, out, flight)
     if done.failed:
@@ -61,14 +62,16 @@ def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
 def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
                scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
                native=False, fmi_version=2, coupling="ordered", resume=False,
-               run_timeout=DEFAULT_RUN_TIMEOUT):
+               run_timeout=DEFAULT_RUN_TIMEOUT,
+               allow_ignored_values=False):
     """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
     processes, default one per core, or the Dask ``scheduler`` at an address; ``resume``
     goes on with the campaign ``output_dir`` holds, flying its missing runs); returns a
     CampaignResult whose table is runs.csv's. A failing run is a row with status
     "failed", as in the command. ``native``, ``fmi_version``: which of our FMUs fly."""
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
+                     allow_ignored_values)
     with _folder(output_dir) as out:
         done = _ours(campaign, out, runs, spread, seed, flight,
                      Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
@@ -78,14 +81,16 @@ def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
 
 def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT):
+          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT,
+               allow_ignored_values=False):
     """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
     "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
     ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
     sweep.csv's and whose summary (sweep.json) has the fitted ``slope``."""
     from ..campaigns.montecarlo import table_columns
     from ..campaigns.sweep import sweep as swept
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
+                     allow_ignored_values)
     couples = [couple] if isinstance(couple, str) else list(couple)
     with _folder(output_dir) as out:
         done = _ours(swept, out, parameter, values, couples, flight,
@@ -100,10 +105,13 @@ def _resumed(resume, output_dir):
     return bool(resume)
 
 
-def _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling):
-    """The campaign's Flight from the API's arguments."""
+def _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
+            allow_ignored_values=False):
+    """The campaign's Flight from the API's arguments (``allow_ignored_values``: as
+    --allow-ignored-values, a run goes on where an FMU does not hold a value set)."""
     return Flight(mission, rcita is not False, _texts(parameters, "parameters"), [],
-                  stop_time, None, native, fmi_version, coupling=coupling)
+                  stop_time, None, native, fmi_version, coupling=coupling,
+                  allow_ignored_values=allow_ignored_values)
 
 
 @contextlib.contextmanager
@@ -119,13 +127,15 @@ def _folder(output_dir):
 
 def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, scheduler=None,
           rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT):
+          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT,
+               allow_ignored_values=False):
     """The communication-step study of ``heli-cosim steps``: ``mission`` at each of
     ``step_sizes`` (seconds, or the command's "0.005,0.01" text), the stability limit
     bisected to ``resolution``; returns a CampaignResult whose table is steps.csv's and
     whose summary (steps.json) has ``largest_stable_step``."""
     from ..campaigns.steps import COLUMNS, steps as studied
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling)
+    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
+                     allow_ignored_values)
     with _folder(output_dir) as out:
         done = _ours(studied, out, step_sizes, flight,
                      Cluster(workers, scheduler, run_timeout), resolution,
