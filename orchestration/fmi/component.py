@@ -24,7 +24,7 @@ from pathlib import Path
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-from . import values
+from . import keeper, values
 from ..errors import HeliCosimError
 from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
 from .unpack import unpacked
@@ -170,7 +170,8 @@ class Component:
             raise ComponentError(f"{self.name}: cannot load {std.binary(self.md)} of "
                                  f"{self.path.name}: {error}") from None
         self._callbacks = std.callbacks(self._log)
-        self._call("instantiate", instantiate, self._fmu, self._callbacks)
+        with keeper.instantiating(self._fmu.dll):     # (pythonfmu's exit defect: keeper.py)
+            self._call("instantiate", instantiate, self._fmu, self._callbacks)
         self._instantiated = True
         self._step = std.stepper(self._fmu)
 
