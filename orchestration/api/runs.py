@@ -68,7 +68,8 @@ def _texts(pairs, what):
 def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parameters=None,
              replace=None, system=None, record_every=1, output_dir=None,
              loop_tolerance=1e-10, loop_iterations=50, real_time=None, fmi_version=2,
-             native=False, coupling="ordered", ssd=None, allow_ignored_values=False):
+             native=False, coupling="ordered", ssd=None, allow_ignored_values=False,
+             isolate=None, call_timeout=None):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -82,7 +83,9 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     SystemStructure.ssd (``--ssd``). Every value set is read back after initialisation:
     one an FMU does not hold raises HeliCosimError naming it, unless
     ``allow_ignored_values`` (``--allow-ignored-values``: a warning, and
-    ``summary["values_set"]["ignored"]``). With
+    ``summary["values_set"]["ignored"]``). ``isolate=["plant"]`` (or "all") runs those
+    components' FMUs in a process of their own, each call within ``call_timeout`` seconds
+    (``--isolate``, ``--call-timeout``); a Windows-only FMU runs under wine by itself. With
     ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
@@ -93,7 +96,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
                         output_dir, record_every, loop_tolerance, loop_iterations,
                         keep_rows=True, warn=_warn, real_time=real_time,
                         fmi_version=fmi_version, native=native, coupling=coupling,
-                        ssd_name=ssd, allow_ignored_values=allow_ignored_values))
+                        ssd_name=ssd, allow_ignored_values=allow_ignored_values,
+                        isolate=isolate, call_timeout=call_timeout))
 
 
 def validate(path, block):

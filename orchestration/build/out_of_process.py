@@ -11,6 +11,7 @@ docs/vendor-fmus.md says what it costs and what is not forwarded.
 import hashlib
 import os
 import shutil
+import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -78,6 +79,26 @@ def wine():
     return None
 
 
+def serve_python(fmu):
+    """Where the FMU is a plain pythonfmu one (resources/slavemodule.txt: its binary takes
+    Python from its importer), the server of an isolated instance is told this
+    interpreter's libpython, home and path (HELI_COSIM_SERVER_*: our server alone reads
+    them; a child Python of ours must not get a PYTHONHOME)."""
+    import sysconfig
+    with zipfile.ZipFile(fmu) as z:
+        if "resources/slavemodule.txt" not in z.namelist():
+            return
+    library = Path(sysconfig.get_config_var("LIBDIR") or "") / \
+        (sysconfig.get_config_var("LDLIBRARY") or "")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not library.is_file():
+        raise BuildError(f"{Path(fmu).name}: a pythonfmu FMU in a process of its own needs "
+                         "a Python built as a shared library (this one is not)")
+    os.environ.setdefault("HELI_COSIM_SERVER_PRELOAD", str(library))
+    os.environ.setdefault("HELI_COSIM_SERVER_PYTHONHOME", sys.base_prefix)
+    os.environ.setdefault("HELI_COSIM_SERVER_PYTHONPATH",
+                          os.pathsep.join(p for p in sys.path if p))
+
+
 def identifiers(md_root):
     """The model identifiers of the FMU's interfaces, from its modelDescription.xml."""
     return sorted({el.get("modelIdentifier") for el in md_root
@@ -92,6 +113,8 @@ def out_of_process(fmu, runner):
     if runner not in RUNNERS:
         raise BuildError(f"runner '{runner}': one of {', '.join(RUNNERS)}")
     fmu = Path(fmu)
+    if runner == "native":
+        serve_python(fmu)
     data = fmu.read_bytes()
     key = hashlib.sha256(data).hexdigest()[:16]
     target = cache_dir() / f"out-of-process-{runner}-{_digest()}" / key / fmu.name
@@ -120,7 +143,9 @@ def _write(fmu, path, runner):
         else:
             if mine not in members:
                 raise BuildError(f"{fmu.name}: no binary {mine} for this machine to isolate")
-            out[f"binaries/{here}/out-of-process/{identifier}{extension}"] = members[mine]
+            for name, blob in members.items():      # the binary's folder whole: its
+                if name.startswith(f"binaries/{here}/"):      # siblings are its own
+                    out[f"binaries/{here}/out-of-process/{name.split('/', 2)[2]}"] = blob
             out[f"binaries/{here}/{SERVER}"] = tool.read_bytes()
             config = f"runner native\nserver {SERVER}\nlibrary out-of-process/" \
                      f"{identifier}{extension}\n"

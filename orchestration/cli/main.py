@@ -72,8 +72,11 @@ def _cmd_run(args):
                    args.loop_tolerance, args.loop_iterations, warn=_warn,
                    interrupted=interrupted, real_time=args.real_time, native=args.native,
                    fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
-                   allow_ignored_values=args.allow_ignored_values)
+                   allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
+                   call_timeout=args.call_timeout)
     result, report, out = done.result, done.report, Path(args.out)
+    for name, how in report.get("out_of_process", {}).items():
+        print(f"{name}: {how}")
     if not result.completed:
         return _report_failure(result, out, "run")
     for name, how in report.get("model_exchange", {}).items():
@@ -153,6 +156,12 @@ def _add_run_options(p, out=True):
                        "point (default); jacobi: every input from the previous point, as "
                        "Ecos does (its clock and recording); jacobi-ns: the same with "
                        "libcosim's integer-nanosecond clock and recording")
+        p.add_argument("--isolate", metavar="NAME[,NAME]|all", default=None,
+                       help="run these components' FMUs in a process of their own: a "
+                       "crash, exit or hang there ends the run as an FMU error does")
+        p.add_argument("--call-timeout", type=float, default=None, metavar="S",
+                       help="seconds an FMU in a process of its own may take for one call "
+                       "(default 600)")
         p.add_argument("--allow-ignored-values", action="store_true",
                        help="run on where an FMU does not hold a value set (read back "
                        "after initialisation): a warning, listed in the summary, instead "

@@ -180,13 +180,14 @@ class Master:
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
         descriptions = self.system.check()
+        paths = {name: self.system.route(name)[0] for name in self.system.components}
         reuse = (self.components and all(c.reusable for c in self.components.values())
-                 and {n: c.path for n, c in self.components.items()} == self.system.components
+                 and {n: c.path for n, c in self.components.items()} == paths
                  and all(c.interface == self.system.interface(n)
                          for n, c in self.components.items()))
         if not reuse:
             self.close()
-            for name, path in self.system.components.items():
+            for name, path in paths.items():
                 self.components[name] = make_component(name, path, descriptions[name],
                                                        self.system.implementation(name))
         for name, c in self.components.items():

@@ -8,6 +8,7 @@ API) differ.
 """
 import contextlib
 import json
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,6 +146,24 @@ def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, 
         yield system, mission, rcita, f"{Path(archive).name}, {mission} mission", experiment
 
 
+def isolated(system, isolate, call_timeout=None):
+    """The system's components to run in a process of their own (--isolate NAME,NAME or
+    all), checked; ``call_timeout``: seconds each call there may take (the proxy reads
+    HELI_COSIM_CALL_TIMEOUT when an instance is made)."""
+    if call_timeout is not None:
+        if not call_timeout > 0:
+            raise UsageError(f"--call-timeout must be positive, got {call_timeout:g}")
+        os.environ["HELI_COSIM_CALL_TIMEOUT"] = repr(float(call_timeout))
+    if not isolate:
+        return
+    names = [n.strip() for n in isolate.split(",")] if isinstance(isolate, str) else list(isolate)
+    for name in names:
+        if name != "all" and name not in system.components:
+            raise UsageError(f"--isolate {name}: unknown component; the system has "
+                             f"{', '.join(system.components)} (or all)")
+    system.isolated = set(names)
+
+
 def run_times(mission, stop_time=None, step_size=None, experiment=None):
     """The checked (stop time, communication step) of a run: the options, else the
     archive's DefaultExperiment, else the mission's stop time and DEFAULT_STEP."""
@@ -236,6 +255,8 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         report.update(completed=result.completed, error=result.error, steps=result.steps,
                       coupling=coupling, wall_time_s=master.timing["total"])
         report["interfaces"] = {n: system.interface(n) for n in system.components}
+        report["out_of_process"] = {n: system.route(n)[1] for n in system.components
+                                    if system.route(n)[1]}
         report["values_set"] = master.values_set
         for ignored in master.values_set.get("ignored", []) if warn else ():
             warn(f"{ignored['component']}.{ignored['variable']}: set {ignored['set']!r}, "
@@ -276,7 +297,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
         loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
         native=False, fmi_version=2, coupling="ordered", ssd_name=None,
-        allow_ignored_values=False):
+        allow_ignored_values=False, isolate=None, call_timeout=None):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -285,7 +306,9 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     ``real_time`` paces the run (a factor > 0, 1 = wall clock; None: as fast as it goes);
     ``native`` flies the native C FMUs; ``fmi_version`` chooses the standard of our
     blocks (2 or 3); ``coupling``: "ordered", "jacobi" or "jacobi-ns" (master.py);
-    ``allow_ignored_values``: run on where an FMU does not hold a value set (a warning)."""
+    ``allow_ignored_values``: run on where an FMU does not hold a value set (a warning);
+    ``isolate``: components (a list, or "NAME,NAME" or "all") whose FMUs run in a process
+    of their own, each call within ``call_timeout`` seconds (isolated)."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
@@ -293,6 +316,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
                        fmi_version, ssd_name) as opened:
         system, mission, rcita, label, experiment = opened
         stop, step = run_times(mission, stop_time, step_size, experiment)
+        isolated(system, isolate, call_timeout)
         system.check()
         unconnected = system.unconnected_inputs()
         if unconnected and warn:

@@ -16,6 +16,7 @@ shape, element by element. An FMU with clocks is refused (it needs event mode), 
 output is a connector (the master records them all). An input that no connection feeds keeps its start value or the
 value set for it (``unconnected_inputs`` lists them).
 """
+import platform
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,8 +29,28 @@ from ..fmi.values import mismatch, narrowing, unfit, unsupported
 from .ssd import read_structure
 
 SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
-_HAS_BINARY = {}           # (FMU file version, binary) -> whether the archive holds it
+_NAMES = {}                # FMU file version -> its member names
 
+
+
+WINDOWS_FOLDER = {2: "win64", 3: "x86_64-windows"}
+
+
+def zip_names(path):
+    """The member names of an FMU file, read once per file version."""
+    st = Path(path).stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
+    if key not in _NAMES:
+        with zipfile.ZipFile(path) as z:
+            _NAMES[key] = frozenset(z.namelist())
+    return _NAMES[key]
+
+
+def binary_platforms(path):
+    """The binaries/ folders an FMU carries a library in (win64, x86_64-linux, ...)."""
+    return sorted({n.split("/")[1] for n in zip_names(path)
+                   if n.startswith("binaries/") and n.count("/") == 2
+                   and n.rsplit(".", 1)[-1] in ("so", "dll", "dylib")})
 
 
 def missing_binary(path, md, interface_name=None):
@@ -37,12 +58,7 @@ def missing_binary(path, md, interface_name=None):
     standard's platform folder), if the FMU lacks it; None if it has it. Remembered per
     file version."""
     binary = standard(md).binary(md, interface_name)
-    st = Path(path).stat()
-    key = (str(path), st.st_mtime_ns, st.st_size, binary)
-    if key not in _HAS_BINARY:
-        with zipfile.ZipFile(path) as z:
-            _HAS_BINARY[key] = binary in z.namelist()
-    return None if _HAS_BINARY[key] else binary
+    return None if binary in zip_names(path) else binary
 
 class SystemDescriptionError(HeliCosimError, ValueError):
     """The system description or its parameters are wrong; names what is."""
@@ -69,6 +85,9 @@ class System:
     # component -> the interface it asks for (an SSP component's implementation: any,
     # CoSimulation, ModelExchange; absent: any)
     implementations: dict = field(default_factory=dict)
+    # components run in a process of their own ("all": every one), as --isolate asks
+    isolated: set = field(default_factory=set)
+    _routes: dict = field(default_factory=dict, repr=False)   # (path, isolated) -> route
     _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
     _by_name: dict = field(default_factory=dict, repr=False)        # path -> {name: var}
     _checked: tuple = field(default=None, repr=False)   # the structure last found right
@@ -114,7 +133,7 @@ class System:
         every parameter set exists; returns the model descriptions by component."""
         mds = {name: self.description(name) for name in self.components}
         variables = {name: self._variables(name) for name in mds}
-        structure = (tuple((n, str(p), self.implementation(n))
+        structure = (tuple((n, str(p), self.implementation(n), self.is_isolated(n))
                            for n, p in self.components.items()),
                      tuple((c.source, c.output, c.target, c.input, id(c.transformation),
                             c.unit) for c in self.connections))
@@ -177,8 +196,8 @@ class System:
                     f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
                     f"and by {c}")
             fed[c.target, c.input] = c
-        for name, md in mds.items():
-            self._require_binary(name, md, self.interface(name))
+        for name in mds:
+            self.route(name)
 
     def _check_parameters(self, variables):
         for component, values in self.parameters.items():
@@ -199,15 +218,43 @@ class System:
                         f"{component}.{name}: is an {var.causality}; only "
                         "parameters and start values can be set")
 
-    def _require_binary(self, component, md, interface_name):
-        """The FMU has the binary this machine loads for that interface (bad input
-        otherwise, before anything is instantiated)."""
+    def is_isolated(self, component):
+        return component in self.isolated or "all" in self.isolated
+
+    def route(self, component):
+        """(the FMU file the master loads for the component, how it runs: None in this
+        process as it is, or a phrase for the terminal and the summary). An FMU whose only
+        binary is for x86_64 Windows runs under wine, one that is isolated (--isolate) in
+        a process of its own (build.out_of_process); one without a binary it can run here
+        is bad input, refused before anything is instantiated."""
         path = self.components[component]
-        binary = missing_binary(path, md, interface_name)
-        if binary:
-            raise SystemDescriptionError(
-                f"{component}: the FMU {Path(path).name} has no binary for this platform "
-                f"({binary})")
+        key = (str(path), self.is_isolated(component), self.interface(component))
+        if key not in self._routes:
+            self._routes[key] = self._find_route(component, path)
+        return self._routes[key]
+
+    def _find_route(self, component, path):
+        md = self.description(component)
+        binary = missing_binary(path, md, self.interface(component))
+        if binary is None and not self.is_isolated(component):
+            return path, None
+        from ..build.out_of_process import out_of_process, wine
+        if binary is None:
+            return out_of_process(path, "native"), "in its own process (--isolate)"
+        carried = binary_platforms(path)
+        windows = Path(binary).parent.with_name(WINDOWS_FOLDER[standard(md).version]).as_posix()
+        if f"{windows}/{Path(binary).stem}.dll" in zip_names(path) and \
+                platform.system() == "Linux" and platform.machine() in ("x86_64", "AMD64"):
+            if wine() is None:
+                raise SystemDescriptionError(
+                    f"{component}: the FMU {Path(path).name} carries binaries for "
+                    f"{', '.join(carried)} only; this machine runs its x86_64 Windows binary "
+                    "under wine, which is not installed (Debian: apt-get install wine64)")
+            return out_of_process(path, "wine"), "Windows binary, under wine, in its own " \
+                                                 "process"
+        raise SystemDescriptionError(
+            f"{component}: the FMU {Path(path).name} has no binary for this platform "
+            f"({binary}); it carries {', '.join(carried) or 'no binary'}")
 
     def _refuse_clocks(self, component, md):
         """An FMU with a Clock, or a variable clocked by one, needs event mode (FMI 3.0

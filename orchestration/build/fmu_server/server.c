@@ -590,9 +590,25 @@ int main(int argc, char **argv)
     int in_fd = dup(0), out_fd = dup(1);
     dup2(2, 1);
 #endif
+#ifndef _WIN32
+    /* An FMU that needs its importer's Python (a plain pythonfmu binary): the master names
+     * its libpython and its paths, applied here only (build/out_of_process.py). */
+    const char *home = getenv("HELI_COSIM_SERVER_PYTHONHOME");
+    const char *path = getenv("HELI_COSIM_SERVER_PYTHONPATH");
+    const char *preload = getenv("HELI_COSIM_SERVER_PRELOAD");
+    if (home && *home) setenv("PYTHONHOME", home, 1);
+    if (path && *path) setenv("PYTHONPATH", path, 1);
+    if (preload && *preload && !dlopen(preload, RTLD_NOW | RTLD_GLOBAL))
+        fprintf(stderr, "heli_fmu_server: cannot load %s: %s\n", preload, dlerror());
+#endif
     library = open_library(argv[2]);
     if (!library) {
-        fprintf(stderr, "heli_fmu_server: cannot load %s\n", argv[2]);
+#ifdef _WIN32
+        fprintf(stderr, "heli_fmu_server: cannot load %s (error %lu)\n", argv[2],
+                (unsigned long)GetLastError());
+#else
+        fprintf(stderr, "heli_fmu_server: cannot load %s: %s\n", argv[2], dlerror());
+#endif
         return 3;
     }
     Wire in = {0}, res = {0}, out = {0};
