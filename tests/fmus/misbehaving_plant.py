@@ -1,7 +1,7 @@
 """A vendor-style plant stand-in (plain pythonfmu, no dependencies declared) that
 misbehaves only for some parameter values, as a user's plant meets a campaign's draws:
 from ``at`` seconds on, ``mode`` 1 crashes its process (SIGSEGV), 2 hangs in doStep,
-3 exits the process (status 3); 0 behaves."""
+3 exits the process (status 3), 4 aborts it (SIGABRT); 0 behaves."""
 import os
 import signal
 import time
@@ -33,5 +33,7 @@ class MisbehavingPlant(Fmi2Slave):
                 time.sleep(3600)
             elif self.mode == 3:
                 os._exit(3)
+            elif self.mode == 4:
+                os.abort()
         self.elevation += 1e-4 * (self.Vf + self.Vb) * step_size
         return True
