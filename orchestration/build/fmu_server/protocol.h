@@ -107,6 +107,30 @@ static inline char *get_str(Wire *w, char **kept)
     return *kept;
 }
 
+/* The shared channel: a file both ends map (the proxy makes it, the server is told its
+ * path in HELI_COSIM_SERVER_CHANNEL). A batch of request frames is written into `request`
+ * and published by incrementing `request_seq`; the replies to all of them come back in
+ * `reply`, published by `reply_seq`. The waiting end spins a while on the counter, then
+ * says it sleeps and blocks on its pipe, where the other end then writes one byte to
+ * wake it: a round trip costs no system call while both ends are busy, and an idle end
+ * costs no CPU. Without the file (no /dev/shm) the frames go through the pipes. */
+#define CHANNEL_AREA (8u << 20)             /* the largest batch either way */
+#define CHANNEL_SPIN 20000                  /* polls of the counter before sleeping */
+
+typedef struct {
+    volatile uint32_t request_seq, request_size, server_sleeps, pad1[13];
+    volatile uint32_t reply_seq, reply_size, proxy_sleeps, pad2[13];
+} ChannelHead;
+
+#define CHANNEL_BYTES (sizeof(ChannelHead) + 2 * (size_t)CHANNEL_AREA)
+#define CHANNEL_REQUEST(h) ((unsigned char *)(h) + sizeof(ChannelHead))
+#define CHANNEL_REPLY(h) (CHANNEL_REQUEST(h) + CHANNEL_AREA)
+
+static inline uint32_t load_acquire(volatile uint32_t *p) { return __atomic_load_n(p, __ATOMIC_ACQUIRE); }
+static inline void store_release(volatile uint32_t *p, uint32_t v) { __atomic_store_n(p, v, __ATOMIC_RELEASE); }
+static inline void store_seq(volatile uint32_t *p, uint32_t v) { __atomic_store_n(p, v, __ATOMIC_SEQ_CST); }
+static inline uint32_t load_seq(volatile uint32_t *p) { return __atomic_load_n(p, __ATOMIC_SEQ_CST); }
+
 /* A message frame: the length is written in front when it is complete. */
 static inline void frame_begin(Wire *w) { w->size = 0; w->at = 0; w->failed = 0; put_u32(w, 0); }
 static inline void frame_end(Wire *w, size_t start)

@@ -23,6 +23,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <stdio.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -53,6 +54,9 @@ typedef struct {
     int dead, stepping, closed;
     char death[400];
     double timeout;                 /* seconds */
+    ChannelHead *channel;           /* the shared channel (protocol.h), or NULL: pipes */
+    char channel_path[64];
+    Wire batch;                     /* the replies of the last batch (channel) */
 #if PROXY_FMI == 3
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
@@ -156,14 +160,26 @@ static int read_all(Proxy *p, void *data, size_t n)
 /* Read one reply into p->rep, its logs passed to the host; returns its status, or -1. */
 static int reply(Proxy *p, const char *call)
 {
-    uint32_t n;
-    int got = read_all(p, &n, 4);
-    if (got == 1) {
+    uint32_t n = 0;
+    int got;
+    if (p->channel) {                         /* the next frame of the batch */
+        n = get_u32(&p->batch);
+        const void *frame = take(&p->batch, n);
         p->rep.size = p->rep.at = 0;
         p->rep.failed = 0;
-        wire_reserve(&p->rep, n);
-        got = p->rep.failed ? 0 : read_all(p, p->rep.data, n);
+        put(&p->rep, frame, frame ? n : 0);
+        got = frame && !p->rep.failed ? 1 : 0;
+        if (!got) { died(p, call, 0); return -1; }
         p->rep.size = n;
+    } else {
+        got = read_all(p, &n, 4);
+        if (got == 1) {
+            p->rep.size = p->rep.at = 0;
+            p->rep.failed = 0;
+            wire_reserve(&p->rep, n);
+            got = p->rep.failed ? 0 : read_all(p, p->rep.data, n);
+            p->rep.size = n;
+        }
     }
     if (got != 1) {
         died(p, call, got < 0);
@@ -183,6 +199,52 @@ static int reply(Proxy *p, const char *call)
     return p->rep.failed ? -1 : status;
 }
 
+static void relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+/* The pending frames and the request through the channel, the replies back into
+ * p->batch; 0 if the server is gone (died() says how). */
+static int exchange(Proxy *p, const char *name)
+{
+    ChannelHead *h = p->channel;
+    unsigned char *area = CHANNEL_REQUEST(h);
+    memcpy(area, p->pending.data, p->pending.size);
+    memcpy(area + p->pending.size, p->req.data, p->req.size);
+    h->request_size = (uint32_t)(p->pending.size + p->req.size);
+    uint32_t seen = h->reply_seq;
+    store_seq(&h->request_seq, h->request_seq + 1);
+    if (load_seq(&h->server_sleeps)) {
+        char wake = 1;
+        if (!write_all(p->to, &wake, 1)) return 0;
+    }
+    int spins = 0;
+    while (load_acquire(&h->reply_seq) == seen) {
+        if (++spins < CHANNEL_SPIN) { relax(); continue; }
+        store_seq(&h->proxy_sleeps, 1);
+        if (load_seq(&h->reply_seq) == seen) {
+            char wake;
+            int got = read_all(p, &wake, 1);
+            if (got != 1) {
+                store_seq(&h->proxy_sleeps, 0);
+                died(p, name, got < 0);
+                return 0;
+            }
+        }
+        store_seq(&h->proxy_sleeps, 0);
+        spins = 0;
+    }
+    size_t size = h->reply_size;
+    if (size > CHANNEL_AREA) return 0;
+    p->batch.size = p->batch.at = 0;
+    p->batch.failed = 0;
+    put(&p->batch, CHANNEL_REPLY(h), size);
+    return !p->batch.failed;
+}
+
 static void begin(Proxy *p, uint32_t op)
 {
     frame_begin(&p->req);
@@ -196,9 +258,20 @@ static Status call(Proxy *p, const char *name)
     frame_end(&p->req, 0);
     if (p->dead) return failed(p, "%s", p->death);
     if (p->req.failed || p->pending.failed) return failed(p, "%s: out of memory", name);
-    int ok = (!p->npending || write_all(p->to, p->pending.data, p->pending.size))
-             && write_all(p->to, p->req.data, p->req.size);
     uint32_t earlier = p->npending;
+    int ok;
+    if (p->channel) {
+        if (p->pending.size + p->req.size > CHANNEL_AREA) {
+            p->pending.size = 0;
+            p->npending = 0;
+            return failed(p, "%s: a message larger than the 8 MB the channel to the FMU's "
+                          "process carries", name);
+        }
+        ok = exchange(p, name);
+    } else {
+        ok = (!p->npending || write_all(p->to, p->pending.data, p->pending.size))
+             && write_all(p->to, p->req.data, p->req.size);
+    }
     p->pending.size = 0;
     p->npending = 0;
     if (!ok) {
@@ -267,12 +340,30 @@ static int start_server(Proxy *p, const char *version)
     posix_spawn_file_actions_addclose(&actions, to[1]);
     posix_spawn_file_actions_addclose(&actions, from[0]);
     int wine = !strcmp(runner, "wine");
+    /* the shared channel: a file in /dev/shm both map, removed once the server has it */
+    char channel_env[128] = "";
+    snprintf(p->channel_path, sizeof p->channel_path, "/dev/shm/heli-fmu-XXXXXX");
+    int cfd = mkstemp(p->channel_path);
+    if (cfd >= 0 && ftruncate(cfd, (off_t)CHANNEL_BYTES) == 0) {
+        void *at = mmap(NULL, CHANNEL_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED, cfd, 0);
+        if (at != MAP_FAILED) {
+            p->channel = at;
+            snprintf(channel_env, sizeof channel_env, "HELI_COSIM_SERVER_CHANNEL=%s%s",
+                     wine ? "Z:" : "", p->channel_path);
+            if (wine)
+                for (char *c = channel_env + 26; *c; c++) if (*c == '/') *c = '\\';
+        }
+    }
+    if (cfd >= 0) close(cfd);
+    if (!p->channel && cfd >= 0) { unlink(p->channel_path); p->channel_path[0] = 0; }
     /* the environment, with wine kept quiet and without its Mono/Gecko prompts */
     size_t n = 0;
     while (environ[n]) n++;
-    char **env = calloc(n + 3, sizeof *env);
+    char **env = calloc(n + 4, sizeof *env);
     size_t k = 0;
-    for (size_t i = 0; i < n; i++) env[k++] = environ[i];
+    for (size_t i = 0; i < n; i++)
+        if (strncmp(environ[i], "HELI_COSIM_SERVER_CHANNEL=", 26)) env[k++] = environ[i];
+    if (channel_env[0]) env[k++] = channel_env;
     if (wine && !getenv("WINEDEBUG")) env[k++] = "WINEDEBUG=-all";
     if (wine && !getenv("WINEDLLOVERRIDES")) env[k++] = "WINEDLLOVERRIDES=mscoree,mshtml=";
     int spawned = -1;
@@ -302,6 +393,17 @@ static int start_server(Proxy *p, const char *version)
     p->to = to[1];
     p->from = from[0];
     signal(SIGPIPE, SIG_IGN);              /* a dead server: an error, not the host's end */
+    char hello = 0;                        /* C: it mapped the channel; P: pipes */
+    int got = read_all(p, &hello, 1);
+    if (p->channel_path[0]) { unlink(p->channel_path); p->channel_path[0] = 0; }
+    if (got != 1) {
+        died(p, "its start", got < 0);
+        return 0;
+    }
+    if (hello != 'C' && p->channel) {
+        munmap(p->channel, CHANNEL_BYTES);
+        p->channel = NULL;
+    }
     return 1;
 }
 
@@ -340,6 +442,9 @@ static void proxy_free(Proxy *p)
             waitpid(p->pid, &status, 0);
         }
     }
+    if (p->channel) munmap(p->channel, CHANNEL_BYTES);
+    if (p->channel_path[0]) unlink(p->channel_path);
+    free(p->batch.data);
     free(p->req.data); free(p->rep.data); free(p->pending.data); free(p->pf_values.data);
     free(p->pf_vr); free(p->name);
     free(p);

@@ -26,6 +26,8 @@ static Library open_library(const char *path) { return LoadLibraryA(path); }
 static void *symbol(Library l, const char *name) { return (void *)GetProcAddress(l, name); }
 #else
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 #define read_fd read
 #define write_fd write
@@ -559,6 +561,57 @@ static int write_all(int fd, const void *p, size_t n)
     return 1;
 }
 
+static ChannelHead *channel;            /* the shared channel (protocol.h), or NULL */
+
+static int map_channel(void)
+{
+    const char *path = getenv("HELI_COSIM_SERVER_CHANNEL");
+    if (!path || !*path) return 0;
+#ifdef _WIN32
+    HANDLE file = CreateFileA(path, GENERIC_READ | GENERIC_WRITE,
+                              FILE_SHARE_READ | FILE_SHARE_WRITE | FILE_SHARE_DELETE, NULL,
+                              OPEN_EXISTING, 0, NULL);
+    if (file == INVALID_HANDLE_VALUE) return 0;
+    HANDLE map = CreateFileMappingA(file, NULL, PAGE_READWRITE, 0, 0, NULL);
+    if (!map) return 0;
+    channel = (ChannelHead *)MapViewOfFile(map, FILE_MAP_ALL_ACCESS, 0, 0, CHANNEL_BYTES);
+#else
+    int fd = open(path, O_RDWR);
+    if (fd < 0) return 0;
+    void *at = mmap(NULL, CHANNEL_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    close(fd);
+    channel = at == MAP_FAILED ? NULL : at;
+#endif
+    return channel != NULL;
+}
+
+static void relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+/* Wait for the next request batch: spin, then sleep on the pipe until woken. 0: the
+ * proxy is gone. */
+static int wait_request(int in_fd, uint32_t *seen)
+{
+    uint32_t seq;
+    int spins = 0;
+    while ((seq = load_acquire(&channel->request_seq)) == *seen) {
+        if (++spins < CHANNEL_SPIN) { relax(); continue; }
+        store_seq(&channel->server_sleeps, 1);
+        if (load_seq(&channel->request_seq) == *seen) {
+            char wake;
+            if (!read_all(in_fd, &wake, 1)) return 0;
+        }
+        store_seq(&channel->server_sleeps, 0);
+        spins = 0;
+    }
+    *seen = seq;
+    return 1;
+}
+
 #ifdef _WIN32
 static LONG WINAPI crashed(EXCEPTION_POINTERS *e)
 {
@@ -611,29 +664,67 @@ int main(int argc, char **argv)
 #endif
         return 3;
     }
+    int shared = map_channel();
+    char hello = shared ? 'C' : 'P';          /* tells the proxy which way frames go */
+    if (!write_all(out_fd, &hello, 1)) return 0;
     Wire in = {0}, res = {0}, out = {0};
+    uint32_t seen = 0;
     for (;;) {
-        uint32_t n;
-        if (!read_all(in_fd, &n, 4)) break;
-        in.size = in.at = 0;
-        in.failed = 0;
-        wire_reserve(&in, n);
-        if (in.failed || !read_all(in_fd, in.data, n)) break;
-        in.size = n;
-        uint32_t op = get_u32(&in);
-        logs.size = 0;
-        log_count = 0;
-        res.size = 0;
-        int status = dispatch(op, &in, &res);
-        fflush(stdout);
-        frame_begin(&out);
-        put_i32(&out, status);
-        put_u32(&out, log_count);
-        put(&out, logs.data, logs.size);
-        put(&out, res.data, res.size);
-        frame_end(&out, 0);
-        if (out.failed || !write_all(out_fd, out.data, out.size)) break;
-        if (op == OP_FREE) break;
+        size_t batch;
+        if (shared) {                          /* a batch of frames in the channel */
+            if (!wait_request(in_fd, &seen)) break;
+            batch = channel->request_size;
+            in.size = in.at = 0;
+            in.failed = 0;
+            put(&in, CHANNEL_REQUEST(channel), batch);
+        } else {                               /* one frame from the pipe */
+            uint32_t n;
+            if (!read_all(in_fd, &n, 4)) break;
+            in.size = in.at = 0;
+            in.failed = 0;
+            wire_reserve(&in, n + 4);
+            if (in.failed) break;
+            memcpy(in.data, &n, 4);
+            if (!read_all(in_fd, in.data + 4, n)) break;
+            in.size = n + 4;
+        }
+        out.size = 0;
+        int freed = 0;
+        while (in.at + 4 <= in.size && !in.failed) {
+            uint32_t n = get_u32(&in);
+            size_t end = in.at + n;
+            if (end > in.size) break;
+            Wire frame = {in.data + in.at, n, n, 0, 0};
+            uint32_t op = get_u32(&frame);
+            logs.size = 0;
+            log_count = 0;
+            res.size = 0;
+            int status = dispatch(op, &frame, &res);
+            fflush(stdout);
+            size_t start = out.size;
+            put_u32(&out, 0);
+            put_i32(&out, status);
+            put_u32(&out, log_count);
+            put(&out, logs.data, logs.size);
+            put(&out, res.data, res.size);
+            frame_end(&out, start);
+            in.at = end;
+            freed = freed || op == OP_FREE;
+        }
+        if (out.failed) break;
+        if (shared) {
+            if (out.size > CHANNEL_AREA) break;       /* (the proxy sees the end) */
+            memcpy(CHANNEL_REPLY(channel), out.data, out.size);
+            channel->reply_size = (uint32_t)out.size;
+            store_seq(&channel->reply_seq, channel->reply_seq + 1);
+            if (load_seq(&channel->proxy_sleeps)) {
+                char wake = 1;
+                if (!write_all(out_fd, &wake, 1)) break;
+            }
+        } else if (!write_all(out_fd, out.data, out.size)) {
+            break;
+        }
+        if (freed) break;
     }
     return 0;
 }
