@@ -97,33 +97,20 @@ def checked_platforms(platforms=None):
 
 
 def _binaries(block, sources, out_dir, fmi_version, platforms):
-    """Compile the sources for each platform: [(path in the FMU, file)]. FMI 2.0 has one
-    darwin64 folder for both macOS architectures: a universal binary of the two."""
-    identifier = native_identifier(block)
-    files, darwin = [], []
-    for name in platforms:
-        platform = targets.BY_NAME[name]
-        binary = out_dir / name / f"{identifier}{platform.extension}"
-        c_files = sorted(sources.glob("*.c"))
+    """Compile the sources for each platform: [(path in the FMU, file)] (platforms.py
+    fmu_binaries: FMI 2.0's darwin64 universal binary)."""
+    c_files = sorted(sources.glob("*.c"))
+
+    def build(platform, binary):
         try:
             targets.compile_shared(platform, c_files, binary, [sources], CFLAGS, ["m"])
         except targets.ToolchainError:
             if platform != targets.this_platform() or compiler() is None:
                 raise                    # (this machine's binary: its own cc will do)
             compile_shared(c_files, binary, [sources], CFLAGS, ["m"])
-        folder = platform.fmi3_folder if fmi_version == "3.0" else platform.fmi2_folder
-        if fmi_version == "2.0" and platform.darwin:
-            darwin.append(binary)
-            continue
-        files.append((f"binaries/{folder}/{binary.name}", binary))
-    if darwin:
-        universal = out_dir / f"{identifier}.dylib"
-        if len(darwin) > 1:
-            targets.universal_binary(darwin, universal)
-        else:
-            shutil.copy2(darwin[0], universal)
-        files.append((f"binaries/darwin64/{universal.name}", universal))
-    return files
+
+    return targets.fmu_binaries(native_identifier(block), platforms, fmi_version, out_dir,
+                                build)
 
 
 def compiler_name():

@@ -157,6 +157,19 @@ def compile_shared(platform, sources, output, include_dirs=(), flags=(), librari
     return output
 
 
+def compile_object(platform, source, output, include_dirs=(), flags=(), compiler="zig"):
+    """One C file compiled, not linked, with compile_shared's options: for sources whose
+    file sets take flags of their own (an FMI 3.0 buildDescription.xml's SourceFileSets);
+    compile_shared then links the objects."""
+    platform = platform_named(platform)
+    args = ["-std=c99", "-O2", "-c", "-Wall", *flags]
+    if not platform.windows:
+        args.append("-fPIC")
+    args += [f"-I{d}" for d in include_dirs] + [str(source)]
+    output, compile_object.warnings = _compile(platform, args, output, compiler)
+    return output
+
+
 def compile_program(platform, sources, output, include_dirs=(), libraries=(),
                     compiler="zig"):
     """A test host (an executable) for ``platform``; Linux adds -ldl (glibc 2.17 keeps
@@ -173,7 +186,7 @@ def compile_program(platform, sources, output, include_dirs=(), libraries=(),
     return output
 
 
-compile_shared.warnings = compile_program.warnings = ""
+compile_shared.warnings = compile_object.warnings = compile_program.warnings = ""
 
 
 def universal_binary(slices, output):
@@ -198,3 +211,30 @@ def universal_binary(slices, output):
         out[at:at + len(data)] = data
     Path(output).write_bytes(bytes(out))
     return Path(output)
+
+
+def fmu_binaries(identifier, platforms, fmi_version, out_dir, build):
+    """The binaries of an FMU for each of ``platforms`` (names): [(path in the FMU, file)],
+    each made by ``build(platform, output)`` under out_dir. FMI 2.0 has one darwin64
+    folder for both macOS architectures: a universal binary of the two (a thin one where
+    only one is named). Shared by our native FMUs and the source FMUs we compile."""
+    fmi3 = str(fmi_version).startswith("3")
+    out_dir = Path(out_dir)
+    files, darwin = [], []
+    for name in platforms:
+        platform = platform_named(name)
+        binary = out_dir / platform.name / f"{identifier}{platform.extension}"
+        build(platform, binary)
+        if not fmi3 and platform.darwin:
+            darwin.append(binary)
+            continue
+        folder = platform.fmi3_folder if fmi3 else platform.fmi2_folder
+        files.append((f"binaries/{folder}/{binary.name}", binary))
+    if darwin:
+        universal = out_dir / f"{identifier}.dylib"
+        if len(darwin) > 1:
+            universal_binary(darwin, universal)
+        else:
+            shutil.copy2(darwin[0], universal)
+        files.append((f"binaries/darwin64/{universal.name}", universal))
+    return files
