@@ -105,6 +105,19 @@ def _cmd_export_ssp(args):
     return 0
 
 
+def _cmd_add_platforms(args):
+    from ..build.sources import add_platforms
+    fmu = Path(args.fmu)
+    if not fmu.is_file():
+        raise UsageError(f"FMU file not found: {fmu}")
+    from ..build.native import checked_platforms
+    platforms = checked_platforms(args.platforms)
+    out = add_platforms(fmu, platforms, args.out)
+    print(f"{out}: binaries for {', '.join(platforms)}, compiled from the sources of "
+          f"{fmu.name}")
+    return 0
+
+
 def _cmd_validate(args):
     if (args.fmu is None) == (args.system is None):
         raise UsageError("validate takes an FMU (PATH.fmu --block B) or an archive "
@@ -216,6 +229,14 @@ def parser():
     _add_fmi_version(e, "put in the archive")
     _add_platforms(e)
     e.set_defaults(run=_cmd_export_ssp)
+    a = sub.add_parser("add-platforms", help="write a copy of an FMU that carries its C "
+                       "sources with binaries compiled for the platforms named")
+    a.add_argument("fmu", metavar="FMU")
+    a.add_argument("--platforms", default=DEFAULT_PLATFORMS_TEXT, metavar="LIST",
+                   help=f"of {', '.join(pl.name for pl in PLATFORMS)} or all "
+                   f"(default: {DEFAULT_PLATFORMS_TEXT})")
+    a.add_argument("--out", required=True, metavar="OUT.fmu", help="the FMU to write")
+    a.set_defaults(run=_cmd_add_platforms)
     v = sub.add_parser("validate", help="check an FMU against a block's contract and "
                        "behaviour before using it with --replace, or list what we do with "
                        "every element of an SSP archive (--system)")
