@@ -3,6 +3,7 @@ under wine in a process of their own, and any FMU runs isolated (--isolate), a c
 exit or hang of it ending the run as an FMU error does (build/out_of_process.py). Our
 native FMUs and the Reference FMUs, made Windows-only, against their Linux runs."""
 import csv
+import json
 import zipfile
 
 import numpy as np
@@ -148,6 +149,28 @@ def test_a_campaign_on_two_workers_flies_a_windows_only_plant(wine, ours, tmp_pa
     windows = table(ours[2]["plant"][1], tmp_path / "windows")
     assert [r["status"] for r in windows] == ["completed"] * 4, windows
     assert windows == linux
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_source_only_plant_is_compiled_and_flies_as_built(ours, tmp_path, capsys, version):
+    """Our native plant without any binary: the run compiles its sources (build.sources)
+    and flies the plant's own run bit for bit; the terminal and the summary say so."""
+    full = ours[version]["plant"][0]
+    bare = tmp_path / full.name
+    with zipfile.ZipFile(full) as z, zipfile.ZipFile(bare, "w") as o:
+        for name in z.namelist():
+            if not name.startswith("binaries/"):
+                o.writestr(name, z.read(name))
+    results = {}
+    for label, plant in (("built", full), ("sources", bare)):
+        out = tmp_path / label
+        assert main(["run", "--mission", "hover", "--stop-time", "5", "--replace",
+                     f"plant={plant}", "--out", str(out)]) == 0
+        results[label] = (out / "results.csv").read_text()
+    assert "plant: compiled from its sources" in capsys.readouterr().out
+    assert results["sources"] == results["built"]
+    summary = json.loads((tmp_path / "sources" / "summary.json").read_text())
+    assert summary["how_run"] == {"plant": "compiled from its sources"}
 
 
 # -- any FMU in a process of its own ---------------------------------------------------------

@@ -75,7 +75,7 @@ def _cmd_run(args):
                    allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
                    call_timeout=args.call_timeout)
     result, report, out = done.result, done.report, Path(args.out)
-    for name, how in report.get("out_of_process", {}).items():
+    for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")
     if not result.completed:
         return _report_failure(result, out, "run")

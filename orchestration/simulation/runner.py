@@ -255,7 +255,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         report.update(completed=result.completed, error=result.error, steps=result.steps,
                       coupling=coupling, wall_time_s=master.timing["total"])
         report["interfaces"] = {n: system.interface(n) for n in system.components}
-        report["out_of_process"] = {n: system.route(n)[1] for n in system.components
+        report["how_run"] = {n: system.route(n)[1] for n in system.components
                                     if system.route(n)[1]}
         report["values_set"] = master.values_set
         for ignored in master.values_set.get("ignored", []) if warn else ():

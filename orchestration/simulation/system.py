@@ -235,12 +235,21 @@ class System:
 
     def _find_route(self, component, path):
         md = self.description(component)
-        binary = missing_binary(path, md, self.interface(component))
+        interface = self.interface(component)
+        binary = missing_binary(path, md, interface)
+        how = []
+        if binary is not None:
+            from ..build.sources import ensure_compiled, why_not
+            not_compiled = why_not(path, md, interface)
+            if not_compiled is None:        # sources for this machine: compiled here
+                path, binary = ensure_compiled(path, md, interface), None
+                how.append("compiled from its sources")
         if binary is None and not self.is_isolated(component):
-            return path, None
+            return path, ", ".join(how) or None
         from ..build.out_of_process import out_of_process, wine
         if binary is None:
-            return out_of_process(path, "native"), "in its own process (--isolate)"
+            how.append("in its own process (--isolate)")
+            return out_of_process(path, "native"), ", ".join(how)
         carried = binary_platforms(path)
         windows = Path(binary).parent.with_name(WINDOWS_FOLDER[standard(md).version]).as_posix()
         if f"{windows}/{Path(binary).stem}.dll" in zip_names(path) and \
@@ -254,7 +263,8 @@ class System:
                                                  "process"
         raise SystemDescriptionError(
             f"{component}: the FMU {Path(path).name} has no binary for this platform "
-            f"({binary}); it carries {', '.join(carried) or 'no binary'}")
+            f"({binary}); it carries {', '.join(carried) or 'no binary'}, and its sources "
+            f"are not compiled: {not_compiled}")
 
     def _refuse_clocks(self, component, md):
         """An FMU with a Clock, or a variable clocked by one, needs event mode (FMI 3.0
