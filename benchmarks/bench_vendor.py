@@ -76,7 +76,8 @@ def fmpy_remoting(win, folder, instances):
 def ours_alone(win):
     began = time.perf_counter()
     system = System({"plant": win}, [], {"plant": {"Vf": 6.0, "Vb": 6.0}})
-    assert Master(system).run(2.0, [MemoryRecorder()]).completed
+    result = Master(system).run(2.0, [MemoryRecorder()])
+    assert result.completed, result.error
     return time.perf_counter() - began
 
 

@@ -115,7 +115,7 @@ static inline char *get_str(Wire *w, char **kept)
  * wake it: a round trip costs no system call while both ends are busy, and an idle end
  * costs no CPU. Without the file (no /dev/shm) the frames go through the pipes. */
 #define CHANNEL_AREA (8u << 20)             /* the largest batch either way */
-#define CHANNEL_SPIN 20000                  /* polls of the counter before sleeping */
+#define CHANNEL_SPIN 20000                 /* the most polls of the counter (~0.1-1 ms) */
 
 typedef struct {
     volatile uint32_t request_seq, request_size, server_sleeps, pad1[13];
@@ -125,6 +125,25 @@ typedef struct {
 #define CHANNEL_BYTES (sizeof(ChannelHead) + 2 * (size_t)CHANNEL_AREA)
 #define CHANNEL_REQUEST(h) ((unsigned char *)(h) + sizeof(ChannelHead))
 #define CHANNEL_REPLY(h) (CHANNEL_REQUEST(h) + CHANNEL_AREA)
+
+/* One poll of a wait: a pause while the polls are within the budget, then 0: time to
+ * sleep on the pipe. The budget adapts (adapt()): it doubles when the wait ended while
+ * polling and halves when it slept, so that two ends that share one core (a loaded
+ * machine) soon stop spinning against each other, and two busy ends on two cores spin. */
+static inline int keep_polling(int *polls, int budget)
+{
+    if (++*polls >= budget) return 0;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+    return 1;
+}
+
+static inline void adapt(int *budget, int slept)
+{
+    if (slept) *budget /= 2;
+    else if (*budget < CHANNEL_SPIN) *budget = *budget * 2 + 64;
+}
 
 static inline uint32_t load_acquire(volatile uint32_t *p) { return __atomic_load_n(p, __ATOMIC_ACQUIRE); }
 static inline void store_release(volatile uint32_t *p, uint32_t v) { __atomic_store_n(p, v, __ATOMIC_RELEASE); }

@@ -57,6 +57,7 @@ typedef struct {
     ChannelHead *channel;           /* the shared channel (protocol.h), or NULL: pipes */
     char channel_path[64];
     Wire batch;                     /* the replies of the last batch (channel) */
+    int budget;                     /* polls before sleeping (protocol.h adapt()) */
 #if PROXY_FMI == 3
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
@@ -199,13 +200,6 @@ static int reply(Proxy *p, const char *call)
     return p->rep.failed ? -1 : status;
 }
 
-static void relax(void)
-{
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-}
-
 /* The pending frames and the request through the channel, the replies back into
  * p->batch; 0 if the server is gone (died() says how). */
 static int exchange(Proxy *p, const char *name)
@@ -221,9 +215,10 @@ static int exchange(Proxy *p, const char *name)
         char wake = 1;
         if (!write_all(p->to, &wake, 1)) return 0;
     }
-    int spins = 0;
+    int polls = 0, slept = 0;
     while (load_acquire(&h->reply_seq) == seen) {
-        if (++spins < CHANNEL_SPIN) { relax(); continue; }
+        if (keep_polling(&polls, p->budget)) continue;
+        slept = 1;
         store_seq(&h->proxy_sleeps, 1);
         if (load_seq(&h->reply_seq) == seen) {
             char wake;
@@ -235,8 +230,9 @@ static int exchange(Proxy *p, const char *name)
             }
         }
         store_seq(&h->proxy_sleeps, 0);
-        spins = 0;
+        polls = 0;
     }
+    adapt(&p->budget, slept);
     size_t size = h->reply_size;
     if (size > CHANNEL_AREA) return 0;
     p->batch.size = p->batch.at = 0;
@@ -412,6 +408,7 @@ static Proxy *proxy_new(const char *name, const char *version)
     Proxy *p = calloc(1, sizeof *p);
     if (!p) return NULL;
     p->name = strdup(name ? name : "");
+    p->budget = CHANNEL_SPIN;
     const char *timeout = getenv("HELI_COSIM_CALL_TIMEOUT");
     p->timeout = timeout && *timeout ? atof(timeout) : 600.0;
     if (!start_server(p, version)) {

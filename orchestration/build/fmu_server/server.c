@@ -11,9 +11,6 @@
 #define _POSIX_C_SOURCE 200809L
 #include <stdarg.h>
 #include <stdio.h>
-#include "protocol.h"
-#include "fmi2Functions.h"
-#include "fmi3Functions.h"
 
 #ifdef _WIN32
 #include <fcntl.h>
@@ -35,6 +32,9 @@ typedef void *Library;
 static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
 static void *symbol(Library l, const char *name) { return dlsym(l, name); }
 #endif
+#include "protocol.h"
+#include "fmi2Functions.h"
+#include "fmi3Functions.h"
 
 static Library library;
 static int version;                     /* 2 or 3 */
@@ -585,29 +585,25 @@ static int map_channel(void)
     return channel != NULL;
 }
 
-static void relax(void)
-{
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-}
-
 /* Wait for the next request batch: spin, then sleep on the pipe until woken. 0: the
  * proxy is gone. */
 static int wait_request(int in_fd, uint32_t *seen)
 {
+    static int budget = CHANNEL_SPIN;
     uint32_t seq;
-    int spins = 0;
+    int polls = 0, slept = 0;
     while ((seq = load_acquire(&channel->request_seq)) == *seen) {
-        if (++spins < CHANNEL_SPIN) { relax(); continue; }
+        if (keep_polling(&polls, budget)) continue;
         store_seq(&channel->server_sleeps, 1);
         if (load_seq(&channel->request_seq) == *seen) {
             char wake;
             if (!read_all(in_fd, &wake, 1)) return 0;
         }
         store_seq(&channel->server_sleeps, 0);
-        spins = 0;
+        polls = 0;
+        slept = 1;
     }
+    adapt(&budget, slept);
     *seen = seq;
     return 1;
 }
