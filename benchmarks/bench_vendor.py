@@ -65,9 +65,13 @@ def fmpy_remoting(win, folder, instances):
     remoted = folder / "remoted.fmu"
     remoted.write_bytes(win.read_bytes())
     add_remoting(str(remoted), "linux64", "win64")
+    import os
+    from heli_cosim.build.out_of_process import wine
+    env = dict(os.environ)                  # (its client starts "wine64" from the PATH)
+    env["PATH"] = f"{Path(wine()).parent}{os.pathsep}{env.get('PATH', '')}"
     try:
         done = subprocess.run([sys.executable, "-c", FMPY_RUN, str(remoted), str(instances)],
-                              capture_output=True, text=True, timeout=60)
+                              capture_output=True, text=True, timeout=60, env=env)
     except subprocess.TimeoutExpired:
         return None
     return float(done.stdout.split()[-1]) if done.returncode == 0 else None
