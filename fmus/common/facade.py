@@ -94,6 +94,15 @@ def take_new_instance():
     return slave
 
 
+# The phases of FMI's state machine that the blocks tell apart (FMI 2.0 §4.2.4, FMI 3.0
+# §4.2), as the native blocks do (common/native/instance.c): a call out of its phase is
+# refused with a message instead of computing something else (a doStep after terminate,
+# a second exitInitializationMode re-initialising the model mid-run).
+INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED = range(4)
+_PHASE_NAMES = ("after instantiation (before initialisation mode)", "in initialisation mode",
+                "in step mode", "after terminate (reset the instance first)")
+
+
 class BlockFacade:
     """Base of the four facades' declarations, and what their slaves share."""
 
@@ -135,6 +144,8 @@ class BlockFacade:
         set_input, isfinite = self.model.set_input, math.isfinite
 
         def write(values):         # (called by the launcher only: no pythonfmu release)
+            if self._phase == TERMINATED:
+                self._wrong_phase("setting a variable")
             for name, value in zip(names, values):
                 if not isfinite(value):
                     raise ValueError(f"{self._where()}: input '{name}' = {value!r} is not "
@@ -150,6 +161,7 @@ class BlockFacade:
             forget_path_entry(self.resources)
         self.model = self.model_class()
         self.initialized = False
+        self._phase = INSTANTIATED
         self._register_declared()
         self._register_more()
         self._announce()
@@ -189,6 +201,8 @@ class BlockFacade:
         set_input = self.model.set_input
 
         def setter(value):
+            if self._phase == TERMINATED:
+                self._wrong_phase("setting a variable")
             if not math.isfinite(value):
                 raise ValueError(f"{self._where()}: input '{name}' = {value!r} is not finite")
             set_input(name, value)
@@ -196,6 +210,8 @@ class BlockFacade:
 
     def _parameter_setter(self, name, kind):
         def setter(value):
+            if self._phase == TERMINATED:
+                self._wrong_phase("setting a variable")
             if self.initialized:
                 raise ValueError(f"{self._where()}: parameter '{name}' is fixed; "
                                  "set it before the end of initialisation")
@@ -206,25 +222,49 @@ class BlockFacade:
             self.model.initialize()   # outputs reflect the parameters in initialisation mode
         return setter
 
+    def _wrong_phase(self, call):
+        raise ValueError(f"{self._where()}: {call} is not allowed {_PHASE_NAMES[self._phase]}")
+
+    def _check_phase(self, call, phase):
+        if self._phase != phase:
+            self._wrong_phase(call)
+
+    def setup_experiment(self, start_time, *rest):
+        self._check_phase("setupExperiment", INSTANTIATED)
+
+    def enter_initialization_mode(self):
+        self._check_phase("enterInitializationMode", INSTANTIATED)
+        self._phase = INITIALIZATION
+
+    def terminate(self):
+        self._check_phase("terminate", STEPPING)
+        self._phase = TERMINATED
+
     def exit_initialization_mode(self):
+        self._check_phase("exitInitializationMode", INITIALIZATION)
         try:
             self.model.validate()
         except ParameterError as error:
             raise ValueError(f"{self._where()}: {error}") from None
         self.model.initialize()
         self.initialized = True
+        self._phase = STEPPING
 
     def _check_step(self, current_time, step_size):
-        if not self.initialized:
+        if self._phase < STEPPING:
             raise ValueError(f"{self._where()}: doStep called before the end of initialisation")
+        if self._phase == TERMINATED:
+            self._wrong_phase("doStep")
         if not (math.isfinite(step_size) and step_size > 0):
             raise ValueError(f"{self._where()}: communication step {step_size!r} "
                              f"at t = {current_time} must be positive")
 
     # FMU state: the model's whole object graph, not only the registered variables.
     def _get_fmu_state(self):
-        return {"model": self.model.snapshot(), "initialized": self.initialized}
+        return {"model": self.model.snapshot(), "initialized": self.initialized,
+                "phase": self._phase}
 
     def _set_fmu_state(self, state):
         self.model.restore(state["model"])
         self.initialized = state["initialized"]
+        self._phase = state["phase"]

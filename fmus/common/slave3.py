@@ -39,6 +39,7 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
                                 getter=getter, setter=setter)
 
     def setup_experiment(self, start_time):
+        BlockFacade.setup_experiment(self, start_time)
         self.time = start_time
 
     def do_step(self, current_time, step_size):

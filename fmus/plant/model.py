@@ -16,6 +16,13 @@ from ..common.model import require_ordered, require_positive
 DEG = math.pi / 180.0
 
 
+# A doStep runs `substeps` RK4 steps: without a bound, 2**31 - 1 of them (a fuzzed or
+# mistyped value) make one call last for minutes, a host's hang. 100000 is ample: the
+# steps study (campaigns/steps.py) keeps the internal step at 10 ms with far fewer.
+MAX_SUBSTEPS = 100000
+SUBSTEPS_RULE = "must be between 1 and 100000 (RK4 steps per communication step)"
+
+
 class PlantParameters(Parameters):
     a1_e = 0.09438        # rad/(s^2 V); bN_e + 10 %
     a2_e = -0.05          # 1/s
@@ -77,8 +84,8 @@ class HelicopterPlantModel(Block):
         require_positive(p, "Vop", "v_abs_max")
         require_non_negative(p, "counts_e", "counts_p", "counts_t", "d_e_freq", "d_p_freq",
                              "d_t_freq")
-        if p.substeps < 1:
-            raise ParameterError("substeps", p.substeps, "must be >= 1")
+        if not 1 <= p.substeps <= MAX_SUBSTEPS:
+            raise ParameterError("substeps", p.substeps, SUBSTEPS_RULE)
         require_ordered(p, "elevation_min", "elevation_max")
         require_ordered(p, "pitch_min", "pitch_max")
         if not p.elevation_min <= p.elevation_0 <= p.elevation_max:

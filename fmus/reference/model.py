@@ -16,6 +16,9 @@ HOVER, SQUARE = 0, 1
 MISSIONS = {HOVER: "hover", SQUARE: "square"}
 
 
+MAX_EDGES = 100000     # square-wave edges in one step (step)
+
+
 class ReferenceParameters(Parameters):
     mission = SQUARE
     amplitude_e = math.radians(20.0)   # rad; docs/model.md §5 prints it rounded, 0.3490659
@@ -47,10 +50,16 @@ class MissionReferenceModel(Block):
         return (1.0 if k % 2 == 0 else 0.0), (k + 1) * half
 
     def step(self, t, h):
-        end = t + h
+        # At most MAX_EDGES edges a step, then the rest at the level reached, and the rest
+        # at once where an edge no longer moves t: a step of 1e300 s, or one at t = 1e300,
+        # looped for ever (found by tests/test_fuzz_state_machine.py). As model.c does.
+        end, n = t + h, 0
         while t < end:
             level, edge = self.square(t) if self.p.mission == SQUARE else (0.0, end)
             stop = min(edge, end)
+            if not stop > t or n >= MAX_EDGES:
+                stop = end
+            n += 1
             self.filter.advance(level, stop - t)
             t = stop
 

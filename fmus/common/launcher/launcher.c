@@ -112,6 +112,7 @@ typedef struct {
     Bridge *bridge;          /* NULL: every call goes to pythonfmu */
     fmi2CallbackFunctions cb;        /* the host's */
     fmi2CallbackFunctions relabelled; /* what pythonfmu gets: relabel() as its logger */
+    int logging;             /* the host's debug logging: messages below Warning pass */
     char name[256];
 } Instance;
 
@@ -130,6 +131,7 @@ static void relabel(fmi2ComponentEnvironment env, fmi2String name, fmi2Status st
         status = fmi2Error;
         category = "logStatusError";
     }
+    if (status < fmi2Warning && !instance->logging) return;     /* debug output: off */
     host_clean_message(raw, text, sizeof text);
     instance->cb.logger(instance->cb.componentEnvironment, name, status, category, "%s", text);
 }
@@ -177,8 +179,12 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         instance->relabelled.logger = relabel;
         instance->relabelled.componentEnvironment = instance;
     }
+    /* pythonfmu's binary logs nothing, not even why a call failed, with logging off: it
+     * gets logging on, and relabel() drops the debug messages the host did not ask for
+     * (FMI 2.0 §2.1.5: loggingOn is debug logging; an error is reported whatever it is). */
+    instance->logging = logging;
     instance->inner = inner.Instantiate(name, type, guid, path, cb ? &instance->relabelled : cb,
-                                        visible, logging);
+                                        visible, fmi2True);
     if (!instance->inner) {
         free(instance);
         return NULL;
@@ -265,7 +271,9 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
     host_attach_thread();
     Instance *instance = c;
     if (instance->bridge) bridge_set_logging(instance->bridge, on);
-    return instance_status(inner.SetDebugLogging(instance->inner, on, n, categories));
+    instance->logging = on;        /* pythonfmu's stays on, for the errors (relabel) */
+    return instance_status(inner.SetDebugLogging(instance->inner, fmi2True, on ? n : 0,
+                                                 on ? categories : NULL));
 }
 
 /* The step's outcome is known here when the fast path stepped. */

@@ -125,18 +125,23 @@ void fmi2FreeInstance(fmi2Component comp)
     release(c);
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tol_defined, fmi2Real tol,
+fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean tol_defined, fmi2Real tol,
                                fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop)
 {
+    Instance *c = comp;
+    Message message;
     (void)tol_defined; (void)tol; (void)stop_defined; (void)stop;
-    ((Instance *)c)->s.time = start;
-    return fmi2OK;
+    return outcome(c, state_setup(&c->s, c->name, "fmi2SetupExperiment", start, &message),
+                   &message);
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
 {
-    (void)c;
-    return fmi2OK;
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_enter_initialization(&c->s, c->name,
+                                                 "fmi2EnterInitializationMode", &message),
+                   &message);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
@@ -146,10 +151,11 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     return outcome(c, state_exit_initialization(&c->s, c->name, &message), &message);
 }
 
-fmi2Status fmi2Terminate(fmi2Component c)
+fmi2Status fmi2Terminate(fmi2Component comp)
 {
-    (void)c;
-    return fmi2OK;
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_terminate(&c->s, c->name, "fmi2Terminate", &message), &message);
 }
 
 fmi2Status fmi2Reset(fmi2Component comp)

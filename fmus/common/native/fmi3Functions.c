@@ -154,13 +154,16 @@ void fmi3FreeInstance(fmi3Instance c)
     if (c) give_slot(instance_taken, (int)((Instance *)c - instances));
 }
 
-fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean tolerance_defined,
+fmi3Status fmi3EnterInitializationMode(fmi3Instance comp, fmi3Boolean tolerance_defined,
                                        fmi3Float64 tolerance, fmi3Float64 start,
                                        fmi3Boolean stop_defined, fmi3Float64 stop)
 {
+    Instance *c = comp;
+    Message message;
+    const char *call = "fmi3EnterInitializationMode";
     (void)tolerance_defined; (void)tolerance; (void)stop_defined; (void)stop;
-    ((Instance *)c)->s.time = start;
-    return fmi3OK;
+    return outcome(c, state_setup(&c->s, c->name, call, start, &message) ||
+                      state_enter_initialization(&c->s, c->name, call, &message), &message);
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance comp)
@@ -170,10 +173,11 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance comp)
     return outcome(c, state_exit_initialization(&c->s, c->name, &message), &message);
 }
 
-fmi3Status fmi3Terminate(fmi3Instance c)
+fmi3Status fmi3Terminate(fmi3Instance comp)
 {
-    (void)c;
-    return fmi3OK;
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_terminate(&c->s, c->name, "fmi3Terminate", &message), &message);
 }
 
 fmi3Status fmi3Reset(fmi3Instance c)

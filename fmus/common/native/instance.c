@@ -35,6 +35,7 @@ void state_reset(BlockState *s)
 #undef HELI_DEFAULT
     model_construct(m);             /* Python: the model's __init__ */
     s->initialized = 0;
+    s->phase = PHASE_INSTANTIATED;
     s->time = 0.0;
 }
 
@@ -113,6 +114,27 @@ int state_get_real(BlockState *s, unsigned vr, double *value)
     return 1;
 }
 
+static const char *const PHASE_NAMES[] = {
+    "after instantiation (before initialisation mode)", "in initialisation mode",
+    "in step mode", "after terminate (reset the instance first)"};
+
+/* "<call> is not allowed <phase>". */
+static int wrong_phase(const BlockState *s, const char *instance, const char *call,
+                       Message *message)
+{
+    Text *t = message_begin(message, instance);
+    text_add(t, call);
+    text_add(t, " is not allowed ");
+    text_add(t, PHASE_NAMES[s->phase]);
+    return 1;
+}
+
+/* A set after terminate: FMI allows none (nothing would use the value). */
+static int set_after_terminate(const BlockState *s, const char *instance, Message *message)
+{
+    return wrong_phase(s, instance, "setting a variable", message);
+}
+
 int state_set_real(BlockState *s, const char *instance, unsigned vr, double value,
                    Message *message)
 {
@@ -120,12 +142,14 @@ int state_set_real(BlockState *s, const char *instance, unsigned vr, double valu
     const char *name;
     double *var;
     if ((var = real_input(m, vr, &name))) {
+        if (s->phase == PHASE_TERMINATED) return set_after_terminate(s, instance, message);
         if (!isfinite(value)) return not_finite(instance, "input", name, value, message);
         *var = value;
         model_input_changed(m);
         return 0;
     }
     if (!(var = real_parameter(m, vr))) return 2;
+    if (s->phase == PHASE_TERMINATED) return set_after_terminate(s, instance, message);
     if (s->initialized) return parameter_fixed(instance, vr, message);
     if (!isfinite(value))
         return not_finite(instance, "parameter", parameter_name(vr), value, message);
@@ -152,6 +176,7 @@ int state_set_int(BlockState *s, const char *instance, unsigned vr, int boolean,
 {
     int *par = int_parameter(&s->model, vr, boolean);
     if (!par) return 2;
+    if (s->phase == PHASE_TERMINATED) return set_after_terminate(s, instance, message);
     if (s->initialized) return parameter_fixed(instance, vr, message);
     *par = boolean ? value != 0 : value;
     model_initialize(&s->model);
@@ -160,21 +185,48 @@ int state_set_int(BlockState *s, const char *instance, unsigned vr, int boolean,
 
 /* -- phases ------------------------------------------------------------------------------------ */
 
+int state_setup(BlockState *s, const char *instance, const char *call, double start,
+                Message *message)
+{
+    if (s->phase != PHASE_INSTANTIATED) return wrong_phase(s, instance, call, message);
+    s->time = start;
+    return 0;
+}
+
+int state_enter_initialization(BlockState *s, const char *instance, const char *call,
+                               Message *message)
+{
+    if (s->phase != PHASE_INSTANTIATED) return wrong_phase(s, instance, call, message);
+    s->phase = PHASE_INITIALIZATION;
+    return 0;
+}
+
+int state_terminate(BlockState *s, const char *instance, const char *call, Message *message)
+{
+    if (s->phase != PHASE_STEPPING) return wrong_phase(s, instance, call, message);
+    s->phase = PHASE_TERMINATED;
+    return 0;
+}
+
 int state_exit_initialization(BlockState *s, const char *instance, Message *message)
 {
+    if (s->phase != PHASE_INITIALIZATION)
+        return wrong_phase(s, instance, "exitInitializationMode", message);
     if (model_validate(&s->model, message_begin(message, instance))) return 1;
     model_initialize(&s->model);
     s->initialized = 1;
+    s->phase = PHASE_STEPPING;
     return 0;
 }
 
 int state_do_step(BlockState *s, const char *instance, double t, double h, Message *message)
 {
-    if (!s->initialized) {
+    if (s->phase < PHASE_STEPPING) {
         text_add(message_begin(message, instance),
                  "doStep called before the end of initialisation");
         return 1;
     }
+    if (s->phase == PHASE_TERMINATED) return wrong_phase(s, instance, "doStep", message);
     if (!(isfinite(h) && h > 0)) {
         Text *text = message_begin(message, instance);
         text_add(text, "communication step ");

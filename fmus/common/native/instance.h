@@ -18,10 +18,17 @@
 #pragma GCC visibility push(hidden)
 #endif
 
+/* The phases of FMI's state machine that the blocks tell apart (FMI 2.0 §4.2.4, FMI 3.0
+ * §4.2): a call out of its phase is refused with a message, so that a host's mistake
+ * (doStep after terminate, a second exitInitializationMode re-initialising the model
+ * mid-run) is reported instead of silently computing something else. */
+enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEPPING, PHASE_TERMINATED };
+
 /* Everything an FMU state holds: plain data, saved and restored by copying it. */
 typedef struct {
     Model model;
-    int initialized;       /* Python: BlockSlave.initialized */
+    int initialized;       /* Python: BlockSlave.initialized (parameters fixed) */
+    int phase;             /* PHASE_*; Python: BlockFacade._phase */
     double time;           /* end of the last communication step */
 } BlockState;
 
@@ -49,7 +56,15 @@ int state_set_real(BlockState *s, const char *instance, unsigned vr, double valu
 int state_get_int(BlockState *s, unsigned vr, int boolean, int *value);
 int state_set_int(BlockState *s, const char *instance, unsigned vr, int boolean, int value,
                   Message *message);
+/* The life-cycle calls, each refused (1, the message naming `call`) out of its phase:
+ * setup (FMI 2.0's fmi2SetupExperiment, or FMI 3.0's start time) and enter only after
+ * instantiation or reset, exit only in initialisation mode, terminate only in step mode. */
+int state_setup(BlockState *s, const char *instance, const char *call, double start,
+                Message *message);
+int state_enter_initialization(BlockState *s, const char *instance, const char *call,
+                               Message *message);
 int state_exit_initialization(BlockState *s, const char *instance, Message *message);
+int state_terminate(BlockState *s, const char *instance, const char *call, Message *message);
 int state_do_step(BlockState *s, const char *instance, double t, double h, Message *message);
 
 /* A resource location the FMU accepts (it reads no resources, so none is opened): a local

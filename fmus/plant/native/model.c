@@ -39,8 +39,10 @@ int model_validate(const Model *m, Text *why)
     REQUIRE_NON_NEGATIVE(why, p, d_e_freq);
     REQUIRE_NON_NEGATIVE(why, p, d_p_freq);
     REQUIRE_NON_NEGATIVE(why, p, d_t_freq);
-    if (p->substeps < 1)
-        return parameter_invalid_int(why, "substeps", p->substeps, "must be >= 1");
+    /* bounded as in Python (model.py MAX_SUBSTEPS): 2**31 - 1 would hang a doStep */
+    if (p->substeps < 1 || p->substeps > 100000)
+        return parameter_invalid_int(why, "substeps", p->substeps, "must be between 1 and "
+                                     "100000 (RK4 steps per communication step)");
     REQUIRE_ORDERED(why, p, elevation_min, elevation_max);
     REQUIRE_ORDERED(why, p, pitch_min, pitch_max);
     if (!(p->elevation_min <= p->elevation_0 && p->elevation_0 <= p->elevation_max))

@@ -33,13 +33,20 @@ static double square(const Model *m, double t, double *edge)
     return fmod(k, 2.0) == 0.0 ? 1.0 : 0.0;
 }
 
+/* At most MAX_EDGES square-wave edges a step, then the rest at the level reached; and
+ * the rest at once where an edge no longer moves t (t so large that (k + 1) * half
+ * rounds to t): a step of 1e300 s, or one at t = 1e300, looped for ever (found by
+ * tests/test_fuzz_state_machine.py). As model.py does. */
+#define MAX_EDGES 100000
+
 void model_step(Model *m, double t, double h)
 {
     double end = t + h;
-    while (t < end) {
+    for (long n = 0; t < end; n++) {
         double edge = end;
         double level = m->p.mission == SQUARE ? square(m, t, &edge) : 0.0;
         double stop = py_min(edge, end);
+        if (!(stop > t) || n >= MAX_EDGES) stop = end;
         lag_advance(&m->filter, level, stop - t);
         t = stop;
     }
