@@ -206,6 +206,7 @@ def parser():
                    help="pace the run to the wall clock, FACTOR times faster (default 1: "
                    "real time; for hardware- or operator-in-the-loop sessions)")
     _add_fmi_version(r, "use")
+    _add_unpacked_size(r)
     r.set_defaults(run=_cmd_run)
     e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
     e.add_argument("archive", metavar="OUT.ssp")
@@ -226,6 +227,7 @@ def parser():
                    "folder) to check instead")
     v.add_argument("--ssd", metavar="NAME", help="with --system: the SSD to check, if not "
                    "SystemStructure.ssd")
+    _add_unpacked_size(v)
     v.set_defaults(run=_cmd_validate)
     from .campaigns import add_parsers
     add_parsers(sub, _add_run_options, _add_fmi_version)
@@ -237,9 +239,25 @@ def parser():
     return p
 
 
+def _add_unpacked_size(p):
+    p.add_argument("--max-unpacked-size", metavar="SIZE", help="the most an archive's "
+                   "member, or all it unpacks, may inflate to (default 2G; K, M, G, T): "
+                   "a larger one is refused as a likely zip bomb")
+
+
+def _apply_unpacked_size(args):
+    """--max-unpacked-size, checked, as the environment variable that every process of
+    the run (a worker, an isolated FMU) reads."""
+    size = getattr(args, "max_unpacked_size", None)
+    if size is not None:
+        from ..fmi import bounded
+        os.environ[bounded.ENVIRONMENT] = str(bounded.parse_size(size))
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
+        _apply_unpacked_size(args)
         return _exit_after_fatal(args.run(args))
     except (HeliCosimError, ValueError, RuntimeError, OSError) as error:
         print(f"heli-cosim: error: {error_line(error)}", file=sys.stderr)

@@ -24,7 +24,7 @@ from pathlib import Path
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-from . import held, keeper, values
+from . import bounded, held, keeper, values
 from ..errors import HeliCosimError
 from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
 from .unpack import unpacked
@@ -74,13 +74,18 @@ def load_model_description(path, component="FMU"):
     path = Path(path)
     if not path.is_file():
         raise ComponentError(f"{component}: FMU file not found: {path}")
+    name = bounded.shown(path)     # "square.ssp: resources/Plant.fmu" for an SSP's FMU
     if not zipfile.is_zipfile(path):
-        raise ComponentError(f"{component}: {path} is not an FMU (not a zip archive)")
+        raise ComponentError(f"{component}: {name} is not an FMU (not a zip archive)")
+    with zipfile.ZipFile(path) as z:
+        if "modelDescription.xml" not in z.namelist():
+            raise ComponentError(f"{component}: {name}: no modelDescription.xml")
+        bounded.read_member(z, "modelDescription.xml", name)     # a bomb refused first
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as error:   # fmpy raises a variety of parse errors
         raise ComponentError(f"{component}: cannot read the modelDescription.xml of "
-                             f"{path}: {error}") from None
+                             f"{name}: {error}") from None
     if md.fmiVersion != "2.0" and not str(md.fmiVersion).startswith("3."):
         raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 or 3.0 "
                              "is needed")

@@ -10,9 +10,8 @@ import hashlib
 import os
 from pathlib import Path
 
-from fmpy import extract
-
 from ..cache import cache_dir, ensure
+from . import bounded
 
 _DIGESTS = {}     # (path, inode, size, mtime) -> content digest: hashed once per file version
 
@@ -38,6 +37,9 @@ def _is_unpacked(folder):
 
 def unpacked(fmu):
     """The folder holding the FMU's unpacked files, made on first use (atomically: by one
-    process, under a temporary name, renamed into place when complete)."""
+    process, under a temporary name, renamed into place when complete), within
+    bounded.limit(): a zip bomb is refused naming the FMU and its member."""
     folder = cache_dir() / "unpacked" / content_digest(fmu)
-    return ensure(folder, lambda path: extract(os.fspath(fmu), os.fspath(path)), _is_unpacked)
+    label = bounded.shown(fmu)
+    return ensure(folder, lambda path: bounded.extract(os.fspath(fmu), path, label),
+                  _is_unpacked)

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
+from ..fmi import bounded
 from .ssd_units import (FLOATS, SSP2_TYPES, TRANSFORMATIONS, TYPES, SsdError, chain,
                         conversion, enumeration_items, local, read_units, transformation,
                         typed)
@@ -158,7 +159,7 @@ class _Archive:
         if name not in self.names:
             raise SsdError(f"{where}: '{name}' is not in {self.path.name}")
         if self.zip:
-            return self.zip.read(name)
+            return bounded.read_member(self.zip, name, self.path.name)
         return ((self.path.parent if self.bare else self.path) / name).read_bytes()
 
 

@@ -24,6 +24,7 @@ from fmpy.ssp.ssd import read_ssd          # (its SSP 1.0 schema checks what we 
 
 from ..version import __version__
 from ..fmi.values import kind as value_kind, unsupported
+from ..fmi import bounded
 from .ssd import SsdError, read_structure
 from .system import System, SystemDescriptionError, connections_of
 
@@ -203,19 +204,18 @@ def read_ssp(path, workdir, ssd_name=None):
     path = Path(path)
     if not path.exists():
         raise SystemDescriptionError(f"SSP archive not found: {path}")
-    if path.is_dir():
-        root = path
-    else:
-        try:
-            with zipfile.ZipFile(path) as z:
-                z.extractall(workdir)
-        except zipfile.BadZipFile:
-            raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)") from None
-        root = Path(workdir)
+    if not path.is_dir() and not zipfile.is_zipfile(path):
+        raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)")
     try:
-        structure = read_structure(path, ssd_name)
+        structure = read_structure(path, ssd_name)   # its SSD, SSV, SSM read from the zip
     except SsdError as error:                     # the archive named before its SSD
         raise SsdError(f"{path.name}: {error}") from None
+    root = path if path.is_dir() else Path(workdir)
+    if not path.is_dir():            # only the FMUs the components name, within the limit
+        with zipfile.ZipFile(path) as z:
+            present = set(z.namelist())
+        wanted = sorted({s for s in structure.components.values() if s in present})
+        bounded.extract(path, root, path.name, wanted)
     components = {}
     for name, source in structure.components.items():
         fmu = root / source
@@ -246,4 +246,4 @@ class OpenedSSP:
             raise
 
     def __exit__(self, *exc):
-        shutil.rmtree(self._tmp, ignore_errors=True)
+        bounded.remove_tree(self._tmp)

@@ -1,0 +1,139 @@
+"""Zip members read and unpacked within a size limit (SSP archives, FMUs).
+
+An archive from elsewhere may be a zip bomb: a member of a few MB that inflates to
+gigabytes filled the disk (or the memory) before anything looked at it. Each member is
+checked twice: its declared size before a byte is written (the common bomb), then the
+bytes actually inflated, counted while streaming (a zip's declared size can lie). The
+limit applies to each member and to the whole of what one archive unpacks; the default
+is far above any real FMU, and HELI_COSIM_MAX_UNPACKED_SIZE (or the command line's
+``--max-unpacked-size``, which sets it) raises or lowers it.
+
+Errors name the archive and the member, ``square.ssp: resources/Plant.fmu: ...``, not
+the temporary folder a member was unpacked into: ``shown`` gives the name an unpacked
+file is known by.
+"""
+import os
+import re
+import shutil
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from ..errors import HeliCosimError, UsageError
+
+ENVIRONMENT = "HELI_COSIM_MAX_UNPACKED_SIZE"
+DEFAULT_LIMIT = 2 * 1024 ** 3           # 2 GiB, per member and per archive
+_CHUNK = 1 << 20
+_UNITS = {"": 1, "K": 1024, "M": 1024 ** 2, "G": 1024 ** 3, "T": 1024 ** 4}
+_SHOWN = {}                              # unpacked path -> "archive: member"
+
+
+class ArchiveError(HeliCosimError):
+    """An archive's member is too large, unsafe, or not there; names archive and member."""
+
+
+def parse_size(text, what="--max-unpacked-size"):
+    """Bytes of '2G', '500M', '64K' or '1048576' (powers of 1024)."""
+    match = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)i?B?\s*", str(text), re.IGNORECASE)
+    if not match or float(match.group(1)) <= 0:
+        raise UsageError(f"{what} {text}: a positive size in bytes, or with K, M, G or T")
+    return int(float(match.group(1)) * _UNITS[match.group(2).upper()])
+
+
+def limit():
+    value = os.environ.get(ENVIRONMENT)
+    return parse_size(value, ENVIRONMENT) if value else DEFAULT_LIMIT
+
+
+def shown(path):
+    """What a file unpacked from an archive is called in messages (else its path)."""
+    return _SHOWN.get(str(Path(path)), str(path))
+
+
+def _too_large(label, name, size, most):
+    return ArchiveError(f"{label}: {name}: unpacks to more than {most} bytes ({size}); "
+                        f"refused as a likely zip bomb (raise the limit with "
+                        f"--max-unpacked-size or {ENVIRONMENT})")
+
+
+def _copy(z, info, out, label, most):
+    """Stream one member into ``out``, counting; returns the bytes written."""
+    count = 0
+    with z.open(info) as member:
+        while chunk := member.read(_CHUNK):
+            count += len(chunk)
+            if count > most:
+                raise _too_large(label, info.filename, f"at least {count}", most)
+            out.write(chunk)
+    return count
+
+
+def read_member(z, name, label):
+    """The bytes of member ``name`` (an SSD, SSV, SSM), within the limit."""
+    import io
+    info = z.getinfo(name)
+    most = limit()
+    if info.file_size > most:
+        raise _too_large(label, name, f"declared {info.file_size}", most)
+    buffer = io.BytesIO()
+    _copy(z, info, buffer, label, most)
+    return buffer.getvalue()
+
+
+def _target(folder, name, label):
+    parts = PurePosixPath(name.replace("\\", "/")).parts
+    if not parts or name.startswith(("/", "\\")) or ".." in parts or ":" in parts[0]:
+        raise ArchiveError(f"{label}: {name}: a member outside the archive's folder")
+    return Path(folder, *parts)
+
+
+def extract(archive, folder, label=None, members=None):
+    """Unpack ``members`` (default: all) of the zip ``archive`` into ``folder``, each and
+    all together within the limit; a refused archive leaves nothing behind in the files
+    it wrote. Returns the paths written by member name."""
+    label = label or shown(archive)
+    most = limit()
+    written, total = {}, 0
+    try:
+        with zipfile.ZipFile(archive) as z:
+            infos = [z.getinfo(m) for m in members] if members is not None else z.infolist()
+            declared = sum(i.file_size for i in infos)
+            for info in infos:
+                if info.file_size > most:
+                    raise _too_large(label, info.filename, f"declared {info.file_size}", most)
+            if declared > most:
+                raise ArchiveError(f"{label}: its members unpack to {declared} bytes, more "
+                                   f"than {most}; refused (raise the limit with "
+                                   f"--max-unpacked-size or {ENVIRONMENT})")
+            for info in infos:
+                target = _target(folder, info.filename, label)
+                if info.is_dir():
+                    target.mkdir(parents=True, exist_ok=True)
+                    continue
+                target.parent.mkdir(parents=True, exist_ok=True)
+                written[info.filename] = target
+                with open(target, "wb") as out:
+                    total += _copy(z, info, out, label, most - total)   # all, so far
+                _SHOWN[str(target)] = f"{label}: {info.filename}"
+    except zipfile.BadZipFile as error:
+        _remove(written)
+        raise ArchiveError(f"{label}: not a valid zip archive ({error})") from None
+    except BaseException:
+        _remove(written)
+        raise
+    return written
+
+
+def _remove(written):
+    for path in written.values():
+        try:
+            path.unlink()
+        except OSError:
+            pass
+
+
+def remove_tree(folder):
+    """A folder of unpacked members, and their names in messages."""
+    prefix = str(Path(folder))
+    for key in [k for k in _SHOWN if k.startswith(prefix)]:
+        del _SHOWN[key]
+    shutil.rmtree(folder, ignore_errors=True)
