@@ -19,12 +19,17 @@ from contextlib import contextmanager
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
+from ..errors import HeliCosimError, UsageError
 from .isolation import evaluate_batch, forget_fmus, receive_fmus
 
 
 class ClusterLost(RuntimeError):
     """The scheduler went away part way: the runs not done are not rows (they are not
     the runs' failures), so that --resume flies them."""
+
+
+class ClusterUnreachable(HeliCosimError):
+    """The scheduler given cannot be reached, or refused us (TLS)."""
 
 
 class FmuPlugin(WorkerPlugin):
@@ -41,13 +46,44 @@ class FmuPlugin(WorkerPlugin):
         forget_fmus(self.key)
 
 
+def security_of(tls):
+    """Dask's Security for ``tls`` = (CA file, certificate, key), all or none; None (no
+    files given): Dask's own configuration, distributed.comm.tls.*, applies."""
+    if tls is None or not any(tls):
+        return None
+    from distributed.security import Security
+    names = ("--tls-ca-file", "--tls-cert", "--tls-key")
+    if not all(tls):
+        raise UsageError(f"{', '.join(names)} go together; missing: "
+                         f"{', '.join(n for n, f in zip(names, tls) if not f)}")
+    for name, path in zip(names, tls):
+        if not os.path.isfile(path):
+            raise UsageError(f"{name} {path}: no such file")
+    ca, cert, key = map(str, tls)
+    return Security(tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key,
+                    require_encryption=True)
+
+
 @contextmanager
-def dask_client(workers=None, scheduler=None):
-    """A distributed Client: to ``scheduler`` if given, else on a new local cluster of
-    ``workers`` single-threaded processes (default: one per core)."""
+def dask_client(workers=None, scheduler=None, tls=None):
+    """A distributed Client: to ``scheduler`` if given (a tls:// one with the
+    certificates ``tls``, security_of), else on a new local cluster of ``workers``
+    single-threaded processes (default: one per core). A scheduler that cannot be reached
+    or refuses us is one line naming it, not Dask's traceback."""
     from dask.distributed import Client, LocalCluster
     if scheduler:
-        client = Client(scheduler, timeout="20s")
+        security = security_of(tls)
+        try:
+            client = Client(scheduler, timeout="20s",
+                            **({"security": security} if security else {}))
+        except (OSError, ValueError, TypeError) as error:
+            hint = "" if security else ("; a tls:// scheduler needs --tls-ca-file, "
+                                        "--tls-cert and --tls-key (or Dask's "
+                                        "distributed.comm.tls.* configuration)")
+            first = str(error).strip().splitlines()[0] if str(error).strip() else \
+                type(error).__name__
+            raise ClusterUnreachable(f"--scheduler {scheduler}: cannot connect: "
+                                     f"{first}{hint}") from None
         cluster = None
     else:
         n = workers or os.cpu_count() or 1

@@ -44,6 +44,7 @@ class Cluster:
     workers: int = None
     scheduler: str = None
     run_timeout: float = DEFAULT_RUN_TIMEOUT
+    tls: tuple = None          # (CA file, certificate, key) for a tls:// scheduler
 
 
 def prepared(flight, cluster):
@@ -74,7 +75,7 @@ def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
     began = time.perf_counter()
     from .cluster import dask_client, run_cases      # (Dask only where it is used)
     with catching_sigint() as interrupted:
-        with dask_client(cluster.workers, cluster.scheduler) as client:
+        with dask_client(cluster.workers, cluster.scheduler, cluster.tls) as client:
             workers = len(client.nthreads())
             done, cpu, timed = run_cases(client, cases, fmus, settings,
                                          interrupted=interrupted, on_result=on_result,

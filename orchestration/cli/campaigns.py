@@ -24,7 +24,9 @@ def flight_of(args, **fixed):
 
 
 def cluster_of(args):
-    return Cluster(args.workers, args.scheduler, args.run_timeout)
+    tls = (args.tls_ca_file, args.tls_cert, args.tls_key)
+    return Cluster(args.workers, args.scheduler, args.run_timeout,
+                   tls if any(tls) else None)
 
 
 def _interrupted(report, total, table):
@@ -124,7 +126,13 @@ def _common(p, add_run_options, add_fmi_version):
     p.add_argument("--no-rcita", action="store_true", help="RCITA off in every run")
     p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="an existing Dask scheduler, e.g. tcp://host:8786, instead")
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 or "
+                   "tls://host:8786, instead")
+    p.add_argument("--tls-ca-file", metavar="PEM", help="with a tls:// --scheduler: the CA "
+                   "that signed the cluster's certificates")
+    p.add_argument("--tls-cert", metavar="PEM", help="with a tls:// --scheduler: this "
+                   "client's certificate")
+    p.add_argument("--tls-key", metavar="PEM", help="with a tls:// --scheduler: its key")
     p.add_argument("--native", action="store_true",
                    help="fly the four native C FMUs in every run (about 15x faster)")
     p.add_argument("--no-reuse", action="store_true",
