@@ -75,8 +75,8 @@ def test_the_campaign_with_certificates_gives_the_local_table(tls_cluster, tmp_p
     address, tls = tls_cluster
     finished(heli_cosim(*CAMPAIGN, "--workers", "2", "--out", tmp_path / "local"))
     finished(heli_cosim(*CAMPAIGN, "--scheduler", address, *tls, "--out", tmp_path / "tls"))
-    local = rows_in(tmp_path / "local")
-    remote = rows_in(tmp_path / "tls")
+    local = rows_in(tmp_path / "local" / "runs.csv")
+    remote = rows_in(tmp_path / "tls" / "runs.csv")
     assert len(local) == RUNS and remote == local
 
 
