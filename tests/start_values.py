@@ -25,19 +25,19 @@ HERE = Path(__file__).parent / "fmus"
 QUIRKS = ("reset", "ignore", "recompute")
 CLAMP = 0.1                          # the native plant's a1_e at most (default 0.09438)
 
-# quirk -> (file of the plant's sources, text in it, the text put in its place)
-_RESET = "    ((Instance *)c)->s.time = start;\n"
+# (quirk, FMI version) -> (file of the plant's sources, text in it, the text put in its
+# place); state_setup is fmi2SetupExperiment's, and the first half of FMI 3.0's
+# fmi3EnterInitializationMode
+_SETUP = "    s->time = start;\n    return 0;"
 NATIVE_EDITS = {
-    ("reset", 2): ("fmi2Functions.c", _RESET, "    state_reset(&((Instance *)c)->s);\n"
-                   + _RESET),
-    ("reset", 3): ("fmi3Functions.c", _RESET, "    state_reset(&((Instance *)c)->s);\n"
-                   + _RESET),
+    ("reset", 2): ("instance.c", _SETUP, "    state_reset(s);\n" + _SETUP),
     ("ignore", 2): ("instance.c", "    *var = value;\n    model_initialize(m);",
                     "    if (vr != VR_a1_e) *var = value;\n    model_initialize(m);"),
     ("recompute", 2): ("instance.c", "    model_initialize(&s->model);\n    s->initialized = 1;",
                        f"    if (s->model.p.a1_e > {CLAMP!r}) s->model.p.a1_e = {CLAMP!r};\n"
                        "    model_initialize(&s->model);\n    s->initialized = 1;"),
 }
+NATIVE_EDITS["reset", 3] = NATIVE_EDITS["reset", 2]
 NATIVE_EDITS["ignore", 3] = NATIVE_EDITS["ignore", 2]
 NATIVE_EDITS["recompute", 3] = NATIVE_EDITS["recompute", 2]
 
