@@ -224,9 +224,23 @@ def test_validate_reports_the_platforms_and_warns_when_this_machines_is_missing(
     windows_only = build_all_native(tmp_path, fmus, platforms=["x86_64-windows"])["plant"]
     report = heli_cosim.validate(windows_only, "plant")
     text = report.text()
-    assert "binaries for win64" in text
-    assert ("warn", "no binary for this machine (binaries/linux64/HelicopterPlantNative.so):"
-            " its behaviour cannot be checked here") in report.checks
+    assert "binaries for win64" in text      # (and its sources: compiled, vendor-fmus.md)
+    assert ("ok", "no binary for this machine (binaries/linux64/HelicopterPlantNative.so):"
+            " compiled from its sources") in report.checks
+    assert report.passed and any(status == "ok" and "behaviour" in message
+                                 for status, message in report.checks), text
+    arm = build_all_native(tmp_path / "arm", fmus, platforms=["aarch64-linux"])["plant"]
+    bare = tmp_path / "arm-only" / arm.name
+    bare.parent.mkdir()
+    with zipfile.ZipFile(arm) as z, zipfile.ZipFile(bare, "w") as out:
+        for name in z.namelist():
+            if not name.startswith("sources/"):
+                out.writestr(name, z.read(name))
+    report = heli_cosim.validate(bare, "plant")
+    assert any(status == "warn" and message.startswith(
+        "no binary for this machine (binaries/linux64/HelicopterPlantNative.so): its "
+        "behaviour cannot be checked here") for status, message in report.checks), \
+        report.text()
     assert ("skip", "behaviour: not run, no binary for this machine") in report.checks
     assert not any(status == "ok" and "behaviour" in message
                    for status, message in report.checks)

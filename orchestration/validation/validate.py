@@ -21,7 +21,8 @@ from ..build.python_fmus import BLOCKS
 from .contract import block_contract
 from ..errors import UsageError
 from ..fmi.standards import interface, model_identifier, standard
-from ..simulation.system import missing_binary
+from ..build.toolchain import BuildError
+from ..simulation.system import System, SystemDescriptionError, missing_binary
 from .references import STEP, drive
 from ..fmi.values import kind, shape, unsupported
 
@@ -139,12 +140,15 @@ def _check_file(report, path):
     report.add("ok", f"FMI {md.fmiVersion} {interface(md)}, model identifier "
                      f"{model_identifier(md)}; binaries for "
                      f"{', '.join(platforms) or 'no platform'}")
+    report.runnable, report.run_path = True, path
     if missing_binary(path, md):
-        report.add("warn", f"no binary for this machine ({binary}): its behaviour cannot "
-                           "be checked here")
-        report.runnable = False
-    else:
-        report.runnable = True
+        try:                      # compiled from its sources, or under wine (vendor-fmus.md)
+            report.run_path, how = System({report.block: path}, []).route(report.block)
+            report.add("ok", f"no binary for this machine ({binary}): {how}")
+        except (SystemDescriptionError, BuildError) as error:
+            report.add("warn", f"no binary for this machine ({binary}): its behaviour cannot "
+                               f"be checked here ({error})")
+            report.runnable = False
     problems = validate_fmu(str(path))
     for problem in problems[:5]:
         report.add("warn", f"fmpy validation: {' '.join(problem.split())}")
@@ -210,7 +214,7 @@ def validate(path, block):
     elif not report.runnable:
         report.add("skip", "behaviour: not run, no binary for this machine")
     else:
-        for status, text in _smoke(path, md, block, contract):
+        for status, text in _smoke(report.run_path, md, block, contract):
             report.add(status, text)
     return report
 
