@@ -237,3 +237,36 @@ def test_isolate_names_an_unknown_component(tmp_path, capsys):
     assert main(["run", "--mission", "hover", "--stop-time", "1", "--isolate", "plnt",
                  "--out", str(tmp_path)]) == 2
     assert "--isolate plnt: unknown component" in capsys.readouterr().err
+
+
+def test_a_campaign_run_whose_isolated_plant_crashes_is_a_row_and_the_next_flies(misbehaving):
+    """--isolate in a campaign: the crash ends that run's call, not the worker's process."""
+    from heli_cosim.build.python_fmus import ensure_built
+    from heli_cosim.campaigns.worker import Case, Evaluator, Settings
+    fmus = dict(ensure_built())
+    fmus["plant"] = misbehaving
+    blobs = {block: (path.name, path.read_bytes()) for block, path in fmus.items()}
+    settings = Settings(mission="hover", mission_code=0, stop_time=1.5, isolated=["plant"],
+                        call_timeout=30.0)
+    evaluator = Evaluator(blobs, settings)
+    try:
+        crashed, _, _ = evaluator(Case(1, {"plant": {"mode": 1, "at": 1.0}}))
+        flown, _, _ = evaluator(Case(2, {"plant": {"mode": 0}}))
+    finally:
+        evaluator.close()
+    assert crashed["status"] == "failed"
+    assert "plant: doStep failed at t = 1 s: its process was ended by signal 11 (SIGSEGV)" \
+        in crashed["error"]
+    assert flown["status"] == "completed", flown["error"]
+
+
+@pytest.mark.parametrize("coupling", ["jacobi", "jacobi-ns"])
+def test_an_isolated_plant_under_the_jacobi_couplings(coupling):
+    plant = ensure_native(["plant"])["plant"]
+    runs = []
+    for isolated in (set(), {"plant"}):
+        system = System({"plant": plant}, [], {"plant": {"Vf": 6.0}}, isolated=isolated)
+        memory = MemoryRecorder()
+        assert Master(system, 0.01, coupling=coupling).run(1.0, [memory]).completed
+        runs.append(memory.rows)
+    assert runs[0] == runs[1]

@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..analysis.figures import plot_comparison
-from ..simulation.runner import make_system, run_times, simulate_system
+from ..simulation.runner import isolated, make_system, run_times, simulate_system
 from .flight import Flight
 
 RUNS = (("with RCITA", True), ("without RCITA", False))
@@ -35,6 +35,7 @@ def compare(out, flight=None):
     for label, rcita in RUNS:
         system = make_system(mission, rcita, list(flight.parameters), list(flight.replace),
                              flight.native, flight.fmi_version)
+        isolated(system, flight.isolate, flight.call_timeout)
         folder = Path(out) / ("rcita" if rcita else "no_rcita")
         result, data, report = simulate_system(system, mission, stop, step, folder,
                                                f"{mission}, {label}",

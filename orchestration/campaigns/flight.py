@@ -9,7 +9,7 @@ from ..analysis.tracking import MISSIONS
 from ..errors import UsageError
 from ..simulation.interrupt import catching_sigint
 from ..simulation.master import checked_coupling
-from ..simulation.runner import make_system, run_times
+from ..simulation.runner import isolated, make_system, run_times
 from .isolation import DEFAULT_RUN_TIMEOUT
 from .worker import Settings
 
@@ -22,7 +22,8 @@ class Flight:
     ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
     between runs instead of loading the FMUs again; ``coupling``: "ordered", "jacobi" or "jacobi-ns"
     (simulation.master); ``allow_ignored_values``: a run goes on where an FMU does not hold
-    a value set (otherwise that run is a failed row naming the value)."""
+    a value set (otherwise that run is a failed row naming the value); ``isolate``,
+    ``call_timeout``: as --isolate and --call-timeout, on every worker."""
     mission: str = "square"
     rcita: bool = True
     parameters: list = field(default_factory=list)
@@ -34,6 +35,8 @@ class Flight:
     reuse_instances: bool = True
     coupling: str = "ordered"
     allow_ignored_values: bool = False
+    isolate: object = None            # components in a process of their own (--isolate)
+    call_timeout: float = None        # seconds a call there may take (--call-timeout)
 
 
 @dataclass
@@ -57,12 +60,14 @@ def prepared(flight, cluster):
         raise UsageError(f"--run-timeout must be positive, got {cluster.run_timeout:g}")
     system = make_system(flight.mission, flight.rcita, list(flight.parameters),
                          list(flight.replace), flight.native, flight.fmi_version)
+    isolated(system, flight.isolate, flight.call_timeout)
     system.check()
     settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
                         system.parameters, reuse_instances=flight.reuse_instances,
                         coupling=checked_coupling(flight.coupling),
                         run_timeout=float(cluster.run_timeout),
-                        allow_ignored_values=flight.allow_ignored_values)
+                        allow_ignored_values=flight.allow_ignored_values,
+                        isolated=sorted(system.isolated), call_timeout=flight.call_timeout)
     return settings, system.components
 
 

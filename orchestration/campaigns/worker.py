@@ -4,6 +4,7 @@ FMU instances between runs. The Dask side is ``cluster``; what the runs mean is
 ``montecarlo``, ``sweep`` and ``steps``.
 """
 import math
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
@@ -38,6 +39,8 @@ class Settings:
     coupling: str = "ordered"
     run_timeout: float = 600.0                        # s of wall time per run (isolation)
     allow_ignored_values: bool = False                # Master's: not held is a warning
+    isolated: list = field(default_factory=list)      # components in their own process
+    call_timeout: float = None                        # s a call there may take
 
 
 @dataclass
@@ -105,6 +108,9 @@ class Evaluator:
             path.write_bytes(blob)
             paths[block] = path
         self.system = read_system(fmus=paths)
+        self.system.isolated = set(settings.isolated)
+        if settings.call_timeout:                      # (read by the proxy: out_of_process)
+            os.environ["HELI_COSIM_CALL_TIMEOUT"] = repr(float(settings.call_timeout))
         self.settings = settings
         self.master = Master(self.system, settings.step_size,
                              keep_instances=settings.reuse_instances,

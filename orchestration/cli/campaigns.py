@@ -18,7 +18,8 @@ def flight_of(args, **fixed):
                    fmi_version=args.fmi_version,
                    reuse_instances=not getattr(args, "no_reuse", False),
                    coupling=args.coupling,
-                   allow_ignored_values=args.allow_ignored_values)
+                   allow_ignored_values=args.allow_ignored_values,
+                   isolate=args.isolate, call_timeout=args.call_timeout)
     options.update(fixed)
     return Flight(**options)
 
