@@ -14,18 +14,17 @@ import pytest
 
 import foreign
 from chost import build_host, clean_environment, run_host, write_plan
-from cross import binary_format, runner, target_path, wine_session
+from cross import binary_format, target_path
 from heli_cosim.build import sources
 from heli_cosim.build.native import build_native, native_identifier
-from heli_cosim.build.platforms import BY_NAME, ToolchainError, compile_program
+from heli_cosim.build.platforms import BY_NAME, compile_program
 from heli_cosim.build.toolchain import BuildError, fmi_headers
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import load_model_description
 from heli_cosim.simulation.master import Master
 from heli_cosim.simulation.recorders import MemoryRecorder
 from heli_cosim.simulation.system import System, missing_binary
-from system import missing
-from test_platforms import cross_plan
+from test_platforms import cross_plan, run_prefix, wine  # noqa: F401 (wine: a fixture)
 
 HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
 PLANT_INPUTS = {"Vf": 6.0, "Vb": 5.5}        # off balance: the plant climbs and turns
@@ -338,17 +337,6 @@ def test_add_platforms_keeps_the_binaries_of_other_platforms(reference, tmp_path
     assert binary_format(tmp_path / "x") == ("ELF", "aarch64")
 
 
-@pytest.fixture(scope="module")
-def wine():
-    with wine_session() as session:
-        yield session
-
-
-def run_prefix(platform):
-    try:
-        return runner(platform)
-    except ToolchainError as error:
-        missing(str(error))
 
 
 @pytest.mark.parametrize("version", [2, 3])
