@@ -1,6 +1,7 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
+import os
 import queue
 import subprocess
 import sys
@@ -74,26 +75,49 @@ class CsvRecorder:
                     continue
                 except OSError:
                     pipe_broken = self._process_failed = True
-            rows, columns = FRAME_HEADER.unpack_from(frame)
-            values = np.frombuffer(frame, dtype="<f8", offset=FRAME_HEADER.size)
-            self._file.write(csv_text(values.reshape(rows, columns).tolist()))
+            self._file.write(csv_text(_frame_rows(frame)))
             self._file.flush()
 
     def close(self):
         writer, self._process = self._process, None
         if writer is not None:
+            tail = self._take_tail()
             self._frames.put(None)
+            text = "".join(csv_text(_frame_rows(frame)) for frame in tail)
             self._feeder.join()
             try:
                 writer.stdin.close()
             except OSError:
                 pass
-            if writer.wait() != 0 or self._process_failed:
+            failed = writer.wait() != 0 or self._process_failed
+            if text:                        # after every row the writer wrote
+                self._file.seek(0, os.SEEK_END)
+                self._file.write(text)
+            if failed:
                 raise OSError(f"{self.path}: the CSV writer process failed: "
                               f"{writer.stderr.read().decode(errors='replace').strip()}")
         if self._file:
             self._file.close()
             self._file = None
+
+
+    def _take_tail(self):
+        """The later half of the frames not yet handed to the writer, taken off its queue
+        to be formatted here meanwhile: a run faster than the writer (the native FMUs)
+        leaves most of its rows queued when it ends, and this process would only wait.
+        Under the queue's lock, so the feeder's frames are all before these."""
+        frames = self._frames
+        with frames.mutex:
+            queued = frames.queue
+            tail = [queued.pop() for _ in range(len(queued) // 2)][::-1]
+            frames.not_full.notify_all()
+        return tail
+
+
+def _frame_rows(frame):
+    rows, columns = FRAME_HEADER.unpack_from(frame)
+    values = np.frombuffer(frame, dtype="<f8", offset=FRAME_HEADER.size)
+    return values.reshape(rows, columns).tolist()
 
 
 def cell(value):
