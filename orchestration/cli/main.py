@@ -286,6 +286,11 @@ def _apply_unpacked_size(args):
 
 def main(argv=None):
     args = parser().parse_args(argv)
+    if args.run is _cmd_run:
+        # the figure's process first, so that its imports go on beside ours and the run;
+        # as the command, the answer does not wait for the figure (painter.py)
+        from ..simulation import painter
+        painter.prestart(background=_running_as_command[0])
     try:
         _apply_unpacked_size(args)
         return _exit_after_fatal(args.run(args))
@@ -295,6 +300,10 @@ def main(argv=None):
     except KeyboardInterrupt:           # Ctrl-C outside a run's own handling
         print("heli-cosim: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if args.run is _cmd_run:
+            from ..simulation import painter
+            painter.discard()           # (one that no run took: the run failed early)
 
 
 def _exit_after_fatal(code):

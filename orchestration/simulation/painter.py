@@ -1,34 +1,71 @@
 """The run's figure drawn by a process of its own, started when the run starts.
 
-Importing matplotlib takes ~0.35 s and drawing the three panels ~0.3 s, as long as half
-the 200 s mission itself. The simulation keeps one core busy; the painter process does its
-imports on the other meanwhile and draws as soon as the run's series arrives, so that
-``heli-cosim run`` ends about when the run does. Where the painter cannot start or fails,
-the figure is drawn in this process as before.
+Importing matplotlib takes ~0.5-0.8 s and drawing the three panels ~0.7 s, longer than a
+native run of the 200 s mission. The painter process does its imports on the other core
+while the run goes, and draws as soon as the run's series arrives. The command line starts
+it first of all (``prestart``), before its own imports, and does not wait for the figure:
+the command answers when results.csv and summary.json are written, and responses.png
+appears (moved into place whole, never half-written) when the painter is done, usually
+within a second; a failure of the painter there is told on the command's standard error.
+The Python API (and anything else that makes a ``Painter()`` itself) waits for the
+figure, as before. Where the painter cannot start or fails before it has the job, the
+figure is drawn in this process.
 
-    python -m heli_cosim.simulation.painter     (reads one job, a JSON line, from standard input)
+    python -m heli_cosim.simulation.painter [--nice]    (reads one job, a JSON line, from
+                                                        standard input; --nice: niceness 10)
 """
 import json
+import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
+_prestarted = []          # [(process, background)], the command line's painter
+
+
+def _start(background):
+    """The painter process, or None where it cannot start. In the background its standard
+    error is ours (a failure is told there, after the command may have answered) and
+    nothing of it holds our standard output."""
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-m", "heli_cosim.simulation.painter"]
+            + (["--nice"] if background else []), stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL, stderr=None if background else subprocess.PIPE,
+            text=True, start_new_session=True)   # Ctrl-C is the run's to handle, not its own
+    except OSError:
+        return None
+
+
+def prestart(background=True):
+    """Start the painter now, for the next ``Painter()`` to take: the command line calls
+    this before its imports, so that matplotlib's are done by the time the run ends.
+    ``background``: that Painter does not wait for the figure."""
+    discard()
+    _prestarted.append((_start(background), background))
+
+
+def discard():
+    """End a prestarted painter that no run took (a command that failed early)."""
+    while _prestarted:
+        process, _ = _prestarted.pop()
+        if process is not None and process.poll() is None:
+            try:
+                process.communicate("", timeout=30)
+            except (OSError, ValueError, subprocess.TimeoutExpired):
+                process.kill()
 
 
 class Painter:
-    """``with Painter() as p: ...; p.draw(data, path, title)``: one figure, drawn away."""
+    """``with Painter() as p: ...; p.draw(data, path, title)``: one figure, drawn away; the
+    prestarted painter if there is one."""
 
     def __init__(self):
-        self._process = None
-        try:
-            self._process = subprocess.Popen(
-                [sys.executable, "-m", "heli_cosim.simulation.painter"], stdin=subprocess.PIPE,
-                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                start_new_session=True)      # Ctrl-C is the run's to handle, not its own
-        except OSError:
-            self._process = None
+        if _prestarted:
+            self._process, self._background = _prestarted.pop()
+        else:
+            self._process, self._background = _start(False), False
 
     def __enter__(self):
         return self
@@ -37,64 +74,88 @@ class Painter:
         self.close()
 
     def draw(self, data, path, title, lost_at=None):
-        """Draw plot_responses(data, path, title, lost_at); in this process if the painter
-        fails."""
-        if self._process is not None:
-            with tempfile.TemporaryDirectory(prefix="heli_cosim_painter_") as tmp:
-                series = Path(tmp) / "series.npz"
-                np.savez(series, **data)
-                job = json.dumps({"series": str(series), "out": str(path), "title": title,
-                                  "lost_at": lost_at})
-                try:
-                    _, errors = self._process.communicate(job + "\n", timeout=120)
-                    if self._process.returncode == 0 and Path(path).is_file():
-                        return
-                except (OSError, subprocess.TimeoutExpired):
-                    self._process.kill()
-                self._process = None
+        """Draw plot_responses(data, path, title, lost_at): in the painter (waited for,
+        unless it runs in the background), in this process if the painter fails."""
+        path = Path(path)
+        process, self._process = self._process, None
+        if process is not None and process.poll() is None:
+            import numpy as np
+            handle, series = tempfile.mkstemp(prefix="heli_cosim_painter_", suffix=".npz")
+            with os.fdopen(handle, "wb") as f:
+                np.savez(f, **data)
+            job = json.dumps({"series": series, "out": str(path), "title": title,
+                              "lost_at": lost_at}) + "\n"
+            handed = False
+            try:
+                if self._background:
+                    path.unlink(missing_ok=True)      # an earlier run's figure is not ours
+                    process.stdin.write(job)
+                    process.stdin.close()
+                    handed = True                     # the painter removes the series
+                    return
+                process.communicate(job, timeout=120)
+                if process.returncode == 0 and path.is_file():
+                    return
+            except (OSError, ValueError, subprocess.TimeoutExpired):
+                process.kill()
+            finally:
+                if not handed:
+                    Path(series).unlink(missing_ok=True)
         from ..analysis.figures import plot_responses
         plot_responses(data, path, title, lost_at)
 
     def close(self):
         """End the painter if no figure was asked of it (a failed run)."""
-        if self._process is not None and self._process.poll() is None:
+        process, self._process = self._process, None
+        if process is not None and process.poll() is None:
             try:
-                self._process.communicate("", timeout=30)
-            except (OSError, subprocess.TimeoutExpired):
-                self._process.kill()
-        self._process = None
+                process.communicate("", timeout=30)
+            except (OSError, ValueError, subprocess.TimeoutExpired):
+                process.kill()
 
 
-def main():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def main(argv=()):
+    if "--nice" in argv and hasattr(os, "nice"):
+        os.nice(10)          # in the background: the run and its CSV writer go first
+    import numpy as np
+    from matplotlib.figure import Figure
     from ..analysis.figures import plot_responses
-    _warm_up(plt)
+    _warm_up(Figure)
     line = sys.stdin.readline()
     if not line.strip():
         return 0
     job = json.loads(line)
-    with np.load(job["series"]) as z:
-        data = {name: z[name] for name in z.files}
-    plot_responses(data, job["out"], job["title"], job.get("lost_at"))
+    try:
+        with np.load(job["series"]) as z:
+            data = {name: z[name] for name in z.files}
+    finally:
+        Path(job["series"]).unlink(missing_ok=True)
+    out = Path(job["out"])
+    partial = out.with_name(f".{out.stem}.{os.getpid()}.partial{out.suffix}")
+    try:
+        plot_responses(data, partial, job["title"], job.get("lost_at"))
+        os.replace(partial, out)                  # whole, or not at all
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        print(f"heli-cosim: error: the figure {out} could not be drawn", file=sys.stderr)
+        raise
     return 0
 
 
-def _warm_up(plt):
+def _warm_up(Figure):
     """Draw a small figure with text and lines first, so that fonts and renderer are
-    loaded before the run's series arrives."""
-    fig, axes = plt.subplots(3, 1, figsize=(2, 2), sharex=True)
-    for ax in axes:
+    loaded before the run's series arrives (without pyplot, as the figure itself)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    fig = Figure(figsize=(2, 2))
+    for ax in fig.subplots(3, 1, sharex=True):
         ax.plot([0, 1], [0, 1], "r--", label="a")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
         ax.set_ylabel("y (deg)")
     fig.suptitle("warm-up")
     fig.tight_layout()
-    fig.canvas.draw()
-    plt.close(fig)
+    FigureCanvasAgg(fig).draw()
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))
