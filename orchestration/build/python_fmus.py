@@ -27,16 +27,12 @@ import zipfile
 from pathlib import Path
 
 import fmpy
-import pythonfmu
-from pythonfmu import FmuBuilder
-from pythonfmu3 import FmuBuilder as Fmu3Builder
 
 from ..version import __version__
 from . import toolchain as cbuild
 from .. import fmus
 from ..cache import cache_dir, ensure, is_elf_whole, is_fmu_whole, writing
 from .toolchain import BuildError, compile_shared, compiler
-from .description import complete_model_description
 
 FMI_VERSIONS = (2, 3)
 
@@ -107,7 +103,9 @@ LAUNCHER_PLATFORM = "linux64"
 # the folder of that platform's binaries in each standard's FMU
 BINARY_FOLDERS = {2: "binaries/linux64", 3: "binaries/x86_64-linux"}
 CBUILD_SOURCE = Path(cbuild.__file__)        # how the binaries are compiled
-DESCRIPTION_SOURCE = Path(complete_model_description.__code__.co_filename)
+DESCRIPTION_SOURCE = Path(__file__).with_name("description.py")
+# (pythonfmu, pythonfmu3 and description.py, which imports both, are imported where an FMU
+# is built or its digest taken: a run of the native FMUs, or of cached ones, starts sooner)
 
 
 def launcher_wanted():
@@ -128,7 +126,7 @@ def source_digest(block, fmi_version=2):
     """Hash of what a block's FMU is made of; names its private package and cache entry.
     The build step's own source is part of it (the entry script, the description it
     writes): a cached FMU made by another build step is not ours."""
-    packager = (f"pythonfmu {pythonfmu.__version__}" if fmi_version == 2
+    packager = (f"pythonfmu {_pythonfmu_version()}" if fmi_version == 2
                 else f"pythonfmu3 {_pythonfmu3_version()}")
     h = hashlib.sha256(f"{__version__} FMI {fmi_version} {packager} "
                        f"launcher {launcher_wanted()}".encode())
@@ -189,10 +187,12 @@ def write_fmu(block, path, complete_description=True, launcher=None, fmi_version
         saved_path, saved_modules = list(sys.path), set(sys.modules)
         try:
             if fmi_version == 2:
+                from pythonfmu import FmuBuilder
                 built = FmuBuilder.build_FMU(
                     script, dest=raw, project_files=[pkg_dir],
                     canGetAndSetFMUstate=True, canSerializeFMUstate=True)
             else:
+                from pythonfmu3 import FmuBuilder as Fmu3Builder
                 built = Fmu3Builder.build_FMU(
                     script, dest=raw, project_files=[pkg_dir],
                     canGetAndSetFMUState=True, canSerializeFMUState=True)
@@ -246,6 +246,7 @@ def _rewrite(src, dst, facade=None, launcher=None, binary_folder=BINARY_FOLDERS[
     binaries for other platforms are left out: we have never run them (they have none of
     the launcher's fixes and need the build's CPython there); the native FMUs are the
     portable ones, and the description says so (description.PYTHON_ONLY_NOTE)."""
+    from .description import complete_model_description
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
             if item.filename.startswith("binaries/") and \
@@ -276,6 +277,11 @@ def ensure_built(blocks=tuple(BLOCKS), fmi_version=2):
                                                                   fmi_version=fmi_version),
                               is_fmu_whole)
     return paths
+
+
+def _pythonfmu_version():
+    import pythonfmu
+    return pythonfmu.__version__
 
 
 def _pythonfmu3_version():

@@ -18,7 +18,6 @@ from ..errors import HeliCosimError, UsageError, error_line
 from ..simulation.interrupt import catching_sigint
 from ..simulation.master import COUPLINGS
 from ..simulation.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
-from ..simulation.ssp import Experiment, export_ssp
 from ..version import __version__
 
 
@@ -95,6 +94,7 @@ def _cmd_run(args):
 
 
 def _cmd_export_ssp(args):
+    from ..simulation.ssp import Experiment, export_ssp
     args.mission = args.mission or "square"
     stop, step = run_times(args)
     if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:

@@ -21,7 +21,6 @@ from ..errors import UsageError
 from .master import Master, checked_coupling
 from .pacing import Pacer, checked_factor
 from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
-from .ssp import OpenedSSP
 from .system import read_system
 
 DEFAULT_STEP = 0.01
@@ -136,6 +135,7 @@ def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, 
         raise UsageError(f"--fmi-version {fmi_version} chooses our own FMUs; an archive "
                          f"(--system) brings its own: export it with export-ssp "
                          f"--fmi-version {fmi_version}")
+    from .ssp import OpenedSSP               # (only an archive's run needs it: SSP, lxml)
     with OpenedSSP(archive, ssd_name) as (system, experiment):
         _replace(system, replaces)
         if rcita is not None:
