@@ -215,3 +215,26 @@ def test_the_figure_series_knowing_its_length_keeps_the_same_rows():
     assert series[0].keys() == series[1].keys()
     for c in series[0]:
         np.testing.assert_array_equal(series[0][c], series[1][c])
+
+
+def test_the_csv_of_a_run_faster_than_its_writer_is_the_text_of_row_by_row(tmp_path):
+    """A native run queues most of its chunks before the writer process has formatted
+    them; close() formats the later half of them itself, appended after the writer's:
+    the file is the same text, in the same order, as rows recorded one by one."""
+    from heli_cosim.simulation.recorders import CsvRecorder
+    rng = np.random.default_rng(7)
+    blocks = [np.column_stack([np.arange(k, k + 500) * 0.01, rng.standard_normal((500, 3)),
+                               np.full(500, -0.0), rng.random(500) * 1e-300])
+              for k in range(0, 40 * 500, 500)]
+    blocks[3][7, 1], blocks[-1][-1, 2] = np.inf, np.nan
+    columns = ["time", "a", "b", "c", "z", "tiny"]
+    chunked, single = CsvRecorder(tmp_path / "chunked.csv"), CsvRecorder(tmp_path / "rows.csv")
+    chunked.open(columns)
+    for block in blocks:                    # all queued at once, as a native run does
+        chunked.record_rows(block)
+    chunked.close()
+    single.open(columns)
+    for row in np.concatenate(blocks).tolist():
+        single.record(row)
+    single.close()
+    assert (tmp_path / "chunked.csv").read_bytes() == (tmp_path / "rows.csv").read_bytes()
