@@ -184,7 +184,7 @@ def test_a_csv_writer_that_dies_is_named_and_the_rows_after_it_are_written(tmp_p
     import sys
     from heli_cosim.simulation import recorders
     from heli_cosim.simulation.csvwriter import csv_text
-    monkeypatch.setattr(recorders, "_start_writer", lambda path: subprocess.Popen(
+    monkeypatch.setattr(recorders, "_start_writer", lambda path, library=None: subprocess.Popen(
         [sys.executable, "-c", "import sys; sys.exit(3)"], stdin=subprocess.PIPE,
         stderr=subprocess.PIPE))
     path = tmp_path / "results.csv"

@@ -1,17 +1,19 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
+import hashlib
 import os
 import queue
 import subprocess
 import sys
 import threading
 from operator import itemgetter
+from pathlib import Path
 
 import numpy as np
 
 from ..analysis.tracking import MOTOR_COLUMNS, SummaryAccumulator
-from .csvwriter import HEADER as FRAME_HEADER, csv_text
+from .csvwriter import HEADER as FRAME_HEADER, csv_text, frame_text
 from .series import OPTIONAL_COLUMNS, FigureSeries
 
 
@@ -47,7 +49,9 @@ class CsvRecorder:
         cannot run, written here."""
         if self._process is None and not self._process_failed:
             self._file.flush()
-            self._process = _start_writer(self.path)
+            library = format_library()
+            self._text = frame_text(library)
+            self._process = _start_writer(self.path, library)
             if self._process is None:
                 self._process_failed = True
             else:
@@ -83,7 +87,7 @@ class CsvRecorder:
         if writer is not None:
             tail = self._take_tail()
             self._frames.put(None)
-            text = "".join(csv_text(_frame_rows(frame)) for frame in tail)
+            text = "".join(_frame_text(frame, self._text) for frame in tail) if tail else ""
             self._feeder.join()
             try:
                 writer.stdin.close()
@@ -120,6 +124,32 @@ def _frame_rows(frame):
     return values.reshape(rows, columns).tolist()
 
 
+def _frame_text(frame, text):
+    rows, columns = FRAME_HEADER.unpack_from(frame)
+    return text(rows, columns, memoryview(frame)[FRAME_HEADER.size:].tobytes())
+
+
+FORMAT_SOURCE = Path(__file__).with_name("csvformat.c")
+_FORMAT_LIBRARY = []
+
+
+def format_library():
+    """csvformat.c compiled into the cache (once per source), or None (no C compiler, or
+    it fails): the CSV writer and CsvRecorder.close format values with it."""
+    if not _FORMAT_LIBRARY:
+        from ..build.python_fmus import cached_library
+        from ..build.toolchain import BuildError, compiler
+        path = None
+        if compiler() is not None and FORMAT_SOURCE.is_file():
+            digest = hashlib.sha256(FORMAT_SOURCE.read_bytes()).hexdigest()[:12]
+            try:
+                path = str(cached_library(f"csvformat-{digest}", [FORMAT_SOURCE]))
+            except (BuildError, OSError):
+                path = None
+        _FORMAT_LIBRARY.append(path)
+    return _FORMAT_LIBRARY[0]
+
+
 def cell(value):
     """A recorded value as results.csv's text (see CsvRecorder.record)."""
     kind = type(value)
@@ -130,11 +160,12 @@ def cell(value):
     return repr(value)
 
 
-def _start_writer(path):
+def _start_writer(path, library=None):
     try:
         # a session of its own: a terminal's Ctrl-C goes to the run, which ends the
         # writer by closing its input once every row is sent
-        return subprocess.Popen([sys.executable, "-m", "heli_cosim.simulation.csvwriter", str(path)],
+        return subprocess.Popen([sys.executable, "-m", "heli_cosim.simulation.csvwriter", str(path)]
+                                + ([library] if library else []),
                                 stdin=subprocess.PIPE, stderr=subprocess.PIPE,
                                 start_new_session=True)
     except OSError:
