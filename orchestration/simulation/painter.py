@@ -49,12 +49,22 @@ def prestart(background=True):
 def discard():
     """End a prestarted painter that no run took (a command that failed early)."""
     while _prestarted:
-        process, _ = _prestarted.pop()
-        if process is not None and process.poll() is None:
-            try:
-                process.communicate("", timeout=30)
-            except (OSError, ValueError, subprocess.TimeoutExpired):
-                process.kill()
+        _end(_prestarted.pop()[0])
+
+
+def _end(process):
+    """End a painter that has no job, at once (it has written nothing: it only imports
+    and warms up until a job comes), rather than wait for its imports."""
+    if process is not None:
+        if process.poll() is None:
+            process.kill()
+        process.wait()
+        for pipe in (process.stdin, process.stderr):
+            if pipe is not None:
+                try:
+                    pipe.close()
+                except OSError:
+                    pass
 
 
 class Painter:
@@ -97,7 +107,7 @@ class Painter:
                 if process.returncode == 0 and path.is_file():
                     return
             except (OSError, ValueError, subprocess.TimeoutExpired):
-                process.kill()
+                _end(process)
             finally:
                 if not handed:
                     Path(series).unlink(missing_ok=True)
@@ -107,11 +117,7 @@ class Painter:
     def close(self):
         """End the painter if no figure was asked of it (a failed run)."""
         process, self._process = self._process, None
-        if process is not None and process.poll() is None:
-            try:
-                process.communicate("", timeout=30)
-            except (OSError, ValueError, subprocess.TimeoutExpired):
-                process.kill()
+        _end(process)
 
 
 def main(argv=()):
