@@ -18,7 +18,6 @@ from ..errors import HeliCosimError, UsageError, error_line
 from ..simulation.interrupt import catching_sigint
 from ..simulation.master import COUPLINGS
 from ..simulation.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
-from ..simulation.ssp import Experiment, export_ssp
 from ..version import __version__
 
 
@@ -95,6 +94,7 @@ def _cmd_run(args):
 
 
 def _cmd_export_ssp(args):
+    from ..simulation.ssp import Experiment, export_ssp
     args.mission = args.mission or "square"
     stop, step = run_times(args)
     if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:
@@ -286,6 +286,11 @@ def _apply_unpacked_size(args):
 
 def main(argv=None):
     args = parser().parse_args(argv)
+    if args.run is _cmd_run:
+        # the figure's process first, so that its imports go on beside ours and the run;
+        # as the command, the answer does not wait for the figure (painter.py)
+        from ..simulation import painter
+        painter.prestart(background=_running_as_command[0])
     try:
         _apply_unpacked_size(args)
         return _exit_after_fatal(args.run(args))
@@ -295,6 +300,10 @@ def main(argv=None):
     except KeyboardInterrupt:           # Ctrl-C outside a run's own handling
         print("heli-cosim: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if args.run is _cmd_run:
+            from ..simulation import painter
+            painter.discard()           # (one that no run took: the run failed early)
 
 
 def _exit_after_fatal(code):

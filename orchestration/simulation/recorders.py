@@ -1,16 +1,19 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
+import hashlib
+import os
 import queue
 import subprocess
 import sys
 import threading
 from operator import itemgetter
+from pathlib import Path
 
 import numpy as np
 
 from ..analysis.tracking import MOTOR_COLUMNS, SummaryAccumulator
-from .csvwriter import HEADER as FRAME_HEADER, csv_text
+from .csvwriter import HEADER as FRAME_HEADER, csv_text, frame_text
 from .series import OPTIONAL_COLUMNS, FigureSeries
 
 
@@ -46,7 +49,9 @@ class CsvRecorder:
         cannot run, written here."""
         if self._process is None and not self._process_failed:
             self._file.flush()
-            self._process = _start_writer(self.path)
+            library = format_library()
+            self._text = frame_text(library)
+            self._process = _start_writer(self.path, library)
             if self._process is None:
                 self._process_failed = True
             else:
@@ -74,26 +79,75 @@ class CsvRecorder:
                     continue
                 except OSError:
                     pipe_broken = self._process_failed = True
-            rows, columns = FRAME_HEADER.unpack_from(frame)
-            values = np.frombuffer(frame, dtype="<f8", offset=FRAME_HEADER.size)
-            self._file.write(csv_text(values.reshape(rows, columns).tolist()))
+            self._file.write(csv_text(_frame_rows(frame)))
             self._file.flush()
 
     def close(self):
         writer, self._process = self._process, None
         if writer is not None:
+            tail = self._take_tail()
             self._frames.put(None)
+            text = "".join(_frame_text(frame, self._text) for frame in tail) if tail else ""
             self._feeder.join()
             try:
                 writer.stdin.close()
             except OSError:
                 pass
-            if writer.wait() != 0 or self._process_failed:
+            failed = writer.wait() != 0 or self._process_failed
+            if text:                        # after every row the writer wrote
+                self._file.seek(0, os.SEEK_END)
+                self._file.write(text)
+            if failed:
                 raise OSError(f"{self.path}: the CSV writer process failed: "
                               f"{writer.stderr.read().decode(errors='replace').strip()}")
         if self._file:
             self._file.close()
             self._file = None
+
+
+    def _take_tail(self):
+        """The later half of the frames not yet handed to the writer, taken off its queue
+        to be formatted here meanwhile: a run faster than the writer (the native FMUs)
+        leaves most of its rows queued when it ends, and this process would only wait.
+        Under the queue's lock, so the feeder's frames are all before these."""
+        frames = self._frames
+        with frames.mutex:
+            queued = frames.queue
+            tail = [queued.pop() for _ in range(len(queued) // 2)][::-1]
+            frames.not_full.notify_all()
+        return tail
+
+
+def _frame_rows(frame):
+    rows, columns = FRAME_HEADER.unpack_from(frame)
+    values = np.frombuffer(frame, dtype="<f8", offset=FRAME_HEADER.size)
+    return values.reshape(rows, columns).tolist()
+
+
+def _frame_text(frame, text):
+    rows, columns = FRAME_HEADER.unpack_from(frame)
+    return text(rows, columns, memoryview(frame)[FRAME_HEADER.size:].tobytes())
+
+
+FORMAT_SOURCE = Path(__file__).with_name("csvformat.c")
+_FORMAT_LIBRARY = []
+
+
+def format_library():
+    """csvformat.c compiled into the cache (once per source), or None (no C compiler, or
+    it fails): the CSV writer and CsvRecorder.close format values with it."""
+    if not _FORMAT_LIBRARY:
+        from ..build.python_fmus import cached_library
+        from ..build.toolchain import BuildError, compiler
+        path = None
+        if compiler() is not None and FORMAT_SOURCE.is_file():
+            digest = hashlib.sha256(FORMAT_SOURCE.read_bytes()).hexdigest()[:12]
+            try:
+                path = str(cached_library(f"csvformat-{digest}", [FORMAT_SOURCE]))
+            except (BuildError, OSError):
+                path = None
+        _FORMAT_LIBRARY.append(path)
+    return _FORMAT_LIBRARY[0]
 
 
 def cell(value):
@@ -106,11 +160,12 @@ def cell(value):
     return repr(value)
 
 
-def _start_writer(path):
+def _start_writer(path, library=None):
     try:
         # a session of its own: a terminal's Ctrl-C goes to the run, which ends the
         # writer by closing its input once every row is sent
-        return subprocess.Popen([sys.executable, "-m", "heli_cosim.simulation.csvwriter", str(path)],
+        return subprocess.Popen([sys.executable, "-m", "heli_cosim.simulation.csvwriter", str(path)]
+                                + ([library] if library else []),
                                 stdin=subprocess.PIPE, stderr=subprocess.PIPE,
                                 start_new_session=True)
     except OSError:
