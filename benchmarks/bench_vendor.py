@@ -69,12 +69,21 @@ def fmpy_remoting(win, folder, instances):
     from heli_cosim.build.out_of_process import wine
     env = dict(os.environ)                  # (its client starts "wine64" from the PATH)
     env["PATH"] = f"{Path(wine()).parent}{os.pathsep}{env.get('PATH', '')}"
+    import signal
+    run = subprocess.Popen([sys.executable, "-c", FMPY_RUN, str(remoted), str(instances)],
+                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                           env=env, start_new_session=True)
     try:
-        done = subprocess.run([sys.executable, "-c", FMPY_RUN, str(remoted), str(instances)],
-                              capture_output=True, text=True, timeout=60, env=env)
+        out, _ = run.communicate(timeout=60)
     except subprocess.TimeoutExpired:
-        return None
-    return float(done.stdout.split()[-1]) if done.returncode == 0 else None
+        out = None
+    finally:                         # (its server under wine too, which holds the lock)
+        try:
+            os.killpg(run.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        run.wait()
+    return float(out.split()[-1]) if out and run.returncode == 0 else None
 
 
 def ours_alone(win):
