@@ -73,7 +73,8 @@ def _cmd_run(args):
                    interrupted=interrupted, real_time=args.real_time, native=args.native,
                    fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
                    allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
-                   call_timeout=args.call_timeout)
+                   call_timeout=args.call_timeout, rt_priority=args.rt_priority,
+                   cpu=args.cpu, deadline_miss=args.deadline_miss)
     result, report, out = done.result, done.report, Path(args.out)
     for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")
@@ -227,6 +228,14 @@ def parser():
     r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",
                    help="pace the run to the wall clock, FACTOR times faster (default 1: "
                    "real time; for hardware- or operator-in-the-loop sessions)")
+    r.add_argument("--rt-priority", type=int, metavar="N", help="with --real-time: run the "
+                   "loop at SCHED_FIFO priority N (1-99; a warning where not allowed)")
+    r.add_argument("--cpu", type=int, metavar="N", help="with --real-time: pin the loop to "
+                   "CPU N (the CSV writer and the figure kept off it)")
+    r.add_argument("--deadline-miss", choices=("warn", "abort"), default="warn",
+                   help="with --real-time: a period that starts later than 10 %% of the "
+                   "period: counted and warned about (default), or the run ends there "
+                   "(exit 1, its rows kept)")
     _add_fmi_version(r, "use")
     _add_unpacked_size(r)
     r.set_defaults(run=_cmd_run)

@@ -33,6 +33,7 @@ it on as there are components: an output that depends directly on connected inpu
 recorded at t_0 with their values, not their start values. The jacobi couplings run in
 the Python loop.
 """
+import contextlib
 import time as _time
 from dataclasses import dataclass
 
@@ -41,6 +42,7 @@ from ..fmi.component import ComponentError, IgnoredValueError
 from ..fmi.instances import make_component
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
+from .realtime import isolated
 
 
 class AlgebraicLoopError(ComponentError):
@@ -316,16 +318,19 @@ class Master:
             f"within {self.loop_iterations} iterations (last change {change:.3g})")
 
     def _run_compiled(self, start_time, h, n, recorders, record_every, progress,
-                      interrupted):
+                      interrupted, pacer=None):
         """The loop of ``run`` in C (stepper.c), chunk by chunk: the same calls in the same
         order; the rows of each chunk go to the recorders, a failed call is raised as the
-        Python loop raises it. Returns (steps, last recorded time)."""
+        Python loop raises it; a ``pacer``'s points are waited for in C (its arrays
+        filled there), a missed deadline raised after the chunk's rows are recorded.
+        Returns (steps, last recorded time)."""
         loop = stepper.CompiledLoop(self)
+        pace = pacer.pace(stepper) if pacer is not None else None
         clock = _time.perf_counter
         k, last = 0, None
         self._reached = (k, last)
         while True:
-            outcome, rows = loop.run(start_time, h, k, n, record_every)
+            outcome, rows = loop.run(start_time, h, k, n, record_every, pace)
             a = clock()
             if len(rows):
                 for r in recorders:
@@ -336,6 +341,8 @@ class Master:
             self.timing["get/set"] += outcome.seconds[1]
             k = outcome.k
             self._reached = (k, last)
+            if pacer is not None:
+                pacer.reached_compiled(k, pace, outcome.done)
             if outcome.component >= 0:
                 component = self.components[loop.names[outcome.component]]
                 component.time = start_time + k * h
@@ -350,6 +357,20 @@ class Master:
             if interrupted and interrupted():
                 raise _Interrupted
 
+    def _paced_steps(self, comps, t, step, k, pacer, released):
+        """The doSteps of a paced point in the Python loop, each timed: the pacer learns
+        the point's computation time and its slowest component."""
+        clock = _time.perf_counter
+        longest, slowest, s0 = -1.0, -1, clock()
+        for i, comp in enumerate(comps):
+            self._mark(comp.name, stepper.CALL_STEP)
+            comp.do_step(t, step)
+            s1 = clock()
+            if s1 - s0 > longest:
+                longest, slowest = s1 - s0, i
+            s0 = s1
+        pacer.done(k, s0 - released, slowest, longest)
+
     # -- the run ---------------------------------------------------------------------------
     def run(self, stop_time, recorders=(), record_every=1, progress=None, start_time=0.0,
             interrupted=None, pacer=None):
@@ -357,8 +378,9 @@ class Master:
         recorders got up to the failure; instances are always terminated and freed.
         ``interrupted()``, if given, is asked after every step (every chunk of the
         compiled loop): True ends the run there, as an interrupted RunResult. A ``pacer``
-        (pacing.Pacer) holds each point to the wall clock; paced runs take the Python
-        loop, whose points are one step apart (the compiled loop's chunks are 500)."""
+        (pacing.Pacer) holds each point to the wall clock: in C where the compiled loop
+        runs (an absolute-deadline sleep per point), else in the Python loop; the loop
+        runs inside the pacer's real-time isolation (realtime.Isolation)."""
         if not stop_time > start_time:
             raise ValueError(f"stop time must be after the start time, got {stop_time}")
         if record_every < 1:
@@ -372,17 +394,24 @@ class Master:
         began = clock()
         self.timing = dict.fromkeys(self.timing, 0.0)
         failed = True
+        stack = contextlib.ExitStack()
         try:
             self._open(start_time, stop_time)
             for r in recorders:
                 r.open(self.columns)
-            if self.compiled and pacer is None and stepper.applicable(self):
+            if pacer is not None:
+                pacer.begin(n, list(self.components))
+                isolation = stack.enter_context(isolated(**pacer.isolation))
+                pacer.isolation_report = isolation.report
+            if self.compiled and stepper.applicable(self) and \
+                    (pacer is None or stepper.pacing() is not None):
                 self.loop_used = "compiled"
                 k, last = self._run_compiled(start_time, h, n, recorders, record_every,
-                                             progress, interrupted)
+                                             progress, interrupted, pacer)
                 failed = False
                 return RunResult(True, stop_time, last, k)
             self.loop_used = "python"
+            comps = list(self.components.values())
             t = start_time
             t0_ns, h_ns = round(start_time * 1e9), round(h * 1e9)     # (jacobi-ns)
             end = start_time + n * h                                  # (jacobi)
@@ -417,10 +446,15 @@ class Master:
                 self.timing["get/set"] += b - a
                 self.timing["recording"] += c - b
                 if k == n:
+                    if pacer is not None:
+                        pacer.done(k, c - a)
                     break
-                for comp in self.components.values():
-                    self._mark(comp.name, stepper.CALL_STEP)
-                    comp.do_step(t, step)
+                if pacer is None:
+                    for comp in comps:
+                        self._mark(comp.name, stepper.CALL_STEP)
+                        comp.do_step(t, step)
+                else:
+                    self._paced_steps(comps, t, step, k, pacer, a)
                 self.timing["doStep"] += clock() - c
                 k += 1
                 if progress:
@@ -440,6 +474,7 @@ class Master:
                                  getattr(error, "fatal", False), interrupted=True)
             return RunResult(False, stop_time, last, k, str(error), error.fatal)
         finally:
+            stack.close()                       # (the isolation ends with the loop)
             self.timing["total"] = clock() - began
             self.integration = {n: c.integration() for n, c in self.components.items()
                                 if c.integrated}        # (model exchange: what integrated it)

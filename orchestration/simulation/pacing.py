@@ -16,10 +16,21 @@ is reported in one line and goes on.
 import math
 import time
 
+import numpy as np
+
 from ..errors import UsageError
+from ..fmi.component import ComponentError
 
 SPIN_S = 0.3e-3       # the last part of a wait is spun, not slept
 LATE_S = 1e-3         # a point released later than this after its due time is late
+MISS_FRACTION = 0.1   # a point later than this part of the period missed its deadline
+MISS_POLICIES = ("warn", "abort")
+OVERRUNS_LISTED = 50  # the summary names the first overruns, and counts them all
+
+
+class DeadlineMissed(ComponentError):
+    """--deadline-miss abort: a point came later than MISS_FRACTION of the period; the run
+    ends there as a failed run (its rows kept)."""
 
 
 def checked_factor(factor):
@@ -33,59 +44,158 @@ def checked_factor(factor):
     return value
 
 
-class Pacer:
-    """Holds the points of one run to the wall clock and measures how late they came."""
+def checked_policy(policy):
+    """--deadline-miss's value; a UsageError for another."""
+    if policy not in MISS_POLICIES:
+        raise UsageError(f"--deadline-miss must be {' or '.join(MISS_POLICIES)}, got {policy}")
+    return policy
 
-    def __init__(self, factor, step_size, clock=time.perf_counter):
+
+class Pacer:
+    """Holds the points of one run to the wall clock and measures how late they came.
+    ``deadline_miss`` "abort" ends the run at the first point later than MISS_FRACTION of
+    the period (DeadlineMissed); ``isolation`` (realtime.Isolation options) is what the
+    master applies around its loop."""
+
+    def __init__(self, factor, step_size, clock=time.perf_counter, deadline_miss="warn",
+                 isolation=None):
         self.factor = checked_factor(factor)
         self.step_size = step_size
+        self.period = step_size / self.factor          # wall seconds between two points
+        self.deadline_miss = checked_policy(deadline_miss)
+        self.isolation = isolation or {}
+        self.isolation_report = {}
+        self.loop = "python"                           # who paced: "python", "compiled"
         self._clock = clock
         self._start = None
-        self._released = None       # when the last paced point was released
         self._last_k = 0
-        self.steps = 0              # paced points t_1 .. t_k
-        self.steps_late = 0
-        self.max_lateness_s = 0.0
-        self._lateness_sum = 0.0
+        self.names = []
+        self.begin(0)
+
+    @property
+    def miss_limit(self):
+        return MISS_FRACTION * self.period
+
+    def begin(self, n, names=()):
+        """A run of points 0 .. n of the components ``names`` (the master's order)."""
+        self.names = list(names)
+        self.lateness = np.zeros(n + 1)
+        self.compute = np.full(n + 1, np.nan)
+        self.slowest = np.full(n + 1, -1, dtype=np.intc)
+        self.slowest_s = np.zeros(n + 1)
+        self._start, self._last_k, self.missed = None, 0, None
+
+    def _room(self, k):
+        if k >= len(self.lateness):                    # (a Pacer used without begin)
+            extra = max(k + 1 - len(self.lateness), len(self.lateness))
+            self.lateness = np.concatenate([self.lateness, np.zeros(extra)])
+            self.compute = np.concatenate([self.compute, np.full(extra, np.nan)])
+            self.slowest = np.concatenate([self.slowest, np.full(extra, -1, np.intc)])
+            self.slowest_s = np.concatenate([self.slowest_s, np.zeros(extra)])
 
     def wait(self, k):
         """Wait until point t_k is due, then note how late it is released. Point t_0 is
         due when it is reached: it starts the clock the others are due against."""
         clock = self._clock
+        self._room(k)
         if k == 0:
-            self._start = self._released = clock()
+            self._start = clock()
             return
-        due = self._start + k * self.step_size / self.factor
+        due = self._start + k * self.period
         remaining = due - clock()
         if remaining > SPIN_S:
             time.sleep(remaining - SPIN_S)
         while clock() < due:
             pass
-        self._released = clock()
-        lateness = self._released - due
+        self.reached(k, clock() - due)
+
+    def reached(self, k, lateness):
+        """Point k was released ``lateness`` s after its due time (the Python loop)."""
+        self.lateness[k] = lateness
         self._last_k = k
-        self.steps += 1
-        self._lateness_sum += lateness
-        self.max_lateness_s = max(self.max_lateness_s, lateness)
-        if lateness > LATE_S:
-            self.steps_late += 1
+        if self.deadline_miss == "abort" and lateness > self.miss_limit:
+            self.missed = k
+            raise self.missed_error(k)
+
+    def done(self, k, computation, slowest=-1, slowest_s=0.0):
+        """Point k's work took ``computation`` s, the doStep of component ``slowest``
+        (an index in ``names``) the longest, ``slowest_s``."""
+        self.compute[k], self.slowest[k], self.slowest_s[k] = computation, slowest, slowest_s
+
+    def pace(self, stepper):
+        """A stepper.Pace on this Pacer's arrays, for the compiled loop to fill."""
+        import ctypes
+        doubles = ctypes.POINTER(ctypes.c_double)
+        self.loop = "compiled"
+        return stepper.Pace(self.period * 1e9, -1,
+                            self.miss_limit if self.deadline_miss == "abort" else 0.0,
+                            self.lateness.ctypes.data_as(doubles),
+                            self.compute.ctypes.data_as(doubles),
+                            self.slowest.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                            self.slowest_s.ctypes.data_as(doubles), -1)
+
+    def reached_compiled(self, k, pace, done):
+        """After a chunk of the compiled loop that stopped at point k (done: the last
+        point, or a missed deadline: k was released; else k is the next to come): note
+        how far it got, and raise DeadlineMissed if it stopped on a missed deadline."""
+        self._last_k = max(self._last_k, k if done or pace.missed >= 0 else k - 1)
+        if pace.missed >= 0:
+            self.missed = pace.missed
+            raise self.missed_error(pace.missed)
+
+    def missed_error(self, k):
+        t = k * self.step_size
+        return DeadlineMissed(
+            f"deadline missed at t = {t:g} s: the period began "
+            f"{self.lateness[k] * 1e3:.3g} ms late (more than {MISS_FRACTION:.0%} of the "
+            f"{self.period * 1e3:g} ms period; --deadline-miss abort)")
 
     def achieved_factor(self):
         """Simulated time over the wall time it took (None before the first step)."""
-        wall = (self._released or 0.0) - (self._start or 0.0)
-        return self._last_k * self.step_size / wall if self._last_k and wall > 0 else None
+        k = self._last_k
+        wall = k * self.period + self.lateness[k] if k else 0.0
+        return k * self.step_size / wall if k and wall > 0 else None
 
     def figures(self):
-        """The pacing figures of summary.json's ``real_time``."""
+        """The pacing figures of summary.json's ``real_time``: the old ones (steps late by
+        more than LATE_S, largest, mean) and the deadline figures."""
+        k = self._last_k
+        late = self.lateness[1:k + 1]
+        steps = len(late)
         achieved = self.achieved_factor()
+        compute = self.compute[:k + 1]
+        done = ~np.isnan(compute)
+        over = np.flatnonzero(done & (np.nan_to_num(compute) > self.period))
+
+        def ms(values, q):
+            return float(np.percentile(values, q) * 1e3) if len(values) else 0.0
+
         return {"factor": self.factor,
                 "achieved_factor": achieved,
-                "steps": self.steps,
-                "steps_late": self.steps_late,
+                "steps": steps,
+                "steps_late": int(np.count_nonzero(late > LATE_S)),
                 "late_threshold_ms": LATE_S * 1e3,
-                "max_lateness_ms": self.max_lateness_s * 1e3,
-                "mean_lateness_ms": (self._lateness_sum / self.steps * 1e3
-                                     if self.steps else 0.0)}
+                "max_lateness_ms": float(late.max() * 1e3) if steps else 0.0,
+                "mean_lateness_ms": float(late.mean() * 1e3) if steps else 0.0,
+                "loop": self.loop,
+                "period_ms": self.period * 1e3,
+                "lateness_ms": {"p50": ms(late, 50), "p99": ms(late, 99),
+                                "p99.9": ms(late, 99.9), "max": ms(late, 100)},
+                "computation_ms": {"p50": ms(compute[done], 50),
+                                   "p99": ms(compute[done], 99),
+                                   "max": ms(compute[done], 100)},
+                "deadline_threshold_ms": self.miss_limit * 1e3,
+                "periods_late": int(np.count_nonzero(late > self.miss_limit)),
+                "deadline_miss": self.deadline_miss,
+                "overrun_count": len(over),
+                "overruns": [self._overrun(i) for i in over[:OVERRUNS_LISTED]],
+                "isolation": self.isolation_report}
+
+    def _overrun(self, k):
+        i = int(self.slowest[k])
+        return {"time_s": k * self.step_size, "computation_ms": float(self.compute[k] * 1e3),
+                "slowest": self.names[i] if 0 <= i < len(self.names) else None,
+                "slowest_ms": float(self.slowest_s[k] * 1e3)}
 
     def shortfall(self):
         """One line saying the run did not keep up, or None if it did: it fell behind when
@@ -94,9 +204,23 @@ class Pacer:
         the process for a few ms, after which the next points catch up) are only counted
         in the figures."""
         achieved = self.achieved_factor()
+        figures = self.figures()
+        largest = figures["max_lateness_ms"] / 1e3
         behind = achieved is not None and achieved < 0.99 * self.factor
-        if not (behind or self.max_lateness_s >= self.step_size / self.factor):
+        if not (behind or largest >= self.period):
             return None
-        return (f"real time x{self.factor:g} not kept: {self.steps_late} of {self.steps} "
-                f"steps late (by more than {LATE_S * 1e3:g} ms), largest "
-                f"{self.max_lateness_s * 1e3:.1f} ms; achieved x{achieved:.3g}")
+        return (f"real time x{self.factor:g} not kept: {figures['steps_late']} of "
+                f"{figures['steps']} steps late (by more than {LATE_S * 1e3:g} ms), largest "
+                f"{largest * 1e3:.1f} ms; achieved x{achieved:.3g}")
+
+    def warnings(self):
+        """The lines a paced run warns with: the shortfall, and the overruns."""
+        lines = [self.shortfall()]
+        figures = self.figures()
+        if figures["overrun_count"]:
+            first = figures["overruns"][0]
+            lines.append(f"{figures['overrun_count']} overrun(s): a step's computation "
+                         f"longer than the {self.period * 1e3:g} ms period, the first at "
+                         f"t = {first['time_s']:g} s ({first['computation_ms']:.3g} ms, "
+                         f"longest doStep: {first['slowest']})")
+        return [line for line in lines if line]

@@ -10,6 +10,7 @@ from operator import itemgetter
 import numpy as np
 
 from ..analysis.tracking import MOTOR_COLUMNS, SummaryAccumulator
+from . import realtime
 from .csvwriter import HEADER as FRAME_HEADER, csv_text
 from .series import OPTIONAL_COLUMNS, FigureSeries
 
@@ -50,6 +51,7 @@ class CsvRecorder:
             if self._process is None:
                 self._process_failed = True
             else:
+                realtime.background(self._process.pid)      # (below a paced loop)
                 self._frames = queue.Queue(maxsize=FEED_FRAMES)
                 self._feeder = threading.Thread(target=self._feed, args=(self._process.stdin,),
                                                 daemon=True)
@@ -64,6 +66,7 @@ class CsvRecorder:
         """The feeder thread: frames to the writer's pipe; if the writer dies, the frames
         that follow are written here (those in its pipe are lost; close says it failed)."""
         pipe_broken = False
+        realtime.background()                    # this thread: off a paced loop's CPU
         while True:
             frame = self._frames.get()
             if frame is None:

@@ -19,7 +19,8 @@ from ..analysis.tracking import MISSIONS
 from ..analysis.verdict import lost_warning
 from ..errors import UsageError
 from .master import Master, checked_coupling
-from .pacing import Pacer, checked_factor
+from .pacing import Pacer, checked_factor, checked_policy
+from .realtime import background_process, checked as checked_isolation
 from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
 from .ssp import OpenedSSP
 from .system import read_system
@@ -215,7 +216,7 @@ def plant_stops(system):
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
                     loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
                     real_time=None, warn=None, coupling="ordered",
-                    allow_ignored_values=False):
+                    allow_ignored_values=False, pacing=None):
     """Run the system; with an out_dir, write results.csv, the figure and summary.json
     into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
     result, the figures' decimated series of the loop (LoopRecorder; {} for a system
@@ -225,8 +226,12 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     ``real_time``: a factor (1 = wall clock) paces the run (pacing.py); the summary's
     ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up.
     ``allow_ignored_values``: a value set that an FMU does not hold after initialisation
-    is a warning and in the summary's ``values_set``, not an IgnoredValueError."""
-    pacer = Pacer(real_time, step_size) if real_time is not None else None
+    is a warning and in the summary's ``values_set``, not an IgnoredValueError.
+    ``pacing``: the real-time mode's options (rt_priority, cpu, deadline_miss: realtime.py,
+    pacing.Pacer); a paced run with an out_dir draws pacing.png after its last period."""
+    pacing = dict(pacing or {})
+    pacer = Pacer(real_time, step_size, deadline_miss=pacing.pop("deadline_miss", "warn"),
+                  isolation=dict(pacing, warn=warn)) if real_time is not None else None
     master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling,
                     allow_ignored_values=allow_ignored_values)
     att = system.parameters.get("attitude_ctrl", {})
@@ -245,6 +250,8 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         if out_dir is not None:
             from .painter import Painter
             painter = stack.enter_context(Painter())     # its imports go on beside the run
+            if pacer is not None:                         # (and below a paced loop)
+                background_process(getattr(painter, "_process", None), pacer)
         try:
             result = master.run(stop_time, recorders, record_every=record_every,
                                 progress=progress, interrupted=interrupted, pacer=pacer)
@@ -266,9 +273,11 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
             report["model_exchange"] = master.integration
         if pacer is not None:
             report["real_time"] = pacer.figures()
-            shortfall = pacer.shortfall()
-            if shortfall and warn:
-                warn(shortfall)
+            for line in pacer.warnings() if warn else ():
+                warn(line)
+            if out_dir is not None:
+                from .pacing_figure import plot_pacing
+                plot_pacing(pacer, out_dir / "pacing.png", label)
         if out_dir is not None:
             (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
             if data and len(data["time"]) > 1:
@@ -297,7 +306,8 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         step_size=None, out_dir=None, record_every=1, loop_tolerance=1e-10,
         loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
         native=False, fmi_version=2, coupling="ordered", ssd_name=None,
-        allow_ignored_values=False, isolate=None, call_timeout=None):
+        allow_ignored_values=False, isolate=None, call_timeout=None, rt_priority=None,
+        cpu=None, deadline_miss="warn"):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -308,10 +318,13 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     blocks (2 or 3); ``coupling``: "ordered", "jacobi" or "jacobi-ns" (master.py);
     ``allow_ignored_values``: run on where an FMU does not hold a value set (a warning);
     ``isolate``: components (a list, or "NAME,NAME" or "all") whose FMUs run in a process
-    of their own, each call within ``call_timeout`` seconds (isolated)."""
+    of their own, each call within ``call_timeout`` seconds (isolated); ``rt_priority``,
+    ``cpu`` and ``deadline_miss``: the real-time mode's (realtime.py, pacing.py)."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
+    checked_isolation(rt_priority, cpu, real_time)
+    checked_policy(deadline_miss)
     with opened_system(mission, rcita, sets, replaces, archive, native,
                        fmi_version, ssd_name) as opened:
         system, mission, rcita, label, experiment = opened
@@ -328,5 +341,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
                                                record_every, loop_tolerance,
                                                loop_iterations, rows, interrupted,
                                                real_time, warn, coupling,
-                                               allow_ignored_values)
+                                               allow_ignored_values,
+                                               dict(priority=rt_priority, cpu=cpu,
+                                                    deadline_miss=deadline_miss))
     return Run(result, report, data, rows, mission, label, out_dir)

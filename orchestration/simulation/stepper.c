@@ -14,12 +14,21 @@
  * terminateSimulation ends the chunk as CALL_END, which the master reports as the
  * Python loop does.
  *
+ * Paced (a Pace given: --real-time) each point waits for its due time here, with an
+ * absolute-deadline sleep on the monotonic clock, so no Python runs between two periods;
+ * how late each point was released and how long its work took (and which doStep took
+ * longest) go into the Pace's arrays, which the figures come from.
+ *
  * Compiled once per source version into the cache with the system C compiler; no FMI or
  * Python headers are needed. */
-#define _POSIX_C_SOURCE 199309L
+#define _POSIX_C_SOURCE 200112L
+#include <errno.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <time.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 
 typedef unsigned int ValueReference;      /* fmi2ValueReference, fmi3ValueReference */
 typedef int (*GetReal2)(void *, const ValueReference *, size_t, double *);
@@ -62,6 +71,18 @@ typedef struct {
     int component, call;
 } Watch;
 
+/* A paced run's clock and records; every array has a slot per point k (0 .. n). */
+typedef struct {
+    double period_ns;                      /* wall time between two points: h / factor */
+    long long origin_ns;                   /* when point 0 was released; < 0: not yet */
+    double miss_limit;                     /* a point later than this (s) ends the run; 0: never */
+    double *lateness;                      /* s: release - due (point 0: 0) */
+    double *compute;                       /* s: release to the end of the point's calls */
+    int *slowest;                          /* the component whose doStep took longest */
+    double *slowest_s;                     /* and how long it took */
+    long missed;                           /* the point that missed miss_limit, or -1 */
+} Pace;
+
 #define MARK(i, which) do { if (watch) { watch->k = k; watch->component = (i); \
                                           watch->call = (which); } } while (0)
 
@@ -70,6 +91,56 @@ static double now(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static long long now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+/* Sleep until the monotonic clock reads due_ns: an absolute deadline, so neither a late
+ * wake-up nor an interruption shifts the points that follow. */
+static void sleep_until(long long due_ns)
+{
+#if defined(__linux__) && defined(TIMER_ABSTIME)
+    struct timespec ts = {(time_t)(due_ns / 1000000000LL), (long)(due_ns % 1000000000LL)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {}
+#else
+    for (long long left; (left = due_ns - now_ns()) > 0;) {   /* relative, re-aimed */
+        struct timespec ts = {(time_t)(left / 1000000000LL), (long)(left % 1000000000LL)};
+        nanosleep(&ts, NULL);
+    }
+#endif
+}
+
+/* 1: the stepper paces with clock_nanosleep(TIMER_ABSTIME); 2: with a re-aimed
+ * relative nanosleep (no absolute sleep on this system). */
+int stepper_pacing(void)
+{
+#if defined(__linux__) && defined(TIMER_ABSTIME)
+    return 1;
+#else
+    return 2;
+#endif
+}
+
+/* Wait for point k; 1 if it came later than the Pace's miss limit. */
+static int pace_point(Pace *pace, long k)
+{
+    if (pace->origin_ns < 0) {
+#ifdef __linux__
+        prctl(PR_SET_TIMERSLACK, 1UL);     /* wake within 1 ns of a due time, not 50 us */
+#endif
+        pace->origin_ns = now_ns() - (long long)(k * pace->period_ns);
+    }
+    long long due = pace->origin_ns + (long long)(k * pace->period_ns + 0.5);
+    sleep_until(due);
+    double late = 1e-9 * (double)(now_ns() - due);
+    pace->lateness[k] = late;
+    if (pace->miss_limit > 0 && late > pace->miss_limit) { pace->missed = k; return 1; }
+    return 0;
 }
 
 #define FAIL(i, which, s) do { out->component = (i); out->call = (which); out->status = (s); \
@@ -106,7 +177,7 @@ static int do_step(Component *c, double t, double h, bool *end)
  * stops early, returning 0, when max_rows rows are written. */
 int stepper_run(Component *comps, int n_comps, const int *order, double start, double h,
                 long k, long n, long record_every, double *rows, long max_rows, Outcome *out,
-                Watch *watch)
+                Watch *watch, Pace *pace)
 {
     int row_length = 1;
     for (int i = 0; i < n_comps; i++) row_length += comps[i].n_outputs;
@@ -117,6 +188,7 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
     for (;; k++) {
         out->k = k;
         double t = start + k * h;
+        if (pace && pace_point(pace, k)) return 0;
         double a = now();
         for (int i = 0; i < n_comps; i++) {
             MARK(i, CALL_GET);
@@ -145,15 +217,27 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         }
         double c0 = now();
         out->seconds[2] += c0 - b;
-        if (k == n) { out->done = 1; return 0; }
+        if (k == n) {
+            if (pace) pace->compute[k] = now() - a;
+            out->done = 1;
+            return 0;
+        }
+        double longest = -1.0, s0 = c0;
         for (int i = 0; i < n_comps; i++) {
             bool end = false;
             MARK(i, CALL_STEP);
             int s = do_step(&comps[i], t, h, &end);
+            if (pace) {                    /* which doStep took longest: two clock reads */
+                double s1 = now();
+                if (s1 - s0 > longest) { longest = s1 - s0; pace->slowest[k] = i; }
+                s0 = s1;
+            }
             if (s > 1) { out->seconds[0] += now() - c0; FAIL(i, CALL_STEP, s); }
             if (end) { out->seconds[0] += now() - c0; FAIL(i, CALL_END, s); }
         }
-        out->seconds[0] += now() - c0;
+        double d = now();
+        out->seconds[0] += d - c0;
+        if (pace) { pace->compute[k] = d - a; pace->slowest_s[k] = longest; }
         if (out->rows == max_rows) { out->k = k + 1; return 0; }
     }
 }

@@ -65,6 +65,15 @@ class _Outcome(ctypes.Structure):
                 ("seconds", ctypes.c_double * 3)]
 
 
+class Pace(ctypes.Structure):
+    """stepper.c's Pace: a paced run's clock (its origin kept across chunks) and the
+    arrays, one slot per point, that the C loop fills (pacing.Pacer owns them)."""
+    _fields_ = [("period_ns", ctypes.c_double), ("origin_ns", ctypes.c_longlong),
+                ("miss_limit", ctypes.c_double), ("lateness", _Doubles),
+                ("compute", _Doubles), ("slowest", ctypes.POINTER(ctypes.c_int)),
+                ("slowest_s", _Doubles), ("missed", ctypes.c_long)]
+
+
 _LIBRARY = []
 
 
@@ -86,9 +95,19 @@ def library():
                                 ctypes.POINTER(ctypes.c_int), ctypes.c_double, ctypes.c_double,
                                 ctypes.c_long, ctypes.c_long, ctypes.c_long, _Doubles,
                                 ctypes.c_long, ctypes.POINTER(_Outcome),
-                                ctypes.POINTER(Watch)]
+                                ctypes.POINTER(Watch), ctypes.POINTER(Pace)]
+    lib.stepper_pacing.restype = ctypes.c_int
+    lib.stepper_pacing.argtypes = []
     _LIBRARY.append(lib)
     return lib
+
+
+def pacing():
+    """How the compiled loop paces where it runs: "clock_nanosleep" (an absolute deadline
+    on the monotonic clock, Linux), "nanosleep" (a relative sleep re-aimed at the deadline
+    where there is no absolute one), or None without the compiled loop."""
+    lib = library()
+    return None if lib is None else {1: "clock_nanosleep", 2: "nanosleep"}[lib.stepper_pacing()]
 
 
 def _address(function):
@@ -150,13 +169,15 @@ class CompiledLoop:
         slot.output_vr = ctypes.cast(vr, _ValueRefs)
         slot.outputs = ctypes.cast(buffer, _Doubles)
 
-    def run(self, start, h, k, n, record_every):
-        """Points k.. until a chunk is full, the end, or a failure: (outcome, rows)."""
+    def run(self, start, h, k, n, record_every, pace=None):
+        """Points k.. until a chunk is full, the end, a failure or (``pace``, a Pace) a
+        missed deadline: (outcome, rows)."""
         outcome = _Outcome()
         self.lib.stepper_run(self.comps, len(self.names), self.order, start, h, k, n,
                              record_every, self.rows.ctypes.data_as(_Doubles), CHUNK_ROWS,
                              ctypes.byref(outcome),
-                             ctypes.byref(self.watch) if self.watch is not None else None)
+                             ctypes.byref(self.watch) if self.watch is not None else None,
+                             ctypes.byref(pace) if pace is not None else None)
         return outcome, self.rows[:outcome.rows]
 
 

@@ -1,0 +1,170 @@
+"""The real-time mode's isolation of the loop (``--real-time`` with ``--rt-priority``,
+``--cpu``): what a HIL engineer would otherwise set up by hand around the process.
+
+Inside ``isolated(...)`` the calling thread (the loop's: the compiled loop runs in it,
+through ctypes) is SCHED_FIFO at the priority asked, pinned to the CPU asked, the
+process's memory locked (mlockall: no page fault in the loop) and Python's garbage
+collector frozen and off (no collection pause inside a period). Each of these can be
+refused by the system (EPERM without CAP_SYS_NICE or CAP_IPC_LOCK, a container's
+cgroup): that is one warning line in the report, and the run goes on. Everything is
+restored on the way out.
+
+SCHED_RESET_ON_FORK keeps the priority from the threads and processes started in the
+loop (the CSV writer and its feeder thread): ``background`` moves those off the loop's
+CPU and lowers their nice value; it only uses the standard library (recorders.py calls
+it). Linux only; elsewhere each step is reported as not available.
+"""
+import contextlib
+import ctypes
+import ctypes.util
+import gc
+import os
+
+from ..errors import UsageError
+
+MCL_CURRENT, MCL_FUTURE = 1, 2       # <sys/mman.h> on Linux
+BACKGROUND_NICE = 10                 # the CSV writer's and the figure's nice value
+_ACTIVE = {}                         # while isolated: the loop's "cpu" (None: not pinned)
+
+
+def checked(priority=None, cpu=None, real_time=None):
+    """The checked --rt-priority and --cpu (UsageError naming the bad one)."""
+    if real_time is None and (priority is not None or cpu is not None):
+        raise UsageError(f"{'--rt-priority' if priority is not None else '--cpu'} needs "
+                         "--real-time (it isolates a paced run's loop)")
+    if priority is not None:
+        top = os.sched_get_priority_max(os.SCHED_FIFO) if hasattr(os, "SCHED_FIFO") else 99
+        if not (isinstance(priority, int) and 1 <= priority <= top):
+            raise UsageError(f"--rt-priority must be an integer from 1 to {top}, "
+                             f"got {priority}")
+    if cpu is not None:
+        allowed = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+        if not (isinstance(cpu, int) and cpu in allowed):
+            raise UsageError(f"--cpu {cpu}: not a CPU this process may run on "
+                             f"({', '.join(map(str, allowed)) or 'none known'})")
+    return priority, cpu
+
+
+def background(pid=0):
+    """Keep a helper (a process id, or 0: the calling thread) away from the loop while
+    one is isolated: off its CPU, at a higher nice value. No-op otherwise; best effort."""
+    if not _ACTIVE:
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        cpu = _ACTIVE.get("cpu")
+        if cpu is not None:
+            others = set(_ACTIVE["cpus"]) - {cpu}
+            if others:
+                os.sched_setaffinity(pid, others)
+        os.setpriority(os.PRIO_PROCESS, pid, BACKGROUND_NICE)
+
+
+def background_process(process, pacer):
+    """The figure's process (a Popen, or None), started before a paced loop: off the loop's
+    CPU (``pacer.isolation``'s cpu) and at a higher nice value. Best effort."""
+    if process is None:
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        cpu = pacer.isolation.get("cpu")
+        others = set(os.sched_getaffinity(0)) - {cpu}
+        if cpu is not None and others:
+            os.sched_setaffinity(process.pid, others)
+        os.setpriority(os.PRIO_PROCESS, process.pid, BACKGROUND_NICE)
+
+
+def _libc():
+    return ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+
+
+class Isolation:
+    """What ``isolated`` did: ``report`` (for summary.json) and ``warnings`` (lines)."""
+
+    def __init__(self, priority, cpu, lock_memory):
+        self.priority, self.cpu, self.lock_memory = priority, cpu, lock_memory
+        self.warnings = []
+        self.report = {"rt_priority": None, "cpu": None, "memory_locked": False,
+                       "gc_frozen": False}
+        self._undo = contextlib.ExitStack()
+
+    def _warn(self, what, error):
+        text = os.strerror(error) if isinstance(error, int) else str(error)
+        self.warnings.append(f"{what} ({text}); the run goes on without it")
+
+    def _schedule(self):
+        try:
+            old = os.sched_getscheduler(0), os.sched_getparam(0)
+            flags = os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0)
+            os.sched_setscheduler(0, flags, os.sched_param(self.priority))
+        except (OSError, AttributeError) as error:
+            self._warn(f"--rt-priority {self.priority}: SCHED_FIFO not allowed",
+                       getattr(error, "errno", None) or error)
+            return
+        self.report["rt_priority"] = self.priority
+        self._undo.callback(os.sched_setscheduler, 0, old[0], old[1])
+
+    def _pin(self):
+        try:
+            old = os.sched_getaffinity(0)
+            os.sched_setaffinity(0, {self.cpu})
+        except (OSError, AttributeError) as error:
+            self._warn(f"--cpu {self.cpu}: could not pin the loop", error)
+            return
+        self.report["cpu"] = self.cpu
+        self._undo.callback(os.sched_setaffinity, 0, old)
+
+    def _lock(self):
+        try:
+            libc = _libc()
+            failed = libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0
+        except (OSError, AttributeError) as error:
+            self._warn("memory not locked (mlockall)", error)
+            return
+        if failed:
+            self._warn("memory not locked (mlockall)", ctypes.get_errno())
+            return
+        self.report["memory_locked"] = True
+        self._undo.callback(libc.munlockall)
+
+    def __enter__(self):
+        if self.lock_memory:
+            self._lock()
+        enabled = gc.isenabled()
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        self.report["gc_frozen"] = True
+        self._undo.callback(lambda: (gc.unfreeze(), enabled and gc.enable()))
+        cpus = self._cpus()
+        if self.cpu is not None:
+            self._pin()
+        if self.priority is not None:
+            self._schedule()
+        _ACTIVE.update(cpu=self.report["cpu"], cpus=cpus)
+        self._undo.callback(_ACTIVE.clear)
+        return self
+
+    @staticmethod
+    def _cpus():
+        """The CPUs the process may use (before the loop is pinned)."""
+        try:
+            return sorted(os.sched_getaffinity(0))
+        except (OSError, AttributeError):
+            return list(range(os.cpu_count() or 1))
+
+    def __exit__(self, *exc):
+        self._undo.close()
+
+
+def isolated(priority=None, cpu=None, lock_memory=True, warn=None):
+    """``with isolated(priority, cpu) as isolation:`` the loop's thread isolated (see the
+    module); ``warn(line)`` is told of each step the system refused."""
+    isolation = Isolation(priority, cpu, lock_memory)
+
+    @contextlib.contextmanager
+    def scope():
+        with isolation:
+            for line in isolation.warnings:
+                if warn:
+                    warn(line)
+            yield isolation
+    return scope()
