@@ -1,24 +1,36 @@
 """Paced runs (--real-time, simulate(real_time=)): each point waits for its wall-clock time,
-the trajectory stays the unpaced one bit for bit, summary.json has the pacing figures.
+in the compiled loop where it applies, the trajectory stays the unpaced one bit for bit,
+summary.json has the pacing and deadline figures, pacing.png is drawn; --rt-priority,
+--cpu and --deadline-miss.
 
 The wall-clock checks have the tolerances of a shared machine: a paced run can never be
 faster than its due times (a lower bound that holds however loaded the machine is), and
 its achieved factor is only checked loosely from above; the precise figures are in
 benchmarks/bench_realtime.py."""
+import gc
 import json
+import os
+import re
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
+from pythonfmu import FmuBuilder
 
 import heli_cosim
-from heli_cosim.simulation import pacing
+from heli_cosim.simulation import pacing, realtime
+from heli_cosim.simulation.master import Master
+from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.simulation.runner import make_system
 from heli_cosim.cli.main import parser
 from test_cli import cli
 
 HOVER = ["run", "--mission", "hover"]
 KEYS = {"factor", "achieved_factor", "steps", "steps_late", "late_threshold_ms",
-        "max_lateness_ms", "mean_lateness_ms"}
+        "max_lateness_ms", "mean_lateness_ms", "loop", "period_ms", "lateness_ms",
+        "computation_ms", "deadline_threshold_ms", "periods_late", "deadline_miss",
+        "overrun_count", "overruns", "isolation"}
 
 
 def timed_cli(capsys, *args):
@@ -48,7 +60,7 @@ def test_factor_one_takes_the_wall_clock_and_keeps_the_trajectory(tmp_path, caps
     assert figures["late_threshold_ms"] == 1.0
     assert 0 <= figures["mean_lateness_ms"] <= figures["max_lateness_ms"]
     assert "real_time" not in json.loads((tmp_path / "fast" / "summary.json").read_text())
-    # the compiled loop unpaced, the Python loop paced: the same text, row for row
+    # paced or not: the same text, row for row
     assert ((tmp_path / "paced" / "results.csv").read_text()
             == (tmp_path / "fast" / "results.csv").read_text())
 
@@ -123,3 +135,161 @@ def test_a_short_hiccup_is_counted_but_not_warned_about():
             pacer.wait(k)
         assert pacer.figures()["steps_late"] == 1
         assert (pacer.shortfall() is not None) == warned
+
+
+@pytest.fixture(scope="module")
+def slow_reference(tmp_path_factory):
+    """tests/fmus/slow_reference.py: a reference whose doStep sleeps 30 ms from 0.2 s to
+    0.25 s (five steps longer than a 10 ms period), in the compiled loop."""
+    return Path(FmuBuilder.build_FMU(Path(__file__).parent / "fmus" / "slow_reference.py",
+                                     dest=tmp_path_factory.mktemp("slow")))
+
+
+def paced_master(native, factor=10, stop=1.0, **pacer_options):
+    """(master, pacer, arrays) of a paced hover run in a Master, and the unpaced arrays."""
+    system = make_system("hover", native=native)
+    runs = []
+    for pacer in (None, pacing.Pacer(factor, 0.01, **pacer_options)):
+        master, memory = Master(system), MemoryRecorder()
+        assert master.run(stop, [memory], pacer=pacer).completed
+        runs.append((master, pacer, memory.arrays()))
+    return runs[1], runs[0][2]
+
+
+@pytest.mark.filterwarnings("ignore:real time x10 not kept")
+@pytest.mark.parametrize("native", [True, False], ids=["native", "python"])
+def test_paced_runs_take_the_compiled_loop_and_keep_every_bit(native):
+    (master, pacer, paced), fast = paced_master(native)
+    assert master.loop_used == "compiled" and pacer.loop == "compiled"
+    assert paced.keys() == fast.keys()
+    for name in fast:
+        assert np.array_equal(paced[name], fast[name]), name
+    # the C loop filled every point's slot: lateness >= 0 (it sleeps to the deadline),
+    # a computation time and the slowest component of every point that stepped
+    assert len(pacer.lateness) == 101 and np.all(pacer.lateness >= 0)
+    assert np.all(pacer.compute > 0) and np.all(pacer.slowest[:100] >= 0)
+    assert np.all(pacer.slowest_s[:100] <= pacer.compute[:100])
+    assert pacer.names == list(master.system.components)
+
+
+def check_figures(figures, steps, factor):
+    assert set(figures) == KEYS
+    assert figures["steps"] == steps and figures["factor"] == factor
+    late = figures["lateness_ms"]
+    assert set(late) == {"p50", "p99", "p99.9", "max"}
+    assert 0 <= late["p50"] <= late["p99"] <= late["p99.9"] <= late["max"]
+    assert late["max"] == figures["max_lateness_ms"]
+    compute = figures["computation_ms"]
+    assert 0 < compute["p50"] <= compute["p99"] <= compute["max"]
+    assert figures["period_ms"] == pytest.approx(10 / factor)
+    assert figures["deadline_threshold_ms"] == pytest.approx(figures["period_ms"] / 10)
+    assert 0 <= figures["steps_late"] <= steps and 0 <= figures["periods_late"] <= steps
+    assert figures["overrun_count"] == len(figures["overruns"])
+
+
+@pytest.mark.filterwarnings("ignore:real time x10 not kept")
+def test_the_figures_of_a_paced_run_are_ordered_and_pacing_png_is_drawn(tmp_path, capsys):
+    code, _, err = cli(capsys, *HOVER, "--native", "--stop-time", "1", "--real-time", "10",
+                       "--out", tmp_path / "paced")
+    assert code == 0, err
+    figures = json.loads((tmp_path / "paced" / "summary.json").read_text())["real_time"]
+    check_figures(figures, 100, 10.0)
+    assert figures["loop"] == "compiled" and figures["deadline_miss"] == "warn"
+    assert figures["isolation"]["gc_frozen"] is True
+    assert figures["isolation"]["rt_priority"] is None and figures["isolation"]["cpu"] is None
+    png = (tmp_path / "paced" / "pacing.png").read_bytes()
+    assert png.startswith(b"\x89PNG") and len(png) > 10_000
+    code, _, err = cli(capsys, *HOVER, "--native", "--stop-time", "0.2", "--out",
+                       tmp_path / "fast")
+    assert code == 0, err
+    assert not (tmp_path / "fast" / "pacing.png").exists()
+
+
+@pytest.mark.filterwarnings("ignore:real time x10 not kept")
+def test_the_python_loop_keeps_its_pacing_and_gives_the_same_figures():
+    """The jacobi coupling runs in the Python loop: paced there, with the same figures."""
+    paced = heli_cosim.simulate("hover", stop_time=0.5, real_time=10, coupling="jacobi")
+    check_figures(paced.summary["real_time"], 50, 10.0)
+    assert paced.summary["real_time"]["loop"] == "python"
+
+
+def test_a_slow_step_is_an_overrun_naming_its_component(tmp_path, capsys, slow_reference):
+    code, _, err = cli(capsys, *HOVER, "--stop-time", "0.4", "--real-time",
+                       "--replace", f"reference={slow_reference}", "--out", tmp_path)
+    assert code == 0, err
+    figures = json.loads((tmp_path / "summary.json").read_text())["real_time"]
+    check_figures(figures, 40, 1.0)
+    assert figures["loop"] == "compiled"
+    slow = [o for o in figures["overruns"] if 0.195 <= o["time_s"] <= 0.245]
+    assert len(slow) == 5                      # each 30 ms step is one, named
+    for overrun in slow:
+        assert overrun["slowest"] == "reference"
+        assert overrun["computation_ms"] >= overrun["slowest_ms"] >= 25
+    assert figures["periods_late"] >= 5        # (the points after them started late)
+    assert figures["max_lateness_ms"] > 20
+    warned = [line for line in err.splitlines() if "overrun" in line]
+    assert len(warned) == 1 and "longest doStep: reference" in warned[0]
+
+
+def test_deadline_miss_abort_ends_the_run_with_exit_1_naming_the_time(tmp_path, capsys,
+                                                                     slow_reference):
+    code, _, err = cli(capsys, *HOVER, "--stop-time", "0.4", "--real-time",
+                       "--deadline-miss", "abort", "--replace", f"reference={slow_reference}",
+                       "--out", tmp_path)
+    assert code == 1
+    assert len(err.strip().splitlines()) == 1, err
+    found = re.fullmatch(r"heli-cosim: run stopped: deadline missed at t = ([\d.]+) s: the "
+                         r"period began ([\d.]+) ms late \(more than 10% of the 10 ms "
+                         r"period; --deadline-miss abort\); results up to t = ([\d.]+) s "
+                         r"kept in .*", err.strip())
+    assert found, err
+    missed, late, kept = float(found[1]), float(found[2]), float(found[3])
+    assert late > 1.0
+    assert missed <= 0.21 + 1e-9               # the slow step at 0.2 s, or a hiccup before
+    assert kept == pytest.approx(missed - 0.01)
+    times = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
+    assert times[-1] == pytest.approx(kept)
+    figures = json.loads((tmp_path / "summary.json").read_text())["real_time"]
+    assert figures["deadline_miss"] == "abort" and figures["periods_late"] >= 1
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--real-time", "--cpu", "9999"], "--cpu 9999: not a CPU this process may run on"),
+    (["--real-time", "--cpu", "-1"], "--cpu -1: not a CPU this process may run on"),
+    (["--real-time", "--rt-priority", "0"], "--rt-priority must be an integer from 1 to"),
+    (["--cpu", "0"], "--cpu needs --real-time"),
+    (["--rt-priority", "10"], "--rt-priority needs --real-time")])
+def test_bad_isolation_options_are_one_line_and_exit_2(tmp_path, capsys, options, message):
+    code, _, err = cli(capsys, *HOVER, "--stop-time", "0.1", *options, "--out", tmp_path / "r")
+    assert code == 2
+    assert err.strip().count("\n") == 0
+    assert err.startswith(f"heli-cosim: error: {message}"), err
+    assert not (tmp_path / "r").exists()
+
+
+def test_isolation_applies_and_restores_the_loop_threads_settings():
+    before = (os.sched_getscheduler(0), os.sched_getaffinity(0), gc.isenabled())
+    cpu = min(before[1])
+    lines = []
+    with realtime.isolated(priority=10, cpu=cpu, warn=lines.append) as isolation:
+        assert not gc.isenabled()
+        assert os.sched_getaffinity(0) == {cpu}
+        if isolation.report["rt_priority"] is not None:        # (allowed: root here)
+            assert os.sched_getscheduler(0) & ~getattr(os, "SCHED_RESET_ON_FORK", 0) \
+                == os.SCHED_FIFO
+        else:
+            assert len(lines) >= 1
+    assert (os.sched_getscheduler(0), os.sched_getaffinity(0), gc.isenabled()) == before
+
+
+def test_a_refused_priority_is_one_warning_and_the_run_goes_on(monkeypatch):
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    lines = []
+    with realtime.isolated(priority=50, warn=lines.append) as isolation:
+        pass
+    assert isolation.report["rt_priority"] is None
+    refused = [line for line in lines if "--rt-priority" in line]
+    assert refused == ["--rt-priority 50: SCHED_FIFO not allowed (Operation not permitted); "
+                       "the run goes on without it"]

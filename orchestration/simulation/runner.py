@@ -273,7 +273,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
             report["model_exchange"] = master.integration
         if pacer is not None:
             report["real_time"] = pacer.figures()
-            for line in pacer.warnings() if warn else ():
+            for line in pacer.warnings() if warn and pacer.missed is None else ():
                 warn(line)
             if out_dir is not None:
                 from .pacing_figure import plot_pacing
