@@ -1,39 +1,97 @@
-"""Benchmark: how well a paced run (``--real-time``) keeps the wall clock. Runs S seconds
-of hover through ``heli_cosim.simulate`` at each factor and prints the wall time of the
-run, the achieved factor and the lateness of its points (summary["real_time"]). Prints
-figures; asserts nothing (the tests check loose bounds only, this machine being shared).
+"""Benchmark: how well a paced run (``--real-time``) keeps the wall clock, and the goals of
+the real-time mode. For our native FMUs and our Python FMUs it flies the mission paced at
+the factor, three ways: the Python loop's pacing (as every paced run was before the
+compiled loop paced; forced here), the compiled loop (an absolute-deadline sleep in C),
+and the compiled loop isolated (``--rt-priority``, optionally ``--cpu``), each writing
+its output folder as ``heli-cosim run`` does, and prints the lateness of the periods'
+starts (summary["real_time"]) side by side. Then it checks the goals on the isolated runs:
+native, no period late by more than 1 ms and the 99.9th percentile under 0.3 ms; Python,
+none late by more than 2 ms. Run by hand (the default is 200 s a run: 10 minutes).
 
-    python benchmarks/bench_realtime.py [--stop-time 5] [--factors 1,10]
+    python benchmarks/bench_realtime.py [--stop-time 200] [--factor 1] [--rt-priority 80]
+                                        [--cpu N] [--fmus native,python]
 """
 import argparse
-import time
+import contextlib
+import tempfile
 import warnings
 
 import heli_cosim
+from heli_cosim.simulation import stepper
+
+GOALS = {"native": {"max": 1.0, "p99.9": 0.3}, "python": {"max": 2.0}}     # ms
 
 
-def paced(stop_time, factor):
-    """One paced hover run: (wall time of the call, its summary's pacing figures)."""
-    began = time.perf_counter()
-    with warnings.catch_warnings():
+@contextlib.contextmanager
+def python_loop():
+    """The Python loop for every run, as paced runs took it before."""
+    applicable = stepper.applicable
+    stepper.applicable = lambda master: False
+    try:
+        yield
+    finally:
+        stepper.applicable = applicable
+
+
+def paced(fmus, args, way):
+    """One paced run of the mission: its summary's real_time figures."""
+    options = dict(stop_time=args.stop_time, real_time=args.factor, native=fmus == "native")
+    if way == "isolated":
+        options.update(rt_priority=args.rt_priority, cpu=args.cpu)
+    with tempfile.TemporaryDirectory() as out, warnings.catch_warnings():
         warnings.simplefilter("ignore")          # the figures below say it all
-        result = heli_cosim.simulate("hover", stop_time=stop_time, real_time=factor)
-    return time.perf_counter() - began, result.summary["real_time"]
+        with python_loop() if way == "python loop" else contextlib.nullcontext():
+            result = heli_cosim.simulate(args.mission, output_dir=out, **options)
+    return result.summary["real_time"]
+
+
+def line(fmus, way, f):
+    late = f["lateness_ms"]
+    return (f"{fmus:7s} {way:12s} {f['loop']:9s} {late['p50']:7.3f} {late['p99']:7.3f} "
+            f"{late['p99.9']:7.3f} {late['max']:7.3f}  {f['periods_late']:6d}  "
+            f"{f['overrun_count']:4d}  {f['achieved_factor']:.5f}")
+
+
+def goals_met(fmus, f):
+    """Lines saying whether an isolated run met its goals."""
+    out = []
+    for key, limit in GOALS[fmus].items():
+        value = f["lateness_ms"][key]
+        out.append(f"  goal {fmus} {key} lateness < {limit:g} ms: {value:.3f} ms "
+                   f"{'met' if value < limit else 'NOT met'}")
+    return out
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--stop-time", type=float, default=5.0)
-    p.add_argument("--factors", default="1,10")
+    p.add_argument("--stop-time", type=float, default=200.0)
+    p.add_argument("--mission", default="square")
+    p.add_argument("--factor", type=float, default=1.0)
+    p.add_argument("--rt-priority", type=int, default=80)
+    p.add_argument("--cpu", type=int, default=None)
+    p.add_argument("--fmus", default="native,python")
     args = p.parse_args()
-    heli_cosim.simulate("hover", stop_time=0.1)          # builds and warms up the FMUs
-    print(f"{args.stop_time:g} s of hover, 10 ms steps")
-    print("factor  wall [s]  due [s]  achieved  late (> 1 ms)  largest [ms]  mean [ms]")
-    for factor in (float(f) for f in args.factors.split(",")):
-        wall, f = paced(args.stop_time, factor)
-        print(f"{factor:6g}  {wall:8.3f}  {args.stop_time / factor:7.3f}  "
-              f"{f['achieved_factor']:8.4f}  {f['steps_late']:5d} of {f['steps']:<5d}  "
-              f"{f['max_lateness_ms']:12.3f}  {f['mean_lateness_ms']:9.4f}")
+    kinds = args.fmus.split(",")
+    for fmus in kinds:                       # builds and warms up the FMUs
+        heli_cosim.simulate("hover", stop_time=0.1, native=fmus == "native")
+    print(f"{args.stop_time:g} s of the {args.mission} mission at x{args.factor:g}, 10 ms "
+          f"steps; isolated: --rt-priority {args.rt_priority}"
+          + (f" --cpu {args.cpu}" if args.cpu is not None else ""))
+    print("lateness of the periods' starts [ms]; late: by more than 10 % of the period")
+    print("FMUs    pacing       loop         p50     p99   p99.9     max    late  over  "
+          "achieved")
+    verdicts = []
+    for fmus in kinds:
+        for way in ("python loop", "compiled", "isolated"):
+            figures = paced(fmus, args, way)
+            print(line(fmus, way, figures), flush=True)
+            if way == "isolated":
+                isolation = figures["isolation"]
+                if isolation["rt_priority"] is None:
+                    verdicts.append(f"  ({fmus}: SCHED_FIFO was refused: the goals "
+                                    "assume it)")
+                verdicts += goals_met(fmus, figures)
+    print("\n".join(verdicts))
 
 
 if __name__ == "__main__":
