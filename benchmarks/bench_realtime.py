@@ -2,14 +2,16 @@
 the real-time mode. For our native FMUs and our Python FMUs it flies the mission paced at
 the factor, three ways: the Python loop's pacing (as every paced run was before the
 compiled loop paced; forced here), the compiled loop (an absolute-deadline sleep in C),
-and the compiled loop isolated (``--rt-priority``, optionally ``--cpu``), each writing
+the compiled loop isolated (``--rt-priority``, optionally ``--cpu``), and isolated with
+the last ``--spin-us`` of each wait spun (a late wake-up absorbed), each writing
 its output folder as ``heli-cosim run`` does, and prints the lateness of the periods'
-starts (summary["real_time"]) side by side. Then it checks the goals on the isolated runs:
+starts (summary["real_time"]) side by side. Then it checks the goals on the isolated runs
+(with and without the spin):
 native, no period late by more than 1 ms and the 99.9th percentile under 0.3 ms; Python,
 none late by more than 2 ms. Run by hand (the default is 200 s a run: 10 minutes).
 
     python benchmarks/bench_realtime.py [--stop-time 200] [--factor 1] [--rt-priority 80]
-                                        [--cpu N] [--fmus native,python]
+                                        [--cpu N] [--spin-us 500] [--fmus native,python]
 """
 import argparse
 import contextlib
@@ -36,8 +38,10 @@ def python_loop():
 def paced(fmus, args, way):
     """One paced run of the mission: its summary's real_time figures."""
     options = dict(stop_time=args.stop_time, real_time=args.factor, native=fmus == "native")
-    if way == "isolated":
+    if way.startswith("isolated"):
         options.update(rt_priority=args.rt_priority, cpu=args.cpu)
+    if way == "isolated+spin":
+        options.update(spin=args.spin_us * 1e-6)
     with tempfile.TemporaryDirectory() as out, warnings.catch_warnings():
         warnings.simplefilter("ignore")          # the figures below say it all
         with python_loop() if way == "python loop" else contextlib.nullcontext():
@@ -47,7 +51,7 @@ def paced(fmus, args, way):
 
 def line(fmus, way, f):
     late = f["lateness_ms"]
-    return (f"{fmus:7s} {way:12s} {f['loop']:9s} {late['p50']:7.3f} {late['p99']:7.3f} "
+    return (f"{fmus:7s} {way:13s} {f['loop']:9s} {late['p50']:7.3f} {late['p99']:7.3f} "
             f"{late['p99.9']:7.3f} {late['max']:7.3f}  {f['periods_late']:6d}  "
             f"{f['overrun_count']:4d}  {f['achieved_factor']:.5f}")
 
@@ -69,6 +73,7 @@ def main():
     p.add_argument("--factor", type=float, default=1.0)
     p.add_argument("--rt-priority", type=int, default=80)
     p.add_argument("--cpu", type=int, default=None)
+    p.add_argument("--spin-us", type=float, default=500.0)
     p.add_argument("--fmus", default="native,python")
     args = p.parse_args()
     kinds = args.fmus.split(",")
@@ -76,21 +81,22 @@ def main():
         heli_cosim.simulate("hover", stop_time=0.1, native=fmus == "native")
     print(f"{args.stop_time:g} s of the {args.mission} mission at x{args.factor:g}, 10 ms "
           f"steps; isolated: --rt-priority {args.rt_priority}"
-          + (f" --cpu {args.cpu}" if args.cpu is not None else ""))
+          + (f" --cpu {args.cpu}" if args.cpu is not None else "")
+          + f"; spin: --spin-us {args.spin_us:g}")
     print("lateness of the periods' starts [ms]; late: by more than 10 % of the period")
-    print("FMUs    pacing       loop         p50     p99   p99.9     max    late  over  "
+    print("FMUs    pacing        loop         p50     p99   p99.9     max    late  over  "
           "achieved")
     verdicts = []
     for fmus in kinds:
-        for way in ("python loop", "compiled", "isolated"):
+        for way in ("python loop", "compiled", "isolated", "isolated+spin"):
             figures = paced(fmus, args, way)
             print(line(fmus, way, figures), flush=True)
-            if way == "isolated":
+            if way.startswith("isolated"):
                 isolation = figures["isolation"]
                 if isolation["rt_priority"] is None:
                     verdicts.append(f"  ({fmus}: SCHED_FIFO was refused: the goals "
                                     "assume it)")
-                verdicts += goals_met(fmus, figures)
+                verdicts += [f"{v} ({way})" for v in goals_met(fmus, figures)]
     print("\n".join(verdicts))
 
 

@@ -70,7 +70,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
              loop_tolerance=1e-10, loop_iterations=50, real_time=None, fmi_version=2,
              native=False, coupling="ordered", ssd=None, allow_ignored_values=False,
              isolate=None, call_timeout=None, rt_priority=None, cpu=None,
-             deadline_miss="warn"):
+             deadline_miss="warn", spin=None):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -78,8 +78,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     ``replace={"plant": "Other.fmu"}`` swaps a block's FMU (--replace), ``rcita=False``
     switches RCITA off, ``fmi_version=3`` flies our FMI 3.0 builds. ``real_time=1`` paces the run to the wall clock (10: ten times
     faster; the figures in ``summary["real_time"]``, a warning if it did not keep up),
-    as ``--real-time``; ``rt_priority``, ``cpu`` and ``deadline_miss`` are
-    ``--rt-priority``, ``--cpu`` and ``--deadline-miss`` (docs/realtime.md). ``native=True`` flies the native C FMUs (``--native``).
+    as ``--real-time``; ``rt_priority``, ``cpu``, ``deadline_miss`` and ``spin`` (s) are
+    ``--rt-priority``, ``--cpu``, ``--deadline-miss`` and ``--spin-us`` (docs/realtime.md). ``native=True`` flies the native C FMUs (``--native``).
     ``coupling="jacobi"`` passes every value from the previous communication point, as
     Ecos does, ``"jacobi-ns"`` as libcosim does (``--coupling``); ``ssd`` names the archive's SSD to run if not
     SystemStructure.ssd (``--ssd``). Every value set is read back after initialisation:
@@ -100,7 +100,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
                         fmi_version=fmi_version, native=native, coupling=coupling,
                         ssd_name=ssd, allow_ignored_values=allow_ignored_values,
                         isolate=isolate, call_timeout=call_timeout,
-                        rt_priority=rt_priority, cpu=cpu, deadline_miss=deadline_miss))
+                        rt_priority=rt_priority, cpu=cpu, deadline_miss=deadline_miss,
+                        spin=spin))
 
 
 def validate(path, block):

@@ -74,7 +74,8 @@ def _cmd_run(args):
                    fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
                    allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
                    call_timeout=args.call_timeout, rt_priority=args.rt_priority,
-                   cpu=args.cpu, deadline_miss=args.deadline_miss)
+                   cpu=args.cpu, deadline_miss=args.deadline_miss,
+                   spin=None if args.spin_us is None else args.spin_us * 1e-6)
     result, report, out = done.result, done.report, Path(args.out)
     for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")
@@ -232,6 +233,9 @@ def parser():
                    "loop at SCHED_FIFO priority N (1-99; a warning where not allowed)")
     r.add_argument("--cpu", type=int, metavar="N", help="with --real-time: pin the loop to "
                    "CPU N (the CSV writer and the figure kept off it)")
+    r.add_argument("--spin-us", type=float, metavar="US", help="with --real-time: wake US "
+                   "microseconds before each period and spin to its start (a late wake-up "
+                   "absorbed, at that much CPU per period; default 0: sleep only)")
     r.add_argument("--deadline-miss", choices=("warn", "abort"), default="warn",
                    help="with --real-time: a period that starts later than 10 %% of the "
                    "period: counted and warned about (default), or the run ends there "

@@ -326,6 +326,8 @@ class Master:
         Returns (steps, last recorded time)."""
         loop = stepper.CompiledLoop(self)
         pace = pacer.pace(stepper) if pacer is not None else None
+        for r in recorders if pace is not None else ():
+            getattr(r, "prepare_rows", lambda: None)()      # (no fork between periods)
         clock = _time.perf_counter
         k, last = 0, None
         self._reached = (k, last)

@@ -58,12 +58,13 @@ class Pacer:
     master applies around its loop."""
 
     def __init__(self, factor, step_size, clock=time.perf_counter, deadline_miss="warn",
-                 isolation=None):
+                 isolation=None, spin=0.0):
         self.factor = checked_factor(factor)
         self.step_size = step_size
         self.period = step_size / self.factor          # wall seconds between two points
         self.deadline_miss = checked_policy(deadline_miss)
         self.isolation = isolation or {}
+        self.spin = spin          # s: the compiled loop spins the last part of each wait
         self.isolation_report = {}
         self.loop = "python"                           # who paced: "python", "compiled"
         self._clock = clock
@@ -132,7 +133,7 @@ class Pacer:
                             self.lateness.ctypes.data_as(doubles),
                             self.compute.ctypes.data_as(doubles),
                             self.slowest.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
-                            self.slowest_s.ctypes.data_as(doubles), -1)
+                            self.slowest_s.ctypes.data_as(doubles), -1, self.spin * 1e9)
 
     def reached_compiled(self, k, pace, done):
         """After a chunk of the compiled loop that stopped at point k (done: the last

@@ -45,6 +45,17 @@ def checked(priority=None, cpu=None, real_time=None):
     return priority, cpu
 
 
+def checked_spin(spin, real_time=None):
+    """The checked --spin-us as seconds (None: 0); a UsageError for a bad one."""
+    if spin is None:
+        return 0.0
+    if real_time is None:
+        raise UsageError("--spin-us needs --real-time (it is part of a paced run's wait)")
+    if not (isinstance(spin, (int, float)) and 0 <= spin < 1):
+        raise UsageError(f"--spin-us must be from 0 to 1e6 us, got {spin * 1e6:g}")
+    return float(spin)
+
+
 def background(pid=0):
     """Keep a helper (a process id, or 0: the calling thread) away from the loop while
     one is isolated: off its CPU, at a higher nice value. No-op otherwise; best effort."""

@@ -39,12 +39,12 @@ class CsvRecorder:
         self._writer.writerow([cell(v) for v in row])
         self._file.flush()
 
-    def record_rows(self, rows):
-        """A block of Real rows (the compiled loop's chunk), to be written with the same
-        text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
-        waits for it. A thread of ours feeds that process, so the run goes on while the
-        pipe is full (the formatting is slower than a native loop). Where that process
-        cannot run, written here."""
+    def prepare_rows(self):
+        """Start the writer process now, before a paced loop's first period: forking a
+        process (its memory locked) between two periods would make the next one late."""
+        self._start_rows()
+
+    def _start_rows(self):
         if self._process is None and not self._process_failed:
             self._file.flush()
             self._process = _start_writer(self.path)
@@ -56,6 +56,14 @@ class CsvRecorder:
                 self._feeder = threading.Thread(target=self._feed, args=(self._process.stdin,),
                                                 daemon=True)
                 self._feeder.start()
+
+    def record_rows(self, rows):
+        """A block of Real rows (the compiled loop's chunk), to be written with the same
+        text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
+        waits for it. A thread of ours feeds that process, so the run goes on while the
+        pipe is full (the formatting is slower than a native loop). Where that process
+        cannot run, written here."""
+        self._start_rows()
         if self._process is not None:
             self._frames.put(FRAME_HEADER.pack(*rows.shape) + rows.tobytes())
             return

@@ -20,7 +20,7 @@ from ..analysis.verdict import lost_warning
 from ..errors import UsageError
 from .master import Master, checked_coupling
 from .pacing import Pacer, checked_factor, checked_policy
-from .realtime import background_process, checked as checked_isolation
+from .realtime import background_process, checked as checked_isolation, checked_spin
 from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
 from .ssp import OpenedSSP
 from .system import read_system
@@ -231,6 +231,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     pacing.Pacer); a paced run with an out_dir draws pacing.png after its last period."""
     pacing = dict(pacing or {})
     pacer = Pacer(real_time, step_size, deadline_miss=pacing.pop("deadline_miss", "warn"),
+                  spin=pacing.pop("spin", 0.0) or 0.0,
                   isolation=dict(pacing, warn=warn)) if real_time is not None else None
     master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling,
                     allow_ignored_values=allow_ignored_values)
@@ -307,7 +308,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         loop_iterations=50, keep_rows=False, warn=None, interrupted=None, real_time=None,
         native=False, fmi_version=2, coupling="ordered", ssd_name=None,
         allow_ignored_values=False, isolate=None, call_timeout=None, rt_priority=None,
-        cpu=None, deadline_miss="warn"):
+        cpu=None, deadline_miss="warn", spin=None):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -319,7 +320,8 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     ``allow_ignored_values``: run on where an FMU does not hold a value set (a warning);
     ``isolate``: components (a list, or "NAME,NAME" or "all") whose FMUs run in a process
     of their own, each call within ``call_timeout`` seconds (isolated); ``rt_priority``,
-    ``cpu`` and ``deadline_miss``: the real-time mode's (realtime.py, pacing.py)."""
+    ``cpu``, ``deadline_miss`` and ``spin`` (s): the real-time mode's (realtime.py,
+    pacing.py)."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
@@ -343,5 +345,6 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
                                                real_time, warn, coupling,
                                                allow_ignored_values,
                                                dict(priority=rt_priority, cpu=cpu,
-                                                    deadline_miss=deadline_miss))
+                                                    deadline_miss=deadline_miss,
+                                                    spin=checked_spin(spin, real_time)))
     return Run(result, report, data, rows, mission, label, out_dir)

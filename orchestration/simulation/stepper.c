@@ -81,6 +81,7 @@ typedef struct {
     int *slowest;                          /* the component whose doStep took longest */
     double *slowest_s;                     /* and how long it took */
     long missed;                           /* the point that missed miss_limit, or -1 */
+    double spin_ns;                        /* the last part of each wait spun, not slept */
 } Pace;
 
 #define MARK(i, which) do { if (watch) { watch->k = k; watch->component = (i); \
@@ -136,7 +137,12 @@ static int pace_point(Pace *pace, long k)
         pace->origin_ns = now_ns() - (long long)(k * pace->period_ns);
     }
     long long due = pace->origin_ns + (long long)(k * pace->period_ns + 0.5);
-    sleep_until(due);
+    if (pace->spin_ns > 0) {               /* wake early, then spin to the deadline: a */
+        sleep_until(due - (long long)pace->spin_ns);   /* late wake-up is absorbed */
+        while (now_ns() < due) {}
+    } else {
+        sleep_until(due);
+    }
     double late = 1e-9 * (double)(now_ns() - due);
     pace->lateness[k] = late;
     if (pace->miss_limit > 0 && late > pace->miss_limit) { pace->missed = k; return 1; }

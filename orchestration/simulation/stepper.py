@@ -71,7 +71,8 @@ class Pace(ctypes.Structure):
     _fields_ = [("period_ns", ctypes.c_double), ("origin_ns", ctypes.c_longlong),
                 ("miss_limit", ctypes.c_double), ("lateness", _Doubles),
                 ("compute", _Doubles), ("slowest", ctypes.POINTER(ctypes.c_int)),
-                ("slowest_s", _Doubles), ("missed", ctypes.c_long)]
+                ("slowest_s", _Doubles), ("missed", ctypes.c_long),
+                ("spin_ns", ctypes.c_double)]
 
 
 _LIBRARY = []
