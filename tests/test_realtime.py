@@ -206,6 +206,17 @@ def test_the_figures_of_a_paced_run_are_ordered_and_pacing_png_is_drawn(tmp_path
 
 
 @pytest.mark.filterwarnings("ignore:real time x10 not kept")
+def test_a_spun_wait_keeps_the_trajectory_and_ends_on_the_deadline():
+    """--spin-us: the compiled loop wakes early and spins; it never releases a point
+    before its due time (lateness >= 0) and the rows are the unpaced ones."""
+    (master, pacer, paced), fast = paced_master(True, stop=0.5, spin=0.5e-3)
+    assert master.loop_used == "compiled" and pacer.spin == 0.5e-3
+    assert np.all(pacer.lateness >= 0)
+    for name in fast:
+        assert np.array_equal(paced[name], fast[name]), name
+
+
+@pytest.mark.filterwarnings("ignore:real time x10 not kept")
 def test_the_python_loop_keeps_its_pacing_and_gives_the_same_figures():
     """The jacobi coupling runs in the Python loop: paced there, with the same figures."""
     paced = heli_cosim.simulate("hover", stop_time=0.5, real_time=10, coupling="jacobi")
@@ -258,7 +269,9 @@ def test_deadline_miss_abort_ends_the_run_with_exit_1_naming_the_time(tmp_path, 
     (["--real-time", "--cpu", "-1"], "--cpu -1: not a CPU this process may run on"),
     (["--real-time", "--rt-priority", "0"], "--rt-priority must be an integer from 1 to"),
     (["--cpu", "0"], "--cpu needs --real-time"),
-    (["--rt-priority", "10"], "--rt-priority needs --real-time")])
+    (["--rt-priority", "10"], "--rt-priority needs --real-time"),
+    (["--spin-us", "100"], "--spin-us needs --real-time"),
+    (["--real-time", "--spin-us", "-5"], "--spin-us must be from 0 to 1e6 us, got -5")])
 def test_bad_isolation_options_are_one_line_and_exit_2(tmp_path, capsys, options, message):
     code, _, err = cli(capsys, *HOVER, "--stop-time", "0.1", *options, "--out", tmp_path / "r")
     assert code == 2
