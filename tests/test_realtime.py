@@ -306,3 +306,18 @@ def test_a_refused_priority_is_one_warning_and_the_run_goes_on(monkeypatch):
     refused = [line for line in lines if "--rt-priority" in line]
     assert refused == ["--rt-priority 50: SCHED_FIFO not allowed (Operation not permitted); "
                        "the run goes on without it"]
+
+
+def test_ctrl_c_ends_a_paced_compiled_run_within_a_short_chunk(tmp_path):
+    """A paced compiled loop returns to Python every ~0.1 s of wall time (unpaced: every
+    500 rows, 5 s at real time), so Ctrl-C stops it well before the 5 s mark."""
+    from test_interrupt import interrupt_a_run
+    code, err = interrupt_a_run(tmp_path / "run", "--native", "--real-time")
+    assert code == 130, err
+    found = re.fullmatch(r"heli-cosim: run interrupted at t = ([\d.]+) s; results up to "
+                         r"t = ([\d.]+) s kept in (.*)", err.strip())
+    assert found, err
+    stopped, kept = float(found[1]), float(found[2])
+    assert 0 < kept <= stopped < 5
+    figures = json.loads((tmp_path / "run" / "summary.json").read_text())["real_time"]
+    assert figures["loop"] == "compiled" and figures["steps"] >= round(kept / 0.01)

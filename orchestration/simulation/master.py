@@ -332,7 +332,9 @@ class Master:
         k, last = 0, None
         self._reached = (k, last)
         while True:
-            outcome, rows = loop.run(start_time, h, k, n, record_every, pace)
+            outcome, rows = loop.run(start_time, h, k, n, record_every, pace,
+                                     pacer.chunk_rows(record_every) if pacer
+                                     else stepper.CHUNK_ROWS)
             a = clock()
             if len(rows):
                 for r in recorders:

@@ -26,6 +26,7 @@ LATE_S = 1e-3         # a point released later than this after its due time is l
 MISS_FRACTION = 0.1   # a point later than this part of the period missed its deadline
 MISS_POLICIES = ("warn", "abort")
 OVERRUNS_LISTED = 50  # the summary names the first overruns, and counts them all
+CHUNK_WALL_S = 0.1    # a paced compiled loop returns to Python this often (Ctrl-C, rows)
 
 
 class DeadlineMissed(ComponentError):
@@ -122,6 +123,12 @@ class Pacer:
         """Point k's work took ``computation`` s, the doStep of component ``slowest``
         (an index in ``names``) the longest, ``slowest_s``."""
         self.compute[k], self.slowest[k], self.slowest_s[k] = computation, slowest, slowest_s
+
+    def chunk_rows(self, record_every=1):
+        """Rows a chunk of the paced compiled loop (a row every ``record_every`` points):
+        about CHUNK_WALL_S of wall time, so Ctrl-C is seen within it and the rows reach
+        results.csv as they come (unpaced, a chunk is 500 rows: 5 s at real time)."""
+        return max(1, int(CHUNK_WALL_S / self.period / record_every))
 
     def pace(self, stepper):
         """A stepper.Pace on this Pacer's arrays, for the compiled loop to fill."""

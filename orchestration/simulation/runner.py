@@ -227,7 +227,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     ``real_time`` has the figures, and ``warn(text)`` is told if it did not keep up.
     ``allow_ignored_values``: a value set that an FMU does not hold after initialisation
     is a warning and in the summary's ``values_set``, not an IgnoredValueError.
-    ``pacing``: the real-time mode's options (rt_priority, cpu, deadline_miss: realtime.py,
+    ``pacing``: the real-time mode's options (priority, cpu, deadline_miss, spin: realtime.py,
     pacing.Pacer); a paced run with an out_dir draws pacing.png after its last period."""
     pacing = dict(pacing or {})
     pacer = Pacer(real_time, step_size, deadline_miss=pacing.pop("deadline_miss", "warn"),

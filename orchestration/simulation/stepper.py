@@ -170,12 +170,13 @@ class CompiledLoop:
         slot.output_vr = ctypes.cast(vr, _ValueRefs)
         slot.outputs = ctypes.cast(buffer, _Doubles)
 
-    def run(self, start, h, k, n, record_every, pace=None):
-        """Points k.. until a chunk is full, the end, a failure or (``pace``, a Pace) a
-        missed deadline: (outcome, rows)."""
+    def run(self, start, h, k, n, record_every, pace=None, max_rows=CHUNK_ROWS):
+        """Points k.. until a chunk (``max_rows``, at most CHUNK_ROWS) is full, the end, a
+        failure or (``pace``, a Pace) a missed deadline: (outcome, rows)."""
         outcome = _Outcome()
         self.lib.stepper_run(self.comps, len(self.names), self.order, start, h, k, n,
-                             record_every, self.rows.ctypes.data_as(_Doubles), CHUNK_ROWS,
+                             record_every, self.rows.ctypes.data_as(_Doubles),
+                             min(max_rows, CHUNK_ROWS),
                              ctypes.byref(outcome),
                              ctypes.byref(self.watch) if self.watch is not None else None,
                              ctypes.byref(pace) if pace is not None else None)
