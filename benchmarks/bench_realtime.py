@@ -12,6 +12,7 @@ none late by more than 2 ms. Run by hand (the default is 200 s a run: 10 minutes
 
     python benchmarks/bench_realtime.py [--stop-time 200] [--factor 1] [--rt-priority 80]
                                         [--cpu N] [--spin-us 500] [--fmus native,python]
+                                        [--ways "python loop,compiled,isolated,isolated+spin"]
 """
 import argparse
 import contextlib
@@ -21,6 +22,7 @@ import warnings
 import heli_cosim
 from heli_cosim.simulation import stepper
 
+WAYS = ("python loop", "compiled", "isolated", "isolated+spin")
 GOALS = {"native": {"max": 1.0, "p99.9": 0.3}, "python": {"max": 2.0}}     # ms
 
 
@@ -75,6 +77,7 @@ def main():
     p.add_argument("--cpu", type=int, default=None)
     p.add_argument("--spin-us", type=float, default=500.0)
     p.add_argument("--fmus", default="native,python")
+    p.add_argument("--ways", default=",".join(WAYS), help="of " + ", ".join(WAYS))
     args = p.parse_args()
     kinds = args.fmus.split(",")
     for fmus in kinds:                       # builds and warms up the FMUs
@@ -88,7 +91,7 @@ def main():
           "achieved")
     verdicts = []
     for fmus in kinds:
-        for way in ("python loop", "compiled", "isolated", "isolated+spin"):
+        for way in args.ways.split(","):
             figures = paced(fmus, args, way)
             print(line(fmus, way, figures), flush=True)
             if way.startswith("isolated"):
