@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.tracking import MOTOR_COLUMNS, SummaryAccumulator
+from . import realtime
 from .csvwriter import HEADER as FRAME_HEADER, csv_text, frame_text
 from .series import OPTIONAL_COLUMNS, FigureSeries
 
@@ -41,12 +42,12 @@ class CsvRecorder:
         self._writer.writerow([cell(v) for v in row])
         self._file.flush()
 
-    def record_rows(self, rows):
-        """A block of Real rows (the compiled loop's chunk), to be written with the same
-        text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
-        waits for it. A thread of ours feeds that process, so the run goes on while the
-        pipe is full (the formatting is slower than a native loop). Where that process
-        cannot run, written here."""
+    def prepare_rows(self):
+        """Start the writer process now, before a paced loop's first period: forking a
+        process (its memory locked) between two periods would make the next one late."""
+        self._start_rows()
+
+    def _start_rows(self):
         if self._process is None and not self._process_failed:
             self._file.flush()
             library = format_library()
@@ -55,10 +56,19 @@ class CsvRecorder:
             if self._process is None:
                 self._process_failed = True
             else:
+                realtime.background(self._process.pid)      # (below a paced loop)
                 self._frames = queue.Queue(maxsize=FEED_FRAMES)
                 self._feeder = threading.Thread(target=self._feed, args=(self._process.stdin,),
                                                 daemon=True)
                 self._feeder.start()
+
+    def record_rows(self, rows):
+        """A block of Real rows (the compiled loop's chunk), to be written with the same
+        text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
+        waits for it. A thread of ours feeds that process, so the run goes on while the
+        pipe is full (the formatting is slower than a native loop). Where that process
+        cannot run, written here."""
+        self._start_rows()
         if self._process is not None:
             self._frames.put(FRAME_HEADER.pack(*rows.shape) + rows.tobytes())
             return
@@ -69,6 +79,7 @@ class CsvRecorder:
         """The feeder thread: frames to the writer's pipe; if the writer dies, the frames
         that follow are written here (those in its pipe are lost; close says it failed)."""
         pipe_broken = False
+        realtime.background()                    # this thread: off a paced loop's CPU
         while True:
             frame = self._frames.get()
             if frame is None:
