@@ -19,6 +19,7 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
@@ -70,7 +71,19 @@ typedef struct {
     unsigned *pf_vr;
     size_t pf_n;
     Wire pf_values;
+    char **kept;                    /* the strings and binaries the last get returned: */
+    size_t kept_n;                  /* valid until the instance's next call (FMI) */
 } Proxy;
+
+/* Keep n new values (copies of a reply's strings or binaries) for the caller. */
+static char **keep(Proxy *p, size_t n)
+{
+    for (size_t i = 0; i < p->kept_n; i++) free(p->kept[i]);
+    free(p->kept);
+    p->kept = calloc(n ? n : 1, sizeof *p->kept);
+    p->kept_n = p->kept ? n : 0;
+    return p->kept;
+}
 
 /* -- messages to the host -------------------------------------------------------------- */
 
@@ -328,7 +341,9 @@ static int start_server(Proxy *p, const char *version)
     fclose(f);
     chmod(server, 0755);                   /* (an FMU's zip keeps no file modes) */
     int to[2], from[2];
-    if (pipe(to) || pipe(from)) return 0;
+    /* close-on-exec: another instance's server, started by another thread, must not hold
+     * this one's pipes open (its end would then not be seen) */
+    if (pipe2(to, O_CLOEXEC) || pipe2(from, O_CLOEXEC)) return 0;
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_adddup2(&actions, to[0], 0);
@@ -443,6 +458,8 @@ static void proxy_free(Proxy *p)
     if (p->channel_path[0]) unlink(p->channel_path);
     free(p->batch.data);
     free(p->req.data); free(p->rep.data); free(p->pending.data); free(p->pf_values.data);
+    keep(p, 0);
+    free(p->kept);
     free(p->pf_vr); free(p->name);
     free(p);
 }
@@ -482,13 +499,8 @@ static Status get_values(Proxy *p, const char *name, uint32_t type, const unsign
     if (type == T_STRING) {
         /* the strings stay valid until the next call: kept in the reply's copy */
         const char **out = values;
-        static char **kept;
-        static size_t kept_n;
-        for (size_t i = 0; i < kept_n; i++) free(kept[i]);
-        free(kept);
-        kept = calloc(n ? n : 1, sizeof *kept);
-        kept_n = n;
-        for (size_t i = 0; i < n; i++) out[i] = get_str(&p->rep, &kept[i]);
+        char **kept = keep(p, n);
+        for (size_t i = 0; i < n && kept; i++) out[i] = get_str(&p->rep, &kept[i]);
     } else {
         get_into(&p->rep, values, bytes);
     }

@@ -125,12 +125,10 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 { Wire *r; fmi2Status st = status_of(c, 3, s, &r); if (st <= fmi2Warning) *value = get_i32(r); return st; }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    static char *kept;
     Wire *r;
     fmi2Status st = status_of(c, 4, s, &r);
-    free(kept);
-    kept = NULL;
-    if (st <= fmi2Warning) *value = get_str(r, &kept);
+    char **kept = keep(P, 1);
+    if (st <= fmi2Warning && kept) *value = get_str(r, &kept[0]);
     return st;
 }
 

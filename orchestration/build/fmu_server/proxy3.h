@@ -109,8 +109,6 @@ VALUES(String, T_STRING, fmi3String)
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                          size_t sizes[], fmi3Binary values[], size_t n)
 {
-    static char **kept;                   /* valid until the next call of this process */
-    static size_t kept_n;
     P->cached = 0;
     begin(P, OP_GET);
     put_u32(&P->req, T_BINARY);
@@ -119,11 +117,8 @@ fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n
     put_u64(&P->req, n);
     fmi3Status s = call(P, "fmi3GetBinary");
     if (s > fmi3Warning) return s;
-    for (size_t i = 0; i < kept_n; i++) free(kept[i]);
-    free(kept);
-    kept = calloc(n ? n : 1, sizeof *kept);
-    kept_n = n;
-    for (size_t i = 0; i < n; i++) {
+    char **kept = keep(P, n);
+    for (size_t i = 0; i < n && kept; i++) {
         sizes[i] = (size_t)get_u64(&P->rep);
         const void *bytes = take(&P->rep, sizes[i]);
         kept[i] = malloc(sizes[i] ? sizes[i] : 1);
