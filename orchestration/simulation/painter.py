@@ -102,6 +102,9 @@ class Painter:
                     process.stdin.write(job)
                     process.stdin.close()
                     handed = True                     # the painter removes the series
+                    # detached: it finishes the figure after the command has answered;
+                    # no exit status of it is waited for (nor warned of, -X dev)
+                    process.returncode = 0
                     return
                 process.communicate(job, timeout=120)
                 if process.returncode == 0 and path.is_file():
