@@ -466,6 +466,17 @@ static void proxy_free(Proxy *p)
 
 /* -- values ------------------------------------------------------------------------------- */
 
+/* The request OP_GET and OP_SET begin with: the type, the value references, nValues. */
+static void values_head(Proxy *p, uint32_t op, uint32_t type, const unsigned vr[], size_t nvr,
+                        size_t n)
+{
+    begin(p, op);
+    put_u32(&p->req, type);
+    put_u32(&p->req, (uint32_t)nvr);
+    put(&p->req, vr, nvr * sizeof *vr);
+    put_u64(&p->req, n);
+}
+
 static Status get_values(Proxy *p, const char *name, uint32_t type, const unsigned vr[],
                          size_t nvr, void *values, size_t n)
 {
@@ -489,11 +500,7 @@ static Status get_values(Proxy *p, const char *name, uint32_t type, const unsign
         p->learn = 0;
     }
     p->cached = 0;
-    begin(p, OP_GET);
-    put_u32(&p->req, type);
-    put_u32(&p->req, (uint32_t)nvr);
-    put(&p->req, vr, nvr * sizeof *vr);
-    put_u64(&p->req, n);
+    values_head(p, OP_GET, type, vr, nvr, n);
     Status status = call(p, name);
     if (status > 1) return status;
     if (type == T_STRING) {
@@ -510,11 +517,7 @@ static Status get_values(Proxy *p, const char *name, uint32_t type, const unsign
 static Status set_values(Proxy *p, const char *name, uint32_t type, const unsigned vr[],
                          size_t nvr, const void *values, size_t n)
 {
-    begin(p, OP_SET);
-    put_u32(&p->req, type);
-    put_u32(&p->req, (uint32_t)nvr);
-    put(&p->req, vr, nvr * sizeof *vr);
-    put_u64(&p->req, n);
+    values_head(p, OP_SET, type, vr, nvr, n);
     if (type == T_STRING) {
         const char *const *s = values;
         for (size_t i = 0; i < n; i++) put_str(&p->req, s[i]);

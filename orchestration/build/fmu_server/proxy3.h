@@ -110,11 +110,7 @@ fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n
                          size_t sizes[], fmi3Binary values[], size_t n)
 {
     P->cached = 0;
-    begin(P, OP_GET);
-    put_u32(&P->req, T_BINARY);
-    put_u32(&P->req, (uint32_t)nvr);
-    put(&P->req, vr, nvr * sizeof *vr);
-    put_u64(&P->req, n);
+    values_head(P, OP_GET, T_BINARY, vr, nvr, n);
     fmi3Status s = call(P, "fmi3GetBinary");
     if (s > fmi3Warning) return s;
     char **kept = keep(P, n);
@@ -131,11 +127,7 @@ fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n
 fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                          const size_t sizes[], const fmi3Binary values[], size_t n)
 {
-    begin(P, OP_SET);
-    put_u32(&P->req, T_BINARY);
-    put_u32(&P->req, (uint32_t)nvr);
-    put(&P->req, vr, nvr * sizeof *vr);
-    put_u64(&P->req, n);
+    values_head(P, OP_SET, T_BINARY, vr, nvr, n);
     for (size_t i = 0; i < n; i++) {
         put_u64(&P->req, sizes[i]);
         put(&P->req, values[i], sizes[i]);

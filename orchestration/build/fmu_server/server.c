@@ -145,13 +145,24 @@ static const char *value_function(int set, uint32_t type, char *buf, size_t size
     return buf;
 }
 
+/* What OP_GET and OP_SET begin with: u32 type, u32 nvr, vr..., u64 nValues; the value
+ * references (freed by the caller; NULL without memory). */
+static unsigned *values_head(Wire *in, uint32_t *type, uint32_t *nvr, size_t *n)
+{
+    *type = get_u32(in);
+    *nvr = get_u32(in);
+    unsigned *vr = calloc(*nvr ? *nvr : 1, sizeof *vr);
+    if (vr) get_into(in, vr, (size_t)*nvr * 4);
+    *n = (size_t)get_u64(in);
+    return vr;
+}
+
 /* OP_GET: u32 type, u32 nvr, vr..., u64 nValues -> the values */
 static int get_values(Wire *in, Wire *res)
 {
-    uint32_t type = get_u32(in), nvr = get_u32(in);
-    unsigned *vr = calloc(nvr ? nvr : 1, sizeof *vr);
-    get_into(in, vr, (size_t)nvr * 4);
-    size_t n = (size_t)get_u64(in);
+    uint32_t type, nvr;
+    size_t n;
+    unsigned *vr = values_head(in, &type, &nvr, &n);
     char name[40];
     const char *function = value_function(0, type, name, sizeof name);
     int status;
@@ -188,10 +199,9 @@ static int get_values(Wire *in, Wire *res)
 /* OP_SET: u32 type, u32 nvr, vr..., u64 nValues, the values */
 static int set_values(Wire *in)
 {
-    uint32_t type = get_u32(in), nvr = get_u32(in);
-    unsigned *vr = calloc(nvr ? nvr : 1, sizeof *vr);
-    get_into(in, vr, (size_t)nvr * 4);
-    size_t n = (size_t)get_u64(in);
+    uint32_t type, nvr;
+    size_t n;
+    unsigned *vr = values_head(in, &type, &nvr, &n);
     char name[40];
     const char *function = value_function(1, type, name, sizeof name);
     int status;
