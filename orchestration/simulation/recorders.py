@@ -1,11 +1,8 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
-import hashlib
 import os
 import queue
-import subprocess
-import sys
 import threading
 from operator import itemgetter
 from pathlib import Path
@@ -14,21 +11,22 @@ import numpy as np
 
 from ..analysis.tracking import MOTOR_COLUMNS, SummaryAccumulator
 from . import realtime
-from .csvwriter import HEADER as FRAME_HEADER, csv_text, frame_text
+from . import csvformat
 from .series import OPTIONAL_COLUMNS, FigureSeries
 
 
-FEED_FRAMES = 512        # compiled-loop chunks (~90 kB each) queued for the writer at most
+FEED_BLOCKS = 512        # compiled-loop chunks (~90 kB each) queued for the writer at most
 
 
 class CsvRecorder:
     """Streams rows to a CSV file and flushes each one, so a run that dies keeps every row
-    up to its last good step."""
+    up to its last good step. The compiled loop's chunks are formatted and written by a
+    thread of its own (csvformat.c, the GIL released), beside the loop."""
 
     def __init__(self, path):
         self.path = path
         self._file = None
-        self._process, self._process_failed = None, False
+        self._thread, self._failure = None, None
 
     def open(self, columns):
         self._file = open(self.path, "w", newline="")
@@ -39,126 +37,59 @@ class CsvRecorder:
     def record(self, row):
         """One row: a float as its repr (17 digits, exact), an int as its digits (exact,
         a UInt64 beyond 2^53 too), a String as its text, a Binary value as hex."""
+        if self._thread is not None:             # after blocks: in their order
+            self._blocks.put((",".join(cell(v) for v in row) + "\r\n").encode())
+            return
         self._writer.writerow([cell(v) for v in row])
         self._file.flush()
 
     def prepare_rows(self):
-        """Start the writer process now, before a paced loop's first period: forking a
-        process (its memory locked) between two periods would make the next one late."""
+        """Start the writer thread now, before a paced loop's first period (and build the
+        formatter, on first use), not between two periods."""
         self._start_rows()
 
     def _start_rows(self):
-        if self._process is None and not self._process_failed:
+        if self._thread is None:
             self._file.flush()
-            library = format_library()
-            self._text = frame_text(library)
-            self._process = _start_writer(self.path, library)
-            if self._process is None:
-                self._process_failed = True
-            else:
-                realtime.background(self._process.pid)      # (below a paced loop)
-                self._frames = queue.Queue(maxsize=FEED_FRAMES)
-                self._feeder = threading.Thread(target=self._feed, args=(self._process.stdin,),
-                                                daemon=True)
-                self._feeder.start()
+            csvformat.library()
+            self._blocks = queue.Queue(maxsize=FEED_BLOCKS)
+            self._thread = threading.Thread(target=self._write_blocks, daemon=True,
+                                            name="results.csv writer")
+            self._thread.start()
 
     def record_rows(self, rows):
-        """A block of Real rows (the compiled loop's chunk), to be written with the same
-        text as ``record`` by a process of its own (csvwriter), beside the run; ``close``
-        waits for it. A thread of ours feeds that process, so the run goes on while the
-        pipe is full (the formatting is slower than a native loop). Where that process
-        cannot run, written here."""
+        """A block of Real rows (the compiled loop's chunk), written with the same text as
+        ``record`` by the writer thread; ``close`` waits for it."""
         self._start_rows()
-        if self._process is not None:
-            self._frames.put(FRAME_HEADER.pack(*rows.shape) + rows.tobytes())
-            return
-        self._file.write(csv_text(rows.tolist()))
-        self._file.flush()
+        self._blocks.put(np.array(rows, dtype=np.float64))   # (the loop reuses its buffer)
 
-    def _feed(self, pipe):
-        """The feeder thread: frames to the writer's pipe; if the writer dies, the frames
-        that follow are written here (those in its pipe are lost; close says it failed)."""
-        pipe_broken = False
+    def _write_blocks(self):
+        """The writer thread: each block's text to the file as it comes; on a failure
+        (a full disk) the blocks that follow are taken and dropped, and close says so."""
         realtime.background()                    # this thread: off a paced loop's CPU
+        out = self._file.buffer
         while True:
-            frame = self._frames.get()
-            if frame is None:
+            block = self._blocks.get()
+            if block is None:
                 return
-            if not pipe_broken:
-                try:
-                    pipe.write(frame)
-                    continue
-                except OSError:
-                    pipe_broken = self._process_failed = True
-            self._file.write(csv_text(_frame_rows(frame)))
-            self._file.flush()
+            if self._failure is not None:
+                continue
+            try:
+                out.write(block if isinstance(block, bytes) else csvformat.rows_text(block))
+                out.flush()
+            except (OSError, ValueError) as error:
+                self._failure = error
 
     def close(self):
-        writer, self._process = self._process, None
-        if writer is not None:
-            tail = self._take_tail()
-            self._frames.put(None)
-            text = "".join(_frame_text(frame, self._text) for frame in tail) if tail else ""
-            self._feeder.join()
-            try:
-                writer.stdin.close()
-            except OSError:
-                pass
-            failed = writer.wait() != 0 or self._process_failed
-            if text:                        # after every row the writer wrote
-                self._file.seek(0, os.SEEK_END)
-                self._file.write(text)
-            if failed:
-                raise OSError(f"{self.path}: the CSV writer process failed: "
-                              f"{writer.stderr.read().decode(errors='replace').strip()}")
+        thread, self._thread = self._thread, None
+        if thread is not None:
+            self._blocks.put(None)
+            thread.join()
+            if self._failure is not None:
+                raise OSError(f"{self.path}: writing the rows failed: {self._failure}")
         if self._file:
             self._file.close()
             self._file = None
-
-
-    def _take_tail(self):
-        """The later half of the frames not yet handed to the writer, taken off its queue
-        to be formatted here meanwhile: a run faster than the writer (the native FMUs)
-        leaves most of its rows queued when it ends, and this process would only wait.
-        Under the queue's lock, so the feeder's frames are all before these."""
-        frames = self._frames
-        with frames.mutex:
-            queued = frames.queue
-            tail = [queued.pop() for _ in range(len(queued) // 2)][::-1]
-            frames.not_full.notify_all()
-        return tail
-
-
-def _frame_rows(frame):
-    rows, columns = FRAME_HEADER.unpack_from(frame)
-    values = np.frombuffer(frame, dtype="<f8", offset=FRAME_HEADER.size)
-    return values.reshape(rows, columns).tolist()
-
-
-def _frame_text(frame, text):
-    rows, columns = FRAME_HEADER.unpack_from(frame)
-    return text(rows, columns, memoryview(frame)[FRAME_HEADER.size:].tobytes())
-
-
-FORMAT_SOURCE = Path(__file__).with_name("csvformat.c")
-_FORMAT_LIBRARY = []
-
-
-def format_library():
-    """csvformat.c compiled into the cache (once per source), or None (no C compiler, or
-    it fails): the CSV writer and CsvRecorder.close format values with it."""
-    if not _FORMAT_LIBRARY:
-        from ..building.python_fmus import cached_library
-        from ..building.toolchain import BuildError, compiler
-        path = None
-        if compiler() is not None and FORMAT_SOURCE.is_file():
-            digest = hashlib.sha256(FORMAT_SOURCE.read_bytes()).hexdigest()[:12]
-            try:
-                path = str(cached_library(f"csvformat-{digest}", [FORMAT_SOURCE]))
-            except (BuildError, OSError):
-                path = None
-        _FORMAT_LIBRARY.append(path)
-    return _FORMAT_LIBRARY[0]
 
 
 def cell(value):
@@ -169,18 +100,6 @@ def cell(value):
     if kind is bytes:
         return value.hex()
     return repr(value)
-
-
-def _start_writer(path, library=None):
-    try:
-        # a session of its own: a terminal's Ctrl-C goes to the run, which ends the
-        # writer by closing its input once every row is sent
-        return subprocess.Popen([sys.executable, "-m", "heli_cosim.simulation.csvwriter", str(path)]
-                                + ([library] if library else []),
-                                stdin=subprocess.PIPE, stderr=subprocess.PIPE,
-                                start_new_session=True)
-    except OSError:
-        return None
 
 
 class MemoryRecorder:

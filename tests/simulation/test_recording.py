@@ -175,18 +175,21 @@ def test_a_thinned_line_is_bounded_and_keeps_every_bins_peaks():
     assert thinned(short, short)[0] is short                 # a short line is drawn as is
 
 
-def test_a_csv_writer_that_dies_is_named_and_the_rows_after_it_are_written(tmp_path,
-                                                                            monkeypatch):
-    """The compiled loop's chunks go to the writer process through a feeder thread; if that
-    process dies, the feeder writes the rows that follow itself (those in the dead
-    process's pipe are gone) and close() names the file."""
-    import subprocess
-    import sys
-    from heli_cosim.simulation import recorders
-    from heli_cosim.simulation.csvwriter import csv_text
-    monkeypatch.setattr(recorders, "_start_writer", lambda path, library=None: subprocess.Popen(
-        [sys.executable, "-c", "import sys; sys.exit(3)"], stdin=subprocess.PIPE,
-        stderr=subprocess.PIPE))
+def test_a_failed_write_of_the_rows_is_named_and_the_rows_before_it_are_kept(tmp_path,
+                                                                              monkeypatch):
+    """The compiled loop's chunks are written by the recorder's thread; if a write fails
+    (a full disk), close() names the file and the failure, and the rows written before
+    it are in the file, whole."""
+    from heli_cosim.simulation import csvformat, recorders
+    written = []
+    real = csvformat.rows_text
+
+    def failing(rows):
+        if len(written) == 3:
+            raise OSError(28, "No space left on device")
+        written.append(rows)
+        return real(rows)
+    monkeypatch.setattr(csvformat, "rows_text", failing)
     path = tmp_path / "results.csv"
     recorder = recorders.CsvRecorder(path)
     recorder.open(["time", "x"])
@@ -194,11 +197,10 @@ def test_a_csv_writer_that_dies_is_named_and_the_rows_after_it_are_written(tmp_p
               for k in range(0, 5000, 500)]
     for block in blocks:
         recorder.record_rows(block)
-    with pytest.raises(OSError, match="results.csv: the CSV writer process failed"):
+    with pytest.raises(OSError, match="results.csv: writing the rows failed: .*No space"):
         recorder.close()
-    text = path.read_bytes().decode()
-    assert text.startswith("time,x\r\n")
-    assert text.endswith("".join(csv_text(b.tolist()) for b in blocks[-2:]))
+    assert path.read_bytes().decode() == "time,x\r\n" + "".join(
+        csvformat.csv_text(b.tolist()) for b in blocks[:3])
 
 
 def test_the_figure_series_knowing_its_length_keeps_the_same_rows():
@@ -218,9 +220,10 @@ def test_the_figure_series_knowing_its_length_keeps_the_same_rows():
 
 
 def test_the_csv_of_a_run_faster_than_its_writer_is_the_text_of_row_by_row(tmp_path):
-    """A native run queues most of its chunks before the writer process has formatted
-    them; close() formats the later half of them itself, appended after the writer's:
-    the file is the same text, in the same order, as rows recorded one by one."""
+    """A native run queues its chunks faster than the writer thread writes them (and
+    reuses the buffer they come in); a row recorded one by one after them goes after
+    them: the file is the same text, in the same order, as every row recorded one by
+    one."""
     from heli_cosim.simulation.recorders import CsvRecorder
     rng = np.random.default_rng(7)
     blocks = [np.column_stack([np.arange(k, k + 500) * 0.01, rng.standard_normal((500, 3)),
@@ -230,8 +233,12 @@ def test_the_csv_of_a_run_faster_than_its_writer_is_the_text_of_row_by_row(tmp_p
     columns = ["time", "a", "b", "c", "z", "tiny"]
     chunked, single = CsvRecorder(tmp_path / "chunked.csv"), CsvRecorder(tmp_path / "rows.csv")
     chunked.open(columns)
-    for block in blocks:                    # all queued at once, as a native run does
-        chunked.record_rows(block)
+    buffer = np.empty_like(blocks[0])
+    for block in blocks[:-1]:               # all queued at once, as a native run does,
+        buffer[:] = block                   # in the one buffer the compiled loop reuses
+        chunked.record_rows(buffer)
+    for row in blocks[-1].tolist():
+        chunked.record(row)
     chunked.close()
     single.open(columns)
     for row in np.concatenate(blocks).tolist():
