@@ -1,18 +1,23 @@
 """Benchmark: how well a paced run (``--real-time``) keeps the wall clock, and the goals of
 the real-time mode. For our native FMUs and our Python FMUs it flies the mission paced at
-the factor, three ways: the Python loop's pacing (as every paced run was before the
+the factor, five ways: the Python loop's pacing (as every paced run was before the
 compiled loop paced; forced here), the compiled loop (an absolute-deadline sleep in C),
-the compiled loop isolated (``--rt-priority``, optionally ``--cpu``), and isolated with
-the last ``--spin-us`` of each wait spun (a late wake-up absorbed), each writing
-its output folder as ``heli-cosim run`` does, and prints the lateness of the periods'
-starts (summary["real_time"]) side by side. Then it checks the goals on the isolated runs
-(with and without the spin):
-native, no period late by more than 1 ms and the 99.9th percentile under 0.3 ms; Python,
-none late by more than 2 ms. Run by hand (the default is 200 s a run: 10 minutes).
+the compiled loop isolated (``--rt-priority``, optionally ``--cpu``), isolated with the
+last ``--spin-us`` of each wait spun (a late wake-up absorbed), and isolated with 90 %
+of each period spun (the CPU hardly ever idles, so a virtual machine's vCPU is not
+descheduled by its host between two periods; a time the CPU was taken from the loop is
+seen as a gap in its spin), each writing its output folder as ``heli-cosim run`` does, and prints the lateness
+of the periods' starts (summary["real_time"]) side by side, with the late periods that a
+gap in the spin alone made late (summary["real_time"]["machine_stalls"]). Then it checks
+the goals on the isolated runs: native, no period late by more than 1 ms and the 99.9th
+percentile under 0.3 ms; Python, none late by more than 2 ms. Last, a thread isolated as
+the loop spins as long as a run lasts and counts the gaps the machine leaves it
+(``realtime.probe``): a floor no loop can beat here. Run by hand (the default is 200 s a
+run: over 30 minutes for all ways).
 
     python benchmarks/bench_realtime.py [--stop-time 200] [--factor 1] [--rt-priority 80]
                                         [--cpu N] [--spin-us 500] [--fmus native,python]
-                                        [--ways "python loop,compiled,isolated,isolated+spin"]
+                                        [--ways "isolated,isolated+long spin"] [--no-machine]
 """
 import argparse
 import contextlib
@@ -22,7 +27,7 @@ import warnings
 import heli_cosim
 from heli_cosim.simulation import stepper
 
-WAYS = ("python loop", "compiled", "isolated", "isolated+spin")
+WAYS = ("python loop", "compiled", "isolated", "isolated+spin", "isolated+long spin")
 GOALS = {"native": {"max": 1.0, "p99.9": 0.3}, "python": {"max": 2.0}}     # ms
 
 
@@ -44,6 +49,8 @@ def paced(fmus, args, way):
         options.update(rt_priority=args.rt_priority, cpu=args.cpu)
     if way == "isolated+spin":
         options.update(spin=args.spin_us * 1e-6)
+    if way == "isolated+long spin":     # 90 % of the period spun: the CPU hardly idles
+        options.update(spin=0.9 * 0.01 / args.factor)
     with tempfile.TemporaryDirectory() as out, warnings.catch_warnings():
         warnings.simplefilter("ignore")          # the figures below say it all
         with python_loop() if way == "python loop" else contextlib.nullcontext():
@@ -53,9 +60,28 @@ def paced(fmus, args, way):
 
 def line(fmus, way, f):
     late = f["lateness_ms"]
-    return (f"{fmus:7s} {way:13s} {f['loop']:9s} {late['p50']:7.3f} {late['p99']:7.3f} "
+    stalls = f.get("machine_stalls")
+    seen = (f"{stalls['periods_late_by_stall']:5d} {stalls['largest_ms']:8.3f}"
+            if stalls else f"{'':5s} {'':8s}")
+    return (f"{fmus:7s} {way:18s} {f['loop']:9s} {late['p50']:7.3f} {late['p99']:7.3f} "
             f"{late['p99.9']:7.3f} {late['max']:7.3f}  {f['periods_late']:6d}  "
-            f"{f['overrun_count']:4d}  {f['achieved_factor']:.5f}")
+            f"{f['overrun_count']:4d}  {f['achieved_factor']:.5f} {seen}")
+
+
+def machine(args):
+    """The machine's own gaps: a thread isolated as the loop is, spinning for as long as a
+    run lasts (realtime.probe)."""
+    from heli_cosim.simulation.realtime import probe
+    found = probe(args.stop_time / args.factor, args.rt_priority, args.cpu)
+    if found is None:
+        return "  machine: no compiled stepper (no C compiler)"
+    over = found["over_ms"]
+    return (f"  machine: a thread spinning {found['seconds']:g} s at SCHED_FIFO "
+            f"{found['isolation']['rt_priority']}, cpu {found['isolation']['cpu']}: "
+            f"{found['gaps']} gaps over 0.1 ms, {over['0.3']} over 0.3 ms, {over['1']} over "
+            f"1 ms, the largest {found['largest_ms']:.3f} ms, "
+            f"{found['total_ms']:.1f} ms in all; the largest at "
+            + ", ".join(f"{g['at_s']:.1f} s ({g['ms']:.2f} ms)" for g in found["largest"][:5]))
 
 
 def goals_met(fmus, f):
@@ -78,6 +104,9 @@ def main():
     p.add_argument("--spin-us", type=float, default=500.0)
     p.add_argument("--fmus", default="native,python")
     p.add_argument("--ways", default=",".join(WAYS), help="of " + ", ".join(WAYS))
+    p.add_argument("--machine", action=argparse.BooleanOptionalAction, default=True,
+                   help="also spin a thread isolated as the loop for as long as a run "
+                        "(realtime.probe): the gaps the machine itself leaves")
     args = p.parse_args()
     kinds = args.fmus.split(",")
     for fmus in kinds:                       # builds and warms up the FMUs
@@ -87,8 +116,10 @@ def main():
           + (f" --cpu {args.cpu}" if args.cpu is not None else "")
           + f"; spin: --spin-us {args.spin_us:g}")
     print("lateness of the periods' starts [ms]; late: by more than 10 % of the period")
-    print("FMUs    pacing        loop         p50     p99   p99.9     max    late  over  "
-          "achieved")
+    print("stalled: of the late periods, those a gap in the loop's spin made late (the "
+          "machine's); gap: the longest gap in a spin")
+    print("FMUs    pacing             loop         p50     p99   p99.9     max    late  over  "
+          "achieved stalled  gap")
     verdicts = []
     for fmus in kinds:
         for way in args.ways.split(","):
@@ -101,6 +132,8 @@ def main():
                                     "assume it)")
                 verdicts += [f"{v} ({way})" for v in goals_met(fmus, figures)]
     print("\n".join(verdicts))
+    if args.machine:
+        print(machine(args), flush=True)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ SPIN_S = 0.3e-3       # the last part of a wait is spun, not slept
 LATE_S = 1e-3         # a point released later than this after its due time is late
 MISS_FRACTION = 0.1   # a point later than this part of the period missed its deadline
 MISS_POLICIES = ("warn", "abort")
+STALL_S = 0.1e-3      # a gap in the spin longer than this: the CPU was taken from the loop
 OVERRUNS_LISTED = 50  # the summary names the first overruns, and counts them all
 CHUNK_WALL_S = 0.1    # a paced compiled loop returns to Python this often (Ctrl-C, rows)
 
@@ -52,6 +53,33 @@ def checked_policy(policy):
     return policy
 
 
+def rt_budget():
+    """The part of each second the kernel lets real-time threads run (sched_rt_runtime_us
+    over sched_rt_period_us; 0.95 by default), and the two numbers; None where unknown or
+    unlimited."""
+    try:
+        runtime = int(open("/proc/sys/kernel/sched_rt_runtime_us").read())
+        period = int(open("/proc/sys/kernel/sched_rt_period_us").read())
+    except (OSError, ValueError):
+        return None
+    return (runtime / period, runtime, period) if runtime >= 0 and period > 0 else None
+
+
+def _check_throttling(spin, period):
+    """A spin that would keep a SCHED_FIFO loop running longer than the kernel lets a
+    real-time thread run is bad input: the kernel would stop the loop for the rest of
+    every second (50 ms at the default budget), each time a stall of whole periods."""
+    budget = rt_budget()
+    if budget is None or spin < budget[0] * period:
+        return
+    raise UsageError(
+        f"--spin-us {spin * 1e6:g} spins {min(spin / period, 1):.0%} of the "
+        f"{period * 1e3:g} ms period at SCHED_FIFO: the kernel lets a real-time thread run "
+        f"{budget[0]:.0%} of each second (sched_rt_runtime_us {budget[1]} of "
+        f"sched_rt_period_us {budget[2]}) and stops it for the rest; spin under "
+        f"{budget[0] * period * 1e6:g} us")
+
+
 class Pacer:
     """Holds the points of one run to the wall clock and measures how late they came.
     ``deadline_miss`` "abort" ends the run at the first point later than MISS_FRACTION of
@@ -66,6 +94,8 @@ class Pacer:
         self.deadline_miss = checked_policy(deadline_miss)
         self.isolation = isolation or {}
         self.spin = spin          # s: the compiled loop spins the last part of each wait
+        if spin and self.isolation.get("priority") is not None:
+            _check_throttling(spin, self.period)
         self.isolation_report = {}
         self.loop = "python"                           # who paced: "python", "compiled"
         self._clock = clock
@@ -85,6 +115,7 @@ class Pacer:
         self.compute = np.full(n + 1, np.nan)
         self.slowest = np.full(n + 1, -1, dtype=np.intc)
         self.slowest_s = np.zeros(n + 1)
+        self.stall = np.full(n + 1, np.nan)            # the compiled loop's spin fills it
         self._start, self._last_k, self.missed = None, 0, None
 
     def _room(self, k):
@@ -94,6 +125,7 @@ class Pacer:
             self.compute = np.concatenate([self.compute, np.full(extra, np.nan)])
             self.slowest = np.concatenate([self.slowest, np.full(extra, -1, np.intc)])
             self.slowest_s = np.concatenate([self.slowest_s, np.zeros(extra)])
+            self.stall = np.concatenate([self.stall, np.full(extra, np.nan)])
 
     def wait(self, k):
         """Wait until point t_k is due, then note how late it is released. Point t_0 is
@@ -140,7 +172,8 @@ class Pacer:
                             self.lateness.ctypes.data_as(doubles),
                             self.compute.ctypes.data_as(doubles),
                             self.slowest.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
-                            self.slowest_s.ctypes.data_as(doubles), -1, self.spin * 1e9)
+                            self.slowest_s.ctypes.data_as(doubles), -1, self.spin * 1e9,
+                            self.stall.ctypes.data_as(doubles))
 
     def reached_compiled(self, k, pace, done):
         """After a chunk of the compiled loop that stopped at point k (done: the last
@@ -197,7 +230,28 @@ class Pacer:
                 "deadline_miss": self.deadline_miss,
                 "overrun_count": len(over),
                 "overruns": [self._overrun(i) for i in over[:OVERRUNS_LISTED]],
+                "machine_stalls": self._stalls(k),
                 "isolation": self.isolation_report}
+
+    def _stalls(self, k):
+        """What the spin of the compiled loop saw of the machine (None where nothing
+        spun): the longest gap between two of its clock reads in a period's wait (the CPU
+        given to an interrupt, another task or, in a virtual machine, the host), the waits
+        with a gap over STALL_S, and the late periods whose gap alone made them late (the
+        lateness would have been within the deadline without it): those are the
+        machine's, not the run's."""
+        stall = self.stall[1:k + 1]
+        spun = ~np.isnan(stall)
+        if not spun.any():
+            return None
+        late = self.lateness[1:k + 1]
+        gaps = np.where(spun, stall, 0.0)
+        theirs = (late > self.miss_limit) & (late - gaps <= self.miss_limit)
+        return {"largest_ms": float(gaps.max() * 1e3),
+                "over_threshold": int(np.count_nonzero(gaps > STALL_S)),
+                "threshold_ms": STALL_S * 1e3,
+                "periods_late_by_stall": int(np.count_nonzero(theirs)),
+                "periods_late": int(np.count_nonzero(late > self.miss_limit))}
 
     def _overrun(self, k):
         i = int(self.slowest[k])

@@ -179,3 +179,42 @@ def isolated(priority=None, cpu=None, lock_memory=True, warn=None):
                     warn(line)
             yield isolation
     return scope()
+
+
+
+def probe(seconds, priority=None, cpu=None, period=0.01, window=0.005, threshold=1e-4,
+          kept=10000, warn=None):
+    """What this machine gives a thread isolated as the loop would be (``priority``,
+    ``cpu``), measured by stepper.c's stepper_probe: ``seconds`` of ``period``-long
+    periods, each a sleep to its absolute start and ``window`` s of spinning. A dict:
+    how late the sleeps woke (percentiles and max, ms: what a loop that sleeps meets),
+    the gaps in the spins longer than ``threshold`` (count over 0.1, 0.3 and 1 ms, the
+    largest, their sum, the ten largest with when they began: what a loop that spins
+    meets); None without the compiled stepper. No paced run here can be released closer
+    to its deadlines than these."""
+    import numpy as np
+    from .stepper import library
+    lib = library()
+    if lib is None:
+        return None
+    doubles = ctypes.POINTER(ctypes.c_double)
+    n = int(seconds / period + 0.5)
+    wake, gaps, at = np.zeros(n), np.zeros(kept), np.zeros(kept)
+    with isolated(priority, cpu, warn=warn) as isolation:
+        count = lib.stepper_probe(seconds, period, window, threshold,
+                                  wake.ctypes.data_as(doubles), gaps.ctypes.data_as(doubles),
+                                  at.ctypes.data_as(doubles), kept)
+    gaps, at = gaps[:min(count, kept)], at[:min(count, kept)]
+    order = np.argsort(gaps)[::-1]
+    return {"seconds": seconds, "period_ms": period * 1e3, "window_ms": window * 1e3,
+            "wake_ms": {f"p{q:g}": float(np.percentile(wake, q) * 1e3)
+                        for q in (50, 99, 99.9, 100)},
+            "wakes_over_1ms": int(np.count_nonzero(wake > 1e-3)),
+            "threshold_ms": threshold * 1e3, "gaps": int(count),
+            "gaps_over_ms": {f"{limit:g}": int(np.count_nonzero(gaps > limit * 1e-3))
+                             for limit in (0.1, 0.3, 1.0)},
+            "largest_gap_ms": float(gaps.max() * 1e3) if len(gaps) else 0.0,
+            "gaps_total_ms": float(gaps.sum() * 1e3),
+            "largest": [{"at_s": float(at[i]), "ms": float(gaps[i] * 1e3)}
+                        for i in order[:10]],
+            "isolation": isolation.report}

@@ -82,6 +82,8 @@ typedef struct {
     double *slowest_s;                     /* and how long it took */
     long missed;                           /* the point that missed miss_limit, or -1 */
     double spin_ns;                        /* the last part of each wait spun, not slept */
+    double *stall;                         /* s: the longest gap between two clock reads of
+                                            * the spin (the CPU taken from the loop) */
 } Pace;
 
 #define MARK(i, which) do { if (watch) { watch->k = k; watch->component = (i); \
@@ -139,7 +141,13 @@ static int pace_point(Pace *pace, long k)
     long long due = pace->origin_ns + (long long)(k * pace->period_ns + 0.5);
     if (pace->spin_ns > 0) {               /* wake early, then spin to the deadline: a */
         sleep_until(due - (long long)pace->spin_ns);   /* late wake-up is absorbed */
-        while (now_ns() < due) {}
+        long long last = now_ns(), t, gap = 0; /* a spinning thread reads its clock every */
+        while ((t = now_ns()) < due) {         /* ~30 ns: a longer gap is a time the CPU */
+            if (t - last > gap) gap = t - last; /* was not the loop's (an interrupt, */
+            last = t;                           /* another task, the hypervisor) */
+        }
+        if (t - last > gap) gap = t - last;
+        pace->stall[k] = 1e-9 * (double)gap;
     } else {
         sleep_until(due);
     }
@@ -147,6 +155,43 @@ static int pace_point(Pace *pace, long k)
     pace->lateness[k] = late;
     if (pace->miss_limit > 0 && late > pace->miss_limit) { pace->missed = k; return 1; }
     return 0;
+}
+
+/* What this machine gives a thread (isolated by the caller as the loop would be), as
+ * cyclictest and hwlatdetect tell it: for `seconds`, periods of `period` s, each a sleep
+ * to its absolute start (how late it woke: wake_s[k], one per period) and then `window`
+ * s of spinning on the monotonic clock, where each gap between two reads longer than
+ * `threshold` s is a time the CPU was not the thread's (up to max_gaps kept: its length
+ * and when it began, s after the start). Returns the number of such gaps. The window is
+ * shorter than the period: a SCHED_FIFO thread that never sleeps is throttled by the
+ * kernel (sched_rt_runtime_us: 50 ms of every second by default), which is not what a
+ * loop meets. */
+long stepper_probe(double seconds, double period, double window, double threshold,
+                   double *wake_s, double *gap_s, double *at_s, long max_gaps)
+{
+#ifdef __linux__
+    prctl(PR_SET_TIMERSLACK, 1UL);
+#endif
+    long long start = now_ns(), limit = (long long)(threshold * 1e9);
+    long n = (long)(seconds / period + 0.5), count = 0;
+    for (long k = 1; k <= n; k++) {
+        long long due = start + (long long)(k * period * 1e9 + 0.5);
+        long long end = due + (long long)(window * 1e9);
+        sleep_until(due);
+        long long t = now_ns(), last = t;
+        wake_s[k - 1] = 1e-9 * (double)(t - due);
+        while ((t = now_ns()) < end) {
+            if (t - last > limit) {
+                if (count < max_gaps) {
+                    gap_s[count] = 1e-9 * (double)(t - last);
+                    at_s[count] = 1e-9 * (double)(last - start);
+                }
+                count++;
+            }
+            last = t;
+        }
+    }
+    return count;
 }
 
 #define FAIL(i, which, s) do { out->component = (i); out->call = (which); out->status = (s); \

@@ -72,7 +72,7 @@ class Pace(ctypes.Structure):
                 ("miss_limit", ctypes.c_double), ("lateness", _Doubles),
                 ("compute", _Doubles), ("slowest", ctypes.POINTER(ctypes.c_int)),
                 ("slowest_s", _Doubles), ("missed", ctypes.c_long),
-                ("spin_ns", ctypes.c_double)]
+                ("spin_ns", ctypes.c_double), ("stall", _Doubles)]
 
 
 _LIBRARY = []
@@ -99,6 +99,9 @@ def library():
                                 ctypes.POINTER(Watch), ctypes.POINTER(Pace)]
     lib.stepper_pacing.restype = ctypes.c_int
     lib.stepper_pacing.argtypes = []
+    lib.stepper_probe.restype = ctypes.c_long
+    lib.stepper_probe.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                                  ctypes.c_double, _Doubles, _Doubles, _Doubles, ctypes.c_long]
     _LIBRARY.append(lib)
     return lib
 

@@ -30,7 +30,7 @@ HOVER = ["run", "--mission", "hover"]
 KEYS = {"factor", "achieved_factor", "steps", "steps_late", "late_threshold_ms",
         "max_lateness_ms", "mean_lateness_ms", "loop", "period_ms", "lateness_ms",
         "computation_ms", "deadline_threshold_ms", "periods_late", "deadline_miss",
-        "overrun_count", "overruns", "isolation"}
+        "overrun_count", "overruns", "machine_stalls", "isolation"}
 
 
 def timed_cli(capsys, *args):
@@ -214,6 +214,66 @@ def test_a_spun_wait_keeps_the_trajectory_and_ends_on_the_deadline():
     assert np.all(pacer.lateness >= 0)
     for name in fast:
         assert np.array_equal(paced[name], fast[name]), name
+    # every wait's spin noted its longest gap between two clock reads (under the wait)
+    assert not np.isnan(pacer.stall[1:]).any() and np.all(pacer.stall[1:] >= 0)
+    stalls = pacer.figures()["machine_stalls"]
+    assert stalls["largest_ms"] == pytest.approx(pacer.stall[1:].max() * 1e3)
+    assert 0 <= stalls["periods_late_by_stall"] <= stalls["periods_late"]
+
+
+def test_late_periods_are_the_machines_where_a_gap_in_the_spin_made_them_late():
+    """machine_stalls: a period is the machine's when, without the longest gap its spin
+    saw, it would have been within the deadline (1 ms of a 10 ms period)."""
+    pacer = pacing.Pacer(1, 0.01)
+    pacer.begin(5)
+    pacer._last_k = 5
+    pacer.lateness[1:] = [0.0001, 0.004, 0.004, 0.0, 0.0015]
+    pacer.stall[1:] = [0.00005, 0.0038, 0.0002, 0.0006, 0.0]
+    stalls = pacer.figures()["machine_stalls"]
+    assert stalls == {"largest_ms": pytest.approx(3.8), "over_threshold": 3,
+                      "threshold_ms": pytest.approx(0.1), "periods_late_by_stall": 1,
+                      "periods_late": 3}
+    assert pacing.Pacer(1, 0.01).figures()["machine_stalls"] is None   # nothing spun
+
+
+def test_the_probe_sees_the_cpu_taken_from_its_thread():
+    """realtime.probe spins a thread in windows of its periods; another thread pinned to
+    the same CPU takes it in turns (the scheduler's slices of a few ms): the probe counts
+    those gaps, and how late its sleeps woke."""
+    import threading
+    cpu = min(os.sched_getaffinity(0))
+    stop = threading.Event()
+
+    def busy():
+        os.sched_setaffinity(0, {cpu})
+        while not stop.is_set():
+            sum(range(1000))
+    rival = threading.Thread(target=busy)
+    rival.start()
+    try:
+        found = realtime.probe(0.5, cpu=cpu, period=0.01, window=0.009)
+    finally:
+        stop.set()
+        rival.join()
+    assert found["isolation"]["cpu"] == cpu and found["seconds"] == 0.5
+    wake = found["wake_ms"]
+    assert 0 <= wake["p50"] <= wake["p99"] <= wake["p99.9"] <= wake["p100"]
+    assert found["gaps"] >= found["gaps_over_ms"]["0.1"] >= found["gaps_over_ms"]["1"] >= 1
+    assert found["largest_gap_ms"] == found["largest"][0]["ms"] >= 1.0
+    assert found["gaps_total_ms"] >= found["largest_gap_ms"]
+
+
+@pytest.mark.skipif(pacing.rt_budget() is None, reason="no real-time budget on this system")
+def test_a_spin_beyond_the_kernels_real_time_budget_is_refused(tmp_path, capsys):
+    """At SCHED_FIFO a spin of nearly the whole period would have the kernel throttle the
+    loop (50 ms of every second by default): bad input, naming the budget."""
+    budget = pacing.rt_budget()[0]
+    spin = f"{(budget + (1 - budget) / 2) * 10_000:g}"
+    code, _, err = cli(capsys, *HOVER, "--stop-time", "0.1", "--real-time", "--rt-priority",
+                       "10", "--spin-us", spin, "--out", tmp_path / "r")
+    assert code == 2 and err.strip().count("\n") == 0
+    assert f"--spin-us {spin} spins" in err and "sched_rt_runtime_us" in err, err
+    assert not (tmp_path / "r").exists()
 
 
 @pytest.mark.filterwarnings("ignore:real time x10 not kept")
