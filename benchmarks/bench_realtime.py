@@ -75,12 +75,15 @@ def machine(args):
     found = probe(args.stop_time / args.factor, args.rt_priority, args.cpu)
     if found is None:
         return "  machine: no compiled stepper (no C compiler)"
-    over = found["over_ms"]
-    return (f"  machine: a thread spinning {found['seconds']:g} s at SCHED_FIFO "
-            f"{found['isolation']['rt_priority']}, cpu {found['isolation']['cpu']}: "
+    over, wake = found["gaps_over_ms"], found["wake_ms"]
+    return (f"  machine: a thread at SCHED_FIFO {found['isolation']['rt_priority']}, cpu "
+            f"{found['isolation']['cpu']}, {found['seconds']:g} s of "
+            f"{found['period_ms']:g} ms periods, each a sleep to its start and "
+            f"{found['window_ms']:g} ms of spin: woke late by p99.9 {wake['p99.9']:.3f}, "
+            f"max {wake['p100']:.3f} ms ({found['wakes_over_1ms']} over 1 ms); in the spins "
             f"{found['gaps']} gaps over 0.1 ms, {over['0.3']} over 0.3 ms, {over['1']} over "
-            f"1 ms, the largest {found['largest_ms']:.3f} ms, "
-            f"{found['total_ms']:.1f} ms in all; the largest at "
+            f"1 ms, the largest {found['largest_gap_ms']:.3f} ms, "
+            f"{found['gaps_total_ms']:.1f} ms in all; the largest at "
             + ", ".join(f"{g['at_s']:.1f} s ({g['ms']:.2f} ms)" for g in found["largest"][:5]))
 
 
