@@ -453,7 +453,7 @@ class Master:
         loop = stepper.CompiledLoop(self)
         pace = pacer.pace(stepper) if pacer is not None else None
         for r in recorders if pace is not None else ():
-            getattr(r, "prepare_rows", lambda: None)()      # (no fork between periods)
+            getattr(r, "prepare_rows", lambda: None)()   # (nothing started between periods)
         clock = _time.perf_counter
         k, last = 0, None
         self._reached = (k, last)

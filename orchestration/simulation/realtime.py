@@ -10,7 +10,7 @@ cgroup): that is one warning line in the report, and the run goes on. Everything
 restored on the way out.
 
 SCHED_RESET_ON_FORK keeps the priority from the threads and processes started in the
-loop (the CSV writer and its feeder thread): ``background`` moves those off the loop's
+loop (the CSV writer thread): ``background`` moves it off the loop's
 CPU and lowers their nice value; it only uses the standard library (recorders.py calls
 it). Linux only; elsewhere each step is reported as not available.
 """
