@@ -71,20 +71,11 @@ def line(fmus, way, f):
 def machine(args):
     """The machine's own gaps: a thread isolated as the loop is, spinning for as long as a
     run lasts (realtime.probe)."""
-    from heli_cosim.simulation.realtime import probe
+    from heli_cosim.simulation.realtime import probe, probe_text
     found = probe(args.stop_time / args.factor, args.rt_priority, args.cpu)
     if found is None:
         return "  machine: no compiled stepper (no C compiler)"
-    over, wake = found["gaps_over_ms"], found["wake_ms"]
-    return (f"  machine: a thread at SCHED_FIFO {found['isolation']['rt_priority']}, cpu "
-            f"{found['isolation']['cpu']}, {found['seconds']:g} s of "
-            f"{found['period_ms']:g} ms periods, each a sleep to its start and "
-            f"{found['window_ms']:g} ms of spin: woke late by p99.9 {wake['p99.9']:.3f}, "
-            f"max {wake['p100']:.3f} ms ({found['wakes_over_1ms']} over 1 ms); in the spins "
-            f"{found['gaps']} gaps over 0.1 ms, {over['0.3']} over 0.3 ms, {over['1']} over "
-            f"1 ms, the largest {found['largest_gap_ms']:.3f} ms, "
-            f"{found['gaps_total_ms']:.1f} ms in all; the largest at "
-            + ", ".join(f"{g['at_s']:.1f} s ({g['ms']:.2f} ms)" for g in found["largest"][:5]))
+    return "  machine: " + probe_text(found).replace("\n", "\n  ")
 
 
 def goals_met(fmus, f):

@@ -171,6 +171,24 @@ def _cmd_compare(args):
     return 0
 
 
+def _cmd_latency(args):
+    from ..simulation import realtime
+    if not args.seconds > 0:
+        raise UsageError(f"--seconds must be positive, got {args.seconds:g}")
+    realtime.checked(args.rt_priority, args.cpu, real_time=1.0)
+    found = realtime.probe(args.seconds, args.rt_priority, args.cpu,
+                           warn=lambda line: print(f"heli-cosim: warning: {line}",
+                                                   file=sys.stderr))
+    if found is None:
+        raise UsageError("latency needs the compiled stepper: no C compiler (set CC, or "
+                         "install gcc)")
+    print(realtime.probe_text(found))
+    if args.json:
+        import json
+        Path(args.json).write_text(json.dumps(found, indent=2))
+    return 0
+
+
 class _StepSizes(argparse.Action):
     """--step-size H (the base communication step) or NAME=H (that component's own, a
     whole multiple of the base step: multi-rate); repeatable."""
@@ -328,6 +346,15 @@ def parser():
     v.set_defaults(run=_cmd_validate)
     from .campaigns import add_parsers
     add_parsers(sub, _add_run_options, _add_fmi_version)
+    q = sub.add_parser("latency", help="what this machine gives a real-time loop: wake-up "
+                       "lateness and the CPU taken away (as cyclictest would tell)")
+    q.add_argument("--seconds", type=float, default=60.0, help="how long to measure "
+                   "(default: 60)")
+    q.add_argument("--rt-priority", type=int, metavar="N", help="at SCHED_FIFO priority N, "
+                   "as run --real-time --rt-priority N would")
+    q.add_argument("--cpu", type=int, metavar="N", help="pinned to CPU N, as run --cpu N")
+    q.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    q.set_defaults(run=_cmd_latency)
     c = sub.add_parser("compare", help="run with and without RCITA; the paper's Fig. 8")
     _add_run_options(c)
     c.add_argument("--native", action="store_true", help="fly the four native C FMUs")

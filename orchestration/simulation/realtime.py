@@ -218,3 +218,21 @@ def probe(seconds, priority=None, cpu=None, period=0.01, window=0.005, threshold
             "largest": [{"at_s": float(at[i]), "ms": float(gaps[i] * 1e3)}
                         for i in order[:10]],
             "isolation": isolation.report}
+
+
+def probe_text(found):
+    """The lines ``heli-cosim latency`` prints of a probe's figures."""
+    iso, wake, over = found["isolation"], found["wake_ms"], found["gaps_over_ms"]
+    how = (f"SCHED_FIFO {iso['rt_priority']}" if iso["rt_priority"] is not None
+           else "normal priority") + (f", CPU {iso['cpu']}" if iso["cpu"] is not None else "")
+    largest = ", ".join(f"{g['ms']:.3f} ms at {g['at_s']:.1f} s" for g in found["largest"][:5])
+    return "\n".join([
+        f"{found['seconds']:g} s of {found['period_ms']:g} ms periods, a thread at {how}:",
+        f"  woke after its sleep late by [ms]: p50 {wake['p50']:.3f}, p99 {wake['p99']:.3f}, "
+        f"p99.9 {wake['p99.9']:.3f}, max {wake['p100']:.3f} ({found['wakes_over_1ms']} over "
+        "1 ms): what a loop that sleeps meets",
+        f"  the CPU taken from it while it spun {found['window_ms']:g} ms a period: "
+        f"{found['gaps']} times over {found['threshold_ms']:g} ms, {over['0.3']} over 0.3 ms, "
+        f"{over['1']} over 1 ms, {found['gaps_total_ms']:.1f} ms in all; the longest "
+        f"{found['largest_gap_ms']:.3f} ms" + (f" ({largest})" if largest else ""),
+        "  no paced run here is released closer to its deadlines than this"])

@@ -381,3 +381,19 @@ def test_ctrl_c_ends_a_paced_compiled_run_within_a_short_chunk(tmp_path):
     assert 0 < kept <= stopped < 5
     figures = json.loads((tmp_path / "run" / "summary.json").read_text())["real_time"]
     assert figures["loop"] == "compiled" and figures["steps"] >= round(kept / 0.01)
+
+
+def test_latency_tells_what_the_machine_gives_a_loop(tmp_path, capsys):
+    """heli-cosim latency: the probe's figures as lines (and JSON); bad input exit 2."""
+    code, out, err = cli(capsys, "latency", "--seconds", "0.3", "--cpu",
+                         str(min(os.sched_getaffinity(0))), "--json", tmp_path / "l.json")
+    assert code == 0, err
+    assert out.startswith("0.3 s of 10 ms periods, a thread at normal priority, CPU ")
+    assert "woke after its sleep late by [ms]: p50 " in out and "while it spun 5 ms" in out
+    found = json.loads((tmp_path / "l.json").read_text())
+    assert found["seconds"] == 0.3 and found["isolation"]["rt_priority"] is None
+    assert f"max {found['wake_ms']['p100']:.3f}" in out
+    for options, message in ((["--seconds", "0"], "--seconds must be positive"),
+                             (["--cpu", "9999"], "--cpu 9999: not a CPU")):
+        code, _, err = cli(capsys, "latency", *options)
+        assert code == 2 and err.startswith(f"heli-cosim: error: {message}"), err
