@@ -1,11 +1,10 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
-import os
+import io
 import queue
 import threading
 from operator import itemgetter
-from pathlib import Path
 
 import numpy as np
 
@@ -38,7 +37,9 @@ class CsvRecorder:
         """One row: a float as its repr (17 digits, exact), an int as its digits (exact,
         a UInt64 beyond 2^53 too), a String as its text, a Binary value as hex."""
         if self._thread is not None:             # after blocks: in their order
-            self._blocks.put((",".join(cell(v) for v in row) + "\r\n").encode())
+            line = io.StringIO(newline="")
+            csv.writer(line).writerow([cell(v) for v in row])
+            self._blocks.put(line.getvalue().encode(self._file.encoding))
             return
         self._writer.writerow([cell(v) for v in row])
         self._file.flush()
