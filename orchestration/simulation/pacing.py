@@ -15,6 +15,7 @@ is reported in one line and goes on.
 """
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -57,9 +58,10 @@ def rt_budget():
     """The part of each second the kernel lets real-time threads run (sched_rt_runtime_us
     over sched_rt_period_us; 0.95 by default), and the two numbers; None where unknown or
     unlimited."""
+    kernel = Path("/proc/sys/kernel")
     try:
-        runtime = int(open("/proc/sys/kernel/sched_rt_runtime_us").read())
-        period = int(open("/proc/sys/kernel/sched_rt_period_us").read())
+        runtime = int((kernel / "sched_rt_runtime_us").read_text())
+        period = int((kernel / "sched_rt_period_us").read_text())
     except (OSError, ValueError):
         return None
     return (runtime / period, runtime, period) if runtime >= 0 and period > 0 else None
