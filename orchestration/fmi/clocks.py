@@ -94,6 +94,15 @@ def has_clocks(md):
     return any(v.type == "Clock" or getattr(v, "clocks", None) for v in md.modelVariables)
 
 
+def without_event_mode(md, fmu):
+    """The refusal of an FMU (named ``fmu``) with clocks whose co-simulation has no event
+    mode, which FMI 3.0 §4.2.1 requires of it; None for any other."""
+    if has_clocks(md) and not getattr(md.coSimulation, "hasEventMode", False):
+        return (f"the FMU {fmu} has clocks but its co-simulation has no event mode "
+                "(hasEventMode), which FMI 3.0 requires of an FMU with clocks")
+    return None
+
+
 def clocks_of(var):
     """The names of the clocks a variable is clocked by (() for an unclocked one)."""
     return tuple(c.name for c in (getattr(var, "clocks", None) or ()))

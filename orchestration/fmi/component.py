@@ -220,10 +220,9 @@ class Component:
         FMI 3.0 §4.2.1 requires it for; refused where the FMU has no event mode."""
         if not self.has_clocks:
             return False
-        if not getattr(self.md.coSimulation, "hasEventMode", False):
-            raise ComponentError(f"{self.name}: {self.path.name} has clocks but its "
-                                 "co-simulation has no event mode (hasEventMode), which "
-                                 "FMI 3.0 requires of an FMU with clocks")
+        refusal = clocks.without_event_mode(self.md, self.path.name)
+        if refusal:
+            raise ComponentError(f"{self.name}: {refusal}")
         return True
 
     def _event_needed(self):

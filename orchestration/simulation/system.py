@@ -22,7 +22,8 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..fmi.clocks import attributes as clock_attributes, has_clocks, variability
+from ..fmi.clocks import (attributes as clock_attributes, has_clocks, variability,
+                          without_event_mode)
 from ..fmi.component import ComponentError, load_model_description
 from ..fmi.instances import chosen_interface
 from ..fmi.standards import standard
@@ -299,11 +300,9 @@ class System:
                 "input clock, so nothing of it would ever run (FMI 3.0 §5 requires one)")
         if not has_clocks(md):
             return
-        if self.interface(component) == "co-simulation" and \
-                not getattr(md.coSimulation, "hasEventMode", False):
-            raise SystemDescriptionError(
-                f"{component}: the FMU {fmu} has clocks but its co-simulation has no event "
-                "mode (hasEventMode), which FMI 3.0 requires of an FMU with clocks")
+        refusal = without_event_mode(md, fmu)
+        if self.interface(component) == "co-simulation" and refusal:
+            raise SystemDescriptionError(f"{component}: {refusal}")
         for var in md.modelVariables:
             if var.causality not in ("input", "output"):
                 continue
