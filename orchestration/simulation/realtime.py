@@ -2,16 +2,17 @@
 ``--cpu``): what a HIL engineer would otherwise set up by hand around the process.
 
 Inside ``isolated(...)`` the calling thread (the loop's: the compiled loop runs in it,
-through ctypes) is SCHED_FIFO at the priority asked, pinned to the CPU asked, the
-process's memory locked (mlockall: no page fault in the loop) and Python's garbage
-collector frozen and off (no collection pause inside a period). Each of these can be
+through ctypes) is SCHED_FIFO at the priority asked (the CPUs' idle states held shallow
+with it: /dev/cpu_dma_latency at 0), pinned to the CPU asked, the process's memory locked
+(mlockall: no page fault in the loop) and Python's garbage collector frozen and off (no
+collection pause inside a period). Each of these can be
 refused by the system (EPERM without CAP_SYS_NICE or CAP_IPC_LOCK, a container's
 cgroup): that is one warning line in the report, and the run goes on. Everything is
 restored on the way out.
 
 SCHED_RESET_ON_FORK keeps the priority from the threads and processes started in the
-loop (the CSV writer thread): ``background`` moves it off the loop's
-CPU and lowers their nice value; it only uses the standard library (recorders.py calls
+loop (the CSV writer thread): ``background`` moves it off the loop's CPU and lowers its
+nice value; it only uses the standard library (recorders.py calls
 it). Linux only; elsewhere each step is reported as not available.
 """
 import contextlib
@@ -19,10 +20,12 @@ import ctypes
 import ctypes.util
 import gc
 import os
+import struct
 
 from ..errors import UsageError
 
 MCL_CURRENT, MCL_FUTURE = 1, 2       # <sys/mman.h> on Linux
+CPU_DMA_LATENCY = "/dev/cpu_dma_latency"   # PM QoS: the CPUs' wake-up latency, while open
 BACKGROUND_NICE = 10                 # the CSV writer's and the figure's nice value
 _ACTIVE = {}                         # while isolated: the loop's "cpu" (None: not pinned)
 
@@ -94,7 +97,7 @@ class Isolation:
         self.priority, self.cpu, self.lock_memory = priority, cpu, lock_memory
         self.warnings = []
         self.report = {"rt_priority": None, "cpu": None, "memory_locked": False,
-                       "gc_frozen": False}
+                       "gc_frozen": False, "cpu_dma_latency_us": None}
         self._undo = contextlib.ExitStack()
 
     def _warn(self, what, error):
@@ -136,6 +139,25 @@ class Isolation:
         self.report["memory_locked"] = True
         self._undo.callback(libc.munlockall)
 
+    def _hold_idle_states(self):
+        """Ask the kernel for CPU wake-ups within 0 us while the loop runs (PM QoS,
+        /dev/cpu_dma_latency, held as long as the file is open), as cyclictest does:
+        a CPU in a deep idle state can take 100 us and more to wake for the next period.
+        Without a cpuidle driver (a VM's plain HLT) it changes nothing."""
+        try:
+            fd = os.open(CPU_DMA_LATENCY, os.O_WRONLY)
+        except OSError as error:
+            self._warn(f"CPU idle states not held shallow ({CPU_DMA_LATENCY})", error.errno)
+            return
+        try:
+            os.write(fd, struct.pack("i", 0))
+        except OSError as error:
+            os.close(fd)
+            self._warn(f"CPU idle states not held shallow ({CPU_DMA_LATENCY})", error.errno)
+            return
+        self.report["cpu_dma_latency_us"] = 0
+        self._undo.callback(os.close, fd)
+
     def __enter__(self):
         if self.lock_memory:
             self._lock()
@@ -150,6 +172,7 @@ class Isolation:
             self._pin()
         if self.priority is not None:
             self._schedule()
+            self._hold_idle_states()
         _ACTIVE.update(cpu=self.report["cpu"], cpus=cpus)
         self._undo.callback(_ACTIVE.clear)
         return self

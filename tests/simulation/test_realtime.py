@@ -352,7 +352,21 @@ def test_isolation_applies_and_restores_the_loop_threads_settings():
                 == os.SCHED_FIFO
         else:
             assert len(lines) >= 1
+        held = isolation.report["cpu_dma_latency_us"]
+        if held is not None:                    # the kernel's PM QoS request, held at 0
+            assert held == 0 and cpu_dma_latency() == 0
+        else:
+            assert any(realtime.CPU_DMA_LATENCY in line for line in lines)
     assert (os.sched_getscheduler(0), os.sched_getaffinity(0), gc.isenabled()) == before
+    if held is not None:
+        assert cpu_dma_latency() > 0                # let go with the isolation
+
+
+def cpu_dma_latency():
+    """The CPUs' wake-up latency the kernel now grants (us), as the file reads."""
+    import struct
+    with open(realtime.CPU_DMA_LATENCY, "rb") as f:
+        return struct.unpack("i", f.read(4))[0]
 
 
 def test_a_refused_priority_is_one_warning_and_the_run_goes_on(monkeypatch):
