@@ -7,7 +7,6 @@ formatter writes the same text in a fraction of it, without the GIL, so a thread
 run formats the rows while the loop goes on (recorders.CsvRecorder)."""
 import ctypes
 import hashlib
-from array import array
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("csvformat.c")

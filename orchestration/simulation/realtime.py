@@ -204,7 +204,6 @@ def isolated(priority=None, cpu=None, lock_memory=True, warn=None):
     return scope()
 
 
-
 def probe(seconds, priority=None, cpu=None, period=0.01, window=0.005, threshold=1e-4,
           kept=10000, warn=None):
     """What this machine gives a thread isolated as the loop would be (``priority``,
