@@ -3,8 +3,9 @@
 Every error a user can cause (bad input, a missing or corrupt FMU, a system that does not
 fit together, a failed build) is a ``HeliCosimError``, so that a script catches one type;
 the command line prints the same message as its one-line error. This module imports
-nothing, so that ``import heli_cosim`` stays cheap.
+nothing of ours, so that ``import heli_cosim`` stays cheap.
 """
+import errno
 
 
 class HeliCosimError(Exception):
@@ -15,10 +16,22 @@ class UsageError(HeliCosimError, ValueError):
     """A command-line option or API argument is wrong (an unknown mission, a bad value)."""
 
 
+# a disk full, a quota reached, a device failing: the machine's fault, not the input's
+MACHINE_FAULTS = {errno.ENOSPC, errno.EDQUOT, errno.EIO}
+
+
 def error_line(error):
     """The one line that reports an error: its message; for a file error, the file and
     the reason (an OSError's str() has its errno in front)."""
     if isinstance(error, OSError) and not isinstance(error, HeliCosimError):
-        return f"{error.filename or ''}: {error.strerror or error}"
+        if error.filename is None:
+            return error.strerror or str(error)
+        return f"{error.filename}: {error.strerror or error}"
     return str(error)
+
+
+def is_machine_fault(error):
+    """Whether an error is the machine's (a full disk, an I/O error): a failed run, exit 1,
+    not bad input; the same input runs once there is room."""
+    return isinstance(error, OSError) and error.errno in MACHINE_FAULTS
 

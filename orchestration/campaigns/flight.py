@@ -88,9 +88,9 @@ def prepared(flight, cluster):
 def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
     """The cases (any iterable; ``total`` their number where it has no len()) on the
     cluster, each result told to ``on_result(result)`` as it finishes (the journal), none
-    kept here: returns the timing. Ctrl-C cancels the runs not yet done: the runs done
-    are kept, the cluster is shut down as always, and ``interrupted`` in the timing says
-    so."""
+    kept here: returns the timing. Ctrl-C (or SIGTERM) cancels the runs not yet done: the
+    runs done are kept, the cluster is shut down as always, and ``interrupted`` in the
+    timing names the signal (False where none came)."""
     began = time.perf_counter()
     from .cluster import dask_client, run_cases      # (Dask only where it is used)
     with catching_sigint() as interrupted:
@@ -99,7 +99,7 @@ def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
             done, cpu, timed = run_cases(client, cases, fmus, settings,
                                          interrupted=interrupted, on_result=on_result,
                                          total=total)
-        stopped = interrupted()
+        stopped = interrupted.name if interrupted() else False    # (SIGINT, SIGTERM)
     wall = time.perf_counter() - began
     return {"workers": workers, "wall_time_s": wall,
             "runs_per_minute": 60 * done / wall if wall else None,

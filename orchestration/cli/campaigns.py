@@ -1,5 +1,6 @@
 """``heli-cosim montecarlo`` and ``heli-cosim sweep``: their options parsed into a Flight
 and a Cluster, the campaign functions called (heli_cosim.campaigns), the results printed."""
+import signal
 import sys
 from pathlib import Path
 
@@ -33,10 +34,12 @@ def cluster_of(args):
 
 
 def _interrupted(report, total, table):
-    """The line of a campaign stopped by Ctrl-C; exit 130 as for an interrupted run."""
-    print(f"heli-cosim: campaign interrupted after {report['runs_done']} of {total} runs; "
-          f"their rows kept in {table}", file=sys.stderr)
-    return 130
+    """The line of a campaign stopped by Ctrl-C or SIGTERM; exit 128 + the signal (130,
+    143) as for an interrupted run; --resume goes on from its journal."""
+    name = report["interrupted"] if isinstance(report["interrupted"], str) else "SIGINT"
+    print(f"heli-cosim: campaign interrupted by {name} after {report['runs_done']} of "
+          f"{total} runs; their rows kept in {table} (--resume goes on)", file=sys.stderr)
+    return 128 + signal.Signals[name]
 
 
 def cmd_montecarlo(args):

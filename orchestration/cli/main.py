@@ -14,7 +14,7 @@ from pathlib import Path
 from ..building import python_fmus as build
 from ..building.platforms import DEFAULT_PLATFORMS, PLATFORMS
 from ..analysis.tracking import LOOP_COLUMNS, format_summary
-from ..errors import HeliCosimError, UsageError, error_line
+from ..errors import HeliCosimError, UsageError, error_line, is_machine_fault
 from ..simulation.interrupt import catching_sigint
 from ..simulation.master import COUPLINGS
 from ..simulation.runner import (DEFAULT_STEP, chosen_implementations, make_system, multirate,
@@ -48,21 +48,24 @@ def run_times(args, experiment=None):
     return _run_times(args.mission, args.stop_time, args.step_size, experiment)
 
 
-def _report_failure(result, folder, label):
-    """The one line of a run that did not complete; exit 1, or 130 (128 + SIGINT) for
-    the user's Ctrl-C."""
+def _report_failure(result, folder, label, stop=None, report=None):
+    """The one line of a run that did not complete; exit 1, or 128 + the signal (130 for
+    the user's Ctrl-C, 143 for a scheduler's SIGTERM: interrupt.py)."""
+    unwritten = (report or {}).get("summary_not_written")
+    summary = (f"; summary.json not written: {unwritten}" if unwritten else
+               f"; summary: {Path(folder) / 'summary.json'}" if report else "")
     if result.interrupted:
         kept = ("no results kept" if result.last_time is None else
                 f"results up to t = {result.last_time:g} s kept in "
                 f"{Path(folder) / 'results.csv'}")
-        print(f"heli-cosim: {label} {result.error}; {kept}", file=sys.stderr)
-        return 130
+        print(f"heli-cosim: {label} {result.error}; {kept}{summary}", file=sys.stderr)
+        return stop.exit_code() if stop is not None else 130
     if result.last_time is None:
-        print(f"heli-cosim: {label} failed before its first step: {result.error}",
+        print(f"heli-cosim: {label} failed before its first step: {result.error}{summary}",
               file=sys.stderr)
     else:
         print(f"heli-cosim: {label} stopped: {result.error}; results up to "
-              f"t = {result.last_time:g} s kept in {Path(folder) / 'results.csv'}",
+              f"t = {result.last_time:g} s kept in {Path(folder) / 'results.csv'}{summary}",
               file=sys.stderr)
     return 1
 
@@ -89,7 +92,7 @@ def _cmd_run(args):
     for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")
     if not result.completed:
-        return _report_failure(result, out, "run")
+        return _report_failure(result, out, "run", interrupted, report)
     for name, how in report.get("model_exchange", {}).items():
         events = ", ".join(f"{n} {what}" for what, n in how["events"].items() if n)
         print(f"{name}: model exchange, integrated by {how['integrator']}, relative "
@@ -392,7 +395,7 @@ def main(argv=None):
         return _exit_after_fatal(args.run(args))
     except (HeliCosimError, ValueError, RuntimeError, OSError) as error:
         print(f"heli-cosim: error: {error_line(error)}", file=sys.stderr)
-        return 2
+        return 1 if is_machine_fault(error) else 2
     except KeyboardInterrupt:           # Ctrl-C outside a run's own handling
         print("heli-cosim: interrupted", file=sys.stderr)
         return 130

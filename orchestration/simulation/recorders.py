@@ -2,6 +2,7 @@
 communication point (``time`` and ``<component>.<variable>`` for every output)."""
 import csv
 import io
+import os
 import queue
 import threading
 from operator import itemgetter
@@ -18,31 +19,69 @@ FEED_BLOCKS = 512        # compiled-loop chunks (~90 kB each) queued for the wri
 
 
 class CsvRecorder:
-    """Streams rows to a CSV file and flushes each one, so a run that dies keeps every row
-    up to its last good step. The compiled loop's chunks are formatted and written by a
-    thread of its own (csvformat.c, the GIL released), beside the loop."""
+    """Streams rows to a CSV file, each written at once (no buffer of ours), so a run that
+    dies keeps every row up to its last good step. The compiled loop's chunks are
+    formatted and written by a thread of its own (csvformat.c, the GIL released), beside
+    the loop.
+
+    A write that fails (a full disk, a quota, an I/O error) is not raised into the loop:
+    the file is cut back to its last whole row (a partial row would be a short last row
+    to every reader), the rows after it are dropped, and ``failure`` holds the error,
+    ``last_time`` the time of the last row kept; the runner sees ``failure`` at the next
+    step and ends the run there as a failed run (runner.py)."""
 
     def __init__(self, path):
         self.path = path
-        self._file = None
-        self._thread, self._failure = None, None
+        self._fd = None
+        self._thread = None
+        self.failure = None          # the OSError that stopped the writing, if any
+        self.last_time = None        # the time of the last whole row in the file
+        self._end = 0                # the bytes of whole rows written
+        self._line = _Lines()
 
     def open(self, columns):
-        self._file = open(self.path, "w", newline="")
-        self._writer = csv.writer(self._file)
-        self._writer.writerow(columns)
-        self._file.flush()
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        self._write(self._line(columns))
+
+    def _write(self, data, times=None):
+        """Write ``data`` (whole rows; ``times`` the time of each); on a failure, cut the
+        file back to the last whole row (of a block of floats, the last whole one of the
+        block) and keep the error."""
+        if self.failure is not None:
+            return
+        view, done = memoryview(data), 0
+        try:
+            while done < len(view):
+                done += os.write(self._fd, view[done:])
+        except OSError as error:
+            kept = 0
+            if times is not None and len(times) > 1:     # floats: no newline in a cell
+                whole = bytes(view[:done]).rfind(b"\n") + 1
+                kept = bytes(view[:whole]).count(b"\n")
+                done = whole
+            else:
+                done = 0
+            if kept:
+                self.last_time = float(times[kept - 1])
+            self._end += done
+            self.failure = error
+            try:
+                os.ftruncate(self._fd, self._end)        # (cutting needs no room)
+            except OSError:
+                pass
+            return
+        self._end += done
+        if times is not None and len(times):
+            self.last_time = float(times[-1])
 
     def record(self, row):
         """One row: a float as its repr (17 digits, exact), an int as its digits (exact,
         a UInt64 beyond 2^53 too), a String as its text, a Binary value as hex."""
+        line = self._line([cell(v) for v in row])
         if self._thread is not None:             # after blocks: in their order
-            line = io.StringIO(newline="")
-            csv.writer(line).writerow([cell(v) for v in row])
-            self._blocks.put(line.getvalue().encode(self._file.encoding))
+            self._blocks.put((line, row[:1]))
             return
-        self._writer.writerow([cell(v) for v in row])
-        self._file.flush()
+        self._write(line, row[:1])
 
     def prepare_rows(self):
         """Start the writer thread now, before a paced loop's first period (and build the
@@ -51,7 +90,6 @@ class CsvRecorder:
 
     def _start_rows(self):
         if self._thread is None:
-            self._file.flush()
             csvformat.library()
             self._blocks = queue.Queue(maxsize=FEED_BLOCKS)
             self._thread = threading.Thread(target=self._write_blocks, daemon=True,
@@ -62,35 +100,50 @@ class CsvRecorder:
         """A block of Real rows (the compiled loop's chunk), written with the same text as
         ``record`` by the writer thread; ``close`` waits for it."""
         self._start_rows()
-        self._blocks.put(np.array(rows, dtype=np.float64))   # (the loop reuses its buffer)
+        block = np.array(rows, dtype=np.float64)          # (the loop reuses its buffer)
+        self._blocks.put((block, block[:, 0]))
 
     def _write_blocks(self):
-        """The writer thread: each block's text to the file as it comes; on a failure
-        (a full disk) the blocks that follow are taken and dropped, and close says so."""
+        """The writer thread: each block's text to the file as it comes; after a failure
+        (a full disk) the blocks that follow are taken and dropped."""
         realtime.background()                    # this thread: off a paced loop's CPU
-        out = self._file.buffer
         while True:
-            block = self._blocks.get()
-            if block is None:
+            item = self._blocks.get()
+            if item is None:
                 return
-            if self._failure is not None:
+            block, times = item
+            if self.failure is not None:
                 continue
             try:
-                out.write(block if isinstance(block, bytes) else csvformat.rows_text(block))
-                out.flush()
-            except (OSError, ValueError) as error:
-                self._failure = error
+                text = block if isinstance(block, bytes) else csvformat.rows_text(block)
+            except (OSError, ValueError) as error:      # (the formatter's own failure)
+                self.failure = error
+                continue
+            self._write(text, times)
 
     def close(self):
+        """Wait for the writer thread, close the file; ``failure`` says if rows were lost."""
         thread, self._thread = self._thread, None
         if thread is not None:
             self._blocks.put(None)
             thread.join()
-            if self._failure is not None:
-                raise OSError(f"{self.path}: writing the rows failed: {self._failure}")
-        if self._file:
-            self._file.close()
-            self._file = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+class _Lines:
+    """CSV lines as bytes, as Python's csv module writes them (one writer reused)."""
+
+    def __init__(self):
+        self._text = io.StringIO(newline="")
+        self._writer = csv.writer(self._text)
+
+    def __call__(self, cells):
+        self._text.seek(0)
+        self._text.truncate()
+        self._writer.writerow(cells)
+        return self._text.getvalue().encode("utf-8")
 
 
 def cell(value):

@@ -10,10 +10,11 @@ import contextlib
 import json
 import os
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..building import python_fmus as build
+from ..cache import writing
 from ..fmi import values
 from ..analysis.tracking import MISSIONS
 from ..analysis.verdict import lost_warning
@@ -315,12 +316,16 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     loop = LoopRecorder(mission, (att.get("v_min", -16.55), att.get("v_max", 16.55)),
                         stops=plant_stops(system), rows=expected)   # (master.run checks)
     recorders = [loop] + ([rows] if rows is not None else [])
+    csv = None
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        recorders.insert(0, CsvRecorder(out_dir / "results.csv"))
+        csv = CsvRecorder(out_dir / "results.csv")
+        recorders.insert(0, csv)
+    reserve = _Reserved(out_dir)             # room for summary.json, should the disk fill
     progress, done = _progress_bar(n, label)
     with contextlib.ExitStack() as stack:
+        stack.callback(reserve.release)
         painter = None
         if out_dir is not None:
             from .painter import Painter
@@ -329,13 +334,19 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
                 background_process(getattr(painter, "_process", None), pacer)
         try:
             result = master.run(stop_time, recorders, record_every=record_every,
-                                progress=progress, interrupted=interrupted, pacer=pacer)
+                                progress=progress, interrupted=_stop_request(interrupted, csv),
+                                pacer=pacer)
         finally:
             done()
+        result = _as_written(result, csv, interrupted)
         report = loop.report()
         data = loop.series.arrays() if report else {}
         report.update(completed=result.completed, error=result.error, steps=result.steps,
                       coupling=coupling, wall_time_s=master.timing["total"])
+        if not result.completed:               # where it stopped, and why
+            report.update(last_row_s=result.last_time,
+                          interrupted=getattr(interrupted, "name", None) or True
+                          if result.interrupted else False)
         report["interfaces"] = {n: system.interface(n) for n in system.components}
         report["how_run"] = {n: system.route(n)[1] for n in system.components
                                     if system.route(n)[1]}
@@ -357,16 +368,77 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
                 warn(line)
             if out_dir is not None:
                 from .pacing_figure import plot_pacing
-                plot_pacing(pacer, out_dir / "pacing.png", label)
+                _written_or_told(lambda: plot_pacing(pacer, out_dir / "pacing.png", label),
+                                 warn)
         if out_dir is not None:
-            (out_dir / "summary.json").write_text(json.dumps(report, indent=2))
-            if data and len(data["time"]) > 1:
+            reserve.release()
+            try:
+                with writing(out_dir / "summary.json") as path:
+                    path.write_text(json.dumps(report, indent=2))
+            except OSError as error:         # (a full disk: the command's line says so)
+                report["summary_not_written"] = error.strerror or str(error)
+            if data and len(data["time"]) > 1 and csv.failure is None and \
+                    "summary_not_written" not in report:
                 painter.draw(data, out_dir / "responses.png", label,
                              report.get("tracking", {}).get("lost_at_s"))
         lost = lost_warning(report.get("tracking"))
         if lost and warn:
             warn(lost)
     return result, data, report
+
+
+class _Reserved:
+    """Room kept in the output folder for summary.json (a hidden file of RESERVE bytes,
+    written before the run, removed just before the summary is): a disk that results.csv
+    fills still takes the summary, which says where the run stopped. Nothing is kept
+    where there is no room even for that."""
+    RESERVE = 256 * 1024            # a summary is 2 to 20 kB
+
+    def __init__(self, folder):
+        self.path = None if folder is None else Path(folder) / ".summary.json.reserved"
+        if self.path is not None:
+            try:
+                with open(self.path, "wb") as f:
+                    f.write(bytes(self.RESERVE))
+            except OSError:
+                self.release()
+
+    def release(self):
+        if self.path is not None:
+            self.path.unlink(missing_ok=True)
+            self.path = None
+
+
+def _stop_request(interrupted, csv):
+    """The master's stop request: the caller's (a signal), or results.csv's writing
+    failed (a full disk: nothing more can be kept, so the run ends at the next step)."""
+    if csv is None:
+        return interrupted
+    return lambda: csv.failure is not None or bool(interrupted and interrupted())
+
+
+def _as_written(result, csv, interrupted):
+    """The run's result as the files have it: a run whose rows could not all be written
+    failed (exit 1), at the last whole row kept, naming the file and the cause; a
+    signal other than Ctrl-C named in the interruption's message."""
+    if csv is not None and csv.failure is not None:
+        cause = csv.failure.strerror or str(csv.failure)
+        return replace(result, completed=False, interrupted=False, last_time=csv.last_time,
+                       error=f"{csv.path}: writing the rows failed: {cause}")
+    name = getattr(interrupted, "name", None)
+    if result.interrupted and name not in (None, "SIGINT"):
+        return replace(result, error=f"{result.error} by {name}")
+    return result
+
+
+def _written_or_told(write, warn):
+    """A figure written, or where it cannot be (a full disk), the user warned."""
+    try:
+        write()
+    except OSError as error:
+        if warn is None:
+            raise
+        warn(f"{error.filename or 'a figure'}: not written: {error.strerror or error}")
 
 
 @dataclass

@@ -178,8 +178,8 @@ def test_a_thinned_line_is_bounded_and_keeps_every_bins_peaks():
 def test_a_failed_write_of_the_rows_is_named_and_the_rows_before_it_are_kept(tmp_path,
                                                                               monkeypatch):
     """The compiled loop's chunks are written by the recorder's thread; if a write fails
-    (a full disk), close() names the file and the failure, and the rows written before
-    it are in the file, whole."""
+    (a full disk), the recorder keeps the failure and the time of its last row, and the
+    rows written before it are in the file, whole (a real full disk: test_faults.py)."""
     from heli_cosim.simulation import csvformat, recorders
     written = []
     real = csvformat.rows_text
@@ -197,8 +197,8 @@ def test_a_failed_write_of_the_rows_is_named_and_the_rows_before_it_are_kept(tmp
               for k in range(0, 5000, 500)]
     for block in blocks:
         recorder.record_rows(block)
-    with pytest.raises(OSError, match="results.csv: writing the rows failed: .*No space"):
-        recorder.close()
+    recorder.close()
+    assert recorder.failure.errno == 28 and recorder.last_time == blocks[2][-1, 0]
     assert path.read_bytes().decode() == "time,x\r\n" + "".join(
         csvformat.csv_text(b.tolist()) for b in blocks[:3])
 
