@@ -161,3 +161,36 @@ def test_a_real_one_and_a_half_gigabyte_bomb_is_refused_at_once(tmp_path, monkey
         bounded.extract(path, tmp_path / "out")
     assert time.perf_counter() - started < 1.0
     assert not (tmp_path / "out" / "resources" / "zeros.bin").exists()
+
+
+def test_a_bomb_within_the_size_limit_is_refused_by_its_ratio(archive, tmp_path, capsys,
+                                                             monkeypatch):
+    """64 MB of zeros in the plant FMU (64 kB packed, 1000:1), under the default 2 GiB
+    limit: refused by its expansion, naming the archive, the FMU and the member, exit 2,
+    nothing of it left in the cache; with an explicit limit (a trusted file) it runs."""
+    bomb, plant = with_bomb_in_plant(archive, tmp_path, 64 * MB)
+    monkeypatch.delenv(bounded.ENVIRONMENT, raising=False)
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("HELI_COSIM_CACHE", str(cache))
+    code, _, err = cli(capsys, "run", "--system", bomb, "--stop-time", "0.5",
+                       "--out", tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"bomb.ssp: {plant}: resources/zeros.bin: expands to more than" in err
+    assert f"over {bounded.RATIO} times its compressed size" in err
+    assert not [p for p in cache.rglob("*") if p.is_file() and p.stat().st_size > MB]
+    assert not list(cache.rglob("*.partial"))
+    code, _, err = cli(capsys, "run", "--system", bomb, "--stop-time", "0.5",
+                       "--out", tmp_path / "trusted", "--max-unpacked-size", "1G")
+    assert code == 0, err
+
+
+def test_real_members_stay_within_the_ratio(archive):
+    """Our FMUs' members (binaries, XML, Python sources): far below the ratio."""
+    import io
+    with zipfile.ZipFile(archive) as ssp:
+        for name in ssp.namelist():
+            if name.endswith(".fmu"):
+                with zipfile.ZipFile(io.BytesIO(ssp.read(name))) as fmu:
+                    for info in fmu.infolist():
+                        if info.compress_size:
+                            assert info.file_size < bounded.RATIO / 4 * info.compress_size
