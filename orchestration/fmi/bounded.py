@@ -17,12 +17,12 @@ the temporary folder a member was unpacked into: ``shown`` gives the name an unp
 file is known by.
 """
 import os
-import re
 import shutil
 import zipfile
 from pathlib import Path, PurePosixPath
 
-from ..errors import HeliCosimError, UsageError
+from ..cache import parse_size as _parse_size
+from ..errors import HeliCosimError
 
 ENVIRONMENT = "HELI_COSIM_MAX_UNPACKED_SIZE"
 DEFAULT_LIMIT = 2 * 1024 ** 3           # 2 GiB, per member and per archive
@@ -34,7 +34,6 @@ DEFAULT_LIMIT = 2 * 1024 ** 3           # 2 GiB, per member and per archive
 FLOOR = 4 * 1024 ** 2
 RATIO = 100
 _CHUNK = 1 << 20
-_UNITS = {"": 1, "K": 1024, "M": 1024 ** 2, "G": 1024 ** 3, "T": 1024 ** 4}
 _SHOWN = {}                              # unpacked path -> "archive: member"
 
 
@@ -44,10 +43,7 @@ class ArchiveError(HeliCosimError):
 
 def parse_size(text, what="--max-unpacked-size"):
     """Bytes of '2G', '500M', '64K' or '1048576' (powers of 1024)."""
-    match = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)i?B?\s*", str(text), re.IGNORECASE)
-    if not match or float(match.group(1)) <= 0:
-        raise UsageError(f"{what} {text}: a positive size in bytes, or with K, M, G or T")
-    return int(float(match.group(1)) * _UNITS[match.group(2).upper()])
+    return _parse_size(text, what)
 
 
 def limit():
