@@ -75,19 +75,24 @@ def _warn(text):
 
 
 def _cmd_run(args):
-    with catching_sigint() as interrupted:
-        done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
-                   args.system, args.stop_time, args.step_size, args.out, args.record_every,
-                   args.loop_tolerance, args.loop_iterations, warn=_warn,
-                   interrupted=interrupted, real_time=args.real_time, native=args.native,
-                   fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
-                   allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
-                   call_timeout=args.call_timeout, rt_priority=args.rt_priority,
-                   component_steps=args.component_steps,
-                   implementations=args.implementation, ticks=args.tick,
-                   clocked=args.clocked,
-                   cpu=args.cpu, deadline_miss=args.deadline_miss,
-                   spin=None if args.spin_us is None else args.spin_us * 1e-6)
+    with catching_sigint() as interrupted:       # (the whole command: its lines too)
+        return _run_and_report(args, interrupted)
+
+
+def _run_and_report(args, interrupted):
+    """Run (runner.run) and print the outcome; the exit status."""
+    done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
+               args.system, args.stop_time, args.step_size, args.out, args.record_every,
+               args.loop_tolerance, args.loop_iterations, warn=_warn,
+               interrupted=interrupted, real_time=args.real_time, native=args.native,
+               fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
+               allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
+               call_timeout=args.call_timeout, rt_priority=args.rt_priority,
+               component_steps=args.component_steps,
+               implementations=args.implementation, ticks=args.tick,
+               clocked=args.clocked,
+               cpu=args.cpu, deadline_miss=args.deadline_miss,
+               spin=None if args.spin_us is None else args.spin_us * 1e-6)
     result, report, out = done.result, done.report, Path(args.out)
     for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")

@@ -12,11 +12,13 @@ handler that only raises a flag; the master looks at it after every step of its 
 loop and after every chunk (500 rows) of its compiled loop, where a signal is only seen
 once the chunk returns to Python, and ends the run there: results kept, summary written,
 instances freed, the isolation context left, exit 128 + the signal's number (130 for
-SIGINT, 143 for SIGTERM). A second SIGTERM is not caught: it ends the process at once, as
-an operator who sends it twice expects. An FMU error that names KeyboardInterrupt (the
+SIGINT, 143 for SIGTERM). A second SIGTERM ends the process at once, by its default
+action, as an operator who sends it twice expects (a watcher thread sees it at once, even
+while the main thread is inside a compiled chunk). An FMU error that names KeyboardInterrupt (the
 default handler, e.g. a script's run) counts as an interruption too.
 """
 import contextlib
+import os
 import signal
 import threading
 
@@ -53,6 +55,39 @@ class Stop:
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+def _watch(read_end, stop):
+    """The watcher thread: Python runs a signal's handler only between bytecodes of the
+    main thread, which may be inside a compiled chunk or an FMU's call for a while; the
+    interpreter's C handler writes each signal's number to the wakeup pipe at once, so a
+    second SIGTERM ends the process here, by the default action, without waiting."""
+    terms = 0
+    while True:
+        try:
+            data = os.read(read_end, 64)
+        except OSError:
+            return
+        if not data:
+            return
+        for number in data:
+            if number in CAUGHT and stop.number is None:
+                stop.number = number
+            if number == signal.SIGTERM:
+                terms += 1
+                if terms > 1:
+                    _die(signal.SIGTERM)
+
+
+def _die(number):
+    """The default action of ``number`` now, from any thread (libc's signal(), as
+    Python's own may only be called from the main thread)."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.signal.restype = ctypes.c_void_p
+    libc.signal.argtypes = [ctypes.c_int, ctypes.c_void_p]
+    libc.signal(number, None)                    # SIG_DFL
+    os.kill(os.getpid(), number)
+
+
 @contextlib.contextmanager
 def catching_sigint():
     """``with catching_sigint() as interrupted:`` ``interrupted()`` tells whether SIGINT
@@ -63,9 +98,23 @@ def catching_sigint():
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
+    read_end, write_end = os.pipe()
+    os.set_blocking(write_end, False)
+    try:
+        wakeup = signal.set_wakeup_fd(write_end, warn_on_full_buffer=False)
+    except ValueError:                           # (an embedding that forbids it)
+        wakeup = None
+    watcher = threading.Thread(target=_watch, args=(read_end, stop), daemon=True,
+                               name="signal watcher")
+    watcher.start()
     previous = {number: signal.signal(number, stop.caught) for number in CAUGHT}
     try:
         yield stop
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)
+        if wakeup is not None:
+            signal.set_wakeup_fd(wakeup)
+        os.close(write_end)                      # the watcher reads its end and ends
+        watcher.join()
+        os.close(read_end)
