@@ -71,7 +71,7 @@ class Journal:
             with open(self.path, "w", newline="") as f:
                 csv.writer(f).writerow(self.columns)
                 _sync(f)
-        self._file = open(self.path, "ab")
+        self._file = open(self.path, "ab", buffering=0)
         self._synced = time.monotonic()
 
     def _resume(self, manifest):
@@ -113,9 +113,17 @@ class Journal:
         """A finished run's row, in the file at once (flushed; synced every second)."""
         line = io.StringIO()
         csv.writer(line).writerow([cell(row.get(c, "")) for c in self.columns])
-        self.offsets[row[self.key]] = self._file.tell()
-        self._file.write(line.getvalue().encode())
-        self._file.flush()
+        start, data = self._file.tell(), memoryview(line.getvalue().encode())
+        try:
+            done = 0
+            while done < len(data):                # (unbuffered: a short write goes on)
+                done += self._file.write(data[done:])
+        except OSError as error:                   # a full disk: the table cut back to
+            self._file.truncate(start)             # its last whole row, readable
+            raise OSError(error.errno, f"{error.strerror}: run {row[self.key]}'s row not "
+                          f"kept; the table ends at its last whole row (--resume goes on "
+                          f"once there is room)", str(self.path)) from None
+        self.offsets[row[self.key]] = start
         if time.monotonic() - self._synced >= SYNC_EVERY:
             os.fsync(self._file.fileno())
             self._synced = time.monotonic()
@@ -126,16 +134,21 @@ class Journal:
         _sync(self._file)
         self._file.close()
         partial = self.path.with_name(f".{self.path.name}.partial")
-        with open(self.path, "rb") as source, open(partial, "wb") as f:
-            f.write(source.readline())
-            for key in sorted(self.offsets):
-                source.seek(self.offsets[key])
-                line = source.readline()
-                self.offsets[key] = f.tell()            # (where the row is from now on)
-                f.write(line)
-            _sync(f)
-        partial.replace(self.path)
-        self._file = open(self.path, "ab")
+        offsets = {}
+        try:
+            with open(self.path, "rb") as source, open(partial, "wb") as f:
+                f.write(source.readline())
+                for key in sorted(self.offsets):
+                    source.seek(self.offsets[key])
+                    line = source.readline()
+                    offsets[key] = f.tell()             # (where the row is from now on)
+                    f.write(line)
+                _sync(f)
+            partial.replace(self.path)
+            self.offsets = offsets
+        finally:                     # (a full disk: the table as it was, whole, kept)
+            partial.unlink(missing_ok=True)
+            self._file = open(self.path, "ab", buffering=0)
 
     def close(self):
         if not self._file.closed:
