@@ -27,3 +27,19 @@ def need_program(name, package=None):
     if path is None:
         missing(f"{name} is not installed (Debian: apt-get install {package or name})")
     return path
+
+
+def mounted_tmpfs(path, size):
+    """A tmpfs of ``size`` (e.g. "2m") mounted on ``path`` (a full disk made for real);
+    missing() where it cannot be (not root, or a container without CAP_SYS_ADMIN).
+    Returns the unmount function (lazy, so a process still in it does not stop it)."""
+    import subprocess
+    path.mkdir(parents=True, exist_ok=True)
+    if os.geteuid() != 0:
+        missing("mounting a tmpfs for the full-disk tests needs root (run them as root)")
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        missing(f"mount -t tmpfs refused ({done.stderr.strip()}): the full-disk tests need "
+                f"CAP_SYS_ADMIN (a privileged container)")
+    return lambda: subprocess.run(["umount", "-l", str(path)], capture_output=True)
