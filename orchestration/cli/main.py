@@ -75,7 +75,7 @@ def _warn(text):
 
 
 def _cmd_run(args):
-    with catching_sigint() as interrupted:       # (the whole command: its lines too)
+    with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
         return _run_and_report(args, interrupted)
 
 

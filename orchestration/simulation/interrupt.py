@@ -89,11 +89,13 @@ def _die(number):
 
 
 @contextlib.contextmanager
-def catching_sigint():
+def catching_sigint(then_ignore=False):
     """``with catching_sigint() as interrupted:`` ``interrupted()`` tells whether SIGINT
     or SIGTERM arrived since (``interrupted.name`` which); the previous handlers are back
-    afterwards. Off the main thread (where no handler can be installed) nothing is caught
-    and ``interrupted()`` stays False."""
+    afterwards, or with ``then_ignore`` (a command whose work is done, that only exits)
+    SIGTERM ignored from then on: a SIGTERM after the results are whole changes nothing.
+    Off the main thread (where no handler can be installed) nothing is caught and
+    ``interrupted()`` stays False."""
     stop = Stop()
     if threading.current_thread() is not threading.main_thread():
         yield stop
@@ -111,6 +113,8 @@ def catching_sigint():
     try:
         yield stop
     finally:
+        if then_ignore:
+            previous[signal.SIGTERM] = signal.SIG_IGN
         for number, handler in previous.items():
             signal.signal(number, handler)
         if wakeup is not None:

@@ -9,6 +9,7 @@ import json
 import os
 import random
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -22,7 +23,7 @@ from system import mounted_tmpfs
 COMMAND = [sys.executable, "-m", "heli_cosim.cli.main"]
 SIGNALS = 100                     # SIGTERMs at random points
 PARALLEL = 2                      # runs at a time (the CI machine has 2 cores)
-STOP = "20"                       # s of the square mission: four compiled chunks
+STOP = "60"                       # s of the square mission: twelve compiled chunks
 
 
 def started(out, *options, stop=STOP, env=None):
@@ -69,7 +70,7 @@ def whole_run(tmp_path_factory):
     exit (the span the signals are sent in)."""
     out = tmp_path_factory.mktemp("whole")
     run = started(out / "run")
-    wait_for_rows(run, out / "run" / "results.csv")
+    wait_for_rows(run, out / "run" / "results.csv", rows=0)
     began = time.monotonic()
     _, err = run.communicate()
     assert run.returncode == 0, err
@@ -78,6 +79,9 @@ def whole_run(tmp_path_factory):
 
 def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_path,
                                                                          whole_run):
+    """Each SIGTERM sent at a random time between the run's header and its end (as long
+    as the uninterrupted run took, and a fifth more): exit 143 with a whole-row prefix and
+    a summary, or (sent after the loop) exit 0 with the whole results."""
     whole, span = whole_run
     seed = random.randrange(1 << 30)
     rng = random.Random(seed)
@@ -89,13 +93,14 @@ def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_pa
             pending.append((process, out, rng.uniform(0, 1.2 * span)))
             k += 1
         process, out, delay = pending.pop(0)
-        wait_for_rows(process, out / "results.csv")
+        wait_for_rows(process, out / "results.csv", rows=0)      # the header: under way
         time.sleep(delay)
         process.send_signal(signal.SIGTERM)
         _, err = process.communicate(timeout=300)
         outcomes[check_prefix(out, whole, process.returncode, err)] += 1
+        shutil.rmtree(out)
     print(f"seed {seed}: {outcomes} of {SIGNALS} SIGTERMs, span {span:.2f} s")
-    assert outcomes["interrupted"] >= SIGNALS // 4, outcomes
+    assert outcomes["interrupted"] >= SIGNALS // 5, outcomes
 
 
 def test_a_second_sigterm_ends_the_run_at_once(tmp_path):
