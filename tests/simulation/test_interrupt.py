@@ -1,5 +1,6 @@
 """Ctrl-C during a run: one line saying where the run was interrupted, the results up to
 there kept, exit 130 (128 + SIGINT), not an FMU's failure."""
+import json
 import re
 import signal
 import subprocess
@@ -48,13 +49,15 @@ def test_ctrl_c_ends_the_run_with_130_and_keeps_its_results(tmp_path, loop):
     assert code == 130, err
     assert len(err.strip().splitlines()) == 1, err
     found = re.fullmatch(r"heli-cosim: run interrupted at t = ([\d.]+) s; results up to "
-                         r"t = ([\d.]+) s kept in (.*)", err.strip())
+                         r"t = ([\d.]+) s kept in (.*); summary: (.*)", err.strip())
     assert found, err
     stopped, kept = float(found[1]), float(found[2])
     times = np.loadtxt(found[3], delimiter=",", skiprows=1)[:, 0]
     assert times[-1] == pytest.approx(kept) and 0 < kept <= stopped < 5000
     assert np.allclose(np.diff(times), 0.01)
     assert "doStep" not in err and "KeyboardInterrupt" not in err
+    summary = json.loads(Path(found[4]).read_text())
+    assert summary["interrupted"] == "SIGINT" and summary["last_row_s"] == times[-1]
 
 
 def test_keyboard_interrupt_inside_an_fmu_is_an_interruption(tmp_path):
