@@ -146,8 +146,22 @@ def _held(target):
     lock = _lock_of(target)
     f = _HELD.get(str(lock))
     if f is None:
+        if len(_HELD) % 256 == 255:
+            _more_files()
         f = _HELD[str(lock)] = open(lock, "a")
     return f
+
+
+def _more_files():
+    """A process that holds many entries (a worker of a campaign over many archives)
+    raises its soft limit of open files to the hard one, as it nears it."""
+    try:
+        import resource
+        soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+        if soft != resource.RLIM_INFINITY and len(_HELD) > soft // 2:
+            resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
+    except (ImportError, ValueError, OSError):
+        pass
 
 
 def _used(lock):
@@ -258,7 +272,12 @@ def _disk_bytes(path):
     try:
         if not path.is_dir() or path.is_symlink():
             return path.lstat().st_blocks * 512
-        return sum(p.lstat().st_blocks * 512 for p in path.rglob("*"))
+        total = 0
+        for top, _, names in os.walk(path):
+            for name in names:
+                with contextlib.suppress(OSError):
+                    total += os.lstat(os.path.join(top, name)).st_blocks * 512
+        return total
     except OSError:
         return 0
 
@@ -268,7 +287,9 @@ def entries(folder=None):
     first."""
     folder = Path(folder) if folder else cache_dir()
     found = []
-    for lock in folder.rglob(".*.lock") if folder.is_dir() else ():
+    locks = [Path(top, name) for top, _, names in os.walk(folder)   # (folders that go
+             for name in names if name.startswith(".") and name.endswith(".lock")]  # meanwhile: skipped)
+    for lock in locks:
         target = lock.with_name(lock.name[1:-len(".lock")])
         if target.exists():
             try:
@@ -276,12 +297,27 @@ def entries(folder=None):
             except OSError:
                 continue
             found.append(Entry(target, _disk_bytes(target), used, lock))
-    for memo in (folder / "remembered").glob("*/*"):
+    for memo in _listed(folder / "remembered", 2):
         try:
             found.append(Entry(memo, memo.lstat().st_blocks * 512, memo.stat().st_mtime))
         except OSError:
             pass
     return sorted(found, key=lambda e: e.used)
+
+
+def _listed(folder, depth):
+    """The paths ``depth`` levels below ``folder`` (none of a folder that went)."""
+    paths = [Path(folder)]
+    for _ in range(depth):
+        paths = [p / name for p in paths for name in _names(p)]
+    return paths
+
+
+def _names(folder):
+    try:
+        return os.listdir(folder)
+    except OSError:
+        return []
 
 
 def _evict(entry):

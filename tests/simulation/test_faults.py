@@ -4,6 +4,7 @@ few MB as the full disk of a run's output, of a campaign's table and of the cach
 
 Each interrupted run must leave a results.csv that is a prefix, to the byte and ending at
 a whole row, of the same run uninterrupted, and a summary.json saying where it stopped."""
+import contextlib
 import csv
 import json
 import os
@@ -27,9 +28,19 @@ STOP = "60"                       # s of the square mission: twelve compiled chu
 
 
 def started(out, *options, stop=STOP, env=None):
-    return subprocess.Popen([*COMMAND, "run", "--mission", "square", "--stop-time", stop,
-                             *options, "--out", str(out)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True, env=env)
+    """The run; its standard error into a file beside ``out`` (not a pipe: the figure's
+    process, in the background, holds the command's standard error until it is done)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out.with_name(out.name + ".err"), "w") as err:
+        return subprocess.Popen([*COMMAND, "run", "--mission", "square", "--stop-time", stop,
+                                 *options, "--out", str(out)], stdout=subprocess.DEVNULL,
+                                stderr=err, env=env)
+
+
+def ended(process, out, timeout=300):
+    """The exit status and the standard error of a run ``started`` gave."""
+    process.wait(timeout=timeout)
+    return process.returncode, out.with_name(out.name + ".err").read_text()
 
 
 def wait_for_rows(process, path, rows=1, guard=300):
@@ -43,6 +54,15 @@ def wait_for_rows(process, path, rows=1, guard=300):
             pass
         assert time.monotonic() < deadline, "the run wrote no rows"
         time.sleep(0.005)
+
+
+def children(pid):
+    """The processes a run started (its figure's painter), by /proc."""
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return []
+    return [int(c) for c in text.split()]
 
 
 def check_prefix(out, whole, code, err):
@@ -72,16 +92,20 @@ def whole_run(tmp_path_factory):
     run = started(out / "run")
     wait_for_rows(run, out / "run" / "results.csv", rows=0)
     began = time.monotonic()
-    _, err = run.communicate()
-    assert run.returncode == 0, err
-    return (out / "run" / "results.csv").read_bytes(), time.monotonic() - began
+    while not (out / "run" / "summary.json").exists() and run.poll() is None:
+        time.sleep(0.005)
+    span = time.monotonic() - began
+    code, err = ended(run, out / "run")
+    assert code == 0, err
+    return (out / "run" / "results.csv").read_bytes(), span
 
 
 def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_path,
                                                                          whole_run):
     """Each SIGTERM sent at a random time between the run's header and its end (as long
-    as the uninterrupted run took, and a fifth more): exit 143 with a whole-row prefix and
-    a summary, or (sent after the loop) exit 0 with the whole results."""
+    as the uninterrupted run took from its header to its summary, and a fifth more): exit
+    143 with a whole-row prefix and a summary, or (sent after the loop) exit 0 with the
+    whole results."""
     whole, span = whole_run
     seed = random.randrange(1 << 30)
     rng = random.Random(seed)
@@ -95,10 +119,13 @@ def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_pa
         process, out, delay = pending.pop(0)
         wait_for_rows(process, out / "results.csv", rows=0)      # the header: under way
         time.sleep(delay)
+        painters = children(process.pid)
         process.send_signal(signal.SIGTERM)
-        _, err = process.communicate(timeout=300)
-        outcomes[check_prefix(out, whole, process.returncode, err)] += 1
-        shutil.rmtree(out)
+        outcomes[check_prefix(out, whole, *ended(process, out))] += 1
+        for pid in painters:             # its figure is not what is tested: CPU spared
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+        shutil.rmtree(out, ignore_errors=True)
     print(f"seed {seed}: {outcomes} of {SIGNALS} SIGTERMs, span {span:.2f} s")
     assert outcomes["interrupted"] >= SIGNALS // 5, outcomes
 
@@ -112,8 +139,8 @@ def test_a_second_sigterm_ends_the_run_at_once(tmp_path):
     time.sleep(0.05)
     sent = time.monotonic()
     run.send_signal(signal.SIGTERM)
-    run.communicate(timeout=60)
-    assert run.returncode == -signal.SIGTERM and time.monotonic() - sent < 2.0
+    code, err = ended(run, tmp_path / "run", timeout=60)
+    assert code == -signal.SIGTERM and time.monotonic() - sent < 2.0, err
 
 
 def test_a_real_time_run_on_sigterm_leaves_its_isolation(tmp_path):
@@ -124,8 +151,8 @@ def test_a_real_time_run_on_sigterm_leaves_its_isolation(tmp_path):
     run = started(out, "--real-time", "1", "--rt-priority", "10", stop="600")
     wait_for_rows(run, out / "results.csv", rows=50)
     run.send_signal(signal.SIGTERM)
-    _, err = run.communicate(timeout=60)
-    assert run.returncode == 143, err
+    code, err = ended(run, out, timeout=60)
+    assert code == 143, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] == "SIGTERM" and "real_time" in summary
     assert (out / "pacing.png").is_file()          # drawn after the isolation ended
