@@ -86,15 +86,19 @@ def check_prefix(out, whole, code, err):
 
 @pytest.fixture(scope="module")
 def whole_run(tmp_path_factory):
-    """The uninterrupted run's results.csv, and the seconds from its first row to its
-    exit (the span the signals are sent in)."""
+    """The uninterrupted run's results.csv, and the seconds from its header to its last
+    rows (the span the signals are sent in)."""
     out = tmp_path_factory.mktemp("whole")
     run = started(out / "run")
     wait_for_rows(run, out / "run" / "results.csv", rows=0)
-    began = time.monotonic()
+    began = grew = time.monotonic()
+    size = 0
     while not (out / "run" / "summary.json").exists() and run.poll() is None:
-        time.sleep(0.005)
-    span = time.monotonic() - began
+        now = (out / "run" / "results.csv").stat().st_size
+        if now != size:
+            size, grew = now, time.monotonic()
+        time.sleep(0.002)
+    span = grew - began                 # from the header to the last rows
     code, err = ended(run, out / "run")
     assert code == 0, err
     return (out / "run" / "results.csv").read_bytes(), span
@@ -102,10 +106,10 @@ def whole_run(tmp_path_factory):
 
 def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_path,
                                                                          whole_run):
-    """Each SIGTERM sent at a random time between the run's header and its end (as long
-    as the uninterrupted run took from its header to its summary, and a fifth more): exit
-    143 with a whole-row prefix and a summary, or (sent after the loop) exit 0 with the
-    whole results."""
+    """Each SIGTERM sent at a random time after the run's header, up to a quarter past
+    the time the uninterrupted run took from its header to its last rows: exit 143 with a
+    whole-row prefix and a summary, or (sent after the loop) exit 0 with the whole
+    results."""
     whole, span = whole_run
     seed = random.randrange(1 << 30)
     rng = random.Random(seed)
@@ -114,7 +118,7 @@ def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_pa
         while k < SIGNALS and len(pending) < PARALLEL:
             out = tmp_path / f"r{k}"
             process = started(out)
-            pending.append((process, out, rng.uniform(0, 1.2 * span)))
+            pending.append((process, out, rng.uniform(0, 1.25 * span)))
             k += 1
         process, out, delay = pending.pop(0)
         wait_for_rows(process, out / "results.csv", rows=0)      # the header: under way
@@ -127,7 +131,7 @@ def test_sigterm_at_a_hundred_random_points_leaves_a_prefix_and_a_summary(tmp_pa
                 os.kill(pid, signal.SIGKILL)
         shutil.rmtree(out, ignore_errors=True)
     print(f"seed {seed}: {outcomes} of {SIGNALS} SIGTERMs, span {span:.2f} s")
-    assert outcomes["interrupted"] >= SIGNALS // 5, outcomes
+    assert outcomes["interrupted"] >= SIGNALS // 4, outcomes
 
 
 def test_a_second_sigterm_ends_the_run_at_once(tmp_path):
@@ -154,9 +158,10 @@ def test_a_real_time_run_on_sigterm_leaves_its_isolation(tmp_path):
     code, err = ended(run, out, timeout=60)
     assert code == 143, err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["interrupted"] == "SIGTERM" and "real_time" in summary
-    assert (out / "pacing.png").is_file()          # drawn after the isolation ended
-    assert os.sched_getscheduler(0) == os.SCHED_OTHER
+    assert summary["interrupted"] == "SIGTERM"
+    isolation = summary["real_time"]["isolation"]
+    assert isolation["rt_priority"] in (10, None)    # (None: refused, with a warning)
+    assert (out / "pacing.png").is_file()          # drawn after the isolation was left
 
 
 def test_a_campaign_on_sigterm_keeps_its_rows_and_resumes(tmp_path):
