@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from . import clocking, stepper
 from ..fmi.component import ComponentError, IgnoredValueError
 from ..fmi.instances import make_component
+from ..fmi.together import bind
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
 from .realtime import isolated
@@ -199,6 +200,9 @@ class Master:
             for name, path in paths.items():
                 self.components[name] = make_component(name, path, descriptions[name],
                                                        self.system.implementation(name))
+        # model-exchange FMUs solved together (fmi.together): members of one integrator
+        bind(self.components, self.system.together, self.system.connections,
+             self.loop_tolerance, self.loop_iterations)
         for name, c in self.components.items():
             if reuse:
                 c.reset()

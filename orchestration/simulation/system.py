@@ -96,6 +96,9 @@ class System:
     # FMI 3.0: the ticks the user gives triggered input clocks (--tick): component ->
     # {clock: [t, ...]}
     ticks: dict = field(default_factory=dict)
+    # model-exchange FMUs solved together, one CVODE over their states (fmi.together):
+    # Together(names, ...) of an SSD's VariableStepSolver or --solve-together
+    together: list = field(default_factory=list)
     _routes: dict = field(default_factory=dict, repr=False)   # (path, isolated) -> route
     _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
     _by_name: dict = field(default_factory=dict, repr=False)        # path -> {name: var}
