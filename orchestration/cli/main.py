@@ -82,7 +82,7 @@ def _cmd_run(args):
                    call_timeout=args.call_timeout, rt_priority=args.rt_priority,
                    component_steps=args.component_steps,
                    implementations=args.implementation, ticks=args.tick,
-                   clocked=args.clocked,
+                   clocked=args.clocked, solve_together=args.solve_together,
                    cpu=args.cpu, deadline_miss=args.deadline_miss,
                    spin=None if args.spin_us is None else args.spin_us * 1e-6)
     result, report, out = done.result, done.report, Path(args.out)
@@ -92,7 +92,11 @@ def _cmd_run(args):
         return _report_failure(result, out, "run")
     for name, how in report.get("model_exchange", {}).items():
         events = ", ".join(f"{n} {what}" for what, n in how["events"].items() if n)
-        print(f"{name}: model exchange, integrated by {how['integrator']}, relative "
+        together = how.get("solved_together")
+        if together and name != together[0]:
+            continue                          # (a group: said once)
+        print(f"{', '.join(together) + ': solved together' if together else name + ': model exchange'}"
+              f", integrated by {how['integrator']}, relative "
               f"tolerance {how['relative_tolerance']:g}; events: {events or 'none'}")
     if "errors_deg" not in report:
         print(f"completed {report['steps']} steps; the system lacks the paper's loop "
@@ -279,6 +283,11 @@ def parser():
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
     _add_run_options(r)
+    r.add_argument("--solve-together", action="append", default=[], metavar="NAME,NAME",
+                   help="model-exchange FMUs integrated as one ODE (one CVODE over "
+                   "their states, their connections solved at every evaluation), a "
+                   "block stepped at the communication step towards the others; "
+                   "repeatable (one group each)")
     r.add_argument("--no-rcita", action="store_true", help="switch the travel channel's "
                    "robust compensating input off")
     r.add_argument("--record-every", type=int, default=1, metavar="N",

@@ -216,6 +216,45 @@ def chosen_implementations(system, implementations):
         system.interface(name)               # (one the FMU lacks: refused naming both)
 
 
+def solved_together(system, groups, warn=None):
+    """Give the system the groups of model-exchange FMUs to solve together (--solve-together
+    NAME,NAME, repeatable: texts, or lists of names), beside those its SSD asks for
+    (fmi.together); every group checked: known components, each in one group only, none
+    isolated, each with a model-exchange interface (refused naming it, bad input).
+    ``warn`` is told of an SSD's solver that a run replaces by CVODE."""
+    from ..fmi.together import Together
+    asked = [Together(tuple(n.strip() for n in g.split(",") if n.strip()) if isinstance(g, str)
+                      else tuple(g)) for g in groups or ()]
+    seen = {}
+    for together in list(system.together) + asked:
+        option = f"--solve-together {','.join(together.names)}" \
+            if together.asked_by == "--solve-together" else together.asked_by
+        if len(together.names) < 2:
+            raise UsageError(f"{option}: name two components or more (one alone is "
+                             "integrated on its own already)")
+        for name in together.names:
+            if name not in system.components:
+                raise UsageError(f"{option}: {name}: unknown component; the system has "
+                                 f"{', '.join(system.components)}")
+            if name in seen:
+                raise UsageError(f"{option}: {name} is solved together with "
+                                 f"{', '.join(seen[name].names)} already "
+                                 f"({seen[name].asked_by})")
+            seen[name] = together
+            if system.is_isolated(name):
+                raise UsageError(f"{option}: {name} runs in a process of its own "
+                                 "(--isolate); members of a group run in the master's")
+            if system.implementation(name) not in ("any", "ModelExchange"):
+                raise UsageError(f"{option}: {name} asks for implementation="
+                                 f"\"{system.implementation(name)}\"; solved together it "
+                                 "runs its model exchange")
+    system.together = list(system.together) + asked
+    for name in seen:
+        system.interface(name)           # (an FMU without model exchange: refused, named)
+    for line in system.replaced if warn else ():
+        warn(line)
+
+
 def given_ticks(system, ticks):
     """Give the system the user's ticks of triggered input clocks (--tick)."""
     if isinstance(ticks, dict):
@@ -388,7 +427,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         native=False, fmi_version=2, coupling="ordered", ssd_name=None,
         allow_ignored_values=False, isolate=None, call_timeout=None, rt_priority=None,
         cpu=None, deadline_miss="warn", spin=None, component_steps=None,
-        implementations=(), ticks=(), clocked=False):
+        implementations=(), ticks=(), clocked=False, solve_together=()):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -405,7 +444,9 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     of the step (master.py); ``implementations`` ("NAME=KIND" texts or {NAME: KIND}): the
     interface each named component runs (an SSP component's implementation); ``ticks``
     ("NAME.CLOCK=T,T" texts or {NAME: {CLOCK: [T]}}): ticks of triggered input clocks;
-    ``clocked``: our controllers as clocked FMI 3.0 FMUs (with native, fmi_version 3)."""
+    ``clocked``: our controllers as clocked FMI 3.0 FMUs (with native, fmi_version 3);
+    ``solve_together`` ("NAME,NAME" texts or lists of names): model-exchange FMUs solved
+    as one ODE (fmi.together), beside the groups the SSD asks for."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
@@ -418,6 +459,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         isolated(system, isolate, call_timeout)
         multirate(system, component_steps, step)
         chosen_implementations(system, implementations)
+        solved_together(system, solve_together, warn)
         given_ticks(system, ticks)
         system.check()
         unconnected = system.unconnected_inputs()

@@ -37,6 +37,7 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 from ..fmi import bounded
+from .ssd_solvers import solution, solver_of
 from .ssd_units import (FLOATS, SSP2_TYPES, TRANSFORMATIONS, TYPES, SsdError, chain,
                         conversion, enumeration_items, local, read_units, transformation,
                         typed)
@@ -131,6 +132,9 @@ class Structure:
                                           # CoSimulation or ModelExchange (SSP 1.0 5.3.1)
     step_sizes: dict = field(default_factory=dict)       # flat component -> its own
                                           # communication step (OSP's StepSizeHint)
+    together: list = field(default_factory=list)         # fmi.together.Together: systems
+                                          # OMSimulator solves as one ODE (ssd_solvers)
+    replaced: list = field(default_factory=list)         # lines: solvers a run replaces
 
 
 @dataclass(frozen=True)
@@ -189,6 +193,7 @@ class _Reader:
         self.systems, self.edges, self.bindings = {}, [], []
         self.parameters, self.parameter_units, self.bound = {}, {}, set()
         self.oms = None
+        self.together, self.replaced = [], []       # (ssd_solvers)
 
     def note(self, where, what):
         self.elements.append((where, what))
@@ -264,7 +269,8 @@ class _Reader:
                                         f"{'.'.join(node[1]) or 'top'}' is fed by nothing")
         return Structure(root.get("name"), self.version, self.components, links,
                          self.parameters, experiment, self.elements, self.unconnected,
-                         self.parameter_units, self.implementations, self.step_sizes)
+                         self.parameter_units, self.implementations, self.step_sizes,
+                         self.together, self.replaced)
 
     def system(self, el, path, where):
         if el.find(q("ssd:SignalDictionaries")) is not None:
@@ -293,9 +299,35 @@ class _Reader:
         holder = el.find(q("ssd:Connections"))
         for c in [] if holder is None else holder:
             self.connection(c, path, where)
-        known = self.annotations(el, where, known=(OMS_ANNOTATION,) if not path else ())
-        self.oms = known.get(OMS_ANNOTATION) if not path else self.oms
+        oms = self.annotations(el, where, known=(OMS_ANNOTATION,)).get(OMS_ANNOTATION)
+        self.oms = oms if not path else self.oms
+        if oms:
+            self.solved(oms, path, where)
         self.add_bindings(el, ("system", path), where)
+
+    def flat_components(self, path):
+        """The flat names of the components of system ``path`` and of its subsystems."""
+        names = []
+        for kind, value in self.systems[path].values():
+            names += [value] if kind == "component" else self.flat_components(value)
+        return names
+
+    def solved(self, oms, path, where):
+        """A system's OMSimulator solver carried out or replaced (ssd_solvers)."""
+        names = self.flat_components(path)
+        together, note, replaced, exchange = solution(oms[0], NS, names, where)
+        if together:
+            self.together.append(together)
+        for name in names if exchange else ():
+            if self.implementations[name] == "any":
+                self.implementations[name] = "ModelExchange"
+        if replaced:
+            self.replaced.append(replaced)
+        if note:
+            self.note(oms[1], note)
+        elif path and solver_of(oms[0], NS)[0]:
+            self.note(oms[1], "ignored: a subsystem's fixed-step master (the run's step is "
+                      "the top system's)")
 
     def component(self, el, path, where):
         self.check(el, where, BASE | {"name", "type", "source", "implementation"},
@@ -486,9 +518,10 @@ class _Reader:
         if step is not None and step.get("stepSize") and experiment.step_size is None:
             experiment.step_size = float(step.get("stepSize"))
             self.note(oms[1], "communication step: OMSimulator FixedStepMaster stepSize")
-        elif oms:
-            self.note(oms[1], "not used: the OSP step comes first" if step is not None
-                      and experiment.step_size is not None else "ignored: no FixedStepMaster")
+        elif oms and step is not None and experiment.step_size is not None:
+            self.note(oms[1], "not used: the OSP step comes first")
+        elif oms and solver_of(oms[0], NS)[0] is None:
+            self.note(oms[1], "ignored: no FixedStepMaster")
         return experiment
 
     # -- parameters ---------------------------------------------------------------------

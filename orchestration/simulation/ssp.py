@@ -242,7 +242,8 @@ def read_ssp(path, workdir, ssd_name=None):
         components[name] = fmu
     e = structure.experiment
     system = System(components, connections_of(structure), structure.parameters,
-                    dict(structure.implementations), step_sizes=dict(structure.step_sizes))
+                    dict(structure.implementations), step_sizes=dict(structure.step_sizes),
+                    together=list(structure.together), replaced=list(structure.replaced))
     system.structure = structure
     return system, Experiment(e.start_time, e.stop_time, e.step_size)
 

@@ -99,6 +99,8 @@ class System:
     # model-exchange FMUs solved together, one CVODE over their states (fmi.together):
     # Together(names, ...) of an SSD's VariableStepSolver or --solve-together
     together: list = field(default_factory=list)
+    # what the SSD asked for that a run replaces (ssd_solvers): lines for the terminal
+    replaced: list = field(default_factory=list)
     _routes: dict = field(default_factory=dict, repr=False)   # (path, isolated) -> route
     _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
     _by_name: dict = field(default_factory=dict, repr=False)        # path -> {name: var}
@@ -127,8 +129,11 @@ class System:
         self.description(component)          # a missing or corrupt FMU is named now
 
     def implementation(self, component):
-        """What the component asks for: any, CoSimulation or ModelExchange."""
-        return self.implementations.get(component, "any")
+        """What the component asks for: any, CoSimulation or ModelExchange (a member of a
+        group solved together: ModelExchange, unless it asks for another)."""
+        default = "ModelExchange" if any(component in g.names for g in self.together) \
+            else "any"
+        return self.implementations.get(component, default)
 
     def interface(self, component):
         """The FMU's interface the component runs (standards.interface), or a
@@ -394,7 +399,8 @@ def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
     components = {name: Path((fmus or {}).get(name) or ssd_file.parent / source)
                   for name, source in structure.components.items()}
     return System(components, connections_of(structure), structure.parameters,
-                  dict(structure.implementations), step_sizes=dict(structure.step_sizes))
+                  dict(structure.implementations), step_sizes=dict(structure.step_sizes),
+                  together=list(structure.together), replaced=list(structure.replaced))
 
 
 __all__ = ["System", "Connection", "SystemDescriptionError", "read_system", "ComponentError"]
