@@ -111,7 +111,7 @@ def test_every_members_events_are_met(reference):
     assert before[-1] < 0 < after[0]
 
 
-def oms_ssp(path, om, solver='description="cvode" relativeTolerance="1e-8"'):
+def oms_ssp(path, om, solver='description="cvode" relativeTolerance="1e-8"', nested=True):
     """An SSP as OMSimulator writes a strongly coupled system: a top system (weakly
     coupled, FixedStepMaster) holding a system of two model-exchange FMUs with its
     oms:VariableStepSolver, the halves coupled through its connections."""
@@ -133,16 +133,18 @@ def oms_ssp(path, om, solver='description="cvode" relativeTolerance="1e-8"'):
             'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
             'xmlns:oms="https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/'
             'schema/oms.xsd" name="MassSpring" version="1.0">'
-            '<ssd:System name="Root"><ssd:Elements><ssd:System name="sc"><ssd:Elements>'
+            + ('<ssd:System name="Root"><ssd:Elements>' if nested else "")
+            + '<ssd:System name="sc"><ssd:Elements>'
             + part(1, ("x1", "v1"), "x2") + part(2, ("x2", "v2"), "x1")
             + '</ssd:Elements><ssd:Connections>'
             '<ssd:Connection startElement="s1" startConnector="x1" endElement="s2" '
             'endConnector="x1"/><ssd:Connection startElement="s2" startConnector="x2" '
             'endElement="s1" endConnector="x2"/></ssd:Connections>'
             + annotation(f'<oms:VariableStepSolver {solver}/>') + '</ssd:System>'
-            '</ssd:Elements>'
-            + annotation('<oms:FixedStepMaster description="oms-ma" stepSize="0.01"/>')
-            + '</ssd:System><ssd:DefaultExperiment startTime="0" stopTime="1"/>'
+            + ('</ssd:Elements>'
+               + annotation('<oms:FixedStepMaster description="oms-ma" stepSize="0.01"/>')
+               + '</ssd:System>' if nested else "")
+            + '<ssd:DefaultExperiment startTime="0" stopTime="1"/>'
             '</ssd:SystemStructureDescription>')
     with zipfile.ZipFile(path, "w") as z:
         z.writestr("SystemStructure.ssd", text)
@@ -171,6 +173,23 @@ def test_an_oms_strongly_coupled_system_is_solved_together(om, whole, tmp_path, 
         rows = list(csv.reader(f))
     data = {name: np.array([float(r[i]) for r in rows[1:]]) for i, name in enumerate(rows[0])}
     assert off(data, whole, "sc.") < 1e-6
+
+
+def test_a_strongly_coupled_top_system_is_solved_together(om, whole, tmp_path, capsys):
+    """The top system itself strongly coupled (its VariableStepSolver, no FixedStepMaster):
+    no longer "ignored: no FixedStepMaster" and co-simulated, but solved together, the
+    communication points at the run's step."""
+    archive = oms_ssp(tmp_path / "top.ssp", om, nested=False)
+    assert main(["validate", "--system", str(archive)]) == 0
+    shown = capsys.readouterr().out
+    assert "ignored: no FixedStepMaster" not in shown and "solved together: one CVODE " \
+        "over the states of s1, s2" in shown, shown
+    assert main(["run", "--system", str(archive), "--step-size", "0.05",
+                 "--out", str(tmp_path / "out")]) == 0
+    with open(tmp_path / "out" / "results.csv") as f:
+        rows = list(csv.reader(f))
+    data = {name: np.array([float(r[i]) for r in rows[1:]]) for i, name in enumerate(rows[0])}
+    assert len(data["time"]) == 21 and off(data, whole) < 1e-6
 
 
 def test_a_solver_we_replace_is_said(om, tmp_path, capsys):
