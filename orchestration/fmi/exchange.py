@@ -186,16 +186,26 @@ class ExchangeComponent(Component):
                                      f"failed at t = {now:g} s: {error}") from None
             self.time = now
             self._call("setTime", self._fmu.setTime, now)
-            step_event = False
-            if self.md.modelExchange.needsCompletedIntegratorStep:
-                step_event, terminate = self._call("completedIntegratorStep",
-                                                   self._fmu.completedIntegratorStep)
-                if terminate:
-                    self.ended(now)
-            time_event = _same(now, self._next_event)
-            if time_event or state_event or step_event:
-                self.events["time"] += time_event
-                self.events["state"] += bool(state_event)
-                self.events["step"] += bool(step_event)
+            if counted(self.events, _same(now, self._next_event), state_event,
+                       self.completed_step(now)):
                 self._event(now)
         self.time = end
+
+    def completed_step(self, now):
+        """completedIntegratorStep where the FMU needs it: whether it asks for event mode
+        (a step event); its terminateSimulation ends the run."""
+        if not self.md.modelExchange.needsCompletedIntegratorStep:
+            return False
+        enter, terminate = self._call("completedIntegratorStep",
+                                      self._fmu.completedIntegratorStep)
+        if terminate:
+            self.ended(now)
+        return bool(enter)
+
+
+def counted(events, time_event, state_event, step_event):
+    """The events met at a point counted by kind; whether there is one."""
+    events["time"] += bool(time_event)
+    events["state"] += bool(state_event)
+    events["step"] += bool(step_event)
+    return bool(time_event or state_event or step_event)

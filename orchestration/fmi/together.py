@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass
 
 from .component import EVENT_ITERATIONS, Component, ComponentError
-from .exchange import RELATIVE_TOLERANCE, ExchangeComponent, _HeldInputs, _same
+from .exchange import RELATIVE_TOLERANCE, ExchangeComponent, _HeldInputs, _same, counted
 from .standards import ERROR
 from .values import size
 
@@ -58,6 +58,17 @@ def _at(pointer, offset):
     return ctypes.cast(address, ctypes.POINTER(ctypes.c_double))
 
 
+def _reported(callback):
+    """A CVODE callback that keeps our failure and returns -1 (CVODE stops) for it."""
+    def reporting(self, *args):
+        try:
+            return callback(self, *args)
+        except Exception as error:
+            self.failure = self.failure or error
+            return -1
+    return reporting
+
+
 def _solver_class():
     """fmpy's CVodeSolver, whose callbacks report a failure of ours to CVODE (a negative
     return: it stops) instead of letting ctypes print it and go on; the failure is kept
@@ -66,20 +77,8 @@ def _solver_class():
 
     class Solver(CVodeSolver):
         failure = None
-
-        def f(self, t, y, ydot, user_data):
-            try:
-                return super().f(t, y, ydot, user_data)
-            except Exception as error:
-                self.failure = self.failure or error
-                return -1
-
-        def g(self, t, y, gout, user_data):
-            try:
-                return super().g(t, y, gout, user_data)
-            except Exception as error:
-                self.failure = self.failure or error
-                return -1
+        f = _reported(CVodeSolver.f)
+        g = _reported(CVodeSolver.g)
     return Solver
 
 
@@ -348,19 +347,9 @@ class SolvedTogether:
                 m.time = now
             self._set_time(now)
             self.solve()
-            step_event = False
-            for m in self.members:
-                if m.md.modelExchange.needsCompletedIntegratorStep:
-                    enter, terminate = m._call("completedIntegratorStep",
-                                               m._fmu.completedIntegratorStep)
-                    if terminate:
-                        m.ended(now, "completedIntegratorStep")
-                    step_event = step_event or enter
-            time_event = _same(now, self._next_event)
-            if time_event or state_event or step_event:
-                self.events["time"] += time_event
-                self.events["state"] += bool(state_event)
-                self.events["step"] += bool(step_event)
+            step_event = [m.completed_step(now) for m in self.members]  # (every one)
+            if counted(self.events, _same(now, self._next_event), state_event,
+                       any(step_event)):
                 self._event(now)
         for m in self.members:
             m.time = end
