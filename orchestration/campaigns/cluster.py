@@ -70,7 +70,7 @@ def dask_client(workers=None, scheduler=None, tls=None):
     certificates ``tls``, security_of), else on a new local cluster of ``workers``
     single-threaded processes (default: one per core). A scheduler that cannot be reached
     or refuses us is one line naming it, not Dask's traceback."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
     if scheduler:
         security = security_of(tls)
         try:
@@ -89,9 +89,17 @@ def dask_client(workers=None, scheduler=None, tls=None):
         n = workers or os.cpu_count() or 1
         if n < 1:
             raise ValueError(f"--workers must be at least 1, got {n}")
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=40)
+        cluster = local_cluster(n)
         client = Client(cluster)
+        try:
+            client.wait_for_workers(n, timeout=WORKERS_START_S)
+        except (TimeoutError, OSError) as error:
+            client.close()
+            cluster.close()
+            raise HeliCosimError(
+                f"local Dask workers: {len(client.nthreads())} of {n} started within "
+                f"{WORKERS_START_S:g} s ({type(error).__name__}: {error}); each is "
+                f"'{sys.executable} -m dask spec': run it to see why") from None
     try:
         yield client
     finally:
@@ -198,6 +206,7 @@ def threads(client):
     return max(1, sum(client.nthreads().values()))
 
 
+WORKERS_START_S = 60   # s: local workers that have not joined by then will not
 BATCH = 16           # runs a task at most
 TASK_SECONDS = 0.5   # what a task's runs should take: Dask's cost a task is ~1-5 ms
 IN_FLIGHT = 3        # tasks a worker thread submitted at once: queued ahead, bounded
@@ -219,3 +228,19 @@ def _bar(total):
         return None
     from tqdm import tqdm
     return tqdm(total=total, desc="runs", unit="run")
+
+
+def local_cluster(n):
+    """A scheduler in this process and ``n`` single-threaded workers, each in a process
+    started as a command of its own (``python -m dask spec``), not by multiprocessing from
+    this one: a spawned process re-imports the caller's main module, which, in a script
+    without an ``if __name__ == "__main__":`` guard, starts the campaign again inside the
+    worker (Dask's "bootstrapping phase" error, "Nanny failed to start"). Each worker
+    keeps its nanny, which restarts it where an FMU kills it."""
+    from distributed import Scheduler, SpecCluster
+    from distributed.deploy.subprocess import SubprocessWorker
+    worker = {"cls": SubprocessWorker,
+              "options": {"worker_kwargs": {"nthreads": 1, "silence_logs": 40}}}
+    return SpecCluster(workers={i: worker for i in range(n)}, worker=worker,
+                       scheduler={"cls": Scheduler, "options": {"dashboard_address": ":0"}},
+                       silence_logs=40)

@@ -148,3 +148,29 @@ def test_compare_with_native_fmi3_fmus_gives_the_same_table(tmp_path, capsys):
     native = heli_cosim.compare("hover", stop_time=40, native=True, fmi_version=3)
     assert native.summaries["with RCITA"]["errors_deg"] == \
         python.summaries["with RCITA"]["errors_deg"]
+
+
+UNGUARDED = """import heli_cosim
+m = heli_cosim.montecarlo(runs=2, spread=0.3, seed=1, workers=2, stop_time=2, output_dir={out!r})
+print("rows", len(m.table), sorted(set(map(str, m.table["status"]))))
+"""
+
+
+@pytest.mark.parametrize("how", ["file", "stdin", "-c"])
+def test_a_campaign_from_a_script_without_a_main_guard(tmp_path, how):
+    """The README's API lines pasted into a script (no ``if __name__ == "__main__":``),
+    fed to ``python -`` or ``python -c``: the local workers are processes of their own,
+    which do not run the caller's script again (a spawned worker would re-import it and
+    start the campaign inside itself)."""
+    import subprocess
+    source = UNGUARDED.format(out=str(tmp_path / "mc"))
+    script = tmp_path / "taste.py"
+    script.write_text(source)
+    argv, given = {"file": ([str(script)], None), "stdin": (["-"], source),
+                   "-c": (["-c", source], None)}[how]
+    done = subprocess.run([sys.executable, *argv], input=given, capture_output=True,
+                          text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "rows 2 ['completed']" in done.stdout, done.stdout
+    assert "bootstrapping phase" not in done.stderr
+    assert "Traceback" not in done.stderr, done.stderr[-3000:]
