@@ -26,7 +26,11 @@ hierarchy level take precedence over lower levels, i.e. bindings at a system lev
 precedence over bindings at a sub-system or component level". So the value closest to
 the top wins: an archive's integrator overrides a packaged component's defaults. A
 value bound to a system connector reaches the component connectors it is connected
-to. The standard ignores values that match nothing; this reader refuses them (a typo
+to, and wins over a value bound to such a connector itself at any level (a parameter
+connection): a binding gives a start value, applied before initialisation (5.2.3),
+while a connection gives its target the value of its source (5.3.2), and only one
+connection may feed a parameter (5.3.2.1); OMSimulator runs it so. ``validate
+--system`` lists each value so overridden. The standard ignores values that match nothing; this reader refuses them (a typo
 would otherwise vanish), as ``System.check`` refuses unknown variables.
 """
 import posixpath
@@ -88,8 +92,10 @@ def q(name):
 
 def qname(tag):
     """'ssd:System' for '{...SystemStructureDescription}System'."""
+    if not tag.startswith("{"):                  # an element without a namespace
+        return tag
     uri, _, name = tag[1:].rpartition("}")
-    return f"{PREFIX.get(uri, uri)}:{name}" if uri else name
+    return f"{PREFIX.get(uri, uri)}:{name}"
 
 
 @dataclass(frozen=True)
@@ -142,40 +148,55 @@ class Connector:
 
 
 class _Archive:
-    """Files of an .ssp zip, an unpacked folder, or the folder of a bare .ssd."""
+    """Files of an .ssp zip, an unpacked folder, or the folder of a bare .ssd.
+
+    In a zip a source names a member: nothing outside it exists. A folder or a bare .ssd
+    is on the user's disk, and other engines (libcosim) resolve its sources relative to
+    the SSD, '..' included (SSP 1.0 and 2.0, chapter 3: files are referenced by relative
+    URIs; a folder's FMUs may lie beside it, ``../fmi2/X.fmu``); ``folder`` is where."""
 
     def __init__(self, source):
         self.path = Path(source)
-        self.zip = self.bare = None
+        self.zip = self.bare = self.folder = None
         if self.path.is_dir():
+            self.folder = self.path
             self.names = {p.relative_to(self.path).as_posix() for p in self.path.rglob("*")
                           if p.is_file()}
         elif self.path.is_file() and zipfile.is_zipfile(self.path):
             self.zip = zipfile.ZipFile(self.path)
             self.names = set(self.zip.namelist())
         elif self.path.is_file() and self.path.suffix.lower() == ".ssd":
-            self.bare, self.names = self.path.name, {self.path.name}
+            self.bare, self.names, self.folder = self.path.name, {self.path.name}, \
+                self.path.parent
         elif self.path.is_file():
             raise SsdError(f"{self.path}: neither an SSP archive (zip) nor an .ssd file")
         else:
             raise SsdError(f"{self.path}: not found")
 
+    def has(self, name):
+        return name in self.names or (self.folder is not None
+                                      and (self.folder / name).is_file())
+
     def read(self, name, where):
-        if name not in self.names:
+        if not self.has(name):
             raise SsdError(f"{where}: '{name}' is not in {self.path.name}")
         if self.zip:
             return bounded.read_member(self.zip, name, self.path.name)
-        return ((self.path.parent if self.bare else self.path) / name).read_bytes()
+        return (self.folder / name).read_bytes()
 
 
-def _resolve(base, uri, where):
-    """A relative URI of the archive as a path in it; anything else is refused."""
+def _resolve(base, uri, where, inside=True):
+    """A relative URI as a path relative to the archive's root; ``inside`` (a zip): it
+    must stay in the archive. URI schemes, absolute paths, queries and fragments are
+    refused everywhere: a system on disk that names other machines' files is not run."""
     parts = urlsplit(uri)
     path = posixpath.normpath(posixpath.join(base, unquote(parts.path)))
-    if parts.scheme or parts.netloc or parts.query or parts.fragment or uri.startswith("/") \
-            or path.startswith("../") or path == "..":
+    if parts.scheme or parts.netloc or parts.query or parts.fragment or uri.startswith("/"):
+        raise SsdError(f"{where}: source=\"{uri}\": only relative paths are read (no URI "
+                       "scheme, absolute path or fragment)")
+    if inside and (path.startswith("../") or path == ".."):
         raise SsdError(f"{where}: source=\"{uri}\": only relative paths inside the archive "
-                       "are read (no URI scheme, fragment or '..' out of it)")
+                       "are read (no '..' out of it)")
     return path
 
 
@@ -188,7 +209,11 @@ class _Reader:
         self.implementations, self.step_sizes = {}, {}
         self.systems, self.edges, self.bindings = {}, [], []
         self.parameters, self.parameter_units, self.bound = {}, {}, set()
+        self.applied = {}             # (component, variable) -> (rank, value, where, via)
         self.oms = None
+
+    def resolve(self, uri, where):
+        return _resolve(self.base, uri, where, inside=self.archive.zip is not None)
 
     def note(self, where, what):
         self.elements.append((where, what))
@@ -311,9 +336,11 @@ class _Reader:
                            "CoSimulation, ModelExchange and ScheduledExecution")
         if el.get("source") is None:
             raise SsdError(f"{where}: no source (a component without implementation)")
-        source = _resolve(self.base, el.get("source"), where)
-        if not self.archive.bare and source not in self.archive.names:
-            raise SsdError(f"{where}: {source} is not in the archive")
+        source = self.resolve(el.get("source"), where)
+        if not self.archive.bare and not self.archive.has(source):
+            raise SsdError(f"{where}: {source} is not in the archive" if self.archive.zip
+                           else f"{where}: {source} is not found (beside the SSD, in "
+                           f"{self.archive.folder})")
         flat = ".".join(path + (el.get("name"),))
         if flat in self.components:
             raise SsdError(f"{where}: its flat name '{flat}' is another component's")
@@ -430,8 +457,9 @@ class _Reader:
     # -- flattening ---------------------------------------------------------------------
 
     def follow(self, node, unit, trans, where, seen=()):
-        """(component node, transformation, unit) of every component connector a value
-        at ``node`` reaches; system connectors that lead nowhere go to unconnected."""
+        """(component node, transformation, unit, connections passed) of every component
+        connector a value at ``node`` reaches; system connectors that lead nowhere go to
+        unconnected."""
         out = [e for e in self.edges if e[0] == node]
         if node[0] == "s" and not out:
             self.unconnected.append(f"{where} ends at connector '{node[2]}' of system "
@@ -447,7 +475,7 @@ class _Reader:
                 raise SsdError(f"{w}: {error}") from None
             new_unit = decl.unit or unit
             if dst[0] == "c":
-                yield dst, total, new_unit
+                yield dst, total, new_unit, len(seen) + 1
             else:
                 yield from self.follow(dst, new_unit, total, where, seen + (dst,))
 
@@ -456,7 +484,7 @@ class _Reader:
         for node in dict.fromkeys(e[0] for e in self.edges):
             if node[0] == "c":
                 unit = self.comp_connectors[node[1]][node[2]].unit
-                for (_, target, inp), trans, arrives in self.follow(
+                for (_, target, inp), trans, arrives, _ in self.follow(
                         node, unit, None, f"{node[1]}.{node[2]}"):
                     links.append(Link(node[1], node[2], target, inp, trans, arrives))
                     if arrives and not self.comp_connectors[target][inp].unit:
@@ -507,7 +535,7 @@ class _Reader:
         if (b.get("source") is None) == (inline is None):
             raise SsdError(f"{where}: needs either a source or ParameterValues, not both")
         if inline is None:
-            name = _resolve(self.base, b.get("source"), where)
+            name = self.resolve(b.get("source"), where)
             pset, pw = self.parse(name, where, "ssv:ParameterSet"), name
         else:
             pset = _only(inline, "ssv:ParameterSet", f"{where}/ParameterValues")
@@ -517,15 +545,15 @@ class _Reader:
         mapping = b.find(q("ssd:ParameterMapping"))
         if mapping is not None:
             values = self.mapped(values, mapping, f"{where}/ParameterMapping")
-        given = {}                           # (component, variable) -> (value, where)
+        given = {}                       # (component, variable) -> (rank, value, where)
         for name, (value, unit, units, own, pw) in values.items():
             targets = list(self.targets(level, name, pw, unit, units, own))
-            if targets and not any(node for node, _, _ in targets):
+            if targets and not any(node for node, *_ in targets):
                 continue                   # a system connector feeding nothing: unconnected
             if not targets:
                 raise SsdError(f"{pw}: '{name}' reaches no component variable (no element "
                                f"or connected connector of that name)")
-            for (_, flat, var), trans, arrives in filter(lambda t: t[0], targets):
+            for (_, flat, var), trans, arrives, via in filter(lambda t: t[0], targets):
                 decl = self.comp_connectors[flat].get(var)
                 if arrives and not (decl and decl.unit):
                     if own:
@@ -536,39 +564,65 @@ class _Reader:
                 if trans and trans.kind == "linear" and not isinstance(value, float):
                     raise SsdError(f"{pw}: a linear transformation of a non-Real value")
                 new = trans.apply(value) if trans else value
-                if given.get((flat, var), (new,))[0] != new:  # directly and through a connector
-                    raise SsdError(f"{pw}: gives {flat}.{var} the value {new!r}; "
-                                   f"{given[flat, var][1]} gives it {given[flat, var][0]!r}, at "
-                                   "the same level: no precedence decides")
-                given[flat, var] = new, pw
-                self.parameters.setdefault(flat, {})[var] = new
+                rank = via[0] if via else 0
+                same = given.get((flat, var))
+                if same and same[0] == rank and same[1] != new:    # two connections in
+                    raise SsdError(f"{pw}: gives {flat}.{var} the value {new!r}; {same[2]} "
+                                   f"gives it {same[1]!r}, at the same level and through "
+                                   "as many connections: no precedence decides")
+                given[flat, var] = rank, new, pw
+                self.apply(flat, var, new, (rank, via and via[1]), pw)
         self.note(where, f"{len(values)} parameter value(s) bound")
 
+    def apply(self, flat, var, value, rank, where):
+        """Give ``flat.var`` the value unless one that wins over it is there. ``rank``:
+        (connections the value passed, the system connector it was bound to), (0, None)
+        for a binding of the variable itself. Bindings are met lowest level first, in
+        document order, so among equal ranks the later one wins (SSP 5.2.3). A value
+        that a connection brings wins over any binding of its target: a binding gives a
+        start value before initialisation (5.2.3), a connection the value the target has
+        (5.3.2), and only one connection may feed it (5.3.2.1); of two along one chain of
+        connections the value bound upstream is the one the chain carries."""
+        old = self.applied.get((flat, var))
+        new = rank, value, where
+        win, lose = (old, new) if old and old[0][0] > rank[0] else (new, old)
+        if lose and lose[0][0] != win[0][0] and lose[1] != win[1]:
+            self.note(lose[2], f"{flat}.{var}: the run uses {win[1]!r}, which the parameter "
+                      f"connection from {win[0][1]} brings ({win[2]}), not the start value "
+                      f"{lose[1]!r} bound here: a connection overrides a binding (SSP 5.2.3, "
+                      "5.3.2)")
+        self.applied[flat, var] = win
+        self.parameters.setdefault(flat, {})[var] = win[1]
+
     def targets(self, level, name, where, unit, units, own):
-        """((component node, transformation, unit it arrives in)) of the value ``name``
-        at ``level``: its unit (None: suppressed or none) converted to the target
-        connector's, then its mapping's transformation ``own``, then along
-        connections."""
+        """((component node, transformation, unit it arrives in, via)) of the value
+        ``name`` at ``level``: its unit (None: suppressed or none) converted to the
+        target connector's, then its mapping's transformation ``own``, then along
+        connections; ``via``: None for the variable itself, else (connections passed,
+        the system connector it is bound to)."""
         def first(decl):
             conv = conversion(unit, decl.unit, units, where) if unit and decl and \
                 decl.unit else None
             return chain(conv, own), (decl.unit if decl and decl.unit else unit)
         if level[0] == "component":
             trans, arrives = first(self.comp_connectors[level[1]].get(name))
-            yield ("c", level[1], name), trans, arrives
+            yield ("c", level[1], name), trans, arrives, None
             return
         path = level[1]
         if name in self.sys_connectors[path]:
             self.bound.add(("s", path, name))
             trans, arrives = first(self.sys_connectors[path][name])
-            yield None, None, None                # it names a connector, even if a dead end
-            yield from self.follow(("s", path, name), arrives, trans, where)
+            yield None, None, None, None          # it names a connector, even if a dead end
+            via = f"connector '{name}' of system '{'.'.join(path) or 'top'}'"
+            for node, total, unit_in, hops in self.follow(("s", path, name), arrives, trans,
+                                                          where):
+                yield node, total, unit_in, (hops, via)
         for element, (kind, ref) in self.systems[path].items():
             if name.startswith(element + "."):       # every match: SSP's "punning"
                 rest = name[len(element) + 1:]
                 if kind == "component":
                     trans, arrives = first(self.comp_connectors[ref].get(rest))
-                    yield ("c", ref, rest), trans, arrives
+                    yield ("c", ref, rest), trans, arrives, None
                 else:
                     yield from self.targets(("system", ref), rest, where, unit, units, own)
 
@@ -623,7 +677,7 @@ class _Reader:
         if el.get("source") is not None:
             if len(el):
                 raise SsdError(f"{where}: has a source and content")
-            name = _resolve(self.base, el.get("source"), where)
+            name = self.resolve(el.get("source"), where)
             mapping = self.parse(name, where, "ssm:ParameterMapping")
             where = f"{name}: ParameterMapping"
         else:
@@ -682,9 +736,12 @@ def ssd_names(source):
 
 def read_structure(source, ssd_name=None):
     """The flat Structure of an .ssp archive, an unpacked archive folder or a bare .ssd
-    file. ``ssd_name`` selects another SSD of the archive than SystemStructure.ssd."""
+    file. ``ssd_name`` selects another SSD of the archive than SystemStructure.ssd, with
+    or without its ``.ssd`` (libcosim's ``--ssd`` takes the name without it)."""
     archive = _Archive(source)
     names = sorted(n for n in archive.names if "/" not in n and n.endswith(".ssd"))
+    if ssd_name is not None and ssd_name not in names and f"{ssd_name}.ssd" in names:
+        ssd_name = f"{ssd_name}.ssd"
     if archive.bare:
         if ssd_name not in (None, archive.bare):
             raise SsdError(f"{source}: a bare SSD file; --ssd {ssd_name} selects nothing")

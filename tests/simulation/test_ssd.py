@@ -351,18 +351,57 @@ def test_a_value_bound_to_a_system_connector_reaches_what_it_feeds(tmp_path):
     assert s.parameters == {"sub.c": {"g": 5.0}} and s.unconnected == []
 
 
-def test_one_binding_giving_a_variable_two_values_is_refused(tmp_path):
-    """Directly and through a connected system connector, at one level: no SSP rule
-    decides, so neither value is guessed."""
-    text = ssd('<ssd:Connectors>' + connector("K", "parameter") + '</ssd:Connectors>'
-               + inline(parameter("K", "Real", "30"), parameter("a.k", "Real", "10"))
-               + elements(component("a", connector("k", "parameter")))
-               + connections(connection("", "K", "a", "k")))      # "": OMSimulator's system
-    with pytest.raises(SsdError, match=r"Parameter\[a.k\]: gives a.k the value 10.0; .*"
-                                       r"Parameter\[K\] gives it 30.0, at the same level"):
-        read(tmp_path, text, fmus=("a",))
+def test_a_parameter_connection_overrides_a_binding_of_its_target(tmp_path):
+    """OMSimulator's case: one parameter set binds the system connector K = 30, connected
+    to a.k, and a.k = 10 itself. The binding gives a start value, the connection the
+    value (SSP 5.2.3, 5.3.2): 30, in either order, and one line says which won."""
+    for order in ((("K", "30"), ("a.k", "10")), (("a.k", "10"), ("K", "30"))):
+        text = ssd('<ssd:Connectors>' + connector("K", "parameter") + '</ssd:Connectors>'
+                   + inline(*(parameter(n, "Real", v) for n, v in order))
+                   + elements(component("a", connector("k", "parameter")))
+                   + connections(connection("", "K", "a", "k")))  # "": OMSimulator's system
+        s = read(tmp_path, text, fmus=("a",))
+        assert s.parameters == {"a": {"k": 30.0}}
+        said = [what for where, what in s.elements if what.startswith("a.k: ")]
+        assert said == ["a.k: the run uses 30.0, which the parameter connection from "
+                        "connector 'K' of system 'top' brings (SystemStructure.ssd: "
+                        "System[top]/ParameterBindings/ParameterBinding[1]/ParameterValues: "
+                        "ParameterSet[p]/Parameters/Parameter[K]), not the start value 10.0 "
+                        "bound here: a connection overrides a binding (SSP 5.2.3, 5.3.2)"]
     s = read(tmp_path, text.replace('"10"', '"30"'), fmus=("a",))
     assert s.parameters == {"a": {"k": 30.0}}
+    assert not [what for where, what in s.elements if what.startswith("a.k: ")]
+
+
+def test_a_connection_overrides_a_higher_levels_binding_of_its_target(tmp_path):
+    """The top system binds sub.c.g = 1 (the higher level); sub binds its connector G = 5,
+    which feeds c.g: the connection still gives c.g its value. Top's sub.G = 7 is a
+    binding of that connector at a higher level: it wins over sub's G = 5."""
+    sub = ('<ssd:System name="sub"><ssd:Connectors>' + connector("G", "parameter")
+           + '</ssd:Connectors>' + inline(parameter("G", "Real", "5"))
+           + elements(component("c", connector("g", "parameter")))
+           + connections(connection(None, "G", "c", "g")) + '</ssd:System>')
+    s = read(tmp_path, ssd(inline(parameter("sub.c.g", "Real", "1")) + elements(sub)),
+             fmus=("c",))
+    assert s.parameters == {"sub.c": {"g": 5.0}}
+    s = read(tmp_path, ssd(inline(parameter("sub.c.g", "Real", "1"),
+                                  parameter("sub.G", "Real", "7")) + elements(sub)),
+             fmus=("c",))
+    assert s.parameters == {"sub.c": {"g": 7.0}}
+
+
+def test_two_connections_bringing_one_variable_two_values_are_refused(tmp_path):
+    """Two system connectors feeding a.k, bound in one set to two values: SSP allows one
+    connection into a parameter (5.3.2.1), no rule decides, neither value is guessed."""
+    text = ssd('<ssd:Connectors>' + connector("K", "parameter") + connector("L", "parameter")
+               + '</ssd:Connectors>'
+               + inline(parameter("K", "Real", "30"), parameter("L", "Real", "10"))
+               + elements(component("a", connector("k", "parameter")))
+               + connections(connection("", "K", "a", "k"), connection("", "L", "a", "k")))
+    with pytest.raises(SsdError, match=r"Parameter\[L\]: gives a.k the value 10.0; .*"
+                                       r"Parameter\[K\] gives it 30.0, at the same level and "
+                                       "through as many connections: no precedence decides"):
+        read(tmp_path, text, fmus=("a",))
 
 
 def test_a_value_for_a_system_connector_feeding_nothing_is_listed(tmp_path):
