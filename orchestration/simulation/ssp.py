@@ -12,6 +12,7 @@ OMSimulator needs it to run the archive at all, ``oms:FixedStepMaster stepSize``
 ``org.openmodelica`` annotation of the system; names are identifiers (OMSimulator refuses
 others).
 """
+import os
 import re
 import shutil
 import tempfile
@@ -214,31 +215,34 @@ def export_ssp(system, out_path, experiment):
 # -- reading ----------------------------------------------------------------------------
 
 def read_ssp(path, workdir, ssd_name=None):
-    """System and Experiment of an SSP archive (its FMUs extracted into workdir) or of an
-    unpacked archive folder (its FMUs used where they are); ``ssd_name``: an SSD of the
-    archive other than SystemStructure.ssd. Everything the SSD says is carried out or
-    refused in one line (ssd.read_structure)."""
+    """System and Experiment of an SSP archive (its FMUs extracted into workdir), of an
+    unpacked archive folder or of a bare .ssd (their FMUs used where they are, relative
+    to the SSD: ``../fmi2/X.fmu`` beside the folder too, as libcosim reads them);
+    ``ssd_name``: an SSD of the archive other than SystemStructure.ssd. Everything the
+    SSD says is carried out or refused in one line (ssd.read_structure)."""
     path = Path(path)
     if not path.exists():
         raise SystemDescriptionError(f"SSP archive not found: {path}")
-    if not path.is_dir() and not zipfile.is_zipfile(path):
+    on_disk = path.is_dir() or path.suffix.lower() == ".ssd"
+    if not on_disk and not zipfile.is_zipfile(path):
         raise SystemDescriptionError(f"{path}: not an SSP archive (not a zip file)")
     try:
         structure = read_structure(path, ssd_name)   # its SSD, SSV, SSM read from the zip
     except SsdError as error:                     # the archive named before its SSD
         raise SsdError(f"{path.name}: {error}") from None
-    root = path if path.is_dir() else Path(workdir)
-    if not path.is_dir():            # only the FMUs the components name, within the limit
+    root = path if path.is_dir() else path.parent if on_disk else Path(workdir)
+    if not on_disk:                  # only the FMUs the components name, within the limit
         with zipfile.ZipFile(path) as z:
             present = set(z.namelist())
         wanted = sorted({s for s in structure.components.values() if s in present})
         bounded.extract(path, root, path.name, wanted)
     components = {}
     for name, source in structure.components.items():
-        fmu = root / source
+        fmu = Path(os.path.normpath(root / source))
         if not fmu.is_file():
             raise SystemDescriptionError(
-                f"{path}: component '{name}': {source} is not in the archive")
+                f"{path}: component '{name}': {source} is not "
+                + (f"found ({fmu})" if on_disk else "in the archive"))
         components[name] = fmu
     e = structure.experiment
     system = System(components, connections_of(structure), structure.parameters,

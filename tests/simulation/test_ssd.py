@@ -447,6 +447,53 @@ def test_an_unpacked_archive_folder_and_a_bare_ssd(tmp_path):
     assert read_structure(bare).components["sub.a"] == "resources/a.fmu"   # not checked
 
 
+def test_ssd_selection_by_name_without_its_extension(tmp_path):
+    """libcosim's convention: --ssd SystemStructure2 names SystemStructure2.ssd."""
+    path = archive(tmp_path / "v.ssp", two_blocks(), ("a", "b"),
+                   **{"VarB.ssd": ssd(elements(component("a")), system="varB")})
+    assert set(read_structure(path, "VarB").components) == {"a"}
+    assert read_structure(path, "VarB") == read_structure(path, "VarB.ssd")
+    with pytest.raises(SsdError, match=r"v.ssp: no VarC; its SSD files: "):
+        read_structure(path, "VarC")
+    bare = tmp_path / "alone.ssd"
+    bare.write_text(two_blocks())
+    assert read_structure(bare, "alone") == read_structure(bare)
+
+
+def test_a_folder_on_disk_resolves_sources_relative_to_the_ssd(tmp_path):
+    """An SSD folder whose FMUs lie beside it (libcosim's test systems: ../fmi2/X.fmu):
+    read as other engines read it; the same SSD in a zip is refused, as are URIs and
+    absolute paths in either."""
+    text = two_blocks().replace('source="resources/', 'source="../fmi2/')
+    folder = tmp_path / "system"
+    folder.mkdir()
+    (folder / "SystemStructure.ssd").write_text(text)
+    with pytest.raises(SsdError, match=r"Component\[a\]: ../fmi2/a.fmu is not found \(beside "
+                                       r"the SSD, in .*system\)"):
+        read_structure(folder)
+    (tmp_path / "fmi2").mkdir()
+    for name in ("a", "b"):
+        (tmp_path / "fmi2" / f"{name}.fmu").write_bytes(b"not opened here")
+    s = read_structure(folder)
+    assert s.components == {"a": "../fmi2/a.fmu", "b": "../fmi2/b.fmu"}
+    assert read_structure(folder / "SystemStructure.ssd") == s         # the bare SSD too
+    ssv = parameter_set(parameter("a.k", "Real", "2"))                 # an .ssv beside it
+    (tmp_path / "p.ssv").write_text(ssv)
+    bound = two_blocks(body_inner=_binding('source="../p.ssv"')).replace(
+        'source="resources/', 'source="../fmi2/').replace(
+        connector("y", "output"), connector("y", "output") + connector("k", "parameter"))
+    (folder / "SystemStructure.ssd").write_text(bound)
+    assert read_structure(folder).parameters == {"a": {"k": 2.0}}
+    with pytest.raises(SsdError, match=r"source=\"../fmi2/a.fmu\": only relative paths "
+                                       "inside the archive"):
+        read(tmp_path, text)
+    for uri in ("file:///tmp/a.fmu", "/tmp/a.fmu", "http://example.org/a.fmu"):
+        (folder / "SystemStructure.ssd").write_text(text.replace("../fmi2/a.fmu", uri))
+        with pytest.raises(SsdError, match=f'source="{uri}": only relative paths are read '
+                                           r"\(no URI scheme, absolute path or fragment\)"):
+            read_structure(folder)
+
+
 def test_annotations_of_unknown_types_are_listed_and_the_oms_step_read(tmp_path):
     oms = ('<ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations '
            'xmlns:oms="https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/'
@@ -493,7 +540,9 @@ REFUSED = {
     "absolute uri": (ssd(elements('<ssd:Component name="a" source="file:///tmp/a.fmu"/>')),
                      r'Component\[a\]: source="file:///tmp/a.fmu": only relative paths'),
     "out of the archive": (ssd(elements('<ssd:Component name="a" source="../a.fmu"/>')),
-                           r'Component\[a\]: source="../a.fmu": only relative paths'),
+                           r'Component\[a\]: source="../a.fmu": only relative paths '
+                           r"inside the archive are read \(no '..' out of it\)"),
+    "no namespace": (ssd("<Units/>"), r"System\[top\]/Units: element Units: not supported"),
     "missing fmu": (ssd(elements('<ssd:Component name="a" source="resources/z.fmu"/>')),
                     r"Component\[a\]: resources/z.fmu is not in the archive"),
     "signal dictionary": (ssd("<ssd:SignalDictionaries/>"),

@@ -77,6 +77,37 @@ def test_an_unpacked_folder_and_another_ssd_of_the_archive(exported, tmp_path):
     assert done.returncode == 2 and "--ssd Hover.ssd" in done.stderr
 
 
+def beside(files, tmp_path):
+    """The archive as a folder whose SSD names its FMUs ../fmi2/X.fmu, as libcosim's test
+    systems lie: the FMUs beside the folder, not in it."""
+    folder, fmi2 = tmp_path / "system", tmp_path / "fmi2"
+    for name, data in files.items():
+        inside = name.startswith("resources/") and name.endswith(".fmu")
+        target = fmi2 / name[len("resources/"):] if inside else folder / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    text = re.sub(r'source="resources/([^"]+\.fmu)"', r'source="../fmi2/\1"', ssd(files))
+    assert text.count('source="../fmi2/') == 4
+    (folder / "SystemStructure.ssd").write_text(text)
+    return folder
+
+
+def test_a_folder_whose_fmus_lie_beside_it_and_the_ssd_named_without_ssd(exported, tmp_path):
+    """Sources relative to the SSD, '..' out of the folder: the run is the archive's, bit
+    for bit, given the folder, the bare SSD, or --ssd SystemStructure (no .ssd)."""
+    files, flat = exported
+    folder = beside(files, tmp_path)
+    for n, given in enumerate(([folder], [folder / "SystemStructure.ssd"],
+                               [folder, "--ssd", "SystemStructure"])):
+        done = run("--system", *given, "--out", tmp_path / f"out{n}")
+        assert done.returncode == 0, done.stderr
+        assert (load(tmp_path / f"out{n}") == flat).all()
+    zipped = write(tmp_path / "zipped.ssp", files, **{
+        "SystemStructure.ssd": (folder / "SystemStructure.ssd").read_text()})
+    done = run("--system", zipped, "--out", tmp_path / "refused")
+    assert done.returncode == 2 and "only relative paths inside the archive" in done.stderr
+
+
 def test_a_components_own_parameter_binding_is_carried_out(exported, tmp_path):
     """Not ignored (a silently wrong result): plant.a1_e bound inline on the component
     gives the run that --set gives."""
