@@ -27,8 +27,8 @@ def exported(tmp_path_factory):
     return files, load(folder / "flat")
 
 
-def load(folder):
-    return np.genfromtxt(folder / "results.csv", delimiter=",", names=True, deletechars="")
+def load(folder, name="results.csv"):
+    return np.genfromtxt(folder / name, delimiter=",", names=True, deletechars="")
 
 
 def write(path, files, **changed):
@@ -108,6 +108,24 @@ def test_a_folder_whose_fmus_lie_beside_it_and_the_ssd_named_without_ssd(exporte
     assert done.returncode == 2 and "only relative paths inside the archive" in done.stderr
 
 
+def test_libcosim_runs_the_folder_whose_fmus_lie_beside_it_as_we_do(exported, tmp_path):
+    """libcosim (libcosimpy) resolves the folder's sources as we now do: its table and our
+    --coupling jacobi-ns run of the same folder agree to the last bit, every column."""
+    from chost import libcosim_process
+    files, _ = exported
+    folder = beside(files, tmp_path)
+    done = libcosim_process(folder, tmp_path / "libcosim.csv", float(STOP), 0.01)
+    assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    theirs = load(tmp_path, "libcosim.csv")
+    done = run("--system", folder, "--coupling", "jacobi-ns", "--out", tmp_path / "ours")
+    assert done.returncode == 0, done.stderr
+    ours = load(tmp_path / "ours")
+    assert len(theirs.dtype.names) == 22 and set(theirs.dtype.names) <= set(ours.dtype.names)
+    assert len(ours) == len(theirs) == 6001
+    for name in theirs.dtype.names:
+        assert (ours[name] == theirs[name]).all(), name
+
+
 def test_a_components_own_parameter_binding_is_carried_out(exported, tmp_path):
     """Not ignored (a silently wrong result): plant.a1_e bound inline on the component
     gives the run that --set gives."""
@@ -134,6 +152,43 @@ def test_a_components_own_parameter_binding_is_carried_out(exported, tmp_path):
     assert (bound == by_set).all()
     assert run("--system", plain, "--out", tmp_path / "default").returncode == 0
     assert (load(tmp_path / "default")["plant.elevation"] != bound["plant.elevation"]).any()
+
+
+def test_a_parameter_connection_overrides_the_binding_of_its_target(exported, tmp_path):
+    """The top system's parameter connector A1 (bound 0.9) is connected to plant.a1_e,
+    which the same parameter set binds to 0.5 (OMSimulator's own test system has this
+    shape): the connection gives the value, the run is the one --set plant.a1_e=0.9
+    gives, and validate --system says which value won and why."""
+    files, _ = exported
+    text = ssd(files)
+    text = text.replace("<ssd:ParameterBindings>", '<ssd:Connectors><ssd:Connector name="A1" '
+                        'kind="parameter"><ssc:Real /></ssd:Connector></ssd:Connectors>'
+                        "<ssd:ParameterBindings>", 1)
+    plant = re.search(r'<ssd:Component name="plant".*?</ssd:Connectors>', text, re.S).group(0)
+    text = text.replace(plant, plant.replace("</ssd:Connectors>", '<ssd:Connector name="a1_e" '
+                        'kind="parameter"><ssc:Real /></ssd:Connector></ssd:Connectors>'))
+    text = text.replace("</ssd:Connections>", '<ssd:Connection startElement="" '
+                        'startConnector="A1" endElement="plant" endConnector="a1_e" />'
+                        "</ssd:Connections>")
+    ssv = files["resources/parameters.ssv"].decode().replace(
+        "</ssv:Parameters>", '<ssv:Parameter name="A1"><ssv:Real value="0.9" /></ssv:Parameter>'
+        '<ssv:Parameter name="plant.a1_e"><ssv:Real value="0.5" /></ssv:Parameter>'
+        "</ssv:Parameters>")
+    archive = write(tmp_path / "connected.ssp", files, **{"SystemStructure.ssd": text,
+                                                           "resources/parameters.ssv": ssv})
+    done = run("--system", archive, "--out", tmp_path / "connected")
+    assert done.returncode == 0, done.stderr
+    assert run("--system", write(tmp_path / "plain.ssp", files), "--set", "plant.a1_e=0.9",
+               "--out", tmp_path / "set").returncode == 0
+    assert (load(tmp_path / "connected") == load(tmp_path / "set")).all()
+    done = subprocess.run([sys.executable, "-m", "heli_cosim.cli", "validate", "--system",
+                           str(archive)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    said = [line for line in done.stdout.splitlines() if "plant.a1_e: the run uses" in line]
+    assert len(said) == 1 and "Parameter[plant.a1_e]: plant.a1_e: the run uses 0.9, which " \
+        "the parameter connection from connector 'A1' of system 'top' brings" in said[0] \
+        and "not the start value 0.5 bound here" in said[0], said
+    assert "parameter plant.a1_e = 0.9" in done.stdout
 
 
 def test_a_linear_transformation_on_a_connection(exported, tmp_path):
