@@ -287,10 +287,11 @@ def parser():
                    help="convergence tolerance of algebraic loops (default: 1e-10)")
     r.add_argument("--loop-iterations", type=int, default=50,
                    help="iteration cap of algebraic loops (default: 50)")
-    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 or 2.0 archive, or "
-                   "an unpacked archive folder (ours, from export-ssp, or another tool's)")
-    r.add_argument("--ssd", metavar="NAME", help="the archive's SSD to run, if not "
-                   "SystemStructure.ssd")
+    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 or 2.0 archive, "
+                   "an unpacked archive folder or a bare .ssd (ours, from export-ssp, or "
+                   "another tool's; a folder's sources may lie beside it, ../fmi2/X.fmu)")
+    r.add_argument("--ssd", metavar="NAME", help="the archive's SSD to run, NAME.ssd or "
+                   "NAME, if not SystemStructure.ssd")
     r.add_argument("--native", action="store_true", help="fly the four native C FMUs "
                    "(no Python at run time) instead of the Python ones")
     r.add_argument("--clocked", action="store_true", help="with --native --fmi-version 3: "
@@ -340,8 +341,8 @@ def parser():
                    help="the block the FMU is to replace")
     v.add_argument("--system", metavar="FILE.ssp", help="an SSP archive (or its unpacked "
                    "folder) to check instead")
-    v.add_argument("--ssd", metavar="NAME", help="with --system: the SSD to check, if not "
-                   "SystemStructure.ssd")
+    v.add_argument("--ssd", metavar="NAME", help="with --system: the SSD to check, "
+                   "NAME.ssd or NAME, if not SystemStructure.ssd")
     _add_unpacked_size(v)
     v.set_defaults(run=_cmd_validate)
     from .campaigns import add_parsers
