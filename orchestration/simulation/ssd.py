@@ -26,12 +26,13 @@ hierarchy level take precedence over lower levels, i.e. bindings at a system lev
 precedence over bindings at a sub-system or component level". So the value closest to
 the top wins: an archive's integrator overrides a packaged component's defaults. A
 value bound to a system connector reaches the component connectors it is connected
-to, and wins over a value bound to such a connector itself at any level (a parameter
-connection): a binding gives a start value, applied before initialisation (5.2.3),
-while a connection gives its target the value of its source (5.3.2), and only one
-connection may feed a parameter (5.3.2.1); OMSimulator runs it so. ``validate
---system`` lists each value so overridden. The standard ignores values that match nothing; this reader refuses them (a typo
-would otherwise vanish), as ``System.check`` refuses unknown variables.
+to, and wins over a value bound to the component's variable itself, at any level (a
+parameter connection): a binding gives a start value, applied before initialisation
+(5.2.3), a connection gives its target the value of its source (5.3.2), and only one
+connection may feed a parameter (5.3.2.1); OMSimulator runs it so. ``validate --system``
+lists each value so overridden. The standard ignores values that match nothing; this
+reader refuses them (a typo would otherwise vanish), as ``System.check`` refuses
+unknown variables.
 """
 import posixpath
 import xml.etree.ElementTree as ET
@@ -209,7 +210,7 @@ class _Reader:
         self.implementations, self.step_sizes = {}, {}
         self.systems, self.edges, self.bindings = {}, [], []
         self.parameters, self.parameter_units, self.bound = {}, {}, set()
-        self.applied = {}             # (component, variable) -> (rank, value, where, via)
+        self.applied = {}      # (component, variable) -> ((hops, via), value, where)
         self.oms = None
 
     def resolve(self, uri, where):
