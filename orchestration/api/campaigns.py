@@ -43,16 +43,17 @@ class CampaignResult(Table):
 
 def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
             output_dir=None, native=False, fmi_version=2, coupling="ordered",
-            allow_ignored_values=False):
+            allow_ignored_values=False, record=None):
     """Fly ``mission`` with and without RCITA, as ``heli-cosim compare`` (``native``,
-    ``fmi_version``: which of our FMUs fly); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
+    ``fmi_version``: which of our FMUs fly; ``record``: what each run's results.csv
+    holds, as ``--record``); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
     to compare); its rows are in output_dir, if given."""
     from ..campaigns.compare import compare as compared
     flight = Flight(mission or "square", True, _texts(parameters, "parameters"),
                     _texts(replace, "replace"), stop_time, None, native, fmi_version,
                     coupling=coupling, allow_ignored_values=allow_ignored_values)
     with _folder(output_dir) as out:
-        done = _ours(compared, out, flight)
+        done = _ours(compared, out, flight, record)
     if done.failed:
         result, _, label = done.failed
         raise HeliCosimError(f"run '{label}' did not complete: {result.error}")

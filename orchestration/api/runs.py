@@ -71,7 +71,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
              native=False, coupling="ordered", ssd=None, allow_ignored_values=False,
              isolate=None, call_timeout=None, rt_priority=None, cpu=None,
              deadline_miss="warn", spin=None, component_steps=None, implementations=None,
-             ticks=None, clocked=False):
+             ticks=None, clocked=False, record=None):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -94,7 +94,10 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     {"position_ctrl": "ScheduledExecution"}`` chooses interfaces (``--implementation``);
     ``ticks={"clocks": {"inClock2": [0, 1, 8, 9]}}`` ticks triggered input clocks
     (``--tick``); ``clocked=True`` (with ``native=True, fmi_version=3``) flies the
-    controllers as clocked FMUs (``--clocked``, docs/clocks.md). With
+    controllers as clocked FMUs (``--clocked``, docs/clocks.md). ``record=["output",
+    "plant.*", "local"]`` chooses what is recorded (``--record``: patterns over
+    ``component.variable`` or a causality; default the outputs), the columns of the
+    Result and of results.csv; one that selects nothing raises HeliCosimError. With
     ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
@@ -110,7 +113,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
                         rt_priority=rt_priority, cpu=cpu, deadline_miss=deadline_miss,
                         spin=spin, component_steps=component_steps,
                         implementations=implementations or {}, ticks=ticks or {},
-                        clocked=clocked))
+                        clocked=clocked, record=record))
 
 
 def validate(path, block):

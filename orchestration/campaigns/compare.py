@@ -5,6 +5,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..analysis.figures import plot_comparison
+from ..analysis.tracking import LOOP_COLUMNS
+from ..errors import UsageError
+from ..simulation.selection import Selection
 from ..simulation.runner import (chosen_implementations, given_ticks, isolated, make_system,
                                  multirate, run_times, simulate_system)
 from .flight import Flight
@@ -25,10 +28,11 @@ class Comparison:
     failed: tuple = None
 
 
-def compare(out, flight=None):
+def compare(out, flight=None, record=None):
     """Fly ``flight``'s mission (a campaigns.flight.Flight; its ``rcita`` is overridden)
-    with and without RCITA, write each run's files into out/rcita and out/no_rcita, and
-    tracking_errors.png, comparison.txt and comparison.json into out."""
+    with and without RCITA, write each run's files into out/rcita and out/no_rcita (each
+    results.csv holding what ``record``'s patterns select, as run --record; None: the
+    outputs), and tracking_errors.png, comparison.txt and comparison.json into out."""
     flight = flight or Flight()
     mission = flight.mission
     stop, step = run_times(mission, flight.stop_time, flight.step_size)
@@ -40,11 +44,14 @@ def compare(out, flight=None):
         multirate(system, flight.component_steps, step)
         chosen_implementations(system, flight.implementations)
         given_ticks(system, flight.ticks)
+        if record and label == RUNS[0][0]:
+            _records_the_loop(system, record)
         folder = Path(out) / ("rcita" if rcita else "no_rcita")
         result, data, report = simulate_system(system, mission, stop, step, folder,
                                                f"{mission}, {label}",
                                                coupling=flight.coupling,
-                                               allow_ignored_values=flight.allow_ignored_values)
+                                               allow_ignored_values=flight.allow_ignored_values,
+                                               record=record)
         if not result.completed:
             return Comparison(reports, failed=(result, folder, label))
         runs[label], reports[label] = data, report
@@ -56,6 +63,20 @@ def compare(out, flight=None):
     (Path(out) / "comparison.txt").write_text(text + "\n")
     (Path(out) / "comparison.json").write_text(json.dumps(reports, indent=2))
     return Comparison(reports, rows, text)
+
+
+def _records_the_loop(system, record):
+    """A UsageError, before any run, where --record leaves out a column of the loop
+    that the comparison is made of."""
+    selection = Selection(record)
+    chosen = selection.variables({n: system.description(n).modelVariables
+                                  for n in system.components})
+    names = {f"{n}.{v}" for n, variables in chosen.items() for v in variables}
+    lacking = [c for c in LOOP_COLUMNS if c not in names]
+    if lacking:
+        raise UsageError(f"--record {' '.join(selection.patterns)}: compare is made of the loop's "
+                         f"columns, and these leave out {', '.join(lacking)} (add "
+                         "--record output to keep the outputs)")
 
 
 def _shown(value):

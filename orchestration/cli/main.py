@@ -82,7 +82,7 @@ def _cmd_run(args):
                    call_timeout=args.call_timeout, rt_priority=args.rt_priority,
                    component_steps=args.component_steps,
                    implementations=args.implementation, ticks=args.tick,
-                   clocked=args.clocked,
+                   clocked=args.clocked, record=args.record,
                    cpu=args.cpu, deadline_miss=args.deadline_miss,
                    spin=None if args.spin_us is None else args.spin_us * 1e-6)
     result, report, out = done.result, done.report, Path(args.out)
@@ -95,7 +95,8 @@ def _cmd_run(args):
         print(f"{name}: model exchange, integrated by {how['integrator']}, relative "
               f"tolerance {how['relative_tolerance']:g}; events: {events or 'none'}")
     if "errors_deg" not in report:
-        print(f"completed {report['steps']} steps; the system lacks the paper's loop "
+        lacking = "the recorded set lacks" if args.record else "the system lacks"
+        print(f"completed {report['steps']} steps; {lacking} the paper's loop "
               f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")
         print(f"results: {out / 'results.csv'}")
         return 0
@@ -162,7 +163,8 @@ def _cmd_validate(args):
 def _cmd_compare(args):
     from ..campaigns.compare import compare
     from .campaigns import flight_of
-    done = compare(args.out, flight_of(args, mission=args.mission or "square", rcita=True))
+    done = compare(args.out, flight_of(args, mission=args.mission or "square", rcita=True),
+                   record=args.record)
     if done.failed:
         result, folder, label = done.failed
         return _report_failure(result, folder, f"run '{label}'")
@@ -283,6 +285,7 @@ def parser():
                    "robust compensating input off")
     r.add_argument("--record-every", type=int, default=1, metavar="N",
                    help="record every N-th communication point (default: 1)")
+    _add_record(r)
     r.add_argument("--loop-tolerance", type=float, default=1e-10,
                    help="convergence tolerance of algebraic loops (default: 1e-10)")
     r.add_argument("--loop-iterations", type=int, default=50,
@@ -361,8 +364,19 @@ def parser():
     c.add_argument("--clocked", action="store_true", help="with --native --fmi-version 3: "
                    "the controllers as clocked FMUs")
     _add_fmi_version(c, "fly")
+    _add_record(c)
     c.set_defaults(run=_cmd_compare)
     return p
+
+
+def _add_record(p):
+    """--record: the commands that write a results.csv per run (the campaigns keep
+    figures per run, not rows)."""
+    p.add_argument("--record", action="append", default=[], metavar="PATTERN",
+                   help="what results.csv holds (default: the outputs): COMPONENT.VARIABLE "
+                   "with wildcards (plant.*, *.u_rc_*) or a causality or variability "
+                   "(output, input, local, parameter, ...); repeatable; the variables "
+                   "selected replace the default: add --record output to keep the outputs")
 
 
 def _add_unpacked_size(p):

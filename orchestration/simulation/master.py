@@ -43,6 +43,7 @@ from ..fmi.instances import make_component
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
 from .realtime import isolated
+from .selection import Selection
 
 
 class AlgebraicLoopError(ComponentError):
@@ -157,7 +158,7 @@ class Master:
 
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
                  keep_instances=False, compiled=True, coupling="ordered", watch=None,
-                 allow_ignored_values=False, component_steps=None):
+                 allow_ignored_values=False, component_steps=None, record=None):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -185,6 +186,8 @@ class Master:
         # (held between its steps: neither fed nor read); the system's, then these
         self.component_steps = dict(component_steps or {})
         self.clock_ticks = {}           # after a run: "component.clock" -> its ticks
+        # what is recorded (selection.py: --record's patterns; None: the outputs)
+        self.selection = record if isinstance(record, Selection) else Selection(record)
 
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
@@ -305,11 +308,43 @@ class Master:
         self._tick_columns = [(c.name, clock.name) for c in comps for clock in c.clocks]
         self.clock_ticks = {f"{n}.{clock}": 0 for n, clock in self._tick_columns}
         self._ticks = set()                  # (component, clock name) ticking at this point
+        self._choose_recorded()
         self.columns = ["time"] + [f"{name}.{element}" for name, c in self.components.items()
-                                   for o in self._outputs[name]
+                                   for o in self._recorded[name]
                                    for element in element_names(c.variable(o))] + \
             [f"{name}.{clock}" for name, clock in self._tick_columns]
         self._index = {name: i for i, name in enumerate(self.components)}
+
+    def _choose_recorded(self):
+        """The recorded variables of each component (``selection``; by default its
+        outputs) and, where they are not its outputs as they are, how a row is made: its
+        outputs' values and the others' (read at the recorded point, after its inputs are
+        set: ``_extra``) flat, one after the other, picked (``_pick``) in the FMU's order."""
+        self._recorded = dict(self._outputs) if self.selection.default else \
+            self.selection.variables({n: list(c.variables.values())
+                                      for n, c in self.components.items()})
+        self._extra, self._extra_read, self._pick = {}, {}, {}
+        for name, c in self.components.items():
+            names = self._recorded[name]
+            if names == self._outputs[name]:
+                continue
+            outputs = self._position[name]
+            extra = [n for n in names if n not in outputs]
+            flat = sum(size(c.variable(o)) for o in self._outputs[name])
+            at = {**outputs, **{n: flat + p for n, p in _positions(c, extra).items()}}
+            self._pick[name] = [i for n in names
+                                for i in range(at[n], at[n] + size(c.variable(n)))]
+            if extra:
+                self._extra[name] = extra
+                self._extra_read[name] = c.reader(extra)
+
+    def _picked(self, name, outputs):
+        """A component's recorded values at this point (``_choose_recorded``)."""
+        read = self._extra_read.get(name)
+        if read is not None:
+            self._mark(name, stepper.CALL_GET)
+            outputs = list(outputs) + list(read())
+        return [outputs[i] for i in self._pick[name]]
 
     def close(self):
         for c in self.components.values():
@@ -586,7 +621,8 @@ class Master:
                 if k % record_every == 0 or k == n:
                     row = [t]
                     for name in self.components:
-                        row.extend(values[name])
+                        row.extend(values[name] if name not in self._pick
+                                   else self._picked(name, values[name]))
                     if self._tick_columns:
                         row.extend(1 if tick in self._ticks else 0
                                    for tick in self._tick_columns)

@@ -23,6 +23,7 @@ from .master import Master, checked_coupling
 from .pacing import Pacer, checked_factor, checked_policy
 from .realtime import background_process, checked as checked_isolation, checked_spin
 from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
+from .selection import Selection
 from .system import read_system
 
 DEFAULT_STEP = 0.01
@@ -290,7 +291,7 @@ def plant_stops(system):
 def simulate_system(system, mission, stop_time, step_size, out_dir, label, record_every=1,
                     loop_tolerance=1e-10, loop_iterations=50, rows=None, interrupted=None,
                     real_time=None, warn=None, coupling="ordered",
-                    allow_ignored_values=False, pacing=None):
+                    allow_ignored_values=False, pacing=None, record=None):
     """Run the system; with an out_dir, write results.csv, the figure and summary.json
     into it; with ``rows`` (a MemoryRecorder), keep every row there too. Returns the run's
     result, the figures' decimated series of the loop (LoopRecorder; {} for a system
@@ -302,13 +303,18 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
     ``allow_ignored_values``: a value set that an FMU does not hold after initialisation
     is a warning and in the summary's ``values_set``, not an IgnoredValueError.
     ``pacing``: the real-time mode's options (priority, cpu, deadline_miss, spin: realtime.py,
-    pacing.Pacer); a paced run with an out_dir draws pacing.png after its last period."""
+    pacing.Pacer); a paced run with an out_dir draws pacing.png after its last period.
+    ``record``: --record's patterns (selection.py; None: the outputs), checked against
+    the system's FMUs before any is loaded; the summary's ``recorded`` has them and the
+    columns they gave."""
+    selection = Selection(record)
+    selection.variables({n: system.description(n).modelVariables for n in system.components})
     pacing = dict(pacing or {})
     pacer = Pacer(real_time, step_size, deadline_miss=pacing.pop("deadline_miss", "warn"),
                   spin=pacing.pop("spin", 0.0) or 0.0,
                   isolation=dict(pacing, warn=warn)) if real_time is not None else None
     master = Master(system, step_size, loop_tolerance, loop_iterations, coupling=coupling,
-                    allow_ignored_values=allow_ignored_values)
+                    allow_ignored_values=allow_ignored_values, record=selection)
     att = system.parameters.get("attitude_ctrl", {})
     n = int(round(stop_time / step_size))
     expected = n // record_every + 1 + (n % record_every > 0) if record_every >= 1 else None
@@ -340,6 +346,8 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         report["how_run"] = {n: system.route(n)[1] for n in system.components
                                     if system.route(n)[1]}
         report["values_set"] = master.values_set
+        report["recorded"] = {"patterns": selection.shown(),
+                              "columns": list(getattr(master, "columns", []))}
         if system.step_sizes:                  # multi-rate: each component's own step
             report["component_steps"] = {n: system.step_sizes.get(n, step_size)
                                          for n in system.components}
@@ -388,7 +396,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         native=False, fmi_version=2, coupling="ordered", ssd_name=None,
         allow_ignored_values=False, isolate=None, call_timeout=None, rt_priority=None,
         cpu=None, deadline_miss="warn", spin=None, component_steps=None,
-        implementations=(), ticks=(), clocked=False):
+        implementations=(), ticks=(), clocked=False, record=None):
     """Make the system (``opened_system``), check it and its times, run it; returns a Run.
     Bad input raises a HeliCosimError (a lower layer's ValueError for a bad record_every
     or loop setting); a run that fails part way is a Run whose result is not completed.
@@ -405,7 +413,9 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
     of the step (master.py); ``implementations`` ("NAME=KIND" texts or {NAME: KIND}): the
     interface each named component runs (an SSP component's implementation); ``ticks``
     ("NAME.CLOCK=T,T" texts or {NAME: {CLOCK: [T]}}): ticks of triggered input clocks;
-    ``clocked``: our controllers as clocked FMI 3.0 FMUs (with native, fmi_version 3)."""
+    ``clocked``: our controllers as clocked FMI 3.0 FMUs (with native, fmi_version 3);
+    ``record``: what results.csv holds, --record's patterns (selection.py; None: the
+    outputs)."""
     checked_coupling(coupling)
     if real_time is not None:
         checked_factor(real_time)            # before any FMU is built or loaded
@@ -433,5 +443,6 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
                                                allow_ignored_values,
                                                dict(priority=rt_priority, cpu=cpu,
                                                     deadline_miss=deadline_miss,
-                                                    spin=checked_spin(spin, real_time)))
+                                                    spin=checked_spin(spin, real_time)),
+                                               record)
     return Run(result, report, data, rows, mission, label, out_dir)

@@ -52,6 +52,11 @@ typedef struct {
     const ValueReference *input_vr;
     const double **input_source;           /* per input: the output value that feeds it */
     double *inputs;                        /* scratch for the setter */
+    int n_extras;                          /* recorded variables that are not outputs */
+    const ValueReference *extra_vr;        /* (--record: inputs, locals, parameters) */
+    double *extras;                        /* their values, read at a recorded point */
+    int n_record;                          /* this component's columns of a row */
+    const double **record;                 /* per column: its value, in outputs or extras */
 } Component;
 
 typedef struct {                           /* where the chunk stopped, and why */
@@ -207,6 +212,17 @@ static int read_outputs(Component *c, int i, Outcome *out)
     return 0;
 }
 
+/* The recorded variables that are not outputs, at a recorded point (after the inputs are
+ * set, as Master._picked reads them): one more batched get, at recorded points only. */
+static int read_extras(Component *c, int i, Outcome *out)
+{
+    size_t n = (size_t)c->n_extras;
+    int s = c->fmi3 ? ((GetReal3)c->get_real)(c->instance, c->extra_vr, n, c->extras, n)
+                    : ((GetReal2)c->get_real)(c->instance, c->extra_vr, n, c->extras);
+    if (s > 1) FAIL(i, CALL_GET, s);
+    return 0;
+}
+
 static int write_inputs(Component *c)
 {
     size_t n = (size_t)c->n_inputs;
@@ -231,7 +247,7 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
                 Watch *watch, Pace *pace)
 {
     int row_length = 1;
-    for (int i = 0; i < n_comps; i++) row_length += comps[i].n_outputs;
+    for (int i = 0; i < n_comps; i++) row_length += comps[i].n_record;
     out->rows = 0;
     out->done = 0;
     out->component = -1;
@@ -260,10 +276,15 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         double b = now();
         out->seconds[1] += b - a;
         if (k % record_every == 0 || k == n) {
+            for (int i = 0; i < n_comps; i++) {
+                if (!comps[i].n_extras) continue;
+                MARK(i, CALL_GET);
+                if (read_extras(&comps[i], i, out)) { out->seconds[2] += now() - b; return 1; }
+            }
             double *row = rows + out->rows * row_length;
             *row++ = t;
             for (int i = 0; i < n_comps; i++)
-                for (int m = 0; m < comps[i].n_outputs; m++) *row++ = comps[i].outputs[m];
+                for (int m = 0; m < comps[i].n_record; m++) *row++ = *comps[i].record[m];
             out->rows++;
         }
         double c0 = now();

@@ -1,8 +1,8 @@
 """The master's compiled hot path (stepper.c): the same communication points as
 ``Master``'s Python loop, without a Python call between two FMI calls.
 
-Used where it gives the same results by construction: every output read and every
-connection a scalar Real (FMI 2.0 Real, FMI 3.0 Float64: the doubles it keeps; a Float32,
+Used where it gives the same results by construction: every output read, every
+connection and every other variable recorded (--record) a scalar Real (FMI 2.0 Real, FMI 3.0 Float64: the doubles it keeps; a Float32,
 an integer beyond 2^53 or an array would not be exact there), no algebraic loop, each FMU's functions reachable as C pointers (fmpy's
 FMU2Slave or FMU3Slave: FMI 2.0 and 3.0 components alike, mixed in one system). Anything
 else runs in the Python loop, which remains the reference (the tests compare the two bit
@@ -49,7 +49,9 @@ class _Component(ctypes.Structure):
                 ("fmi3", ctypes.c_int), ("feedthrough", ctypes.c_int),
                 ("n_outputs", ctypes.c_int), ("output_vr", _ValueRefs), ("outputs", _Doubles),
                 ("n_inputs", ctypes.c_int), ("input_vr", _ValueRefs),
-                ("input_source", ctypes.POINTER(_Doubles)), ("inputs", _Doubles)]
+                ("input_source", ctypes.POINTER(_Doubles)), ("inputs", _Doubles),
+                ("n_extras", ctypes.c_int), ("extra_vr", _ValueRefs), ("extras", _Doubles),
+                ("n_record", ctypes.c_int), ("record", ctypes.POINTER(_Doubles))]
 
 
 class Watch(ctypes.Structure):
@@ -151,10 +153,12 @@ class CompiledLoop:
             self.comps[i].input_vr = ctypes.cast(vr, _ValueRefs)
             self.comps[i].input_source = sources
             self.comps[i].inputs = ctypes.cast(scratch, _Doubles)
+        for i, name in enumerate(names):
+            self._fill_record(self.comps[i], master, name)
         order = [index[group[0]] for group, _ in master._plan]
         self.order = (ctypes.c_int * len(order))(*order)
         self.names = names
-        self.row_length = 1 + sum(len(master._outputs[n]) for n in names)
+        self.row_length = 1 + sum(self.comps[i].n_record for i in range(len(names)))
         self.rows = np.zeros((CHUNK_ROWS, self.row_length))
 
     def _fill(self, slot, component, outputs, buffer, feedthrough):
@@ -172,6 +176,28 @@ class CompiledLoop:
         slot.n_outputs = len(outputs)
         slot.output_vr = ctypes.cast(vr, _ValueRefs)
         slot.outputs = ctypes.cast(buffer, _Doubles)
+
+    def _fill_record(self, slot, master, name):
+        """A component's columns of a row: a pointer per column to its value, in the
+        outputs' buffer or (a recorded variable that is no output: --record) in the
+        buffer of the others, which the loop reads at each recorded point; the picks of
+        Master._choose_recorded, a scalar Real each (applicable)."""
+        c, outputs = master.components[name], self.outputs[name]
+        extra = master._extra.get(name, [])
+        vr = (ctypes.c_uint * max(1, len(extra)))(*(c.variable(e).valueReference
+                                                    for e in extra))
+        values = (ctypes.c_double * max(1, len(extra)))()
+        flat = len(master._outputs[name])
+        pick = master._pick.get(name, range(flat))
+        record = (_Doubles * max(1, len(pick)))()
+        for m, i in enumerate(pick):
+            buffer, at = (outputs, i) if i < flat else (values, i - flat)
+            record[m] = ctypes.cast(ctypes.byref(buffer, 8 * at), _Doubles)
+        self._keep += [vr, values, record]
+        slot.n_extras, slot.n_record = len(extra), len(pick)
+        slot.extra_vr = ctypes.cast(vr, _ValueRefs)
+        slot.extras = ctypes.cast(values, _Doubles)
+        slot.record = record
 
     def run(self, start, h, k, n, record_every, pace=None, max_rows=CHUNK_ROWS):
         """Points k.. until a chunk (``max_rows``, at most CHUNK_ROWS) is full, the end, a
@@ -196,7 +222,8 @@ def applicable(master):
         if not hasattr(c.instance, "dll") or c.integrated:
             return False
         variables = [c.variable(o) for o in master._outputs[name]] + \
-            [c.variable(i) for i, _, _ in master._inputs[name]]
+            [c.variable(i) for i, _, _ in master._inputs[name]] + \
+            [c.variable(e) for e in master._extra.get(name, ())]     # (--record)
         if any(kind(v) != "Real" or shape(v) for v in variables):
             return False            # (a Float32 or an integer is not a double; an array
     return True                     # is nValues > nvr)
