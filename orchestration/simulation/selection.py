@@ -92,6 +92,9 @@ def _nothing(pattern, descriptions):
     if pattern == "independent":
         return ("--record independent: the independent variable is the time column, "
                 "always recorded first")
+    if pattern in WORDS:
+        what = "causality" if pattern in CAUSALITIES else "variability"
+        return f"--record {pattern}: no FMU of the system has a variable of {what} {pattern}"
     names = [f"{c}.{v.name}" for c, variables in descriptions.items()
              for v in variables if _selectable(v)]
     component, dot, rest = pattern.partition(".")
