@@ -95,7 +95,7 @@ def _cmd_run(args):
         print(f"{name}: model exchange, integrated by {how['integrator']}, relative "
               f"tolerance {how['relative_tolerance']:g}; events: {events or 'none'}")
     if "errors_deg" not in report:
-        lacking = "the recorded set lacks" if args.record else "the system lacks"
+        lacking = "the recorded columns lack" if args.record else "the system lacks"
         print(f"completed {report['steps']} steps; {lacking} the paper's loop "
               f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")
         print(f"results: {out / 'results.csv'}")
