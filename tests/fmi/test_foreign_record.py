@@ -5,7 +5,9 @@ which only outputs would leave out of results.csv.
 BouncingBall and VanDerPol (FMI 2.0) in a pyssp-standard archive, their locals,
 parameters and outputs recorded: fmpy's own simulate_fmu, asked for the same variables of
 BouncingBall, gives the same values to the bit at every point, and the derivatives are
-what the models say (der(h) = v, der(x0) = x1). The FMI 3.0 Feedthrough, its inputs
+what the models say (der(h) = v, der(x0) = x1). The same pair in FMI 3.0, everything
+recorded (``--record '*'``), against Ecos, which records every variable: 12 columns
+agree to the 6 decimals Ecos prints (without --record the comparison had 4). The FMI 3.0 Feedthrough, its inputs
 recorded with its outputs: every type (Float32, the integers to UInt64 beyond 2^53,
 Boolean, String, Binary, Enumeration) written as the recorder writes an output of it,
 each input's text equal to the output it passes on.
@@ -16,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from heli_cosim.cli.main import main
-from test_foreign import STEP, fmu_set, read_table, write_archive
+from test_foreign import ECOS_DIGITS, STEP, deviation, ecos, fmu_set, read_table, write_archive
 
 
 def test_reference_locals_and_parameters_are_recorded_as_fmpy_gives_them(tmp_path):
@@ -69,3 +71,20 @@ def test_reference_feedthrough_3_inputs_of_every_type_are_recorded(tmp_path):
         assert cells["ft.Binary_input"] == "0badc0de" and cells["ft.String_input"] == 'a, "b"'
         assert cells["ft.Float32_continuous_input"] == "0.10000000149011612"
     assert len(rows) == 7
+
+
+def test_reference_fmus_3_every_variable_agrees_with_ecos(tmp_path):
+    ref = fmu_set("reference3")
+    archive = write_archive(tmp_path / "reference3.ssp",
+                            {"vdp": ref["VanDerPol"], "ball": ref["BouncingBall"]}, [], 3.0)
+    out = tmp_path / "ours"
+    assert main(["run", "--system", str(archive), "--coupling", "jacobi", "--record", "*",
+                 "--out", str(out)]) == 0
+    table = read_table(out / "results.csv")
+    theirs, done = ecos(archive, tmp_path / "ecos", 3.0)
+    assert done.returncode == 0, done.stderr[-2000:]
+    worst, shared = deviation(table, theirs)
+    assert shared == ["ball.der(h)", "ball.der(v)", "ball.e", "ball.g", "ball.h", "ball.v",
+                      "ball.v_min", "vdp.der(x0)", "vdp.der(x1)", "vdp.mu", "vdp.x0",
+                      "vdp.x1"]
+    assert worst <= ECOS_DIGITS, worst
