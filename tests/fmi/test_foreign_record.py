@@ -10,7 +10,8 @@ recorded (``--record '*'``), against Ecos, which records every variable: 12 colu
 agree to the 6 decimals Ecos prints (without --record the comparison had 4). The FMI 3.0 Feedthrough, its inputs
 recorded with its outputs: every type (Float32, the integers to UInt64 beyond 2^53,
 Boolean, String, Binary, Enumeration) written as the recorder writes an output of it,
-each input's text equal to the output it passes on.
+each input's text equal to the output it passes on. The FMI 3.0 StateSpace: arrays (a
+parameter matrix, the input, the local state) recorded element by element.
 """
 import csv
 from pathlib import Path
@@ -88,3 +89,24 @@ def test_reference_fmus_3_every_variable_agrees_with_ecos(tmp_path):
                       "ball.v_min", "vdp.der(x0)", "vdp.der(x1)", "vdp.mu", "vdp.x0",
                       "vdp.x1"]
     assert worst <= ECOS_DIGITS, worst
+
+
+def test_reference_state_space_arrays_are_recorded_element_by_element(tmp_path):
+    """The FMI 3.0 StateSpace (arrays sized by structural parameters): its matrix A, its
+    input u (kept at its start, 1 2 3), its local state x and its output y = C x + D u,
+    C = D = I, recorded element-wise in the FMU's variable order (A, u, y, x)."""
+    ref = fmu_set("reference3")
+    archive = write_archive(tmp_path / "ss.ssp", {"ss": ref["StateSpace"]}, [], 0.5)
+    out = tmp_path / "ours"
+    assert main(["run", "--system", str(archive), "--record", "ss.[Axuy]",
+                 "--out", str(out)]) == 0
+    with open(out / "results.csv", newline="") as f:      # ("ss.A[1,2]": quoted)
+        header, *rows = list(csv.reader(f))
+    table = {name: np.array([float(row[i]) for row in rows]) for i, name in enumerate(header)}
+    assert list(table) == ["time"] + [f"ss.A[{i},{j}]" for i in (1, 2, 3) for j in (1, 2, 3)] \
+        + [f"ss.{v}[{i}]" for v in "uyx" for i in (1, 2, 3)]
+    assert np.all(table["ss.A[2,2]"] == 1.0) and np.all(table["ss.A[1,2]"] == 0.0)
+    for i in (1, 2, 3):
+        assert np.all(table[f"ss.u[{i}]"] == i)
+        assert np.allclose(table[f"ss.y[{i}]"], table[f"ss.x[{i}]"] + i, rtol=0, atol=1e-15)
+    assert table["ss.x[3]"][-1] > 1.0                 # (x grows: dx/dt = A x + B u)
