@@ -92,8 +92,9 @@ def test_streamed_summary_equals_the_summary_of_results_csv(missions, mission):
     assert streamed["values_set"]["ignored"] == [] and streamed["values_set"]["count"] == 2
     assert set(streamed["interfaces"].values()) == {"co-simulation"}
     assert streamed["how_run"] == {}                 # every FMU in process, as built
+    assert streamed["recorded"] == {"patterns": ["output"], "columns": columns}
     for key in ("completed", "error", "steps", "wall_time_s", "coupling", "values_set",
-                "interfaces", "how_run"):
+                "interfaces", "how_run", "recorded"):
         del streamed[key]
     assert_same_summary(streamed, expected)
     assert json.loads(json.dumps(expected["tracking"])) == streamed["tracking"]
