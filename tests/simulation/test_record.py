@@ -153,3 +153,11 @@ def test_compare_records_each_run_and_refuses_to_leave_the_loop_out(tmp_path, ca
 def test_a_bad_pattern_is_a_usage_error():
     with pytest.raises(UsageError, match="a pattern is COMPONENT.VARIABLE"):
         Master(make_system("hover"), record=[""])
+
+
+def test_the_api_compare_refuses_a_record_without_the_loop(tmp_path):
+    import heli_cosim
+    with pytest.raises(HeliCosimError, match="--record plant.\\*: compare is made of"):
+        heli_cosim.compare("hover", stop_time=0.3, record=["plant.*"],
+                           output_dir=tmp_path / "c")
+    assert not (tmp_path / "c" / "rcita").exists()
