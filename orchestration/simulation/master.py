@@ -43,7 +43,7 @@ from ..fmi.instances import make_component
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
 from .realtime import isolated
-from .selection import Selection
+from .selection import Rows, Selection
 
 
 class AlgebraicLoopError(ComponentError):
@@ -308,43 +308,18 @@ class Master:
         self._tick_columns = [(c.name, clock.name) for c in comps for clock in c.clocks]
         self.clock_ticks = {f"{n}.{clock}": 0 for n, clock in self._tick_columns}
         self._ticks = set()                  # (component, clock name) ticking at this point
-        self._choose_recorded()
+        self._rows = Rows(self.selection, self.components, self._outputs)
         self.columns = ["time"] + [f"{name}.{element}" for name, c in self.components.items()
-                                   for o in self._recorded[name]
+                                   for o in self._rows.recorded[name]
                                    for element in element_names(c.variable(o))] + \
             [f"{name}.{clock}" for name, clock in self._tick_columns]
         self._index = {name: i for i, name in enumerate(self.components)}
 
-    def _choose_recorded(self):
-        """The recorded variables of each component (``selection``; by default its
-        outputs) and, where they are not its outputs as they are, how a row is made: its
-        outputs' values and the others' (read at the recorded point, after its inputs are
-        set: ``_extra``) flat, one after the other, picked (``_pick``) in the FMU's order."""
-        self._recorded = dict(self._outputs) if self.selection.default else \
-            self.selection.variables({n: list(c.variables.values())
-                                      for n, c in self.components.items()})
-        self._extra, self._extra_read, self._pick = {}, {}, {}
-        for name, c in self.components.items():
-            names = self._recorded[name]
-            if names == self._outputs[name]:
-                continue
-            outputs = self._position[name]
-            extra = [n for n in names if n not in outputs]
-            flat = sum(size(c.variable(o)) for o in self._outputs[name])
-            at = {**outputs, **{n: flat + p for n, p in _positions(c, extra).items()}}
-            self._pick[name] = [i for n in names
-                                for i in range(at[n], at[n] + size(c.variable(n)))]
-            if extra:
-                self._extra[name] = extra
-                self._extra_read[name] = c.reader(extra)
-
     def _picked(self, name, outputs):
-        """A component's recorded values at this point (``_choose_recorded``)."""
-        read = self._extra_read.get(name)
-        if read is not None:
+        """A component's recorded values at this point (selection.Rows: --record)."""
+        if name in self._rows.read:
             self._mark(name, stepper.CALL_GET)
-            outputs = list(outputs) + list(read())
-        return [outputs[i] for i in self._pick[name]]
+        return self._rows.values(name, outputs)
 
     def close(self):
         for c in self.components.values():
@@ -621,7 +596,7 @@ class Master:
                 if k % record_every == 0 or k == n:
                     row = [t]
                     for name in self.components:
-                        row.extend(values[name] if name not in self._pick
+                        row.extend(values[name] if name not in self._rows.pick
                                    else self._picked(name, values[name]))
                     if self._tick_columns:
                         row.extend(1 if tick in self._ticks else 0

@@ -26,6 +26,7 @@ from difflib import get_close_matches
 from fnmatch import fnmatchcase
 
 from ..errors import UsageError
+from ..fmi.values import size
 
 CAUSALITIES = ("output", "input", "local", "parameter", "calculatedParameter",
                "structuralParameter")
@@ -78,6 +79,43 @@ class Selection:
             if pattern not in used:
                 raise UsageError(_nothing(pattern, descriptions))
         return chosen
+
+
+class Rows:
+    """How a run's rows are made of what its Selection chose. ``recorded``: each
+    component's recorded variables (its outputs by default); where they are not its
+    outputs as they are, ``extra``: those that are no outputs (inputs, locals,
+    parameters), read by ``read[component]`` at each recorded point, after the point's
+    inputs are set, and ``pick``: its columns' positions in its outputs' flat values
+    followed by the extras' (an array's elements in its place), in the FMU's order.
+    The master's two loops make the rows from these (stepper.py: pointers per column)."""
+
+    def __init__(self, selection, components, outputs):
+        self.recorded = dict(outputs) if selection.default else \
+            selection.variables({n: list(c.variables.values())
+                                 for n, c in components.items()})
+        self.extra, self.read, self.pick = {}, {}, {}
+        for name, c in components.items():
+            names = self.recorded[name]
+            if names == outputs[name]:
+                continue
+            extra = [n for n in names if n not in outputs[name]]
+            at, position = {}, 0
+            for n in outputs[name] + extra:           # (flat: outputs, then the others)
+                at[n], position = position, position + size(c.variable(n))
+            self.pick[name] = [i for n in names
+                               for i in range(at[n], at[n] + size(c.variable(n)))]
+            if extra:
+                self.extra[name] = extra
+                self.read[name] = c.reader(extra)
+
+    def values(self, name, outputs):
+        """A component's recorded values, from its outputs' values (a component in
+        ``pick``); its others are read here."""
+        read = self.read.get(name)
+        if read is not None:
+            outputs = list(outputs) + list(read())
+        return [outputs[i] for i in self.pick[name]]
 
 
 def _matches(pattern, component, var):

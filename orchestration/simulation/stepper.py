@@ -181,14 +181,14 @@ class CompiledLoop:
         """A component's columns of a row: a pointer per column to its value, in the
         outputs' buffer or (a recorded variable that is no output: --record) in the
         buffer of the others, which the loop reads at each recorded point; the picks of
-        Master._choose_recorded, a scalar Real each (applicable)."""
+        selection.Rows, a scalar Real each (applicable)."""
         c, outputs = master.components[name], self.outputs[name]
-        extra = master._extra.get(name, [])
+        extra = master._rows.extra.get(name, [])
         vr = (ctypes.c_uint * max(1, len(extra)))(*(c.variable(e).valueReference
                                                     for e in extra))
         values = (ctypes.c_double * max(1, len(extra)))()
         flat = len(master._outputs[name])
-        pick = master._pick.get(name, range(flat))
+        pick = master._rows.pick.get(name, range(flat))
         record = (_Doubles * max(1, len(pick)))()
         for m, i in enumerate(pick):
             buffer, at = (outputs, i) if i < flat else (values, i - flat)
@@ -223,7 +223,7 @@ def applicable(master):
             return False
         variables = [c.variable(o) for o in master._outputs[name]] + \
             [c.variable(i) for i, _, _ in master._inputs[name]] + \
-            [c.variable(e) for e in master._extra.get(name, ())]     # (--record)
+            [c.variable(e) for e in master._rows.extra.get(name, ())]     # (--record)
         if any(kind(v) != "Real" or shape(v) for v in variables):
             return False            # (a Float32 or an integer is not a double; an array
     return True                     # is nValues > nvr)
