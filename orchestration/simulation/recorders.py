@@ -1,5 +1,6 @@
 """Recorders observe the run: each gets the column names once, then one row per recorded
-communication point (``time`` and ``<component>.<variable>`` for every output)."""
+communication point (``time`` and ``<component>.<variable>`` for every output, or for
+what --record selects: selection.py)."""
 import csv
 import io
 import queue

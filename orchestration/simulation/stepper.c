@@ -14,6 +14,11 @@
  * terminateSimulation ends the chunk as CALL_END, which the master reports as the
  * Python loop does.
  *
+ * Recorded variables that are not outputs (--record: inputs, locals, parameters, scalar
+ * Reals) are read by one more batched get per component at each recorded point, after the
+ * point's inputs are set, as the Python loop reads them; each column of a row is a
+ * pointer into the outputs or those values, in the order the master gives.
+ *
  * Paced (a Pace given: --real-time) each point waits for its due time here, with an
  * absolute-deadline sleep on the monotonic clock, so no Python runs between two periods;
  * how late each point was released and how long its work took (and which doStep took
