@@ -71,7 +71,7 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
              native=False, coupling="ordered", ssd=None, allow_ignored_values=False,
              isolate=None, call_timeout=None, rt_priority=None, cpu=None,
              deadline_miss="warn", spin=None, component_steps=None, implementations=None,
-             ticks=None, clocked=False, solve_together=None):
+             ticks=None, clocked=False, solve_together=None, record=None):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
 
@@ -96,7 +96,10 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
     (``--tick``); ``clocked=True`` (with ``native=True, fmi_version=3``) flies the
     controllers as clocked FMUs (``--clocked``, docs/clocks.md);
     ``solve_together=[["s1", "s2"]]`` integrates those model-exchange FMUs as one ODE
-    (``--solve-together``, docs/model-exchange.md). With
+    (``--solve-together``, docs/model-exchange.md). ``record=["output",
+    "plant.*", "local"]`` chooses what is recorded (``--record``: patterns over
+    ``component.variable`` or a causality; default the outputs), the columns of the
+    Result and of results.csv; one that selects nothing raises HeliCosimError. With
     ``output_dir`` the CLI's files are written there
     (results.csv, summary.json, responses.png); with None nothing is written. Every row is
     kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
@@ -112,7 +115,8 @@ def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parame
                         rt_priority=rt_priority, cpu=cpu, deadline_miss=deadline_miss,
                         spin=spin, component_steps=component_steps,
                         implementations=implementations or {}, ticks=ticks or {},
-                        clocked=clocked, solve_together=solve_together or ()))
+                        clocked=clocked, solve_together=solve_together or (),
+                        record=record))
 
 
 def validate(path, block):

@@ -44,6 +44,7 @@ from ..fmi.together import bind
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
 from .realtime import isolated
+from .selection import Rows, Selection
 
 
 class AlgebraicLoopError(ComponentError):
@@ -158,7 +159,7 @@ class Master:
 
     def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
                  keep_instances=False, compiled=True, coupling="ordered", watch=None,
-                 allow_ignored_values=False, component_steps=None):
+                 allow_ignored_values=False, component_steps=None, record=None):
         if not step_size > 0:
             raise ValueError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
@@ -186,6 +187,8 @@ class Master:
         # (held between its steps: neither fed nor read); the system's, then these
         self.component_steps = dict(component_steps or {})
         self.clock_ticks = {}           # after a run: "component.clock" -> its ticks
+        # what is recorded (selection.py: --record's patterns; None: the outputs)
+        self.selection = record if isinstance(record, Selection) else Selection(record)
 
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
@@ -309,11 +312,18 @@ class Master:
         self._tick_columns = [(c.name, clock.name) for c in comps for clock in c.clocks]
         self.clock_ticks = {f"{n}.{clock}": 0 for n, clock in self._tick_columns}
         self._ticks = set()                  # (component, clock name) ticking at this point
+        self._rows = Rows(self.selection, self.components, self._outputs)
         self.columns = ["time"] + [f"{name}.{element}" for name, c in self.components.items()
-                                   for o in self._outputs[name]
+                                   for o in self._rows.recorded[name]
                                    for element in element_names(c.variable(o))] + \
             [f"{name}.{clock}" for name, clock in self._tick_columns]
         self._index = {name: i for i, name in enumerate(self.components)}
+
+    def _picked(self, name, outputs):
+        """A component's recorded values at this point (selection.Rows: --record)."""
+        if name in self._rows.read:
+            self._mark(name, stepper.CALL_GET)
+        return self._rows.values(name, outputs)
 
     def close(self):
         for c in self.components.values():
@@ -590,7 +600,8 @@ class Master:
                 if k % record_every == 0 or k == n:
                     row = [t]
                     for name in self.components:
-                        row.extend(values[name])
+                        row.extend(values[name] if name not in self._rows.pick
+                                   else self._picked(name, values[name]))
                     if self._tick_columns:
                         row.extend(1 if tick in self._ticks else 0
                                    for tick in self._tick_columns)
