@@ -60,9 +60,10 @@ def keeper(quirk, fmi_version, out_dir):
     return pythonfmu3_build(script, out_dir, model)
 
 
-def native_plant(quirk, native_plant_fmu, out_dir):
+def native_plant(quirk, native_plant_fmu, out_dir, edits=None):
     """Our native plant (an FMI 2.0 or 3.0 FMU of ours) recompiled from its own sources
-    with the quirk's edit, its binary for this machine replaced."""
+    with the quirk's edit (or ``edits``: [(file, text, text put in its place)]), its
+    binary for this machine replaced."""
     md = load_model_description(native_plant_fmu)
     version = standard(md).version
     out_dir = Path(out_dir) / f"plant-{quirk}-{version}"
@@ -74,10 +75,10 @@ def native_plant(quirk, native_plant_fmu, out_dir):
             if member.startswith("sources/"):
                 z.extract(member, out_dir)
         members = {m: z.read(m) for m in names}
-    file, old, new = NATIVE_EDITS[quirk, version]
-    text = (sources / file).read_text()
-    assert text.count(old) == 1, f"{file} changed: the {quirk} edit no longer applies"
-    (sources / file).write_text(text.replace(old, new))
+    for file, old, new in edits or [NATIVE_EDITS[quirk, version]]:
+        text = (sources / file).read_text()
+        assert text.count(old) == 1, f"{file} changed: the {quirk} edit no longer applies"
+        (sources / file).write_text(text.replace(old, new))
     binary = standard(md).binary(md)
     built = compile_shared(sorted(sources.glob("*.c")), out_dir / Path(binary).name,
                            [sources], CFLAGS, ["m"])

@@ -67,6 +67,14 @@ def _report_failure(result, folder, label):
     return 1
 
 
+def ended_line(result):
+    """What the terminal says of a run that an FMU ended (completed, exit 0)."""
+    end = result.ended
+    return (f"{end.component} ended the simulation in its {end.call} at t = {end.at:g} s "
+            f"({end.how}), before the stop time {result.stop_time:g} s: the run ends there, "
+            f"its last point t = {result.last_time:g} s")
+
+
 def _warn(text):
     print(f"heli-cosim: warning: {text}", file=sys.stderr)
 
@@ -90,6 +98,8 @@ def _cmd_run(args):
         print(f"{name}: {how}")
     if not result.completed:
         return _report_failure(result, out, "run")
+    if result.ended is not None:
+        print(ended_line(result))
     for name, how in report.get("model_exchange", {}).items():
         events = ", ".join(f"{n} {what}" for what, n in how["events"].items() if n)
         print(f"{name}: model exchange, integrated by {how['integrator']}, relative "

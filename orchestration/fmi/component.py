@@ -30,7 +30,8 @@ from ..errors import HeliCosimError
 from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
 from .unpack import content_digest, unpacked
 
-__all__ = ["Component", "ComponentError", "IgnoredValueError", "load_model_description",
+__all__ = ["Component", "ComponentError", "IgnoredValueError", "SimulationEnded",
+           "load_model_description",
            "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
 EVENT_ITERATIONS = 1000     # an event's updates at most before the FMU is said not to settle
@@ -66,6 +67,25 @@ class IgnoredValueError(ComponentError):
         super().__init__(f"{first} after initialisation{also}; no step was taken "
                          "(--allow-ignored-values runs it anyway, for an FMU known to "
                          "recompute a value)")
+
+
+class SimulationEnded(ComponentError):
+    """An FMU ended the simulation (FMI 2.0: fmi2Discard from doStep with fmi2Terminated
+    true; FMI 3.0: terminateSimulation from fmi3DoStep or fmi3UpdateDiscreteStates): the
+    end of the run, not a failure. ``reached``: the FMU got to the end of the step it was
+    asked (or the point, for an event), so that point is recorded before the run ends;
+    ``at``: the time it reached (fmi2LastSuccessfulTime, lastSuccessfulTime)."""
+
+    def __init__(self, component, call, at, reached, how):
+        self.component, self.call, self.at, self.reached, self.how = \
+            component, call, at, reached, how
+        super().__init__(f"{component}: the FMU ended the simulation in its {call} at "
+                         f"t = {at:g} s ({how})", DISCARD)
+
+    def as_dict(self):
+        """For the summary: who ended the run, in which call, when, and how it said so."""
+        return {"component": self.component, "call": self.call, "at_s": self.at,
+                "signal": self.how}
 
 
 def fatal_fmus():
@@ -184,7 +204,8 @@ class Component:
         at = f" at t = {self.time:g} s" if self.time is not None else ""
         detail = fmu_message(self.last_message()) or (str(error) if error else "")
         returned = "" if status == ERROR else f" ({self.standard.status_name(status)})"
-        raise ComponentError(f"{where}: {what} failed{at}{returned}: {detail}", status)
+        raise ComponentError(f"{where}: {what} failed{at}{returned}"
+                             + (f": {detail}" if detail else ""), status)
 
     def check_status(self, what, status):
         """For the batched calls of ``values``: raise for anything worse than a warning."""
@@ -350,24 +371,39 @@ class Component:
             needed, terminate, *_ = self._call("updateDiscreteStates",
                                                self._fmu.updateDiscreteStates)
             rounds += 1
-        if terminate:
-            self.ended(t, "fmi3UpdateDiscreteStates")
+        if terminate:             # (the point's values are the FMU's last)
+            self.ended(t, "fmi3UpdateDiscreteStates", reached=t)
         self._call("enterStepMode", self._fmu.enterStepMode)
         self.in_event_mode, self.pending_event = False, False
 
     def do_step(self, t, h):
         self.time = t
-        if self._call("doStep", self._step, t, h):
-            self.ended(t)
+        end = self._call("doStep", self._step, t, h)
+        if end is not None:
+            self.ended(t, reached=end, step_end=t + h)
 
-    def ended(self, t, call="doStep"):
-        """The FMU asked to end the simulation in its doStep from t (or in another call:
-        FMI 3.0's terminateSimulation): the run stops there as after a Discard, results
-        kept, the instance terminated and freed."""
+    def ending(self, t, h, status):
+        """The compiled loop's doStep from t returned ``status`` (a Discard): the end of
+        the simulation (raised as ``ended`` does) where the FMU says so, else None."""
+        end = self.standard.ended(self._fmu, t, status)
+        if end is not None:
+            self.ended(t, reached=end, step_end=t + h)
+
+    def ended(self, t, call="doStep", reached=None, step_end=None):
+        """The FMU ended the simulation in its ``call`` at t, having got to ``reached``
+        (None: not known, the step not counted): raises SimulationEnded, which ends the
+        run as completed, with the rows up to t and, where it got to ``step_end`` (the
+        end of the step asked; None: t itself, an event's point), that point's too. The
+        instance is terminated and freed (as after a Discard: not reset for another run)."""
         self.time = t
         self.status = max(self.status, DISCARD)
-        raise ComponentError(f"{self.name}: the FMU ended the simulation in its {call} at "
-                             f"t = {t:g} s (terminateSimulation)", DISCARD)
+        at = t if reached is None else reached
+        end = t if step_end is None else step_end
+        # (to within 1 ns a second: an FMU's own clock may be a sum of its steps)
+        done = reached is not None and at >= end - 1e-9 * max(1.0, abs(end))
+        how = ("fmi2Discard, fmi2Terminated" if self.standard.version == 2 and
+               self.interface == "co-simulation" else "terminateSimulation")
+        raise SimulationEnded(self.name, call, at, done, how)
 
     def close(self):
         """End the instance as its state allows (FMI 2.0 §2.1.3, FMI 3.0 §2.3); never

@@ -8,14 +8,16 @@ instantiation and the name of the discrete-state update. The master uses FMI 3.0
 co-simulation the way it uses FMI 2.0's:
 fmi3InstantiateCoSimulation with earlyReturnAllowed false and no intermediate update
 callback, eventModeUsed only for an FMU with clocks (fmi.clocks); doStep's
-terminateSimulation is passed up as a request to end the run, its eventHandlingNeeded (in
-event mode) to the master. Scheduled execution: fmpy's FMU3ScheduledExecution.
+terminateSimulation is passed up as the FMU's end of the run (with its lastSuccessfulTime),
+as FMI 2.0's fmi2Discard is where fmi2GetBooleanStatus(fmi2Terminated) says so; its
+eventHandlingNeeded (in event mode) goes to the master. Scheduled execution: fmpy's FMU3ScheduledExecution.
 """
 from ctypes import byref
 
 from fmpy import calloc, free, platform, platform_tuple, sharedLibraryExtension
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2LastSuccessfulTime,
+                       fmi2Terminated)
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3ScheduledExecution, FMU3Slave, fmi3Boolean, fmi3Float64
 
@@ -76,11 +78,36 @@ class _Fmi2(_Standard):
         return "enterInitializationMode", fmu.enterInitializationMode
 
     def stepper(self, fmu, on_event=None):
-        """doStep(t, h), True if the FMU asks to end the simulation (never, in FMI 2.0)."""
+        """doStep(t, h): None, or where the FMU ended the simulation (``ended``); any other
+        failure raised (FMICallException)."""
         def step(t, h):
-            fmu.doStep(t, h)
-            return False
+            try:
+                fmu.doStep(t, h)
+            except FMICallException as error:
+                end = self.ended(fmu, t, error.status)
+                if end is None:
+                    raise
+                return end
+            return None
         return step
+
+    def ended(self, fmu, t, status):
+        """After a doStep from t returned ``status``: the time the FMU reached if it ended
+        the simulation, None if it did not. FMI 2.0 §4.2.3: an fmi2Discard with
+        fmi2GetBooleanStatus(fmi2Terminated) true is the FMU's end, reached at
+        fmi2LastSuccessfulTime (t where the FMU does not give it: the step not counted);
+        a Discard without it, or a status that cannot be asked, is no end."""
+        if status != DISCARD:
+            return None
+        try:
+            if not fmu.getBooleanStatus(fmi2Terminated):
+                return None
+        except Exception:            # (the FMU cannot say: a Discard, as before)
+            return None
+        try:
+            return fmu.getRealStatus(fmi2LastSuccessfulTime)
+        except Exception:
+            return t
 
     def forget(self, callbacks):
         if callbacks is not None:
@@ -116,15 +143,15 @@ class _Fmi3(_Standard):
             startTime=start_time, stopTime=stop_time)
 
     def stepper(self, fmu, on_event=None):
-        """doStep(t, h), True if the FMU set terminateSimulation; on out-arguments made
+        """doStep(t, h): None, or its lastSuccessfulTime where the FMU set
+        terminateSimulation (the time it reached); on out-arguments made
         once (fmpy's FMU3Slave.doStep makes four ctypes objects a call: ~0.7 µs of the
         2.3 µs a step of the C reference costs through it, benchmarks/bench_fmi3.py).
         ``on_event()`` is told when the FMU sets eventHandlingNeeded (event mode)."""
         call = fmu.dll.fmi3DoStep              # (its argtypes as fmpy set them)
         instance = fmu.component
-        terminate, event = fmi3Boolean(), fmi3Boolean()
-        out = (byref(event), byref(terminate), byref(fmi3Boolean()),
-               byref(fmi3Float64()))
+        terminate, event, last = fmi3Boolean(), fmi3Boolean(), fmi3Float64()
+        out = (byref(event), byref(terminate), byref(fmi3Boolean()), byref(last))
 
         def step(t, h):
             status = call(instance, t, h, True, *out)
@@ -132,8 +159,12 @@ class _Fmi3(_Standard):
                 raise FMICallException("fmi3DoStep", status)
             if on_event is not None and event.value:
                 on_event()
-            return terminate.value
+            return last.value if terminate.value else None
         return step
+
+    def ended(self, fmu, t, status):
+        """FMI 3.0 ends a run by doStep's terminateSimulation flag, never by a status."""
+        return None
 
 
 _STANDARDS = {2: _Fmi2(), 3: _Fmi3()}

@@ -22,9 +22,7 @@ algebraic loop. The recorders get each output as its FMU gives it at t_k once it
 at t_k are set (what Ecos writes), and the points are t_(k+1) = t_k + h, a sum, as
 Ecos advances its clock (it differs from t_0 + k h in the last bits, which is enough to
 move an encoder count a hundred seconds later): so a run reproduces Ecos's to the digits
-it prints (the last step is cut to end on t_0 + n h, which the sum may pass by an ulp:
-FMUs that were told the stop time refuse a step past it, MapleSim's and OpenModelica's
-do). ``jacobi-ns`` is the same coupling with libcosim's conventions: its clock
+it prints. ``jacobi-ns`` is the same coupling with libcosim's conventions: its clock
 counts integer nanoseconds (t_k = (t_0 + k h in ns) / 1e9, each step h_k = t_(k+1) - t_k)
 and it records each output as read, before the point's inputs are set (the value passed
 on); with them a run reproduces libcosim's to the last bit. Before t_0 is recorded it
@@ -32,13 +30,27 @@ makes libcosim's initial passes too, as many rounds of reading every output and 
 it on as there are components: an output that depends directly on connected inputs is
 recorded at t_0 with their values, not their start values. The jacobi couplings run in
 the Python loop.
+
+In every coupling the last step ends on the stop time the FMUs were told (FMI 2.0's
+fmi2SetupExperiment, FMI 3.0's fmi3EnterInitializationMode), never past it: where the
+last step's start plus h is not the stop time (t_0 + k h, or a sum of steps, may pass it
+by an ulp, and OpenModelica's and MapleSim's FMUs refuse such a step), that step is the
+stop time less its start (``last_step``), and the last point is the stop time. A step
+that already ends there keeps h. A slower component's last step (multi-rate) likewise.
+
+An FMU may end the run itself (FMI 2.0: fmi2Discard from doStep with fmi2Terminated
+true; FMI 3.0: terminateSimulation): the point's other FMUs still step, the point the
+FMU reached is recorded (the next one, where it completed its step; none, where it
+stopped inside it: the run ends at the last recorded point), and the run is completed,
+its RunResult saying who ended it and when. That FMU is neither fed nor stepped again.
 """
 import contextlib
+import math
 import time as _time
 from dataclasses import dataclass
 
 from . import clocking, stepper
-from ..fmi.component import ComponentError, IgnoredValueError
+from ..fmi.component import ComponentError, IgnoredValueError, SimulationEnded
 from ..fmi.instances import make_component
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
@@ -82,6 +94,23 @@ class RunResult:
     error: str = ""
     fatal: bool = False     # an FMU returned fmi2Fatal: none of its FMU may be used again
     interrupted: bool = False   # stopped by the user (Ctrl-C), not by a failure
+    ended: object = None        # a SimulationEnded: an FMU ended the (completed) run
+
+
+def last_step(t, h, stop):
+    """The size of the last step, from t: h where t + h is the stop time, else the stop
+    time less t, checked (moved by an ulp until t + step is the stop time, never past it),
+    so that no FMU is asked to step past the stop time it was told."""
+    if t + h == stop:
+        return h
+    step = stop - t                   # (exact where t >= stop / 2: Sterbenz)
+    for _ in range(4):
+        if t + step == stop:
+            return step
+        step = math.nextafter(step, math.inf if t + step < stop else -math.inf)
+    while t + step > stop:
+        step = math.nextafter(step, -math.inf)
+    return step
 
 
 def _strongly_connected(nodes, edges):
@@ -331,7 +360,10 @@ class Master:
         return inputs
 
     def _feed(self, name, values):
-        """Set a component's inputs from its sources' current outputs."""
+        """Set a component's inputs from its sources' current outputs (not of one that
+        ended the simulation: after fmi2Discard only its getters may be called)."""
+        if name in self._stopped:
+            return
         self._mark(name, stepper.CALL_SET)
         inputs = self._inputs_from(name, values)
         if inputs:
@@ -385,6 +417,9 @@ class Master:
         connections, countdowns of 0 s at once; then the event ended (FMI 3.0 §2.2.9,
         §4.2: event mode; §5: model partitions). No tick: only unclocked connectors."""
         c, io = self.components[name], self._clocked[name]
+        if name in self._stopped:                 # (it ended the simulation)
+            values[name] = io.read(frozenset())
+            return
         by_name = {clock.name: clock for clock in c.clocks}
         active = self._schedule.due(name, k) + [by_name[n] for n in driven]
         active = list(dict.fromkeys(active))
@@ -410,7 +445,10 @@ class Master:
             self._schedule.ticked(c, [], k, t)     # (countdowns asked in every event)
             self._feed_clocked(name, values, frozenset(), c.in_event_mode)
             values[name] = io.read(frozenset())
-        c.end_event(t)      # (what its clocks drive comes later in the plan: _wire)
+        try:
+            c.end_event(t)  # (what its clocks drive comes later in the plan: _wire)
+        except SimulationEnded as end:            # (fmi3UpdateDiscreteStates: this point
+            self._stopped[name] = end             # is its last, recorded)
 
     def _feed_clocked(self, name, values, active, in_event_mode):
         """Set a clocked FMU's inputs: its unclocked ones, and those of ``active`` clocks."""
@@ -444,12 +482,15 @@ class Master:
             f"within {self.loop_iterations} iterations (last change {change:.3g})")
 
     def _run_compiled(self, start_time, h, n, recorders, record_every, progress,
-                      interrupted, pacer=None):
+                      interrupted, pacer=None, stop_time=None):
         """The loop of ``run`` in C (stepper.c), chunk by chunk: the same calls in the same
         order; the rows of each chunk go to the recorders, a failed call is raised as the
         Python loop raises it; a ``pacer``'s points are waited for in C (its arrays
-        filled there), a missed deadline raised after the chunk's rows are recorded.
-        Returns (steps, last recorded time)."""
+        filled there), a missed deadline raised after the chunk's rows are recorded; an
+        FMU that ends the simulation ends the run here as in the Python loop
+        (``_ended_compiled``). Returns (steps, last recorded time)."""
+        stop_time = start_time + n * h if stop_time is None else stop_time
+        last_h = last_step(start_time + (n - 1) * h, h, stop_time)
         loop = stepper.CompiledLoop(self)
         pace = pacer.pace(stepper) if pacer is not None else None
         for r in recorders if pace is not None else ():
@@ -460,7 +501,7 @@ class Master:
         while True:
             outcome, rows = loop.run(start_time, h, k, n, record_every, pace,
                                      pacer.chunk_rows(record_every) if pacer
-                                     else stepper.CHUNK_ROWS)
+                                     else stepper.CHUNK_ROWS, stop_time, last_h)
             a = clock()
             if len(rows):
                 for r in recorders:
@@ -475,11 +516,19 @@ class Master:
                 pacer.reached_compiled(k, pace, outcome.done)
             if outcome.component >= 0:
                 component = self.components[loop.names[outcome.component]]
-                component.time = start_time + k * h
-                if outcome.call == stepper.CALL_END:
-                    component.ended(component.time)
-                component.check_status(stepper.call_name(component, outcome.call),
-                                       outcome.status)
+                t = component.time = start_time + k * h
+                step = last_h if k == n - 1 else h
+                try:
+                    if outcome.call == stepper.CALL_END:
+                        component.ended(t, reached=outcome.last_time, step_end=t + step)
+                    if outcome.call == stepper.CALL_STEP:
+                        component.ending(t, step, outcome.status)
+                    component.check_status(stepper.call_name(component, outcome.call),
+                                           outcome.status)
+                except SimulationEnded as end:
+                    self._stopped[component.name] = end
+                    return self._ended_compiled(outcome.component, start_time, k, n,
+                                                stop_time, last_h, recorders, last)
             if progress:
                 progress(k, n)
             if outcome.done:
@@ -487,19 +536,56 @@ class Master:
             if interrupted and interrupted():
                 raise _Interrupted
 
+    def _ended_compiled(self, index, start_time, k, n, stop_time, last_h, recorders, last):
+        """The compiled loop stopped at point k on the doStep of the component ``index``,
+        which ended the simulation: the components after it step (as the C loop would
+        have), then the point k + 1 is propagated and recorded here if every FMU that
+        ended got to it. Returns (steps, last recorded time)."""
+        h = self.step_size
+        t = start_time + k * h
+        for comp in list(self.components.values())[index + 1:]:
+            self._do_step(comp, t, last_h if k == n - 1 else h)
+        k += 1
+        if not all(end.reached for end in self._stopped.values()):
+            return k, last
+        t = stop_time if k == n else start_time + k * h
+        row = self._row(t, self._propagate(t, k))
+        for r in recorders:
+            record_rows(r, stepper.np.array([row], dtype=float))
+        return k, t
+
+    def _row(self, t, values):
+        """The row of a point: its time, every component's outputs, the clocks' ticks."""
+        row = [t]
+        for name in self.components:
+            row.extend(values[name])
+        if self._tick_columns:
+            row.extend(1 if tick in self._ticks else 0 for tick in self._tick_columns)
+        return row
+
+    def _do_step(self, comp, t, h):
+        """One doStep; an FMU that ends the simulation there is kept in ``_stopped`` (the
+        point's other FMUs step on)."""
+        self._mark(comp.name, stepper.CALL_STEP)
+        try:
+            comp.do_step(t, h)
+        except SimulationEnded as end:
+            self._stopped.setdefault(comp.name, end)
+
+    def _ended(self):
+        """The SimulationEnded of the FMU that ended this run (the first), or None."""
+        return next(iter(self._stopped.values()), None)
+
     @property
     def _multirate(self):
         return any(m > 1 for m in self._rate.values())
 
-    def _own_step(self, start_time, h, k, n, m, t, t0_ns, h_ns):
+    def _own_step(self, stop_time, h, k, n, m, t, t0_ns, h_ns):
         """A slower component's step from point k: m base steps, to the point k + m (the
-        last cut at the stop time), its end on the coupling's own clock."""
+        last cut at the stop time: ``last_step``), its end on the coupling's own clock."""
         j = min(k + m, n)
-        if self.coupling == "jacobi-ns":
-            return (t0_ns + j * h_ns) / 1e9 - t
-        if self.coupling == "jacobi" and j == n:
-            return start_time + n * h - t
-        return (j - k) * h
+        own = (t0_ns + j * h_ns) / 1e9 - t if self.coupling == "jacobi-ns" else (j - k) * h
+        return last_step(t, own, stop_time) if j == n else own
 
     def _paced_steps(self, due, t, k, pacer, released):
         """The doSteps of a paced point in the Python loop, each timed: the pacer learns
@@ -508,8 +594,7 @@ class Master:
         longest, slowest, s0 = -1.0, -1, clock()
         for comp, own in due:
             i = self._index[comp.name]
-            self._mark(comp.name, stepper.CALL_STEP)
-            comp.do_step(t, own)
+            self._do_step(comp, t, own)
             s1 = clock()
             if s1 - s0 > longest:
                 longest, slowest = s1 - s0, i
@@ -541,6 +626,7 @@ class Master:
         failed = True
         stack = contextlib.ExitStack()
         self._points = n
+        self._stopped = {}               # component -> its SimulationEnded, in this run
         try:
             self._open(start_time, stop_time)
             for r in recorders:
@@ -553,25 +639,26 @@ class Master:
                     (pacer is None or stepper.pacing() is not None):
                 self.loop_used = "compiled"
                 k, last = self._run_compiled(start_time, h, n, recorders, record_every,
-                                             progress, interrupted, pacer)
+                                             progress, interrupted, pacer, stop_time)
                 failed = False
-                return RunResult(True, stop_time, last, k)
+                return RunResult(True, stop_time, last, k, ended=self._ended())
             self.loop_used = "python"
             comps = list(self.components.values())
             t = start_time
             t0_ns, h_ns = round(start_time * 1e9), round(h * 1e9)     # (jacobi-ns)
-            end = start_time + n * h                                  # (jacobi)
             while True:
-                step = h
+                step, at_end = h, k == n > 0       # (the last point: the stop time)
                 if self.coupling == "jacobi":
-                    t = start_time if k == 0 else end if k == n else t + h
-                    if k == n - 1:    # the sum may pass the stop time by an ulp, and an
-                        step = end - t          # FMU refuse a step past it: end on it
+                    t = start_time if k == 0 else stop_time if at_end else t + h
                 elif self.coupling == "jacobi-ns":
-                    t = (t0_ns + k * h_ns) / 1e9
+                    t = stop_time if at_end else (t0_ns + k * h_ns) / 1e9
                     step = (t0_ns + (k + 1) * h_ns) / 1e9 - t
                 else:
-                    t = start_time + k * h
+                    t = stop_time if at_end else start_time + k * h
+                if k == n - 1:      # (never past the stop time: last_step)
+                    step = last_step(t, step, stop_time)
+                if self._stopped and not all(e.reached for e in self._stopped.values()):
+                    break           # (an FMU ended the run inside its step: not this point)
                 if self.watch is not None:
                     self.watch.k = k
                 if pacer is not None:
@@ -583,31 +670,25 @@ class Master:
                 b = clock()
                 for tick in self._ticks:
                     self.clock_ticks["%s.%s" % tick] += 1
-                if k % record_every == 0 or k == n:
-                    row = [t]
-                    for name in self.components:
-                        row.extend(values[name])
-                    if self._tick_columns:
-                        row.extend(1 if tick in self._ticks else 0
-                                   for tick in self._tick_columns)
+                if k % record_every == 0 or k == n or self._stopped:
+                    row = self._row(t, values)
                     for r in recorders:
                         r.record(row)
                     last = t
                 c = clock()
                 self.timing["get/set"] += b - a
                 self.timing["recording"] += c - b
-                if k == n:
+                if k == n or self._stopped:
                     if pacer is not None:
                         pacer.done(k, c - a)
                     break
                 due = [(comp, step) for comp in comps] if not self._multirate else \
                     [(comp, step if self._rate[comp.name] == 1 else self._own_step(
-                        start_time, h, k, n, self._rate[comp.name], t, t0_ns, h_ns))
+                        stop_time, h, k, n, self._rate[comp.name], t, t0_ns, h_ns))
                      for comp in comps if k % self._rate[comp.name] == 0]
                 if pacer is None:
                     for comp, own in due:
-                        self._mark(comp.name, stepper.CALL_STEP)
-                        comp.do_step(t, own)
+                        self._do_step(comp, t, own)
                 else:
                     self._paced_steps(due, t, k, pacer, a)
                 self.timing["doStep"] += clock() - c
@@ -617,7 +698,7 @@ class Master:
                 if interrupted and interrupted():
                     raise _Interrupted
             failed = False
-            return RunResult(True, stop_time, t, k)
+            return RunResult(True, stop_time, last, k, ended=self._ended())
         except IgnoredValueError:
             raise                       # bad input, before any step: not a failed run
         except clocking.ClockError as error:      # a clock the master cannot carry out:

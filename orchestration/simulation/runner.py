@@ -340,6 +340,9 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         report["how_run"] = {n: system.route(n)[1] for n in system.components
                                     if system.route(n)[1]}
         report["values_set"] = master.values_set
+        if result.ended is not None:           # an FMU ended the run (not a failure)
+            report["ended_by_fmu"] = dict(result.ended.as_dict(),
+                                          last_point_s=result.last_time)
         if system.step_sizes:                  # multi-rate: each component's own step
             report["component_steps"] = {n: system.step_sizes.get(n, step_size)
                                          for n in system.components}

@@ -11,8 +11,13 @@
  * FMI 2.0 and FMI 3.0 components alike: a component's `fmi3` flag selects the FMI 3.0
  * signatures (fmi3GetFloat64/fmi3SetFloat64 take nValues too, fmi3DoStep returns
  * eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime); a
- * terminateSimulation ends the chunk as CALL_END, which the master reports as the
- * Python loop does.
+ * terminateSimulation ends the chunk as CALL_END with the FMU's lastSuccessfulTime, and
+ * the master ends the run as the Python loop does (as it does for an FMI 2.0 Discard
+ * that fmi2Terminated says is the FMU's end).
+ *
+ * The last step, from t_(n-1), ends on the stop time the FMUs were told: where
+ * t_(n-1) + h is not the stop time it is `last_h` (the master's last_step), and the last
+ * point's time is the stop time.
  *
  * Paced (a Pace given: --real-time) each point waits for its due time here, with an
  * absolute-deadline sleep on the monotonic clock, so no Python runs between two periods;
@@ -60,6 +65,7 @@ typedef struct {                           /* where the chunk stopped, and why *
     int done;                              /* the last point (n) was reached */
     int component, call, status;           /* a failed call: index, CALL_*, FMI status */
     double seconds[3];                     /* doStep, get/set, recording */
+    double last_time;                      /* CALL_END: the FMU's lastSuccessfulTime */
 } Outcome;
 
 enum { CALL_NONE, CALL_GET, CALL_SET, CALL_STEP, CALL_END };
@@ -214,21 +220,23 @@ static int write_inputs(Component *c)
                    : ((SetReal2)c->set_real)(c->instance, c->input_vr, n, c->inputs);
 }
 
-/* doStep from t; *end is set if the FMU asked to end the simulation (FMI 3.0). */
-static int do_step(Component *c, double t, double h, bool *end)
+/* doStep from t; *end is set if the FMU asked to end the simulation (FMI 3.0), *last to
+ * its lastSuccessfulTime. */
+static int do_step(Component *c, double t, double h, bool *end, double *last)
 {
     if (!c->fmi3) return ((DoStep2)c->do_step)(c->instance, t, h, 1);
     bool event = false, early = false;
-    double last = t;
-    return ((DoStep3)c->do_step)(c->instance, t, h, true, &event, end, &early, &last);
+    *last = t;
+    return ((DoStep3)c->do_step)(c->instance, t, h, true, &event, end, &early, last);
 }
 
 /* Points k .. k_end (inclusive) of n: propagate, record every record_every-th point and
- * the last, step all but after the last. Returns 0, or 1 with the failure in *out;
- * stops early, returning 0, when max_rows rows are written. */
+ * the last, step all but after the last (that from point n - 1 by last_h, to `stop`).
+ * Returns 0, or 1 with the failure in *out; stops early, returning 0, when max_rows rows
+ * are written. */
 int stepper_run(Component *comps, int n_comps, const int *order, double start, double h,
                 long k, long n, long record_every, double *rows, long max_rows, Outcome *out,
-                Watch *watch, Pace *pace)
+                Watch *watch, Pace *pace, double stop, double last_h)
 {
     int row_length = 1;
     for (int i = 0; i < n_comps; i++) row_length += comps[i].n_outputs;
@@ -238,7 +246,8 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
     out->call = CALL_NONE;
     for (;; k++) {
         out->k = k;
-        double t = start + k * h;
+        double t = k == n && n > 0 ? stop : start + k * h;
+        double step = k == n - 1 ? last_h : h;
         if (pace && pace_point(pace, k)) return 0;
         double a = now();
         for (int i = 0; i < n_comps; i++) {
@@ -276,15 +285,20 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
         double longest = -1.0, s0 = c0;
         for (int i = 0; i < n_comps; i++) {
             bool end = false;
+            double last = t;
             MARK(i, CALL_STEP);
-            int s = do_step(&comps[i], t, h, &end);
+            int s = do_step(&comps[i], t, step, &end, &last);
             if (pace) {                    /* which doStep took longest: two clock reads */
                 double s1 = now();
                 if (s1 - s0 > longest) { longest = s1 - s0; pace->slowest[k] = i; }
                 s0 = s1;
             }
             if (s > 1) { out->seconds[0] += now() - c0; FAIL(i, CALL_STEP, s); }
-            if (end) { out->seconds[0] += now() - c0; FAIL(i, CALL_END, s); }
+            if (end) {
+                out->seconds[0] += now() - c0;
+                out->last_time = last;
+                FAIL(i, CALL_END, s);
+            }
         }
         double d = now();
         out->seconds[0] += d - c0;

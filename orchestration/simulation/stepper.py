@@ -62,7 +62,7 @@ class _Outcome(ctypes.Structure):
     _fields_ = [("k", ctypes.c_long), ("rows", ctypes.c_long), ("done", ctypes.c_int),
                 ("component", ctypes.c_int),
                 ("call", ctypes.c_int), ("status", ctypes.c_int),
-                ("seconds", ctypes.c_double * 3)]
+                ("seconds", ctypes.c_double * 3), ("last_time", ctypes.c_double)]
 
 
 class Pace(ctypes.Structure):
@@ -96,7 +96,8 @@ def library():
                                 ctypes.POINTER(ctypes.c_int), ctypes.c_double, ctypes.c_double,
                                 ctypes.c_long, ctypes.c_long, ctypes.c_long, _Doubles,
                                 ctypes.c_long, ctypes.POINTER(_Outcome),
-                                ctypes.POINTER(Watch), ctypes.POINTER(Pace)]
+                                ctypes.POINTER(Watch), ctypes.POINTER(Pace),
+                                ctypes.c_double, ctypes.c_double]
     lib.stepper_pacing.restype = ctypes.c_int
     lib.stepper_pacing.argtypes = []
     lib.stepper_probe.restype = ctypes.c_long
@@ -173,16 +174,21 @@ class CompiledLoop:
         slot.output_vr = ctypes.cast(vr, _ValueRefs)
         slot.outputs = ctypes.cast(buffer, _Doubles)
 
-    def run(self, start, h, k, n, record_every, pace=None, max_rows=CHUNK_ROWS):
+    def run(self, start, h, k, n, record_every, pace=None, max_rows=CHUNK_ROWS, stop=None,
+            last_h=None):
         """Points k.. until a chunk (``max_rows``, at most CHUNK_ROWS) is full, the end, a
-        failure or (``pace``, a Pace) a missed deadline: (outcome, rows)."""
+        failure or (``pace``, a Pace) a missed deadline: (outcome, rows). The last step
+        is ``last_h``, to ``stop`` (None: h, to start + n h)."""
+        stop = start + n * h if stop is None else stop
+        last_h = h if last_h is None else last_h
         outcome = _Outcome()
         self.lib.stepper_run(self.comps, len(self.names), self.order, start, h, k, n,
                              record_every, self.rows.ctypes.data_as(_Doubles),
                              min(max_rows, CHUNK_ROWS),
                              ctypes.byref(outcome),
                              ctypes.byref(self.watch) if self.watch is not None else None,
-                             ctypes.byref(pace) if pace is not None else None)
+                             ctypes.byref(pace) if pace is not None else None,
+                             stop, last_h)
         return outcome, self.rows[:outcome.rows]
 
 
