@@ -4,6 +4,7 @@ end to end, in the compiled loop and in the Python loop, and gives the all-FMI-2
 results bit for bit; FMI 3.0's error states and terminateSimulation; bad FMI 3.0 input
 (model exchange or scheduled execution only, arrays and other types on a connector) is one
 line and exit 2; archives and ``validate`` take FMI 3.0 FMUs."""
+import json
 import shutil
 import subprocess
 import sys
@@ -147,7 +148,9 @@ def test_fmi3_error_states(failing_reference, tmp_path, monkeypatch, compiled, f
                            status, terminated):
     """After fmi3Discard (or terminateSimulation) the instance is terminated and freed,
     after fmi3Error only freed, after fmi3Fatal nothing of that FMU is called (FMI 3.0
-    §2.3): the run stops at t = 0.5 s with its rows, and says where and why."""
+    §2.3): the run stops at t = 0.5 s with its rows, and says where and why; a
+    terminateSimulation (here from a step not taken: lastSuccessfulTime 0.5) is the end
+    of a completed run, not a failure."""
     fmu = tmp_path / f"Failing{fail_with}{compiled}.fmu"      # a file of its own: a fatal
     shutil.copy(failing_reference, fmu)                      # FMU stays fatal in the process
     system = make_system("hover", replaces=[f"reference={fmu}"])
@@ -157,12 +160,15 @@ def test_fmi3_error_states(failing_reference, tmp_path, monkeypatch, compiled, f
     calls = spy_on_close(Master, monkeypatch)
     recorder = MemoryRecorder()
     result = master.run(1.0, [recorder])
-    assert not result.completed and result.last_time == pytest.approx(0.5)
+    assert result.completed == (fail_with == 5) and result.last_time == pytest.approx(0.5)
     assert master.loop_used == ("compiled" if compiled else "python")
     assert len(recorder.rows) == 51 and recorder.rows[-1][0] == pytest.approx(0.5)
-    assert result.error.startswith("reference: ")
-    assert status in result.error
-    if fail_with != 5:
+    said = str(result.ended) if fail_with == 5 else result.error
+    assert said.startswith("reference: ")
+    assert status in said
+    if fail_with == 5:
+        assert result.error == "" and not result.ended.reached
+    else:
         assert "doStep failed at t = 0.5 s" in result.error
         assert "failing at t = 0.5 as asked" in result.error
     assert result.fatal == (fail_with == 4)
@@ -175,16 +181,20 @@ def test_fmi3_error_states(failing_reference, tmp_path, monkeypatch, compiled, f
         assert "reference.freeInstance" in calls
 
 
-def test_terminate_simulation_is_a_clean_stop_on_the_command_line(failing_reference, tmp_path,
-                                                                  capsys):
-    code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
-                       "--replace", f"reference={failing_reference}",
-                       "--set", "reference.fail_at=0.25", "--set", "reference.fail_with=5",
-                       "--out", tmp_path)
-    assert code == 1 and err.count("\n") == 1
-    assert ("reference: the FMU ended the simulation in its doStep at t = 0.25 s "
-            "(terminateSimulation); results up to t = 0.25 s kept") in err
+def test_terminate_simulation_is_the_end_of_the_run_on_the_command_line(failing_reference,
+                                                                       tmp_path, capsys):
+    code, out, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1",
+                         "--replace", f"reference={failing_reference}",
+                         "--set", "reference.fail_at=0.25", "--set", "reference.fail_with=5",
+                         "--out", tmp_path)
+    assert code == 0 and err == ""
+    assert ("reference ended the simulation in its doStep at t = 0.25 s "
+            "(terminateSimulation), before the stop time 1 s: the run ends there, its last "
+            "point t = 0.25 s") in out
     assert len((tmp_path / "results.csv").read_text().splitlines()) == 27
+    ended = json.loads((tmp_path / "summary.json").read_text())["ended_by_fmu"]
+    assert ended == {"component": "reference", "call": "doStep", "at_s": 0.25,
+                     "signal": "terminateSimulation", "last_point_s": 0.25}
 
 
 # -- bad input: one line naming the FMU and what it lacks, exit 2 ------------------------
