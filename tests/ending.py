@@ -9,8 +9,8 @@ ships changed, as tests/start_values.py does for the start):
   terminateSimulation;
 * ``ends_inside``: FMI 2.0, ends it in the step that would pass END_INSIDE, not taking
   that step (fmi2Discard, fmi2Terminated true, fmi2LastSuccessfulTime the step's start);
-* ``discards``: FMI 2.0, fmi2Discard on the step that reaches END, fmi2Terminated false
-  (a Discard that is no end: a failure).
+* ``discards``: FMI 2.0, fmi2Discard on the step from END on, fmi2Terminated false (a
+  Discard that is no end: a failure).
 """
 from start_values import native_plant
 
@@ -68,8 +68,7 @@ EDITS = {
                                     "{ test_terminated = 1; return fmi2Discard; }\n")],
     ("discards", 2): [_globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment("),
                       _TERMINATED,
-                      _fmi2_step(after=f"    if (status == fmi2OK && {_REACHES}) "
-                                 "return fmi2Discard;\n")],
+                      _fmi2_step(before=f"    if (t >= {END!r} - 1e-12) return fmi2Discard;\n")],
 }
 
 

@@ -214,6 +214,7 @@ class Master:
         # (held between its steps: neither fed nor read); the system's, then these
         self.component_steps = dict(component_steps or {})
         self.clock_ticks = {}           # after a run: "component.clock" -> its ticks
+        self._stopped = {}              # in a run: component -> its SimulationEnded
 
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
@@ -545,9 +546,9 @@ class Master:
         t = start_time + k * h
         for comp in list(self.components.values())[index + 1:]:
             self._do_step(comp, t, last_h if k == n - 1 else h)
-        k += 1
         if not all(end.reached for end in self._stopped.values()):
             return k, last
+        k += 1
         t = stop_time if k == n else start_time + k * h
         row = self._row(t, self._propagate(t, k))
         for r in recorders:
@@ -658,7 +659,8 @@ class Master:
                 if k == n - 1:      # (never past the stop time: last_step)
                     step = last_step(t, step, stop_time)
                 if self._stopped and not all(e.reached for e in self._stopped.values()):
-                    break           # (an FMU ended the run inside its step: not this point)
+                    k -= 1          # (an FMU ended the run inside the step to this point:
+                    break           # neither the step nor the point is the run's)
                 if self.watch is not None:
                     self.watch.k = k
                 if pacer is not None:

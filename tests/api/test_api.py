@@ -74,8 +74,7 @@ def test_unknown_column_names_the_columns():
 
 
 def test_a_run_failing_part_way_returns_its_rows(failing_plant):
-    result = heli_cosim.simulate("hover", replace={"plant": failing_plant},
-                                 parameters={"plant.fail_at": 0.5})
+    result = heli_cosim.simulate("hover", replace={"plant": failing_plant})
     assert not result.completed
     assert "plant: doStep failed at t = 0.5 s" in result.error
     assert result.time[-1] == pytest.approx(0.5) and len(result.time) == 51

@@ -61,12 +61,16 @@ def test_a_fatal_fmu_ends_the_run_with_one_line(plain_plants, tmp_path, fail_in,
         assert times[-1] == pytest.approx(last)
 
 
-def test_a_discard_ends_the_run_and_the_instance_is_terminated(plain_plants, tmp_path):
+def test_a_pythonfmu_discard_is_the_fmus_end_of_the_run(plain_plants, tmp_path):
+    """pythonfmu answers a do_step that returns False with fmi2Discard and fmi2Terminated
+    true: the FMU ended the simulation, a completed run (as fmpy takes it); a Discard that
+    is no end: tests/fmi/test_fmu_ends.py."""
     done = heli_cosim("run", "--mission", "hover", "--stop-time", 2, "--replace",
                       f"plant={plain_plants['failing_plant']}", "--set", "plant.fail_at=0.5",
                       "--out", tmp_path)
-    assert done.returncode == 1
-    assert "plant: doStep failed at t = 0.5 s (fmi2Discard): failing on purpose" in done.stderr
+    assert done.returncode == 0, done.stderr
+    assert ("plant ended the simulation in its doStep at t = 0.5 s (fmi2Discard, "
+            "fmi2Terminated), before the stop time 2 s") in done.stdout
 
 
 CALLS_AFTER_FATAL = textwrap.dedent('''

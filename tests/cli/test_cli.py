@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pythonfmu import FmuBuilder
 
 from heli_cosim.analysis import tracking as analysis
 
@@ -13,7 +12,6 @@ from heli_cosim.building import python_fmus as build
 from heli_cosim.cli.main import main
 from test_recording import assert_same_summary
 
-HERE = Path(__file__).parents[1]      # (tests/)
 
 
 def cli(capsys, *args):
@@ -123,15 +121,18 @@ def test_compare_draws_fig8(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def failing_plant(tmp_path_factory):
-    return FmuBuilder.build_FMU(HERE / "fmus" / "failing_plant.py",
-                                dest=tmp_path_factory.mktemp("failing"))
+    """Our native plant rebuilt to return fmi2Discard (no end: fmi2Terminated false) from
+    t = 0.5 s on (tests/ending.py; pythonfmu's Discard says fmi2Terminated, an end)."""
+    from ending import ending_plant
+    from heli_cosim.building.native import ensure_native
+    return ending_plant("discards", 2, ensure_native(["plant"])["plant"],
+                        tmp_path_factory.mktemp("failing"))
 
 
 def test_failure_part_way_keeps_results_and_names_component_and_time(failing_plant, tmp_path,
                                                                      capsys):
     code, out, err = cli(capsys, "run", "--mission", "hover", "--replace",
-                         f"plant={failing_plant}", "--set", "plant.fail_at=0.5",
-                         "--out", tmp_path)
+                         f"plant={failing_plant}", "--out", tmp_path)
     assert code == 1
     assert "plant" in err and "t = 0.5" in err and "doStep" in err
     times = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)[:, 0]

@@ -81,7 +81,7 @@ def test_an_fmu_that_ends_inside_a_step_ends_the_run_at_the_last_point(
     fmi2LastSuccessfulTime 0.5 s: the run ends completed at 0.5 s, no row after."""
     _, result, rows = fly(plants["ends_inside", 2], compiled)
     assert result.completed and result.ended.at == END and not result.ended.reached
-    assert result.last_time == END
+    assert result.last_time == END and result.steps == 50
     assert len(rows) == 51 and np.array_equal(rows, plain_rows[2][:51])
 
 
@@ -89,8 +89,8 @@ def test_an_fmu_that_ends_inside_a_step_ends_the_run_at_the_last_point(
 def test_a_discard_that_is_no_end_stays_a_failure(plants, compiled):
     _, result, rows = fly(plants["discards", 2], compiled)
     assert not result.completed and result.ended is None
-    assert result.error.startswith("plant: doStep failed at t = 0.49 s (fmi2Discard)")
-    assert len(rows) == 50
+    assert result.error.startswith("plant: doStep failed at t = 0.5 s (fmi2Discard)")
+    assert len(rows) == 51
 
 
 def test_the_terminal_and_the_summary_say_who_ended_the_run(plants, tmp_path, capsys):
@@ -108,7 +108,7 @@ def test_the_terminal_and_the_summary_say_who_ended_the_run(plants, tmp_path, ca
     assert len((tmp_path / "results.csv").read_text().splitlines()) == 52
     code, _, err = cli(capsys, "run", "--mission", "hover", "--stop-time", "1", "--native",
                        "--replace", f"plant={plants['discards', 2]}", "--out", tmp_path)
-    assert code == 1 and "plant: doStep failed at t = 0.49 s (fmi2Discard)" in err
+    assert code == 1 and "plant: doStep failed at t = 0.5 s (fmi2Discard)" in err
 
 
 def test_a_campaign_run_that_an_fmu_ends_is_a_completed_row(plants):

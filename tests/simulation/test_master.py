@@ -67,10 +67,12 @@ def test_the_compiled_loop_equals_the_python_loop_bit_for_bit():
             assert np.array_equal(runs[True][name], runs[False][name]), name
 
 
-def test_a_failure_in_the_compiled_loop_is_reported_as_in_the_python_loop(tmp_path):
+def test_an_early_end_in_the_compiled_loop_is_reported_as_in_the_python_loop(tmp_path):
     """A plant whose doStep returns fmi2Discard at t = 0.5 s (plain pythonfmu, its outputs
-    declared free of direct feedthrough, so that no algebraic loop forms): the same
-    error, steps, last recorded time and rows in both loops."""
+    declared free of direct feedthrough, so that no algebraic loop forms; pythonfmu says
+    fmi2Terminated with it, fmi2LastSuccessfulTime the step's start: the FMU ended the
+    simulation inside that step): the same end, steps, last recorded time and rows in
+    both loops."""
     from pathlib import Path
     from pythonfmu import FmuBuilder
     built = FmuBuilder.build_FMU(Path(__file__).parents[1] / "fmus" / "failing_plant.py",
@@ -85,8 +87,10 @@ def test_a_failure_in_the_compiled_loop_is_reported_as_in_the_python_loop(tmp_pa
         results[compiled] = (master.run(1.0, [memory]), memory.arrays(), master.loop_used)
     (a, rows_a, used_a), (b, rows_b, used_b) = results[True], results[False]
     assert (used_a, used_b) == ("compiled", "python")
-    assert not a.completed and "doStep failed at t = 0.5 s (fmi2Discard)" in a.error
-    assert a.error == b.error and a.steps == b.steps == 50
+    assert a.completed and str(a.ended) == str(b.ended) == (
+        "plant: the FMU ended the simulation in its doStep at t = 0.5 s "
+        "(fmi2Discard, fmi2Terminated)")
+    assert not a.ended.reached and a.steps == b.steps == 50
     assert a.last_time == b.last_time == 0.5 and len(rows_a["time"]) == 51
     for name in rows_b:
         assert np.array_equal(rows_a[name], rows_b[name]), name
