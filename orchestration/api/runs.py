@@ -14,13 +14,16 @@ class Result:
     """One run: ``completed`` and ``error`` (the CLI's message of a run that failed part
     way; its rows up to the failure are kept), ``time`` and ``result["plant.travel"]``
     (numpy arrays, one entry per recorded communication point), ``columns``, ``summary``
-    (summary.json's dict) and ``plot()``."""
+    (summary.json's dict), ``ended`` (who ended a run before its stop time, and when) and
+    ``plot()``."""
 
     def __init__(self, done):
         self._run = done
         self.completed = done.result.completed
         self.error = done.result.error
         self.interrupted = done.result.interrupted     # Ctrl-C, not a failure
+        # an FMU ended the (completed) run: summary.json's ended_by_fmu, else None
+        self.ended = done.report.get("ended_by_fmu")
         self.summary = done.report
         self._arrays = done.rows.arrays()
         self.columns = list(self._arrays)

@@ -111,6 +111,16 @@ def test_the_terminal_and_the_summary_say_who_ended_the_run(plants, tmp_path, ca
     assert code == 1 and "plant: doStep failed at t = 0.5 s (fmi2Discard)" in err
 
 
+def test_the_api_says_who_ended_the_run(plants):
+    import heli_cosim
+    run = heli_cosim.simulate("hover", stop_time=1.0, native=True,
+                              replace={"plant": plants["ends", 3]})
+    assert run.completed and run.time[-1] == END and len(run.time) == 51
+    assert run.ended == {"component": "plant", "call": "doStep", "at_s": END,
+                         "signal": "terminateSimulation", "last_point_s": END}
+    assert heli_cosim.simulate("hover", stop_time=0.2, native=True).ended is None
+
+
 def test_a_campaign_run_that_an_fmu_ends_is_a_completed_row(plants):
     """Campaigns share the master: the ended run is completed, and the next run (the
     ended instance not reset but loaded again) is as well."""
