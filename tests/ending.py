@@ -7,6 +7,8 @@ ships changed, as tests/start_values.py does for the start):
 * ``ends``: ends the simulation once a step reaches END (the step done), as the Reference
   FMUs' Stair does: FMI 2.0 fmi2Discard with fmi2Terminated true, FMI 3.0 doStep's
   terminateSimulation;
+* ``ends_discard``: FMI 3.0, ends it as ``ends`` does but with fmi3Discard as the status
+  (terminateSimulation set: still an end);
 * ``ends_inside``: FMI 2.0, ends it in the step that would pass END_INSIDE, not taking
   that step (fmi2Discard, fmi2Terminated true, fmi2LastSuccessfulTime the step's start);
 * ``discards``: FMI 2.0, fmi2Discard on the step from END on, fmi2Terminated false (a
@@ -62,6 +64,9 @@ EDITS = {
     ("ends", 3): [("fmi3Functions.c", _DO_STEP_3, _DO_STEP_3.replace(
         "    return status;\n", f"    if (status == fmi3OK && {_REACHES}) *terminate = fmi3True;\n"
         "    return status;\n"))],
+    ("ends_discard", 3): [("fmi3Functions.c", _DO_STEP_3, _DO_STEP_3.replace(
+        "    return status;\n", f"    if (status == fmi3OK && {_REACHES}) "
+        "{ *terminate = fmi3True; return fmi3Discard; }\n    return status;\n"))],
     ("ends_inside", 2): [_globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment("),
                          _TERMINATED,
                          _fmi2_step(before=f"    if (t + h > {END_INSIDE!r}) "

@@ -156,6 +156,8 @@ class _Fmi3(_Standard):
         def step(t, h):
             status = call(instance, t, h, True, *out)
             if status > WARNING:
+                if status == DISCARD and terminate.value:   # (a Discard that ends the
+                    return last.value                       # simulation: as in 2.0)
                 raise FMICallException("fmi3DoStep", status)
             if on_event is not None and event.value:
                 on_event()

@@ -293,7 +293,11 @@ int stepper_run(Component *comps, int n_comps, const int *order, double start, d
                 if (s1 - s0 > longest) { longest = s1 - s0; pace->slowest[k] = i; }
                 s0 = s1;
             }
-            if (s > 1) { out->seconds[0] += now() - c0; FAIL(i, CALL_STEP, s); }
+            if (s > 1 && !(s == 2 && end)) {  /* (a Discard with terminateSimulation:
+                                                * the FMU's end, as OK with it) */
+                out->seconds[0] += now() - c0;
+                FAIL(i, CALL_STEP, s);
+            }
             if (end) {
                 out->seconds[0] += now() - c0;
                 out->last_time = last;

@@ -28,7 +28,8 @@ def plants(tmp_path_factory):
     out = tmp_path_factory.mktemp("ending")
     plain = {v: ensure_native(["plant"], fmi_version=v)["plant"] for v in (2, 3)}
     made = {(None, v): plain[v] for v in (2, 3)}
-    for quirk, v in [("ends", 2), ("ends", 3), ("ends_inside", 2), ("discards", 2)]:
+    for quirk, v in [("ends", 2), ("ends", 3), ("ends_discard", 3), ("ends_inside", 2),
+                     ("discards", 2)]:
         made[quirk, v] = ending_plant(quirk, v, plain[v], out)
     return made
 
@@ -46,14 +47,15 @@ def plain_rows(plants):
 
 
 @pytest.mark.parametrize("compiled", [True, False])
-@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("quirk, version", [("ends", 2), ("ends", 3), ("ends_discard", 3)])
 def test_an_fmu_that_ends_after_its_step_ends_a_completed_run_there(
-        plants, plain_rows, monkeypatch, compiled, version):
+        plants, plain_rows, monkeypatch, compiled, quirk, version):
     """The plant ends the simulation on the step that reaches 0.5 s (done): the run is
     completed, its rows those of a plain run up to 0.5 s, bit for bit (the point 0.5 s
-    recorded), every instance terminated and freed."""
+    recorded), every instance terminated and freed. (FMI 3.0: with fmi3OK or with
+    fmi3Discard, terminateSimulation set.)"""
     calls = spy_on_close(Master, monkeypatch)
-    master, result, rows = fly(plants["ends", version], compiled)
+    master, result, rows = fly(plants[quirk, version], compiled)
     assert master.loop_used == ("compiled" if compiled else "python")
     assert result.completed and result.error == "" and not result.fatal
     end = result.ended
