@@ -42,6 +42,13 @@ def _fmi2_step(before="", after=""):
             "&message), &message);\n" + after + "    return status;\n")
 
 
+def _fmi3_end(action):
+    """fmi3DoStep doing ``action`` (C) once its step reached END."""
+    return ("fmi3Functions.c", _DO_STEP_3, _DO_STEP_3.replace(
+        "    return status;\n",
+        f"    if (status == fmi3OK && t + h >= {END!r} - 1e-12) {action}\n    return status;\n"))
+
+
 _STRICT_2 = ("    if (t + h > test_stop) return report_what(c, \"(test build) a step past the "
              "stop time of fmi2SetupExperiment\");\n")
 _STRICT_3 = ("    if (t + h > test_stop) return report_what(c, \"(test build) a step past the "
@@ -49,29 +56,26 @@ _STRICT_3 = ("    if (t + h > test_stop) return report_what(c, \"(test build) a 
 _TERMINATED = ("fmi2Functions.c", _TERMINATED_2,
                "    if (s == fmi2Terminated) { *value = test_terminated; return fmi2OK; }\n")
 _REACHES = f"t + h >= {END!r} - 1e-12"
+_GLOBALS_2 = _globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment(")
 
 EDITS = {
-    ("strict", 2): [_globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment("), _STOP_2,
+    ("strict", 2): [_GLOBALS_2, _STOP_2,
                     _fmi2_step(before=_STRICT_2)],
     ("strict", 3): [_globals("fmi3Functions.c", "fmi3Status fmi3EnterInitializationMode("),
                     _STOP_3,
                     ("fmi3Functions.c", "    *early_return = fmi3False;\n    fmi3Status status",
                      "    *early_return = fmi3False;\n    *last_successful_time = t;\n"
                      + _STRICT_3 + "    fmi3Status status")],
-    ("ends", 2): [_globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment("), _TERMINATED,
+    ("ends", 2): [_GLOBALS_2, _TERMINATED,
                   _fmi2_step(after=f"    if (status == fmi2OK && {_REACHES}) "
                              "{ test_terminated = 1; return fmi2Discard; }\n")],
-    ("ends", 3): [("fmi3Functions.c", _DO_STEP_3, _DO_STEP_3.replace(
-        "    return status;\n", f"    if (status == fmi3OK && {_REACHES}) *terminate = fmi3True;\n"
-        "    return status;\n"))],
-    ("ends_discard", 3): [("fmi3Functions.c", _DO_STEP_3, _DO_STEP_3.replace(
-        "    return status;\n", f"    if (status == fmi3OK && {_REACHES}) "
-        "{ *terminate = fmi3True; return fmi3Discard; }\n    return status;\n"))],
-    ("ends_inside", 2): [_globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment("),
+    ("ends", 3): [_fmi3_end("*terminate = fmi3True;")],
+    ("ends_discard", 3): [_fmi3_end("{ *terminate = fmi3True; return fmi3Discard; }")],
+    ("ends_inside", 2): [_GLOBALS_2,
                          _TERMINATED,
                          _fmi2_step(before=f"    if (t + h > {END_INSIDE!r}) "
                                     "{ test_terminated = 1; return fmi2Discard; }\n")],
-    ("discards", 2): [_globals("fmi2Functions.c", "fmi2Status fmi2SetupExperiment("),
+    ("discards", 2): [_GLOBALS_2,
                       _TERMINATED,
                       _fmi2_step(before=f"    if (t >= {END!r} - 1e-12) return fmi2Discard;\n")],
 }
