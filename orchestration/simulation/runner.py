@@ -387,6 +387,9 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
         report["values_set"] = master.values_set
         report["recorded"] = {"patterns": selection.shown(),
                               "columns": list(getattr(master, "columns", []))}
+        if result.ended is not None:           # an FMU ended the run (not a failure)
+            report["ended_by_fmu"] = dict(result.ended.as_dict(),
+                                          last_point_s=result.last_time)
         if system.step_sizes:                  # multi-rate: each component's own step
             report["component_steps"] = {n: system.step_sizes.get(n, step_size)
                                          for n in system.components}
