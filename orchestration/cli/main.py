@@ -70,6 +70,14 @@ def _report_failure(result, folder, label, stop=None, report=None):
     return 1
 
 
+def ended_line(result):
+    """What the terminal says of a run that an FMU ended (completed, exit 0)."""
+    end = result.ended
+    return (f"{end.component} ended the simulation in its {end.call} at t = {end.at:g} s "
+            f"({end.how}), before the stop time {result.stop_time:g} s: the run ends there, "
+            f"its last point t = {result.last_time:g} s")
+
+
 def _warn(text):
     print(f"heli-cosim: warning: {text}", file=sys.stderr)
 
@@ -90,7 +98,8 @@ def _run_and_report(args, interrupted):
                call_timeout=args.call_timeout, rt_priority=args.rt_priority,
                component_steps=args.component_steps,
                implementations=args.implementation, ticks=args.tick,
-               clocked=args.clocked,
+               clocked=args.clocked, solve_together=args.solve_together,
+               record=args.record,
                cpu=args.cpu, deadline_miss=args.deadline_miss,
                spin=None if args.spin_us is None else args.spin_us * 1e-6)
     result, report, out = done.result, done.report, Path(args.out)
@@ -98,12 +107,19 @@ def _run_and_report(args, interrupted):
         print(f"{name}: {how}")
     if not result.completed:
         return _report_failure(result, out, "run", interrupted, report)
+    if result.ended is not None:
+        print(ended_line(result))
     for name, how in report.get("model_exchange", {}).items():
         events = ", ".join(f"{n} {what}" for what, n in how["events"].items() if n)
-        print(f"{name}: model exchange, integrated by {how['integrator']}, relative "
+        together = how.get("solved_together")
+        if together and name != together[0]:
+            continue                          # (a group: said once)
+        print(f"{', '.join(together) + ': solved together' if together else name + ': model exchange'}"
+              f", integrated by {how['integrator']}, relative "
               f"tolerance {how['relative_tolerance']:g}; events: {events or 'none'}")
     if "errors_deg" not in report:
-        print(f"completed {report['steps']} steps; the system lacks the paper's loop "
+        lacking = "the recorded columns lack" if args.record else "the system lacks"
+        print(f"completed {report['steps']} steps; {lacking} the paper's loop "
               f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")
         print(f"results: {out / 'results.csv'}")
         return 0
@@ -170,7 +186,8 @@ def _cmd_validate(args):
 def _cmd_compare(args):
     from ..campaigns.compare import compare
     from .campaigns import flight_of
-    done = compare(args.out, flight_of(args, mission=args.mission or "square", rcita=True))
+    done = compare(args.out, flight_of(args, mission=args.mission or "square", rcita=True),
+                   record=args.record)
     if done.failed:
         result, folder, label = done.failed
         return _report_failure(result, folder, f"run '{label}'")
@@ -287,18 +304,25 @@ def parser():
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
     _add_run_options(r)
+    r.add_argument("--solve-together", action="append", default=[], metavar="NAME,NAME",
+                   help="model-exchange FMUs integrated as one ODE (one CVODE over "
+                   "their states, their connections solved at every evaluation), a "
+                   "block stepped at the communication step towards the others; "
+                   "repeatable (one group each)")
     r.add_argument("--no-rcita", action="store_true", help="switch the travel channel's "
                    "robust compensating input off")
     r.add_argument("--record-every", type=int, default=1, metavar="N",
                    help="record every N-th communication point (default: 1)")
+    _add_record(r)
     r.add_argument("--loop-tolerance", type=float, default=1e-10,
                    help="convergence tolerance of algebraic loops (default: 1e-10)")
     r.add_argument("--loop-iterations", type=int, default=50,
                    help="iteration cap of algebraic loops (default: 50)")
-    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 or 2.0 archive, or "
-                   "an unpacked archive folder (ours, from export-ssp, or another tool's)")
-    r.add_argument("--ssd", metavar="NAME", help="the archive's SSD to run, if not "
-                   "SystemStructure.ssd")
+    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 or 2.0 archive, "
+                   "an unpacked archive folder or a bare .ssd (ours, from export-ssp, or "
+                   "another tool's; a folder's sources may lie beside it, ../fmi2/X.fmu)")
+    r.add_argument("--ssd", metavar="NAME", help="the archive's SSD to run, NAME.ssd or "
+                   "NAME, if not SystemStructure.ssd")
     r.add_argument("--native", action="store_true", help="fly the four native C FMUs "
                    "(no Python at run time) instead of the Python ones")
     r.add_argument("--clocked", action="store_true", help="with --native --fmi-version 3: "
@@ -348,8 +372,8 @@ def parser():
                    help="the block the FMU is to replace")
     v.add_argument("--system", metavar="FILE.ssp", help="an SSP archive (or its unpacked "
                    "folder) to check instead")
-    v.add_argument("--ssd", metavar="NAME", help="with --system: the SSD to check, if not "
-                   "SystemStructure.ssd")
+    v.add_argument("--ssd", metavar="NAME", help="with --system: the SSD to check, "
+                   "NAME.ssd or NAME, if not SystemStructure.ssd")
     _add_unpacked_size(v)
     v.set_defaults(run=_cmd_validate)
     from .campaigns import add_parsers
@@ -371,8 +395,19 @@ def parser():
     c.add_argument("--clocked", action="store_true", help="with --native --fmi-version 3: "
                    "the controllers as clocked FMUs")
     _add_fmi_version(c, "fly")
+    _add_record(c)
     c.set_defaults(run=_cmd_compare)
     return p
+
+
+def _add_record(p):
+    """--record: the commands that write a results.csv per run (the campaigns keep
+    figures per run, not rows)."""
+    p.add_argument("--record", action="append", default=[], metavar="PATTERN",
+                   help="what results.csv holds (default: the outputs): COMPONENT.VARIABLE "
+                   "with wildcards (plant.*, *.u_rc_*) or a causality or variability "
+                   "(output, input, local, parameter, ...); repeatable; the variables "
+                   "selected replace the default: add --record output to keep the outputs")
 
 
 def _add_unpacked_size(p):

@@ -351,18 +351,57 @@ def test_a_value_bound_to_a_system_connector_reaches_what_it_feeds(tmp_path):
     assert s.parameters == {"sub.c": {"g": 5.0}} and s.unconnected == []
 
 
-def test_one_binding_giving_a_variable_two_values_is_refused(tmp_path):
-    """Directly and through a connected system connector, at one level: no SSP rule
-    decides, so neither value is guessed."""
-    text = ssd('<ssd:Connectors>' + connector("K", "parameter") + '</ssd:Connectors>'
-               + inline(parameter("K", "Real", "30"), parameter("a.k", "Real", "10"))
-               + elements(component("a", connector("k", "parameter")))
-               + connections(connection("", "K", "a", "k")))      # "": OMSimulator's system
-    with pytest.raises(SsdError, match=r"Parameter\[a.k\]: gives a.k the value 10.0; .*"
-                                       r"Parameter\[K\] gives it 30.0, at the same level"):
-        read(tmp_path, text, fmus=("a",))
+def test_a_parameter_connection_overrides_a_binding_of_its_target(tmp_path):
+    """OMSimulator's case: one parameter set binds the system connector K = 30, connected
+    to a.k, and a.k = 10 itself. The binding gives a start value, the connection the
+    value (SSP 5.2.3, 5.3.2): 30, in either order, and one line says which won."""
+    for order in ((("K", "30"), ("a.k", "10")), (("a.k", "10"), ("K", "30"))):
+        text = ssd('<ssd:Connectors>' + connector("K", "parameter") + '</ssd:Connectors>'
+                   + inline(*(parameter(n, "Real", v) for n, v in order))
+                   + elements(component("a", connector("k", "parameter")))
+                   + connections(connection("", "K", "a", "k")))  # "": OMSimulator's system
+        s = read(tmp_path, text, fmus=("a",))
+        assert s.parameters == {"a": {"k": 30.0}}
+        said = [what for where, what in s.elements if what.startswith("a.k: ")]
+        assert said == ["a.k: the run uses 30.0, which the parameter connection from "
+                        "connector 'K' of system 'top' brings (SystemStructure.ssd: "
+                        "System[top]/ParameterBindings/ParameterBinding[1]/ParameterValues: "
+                        "ParameterSet[p]/Parameters/Parameter[K]), not the start value 10.0 "
+                        "bound here: a connection overrides a binding (SSP 5.2.3, 5.3.2)"]
     s = read(tmp_path, text.replace('"10"', '"30"'), fmus=("a",))
     assert s.parameters == {"a": {"k": 30.0}}
+    assert not [what for where, what in s.elements if what.startswith("a.k: ")]
+
+
+def test_a_connection_overrides_a_higher_levels_binding_of_its_target(tmp_path):
+    """The top system binds sub.c.g = 1 (the higher level); sub binds its connector G = 5,
+    which feeds c.g: the connection still gives c.g its value. Top's sub.G = 7 is a
+    binding of that connector at a higher level: it wins over sub's G = 5."""
+    sub = ('<ssd:System name="sub"><ssd:Connectors>' + connector("G", "parameter")
+           + '</ssd:Connectors>' + inline(parameter("G", "Real", "5"))
+           + elements(component("c", connector("g", "parameter")))
+           + connections(connection(None, "G", "c", "g")) + '</ssd:System>')
+    s = read(tmp_path, ssd(inline(parameter("sub.c.g", "Real", "1")) + elements(sub)),
+             fmus=("c",))
+    assert s.parameters == {"sub.c": {"g": 5.0}}
+    s = read(tmp_path, ssd(inline(parameter("sub.c.g", "Real", "1"),
+                                  parameter("sub.G", "Real", "7")) + elements(sub)),
+             fmus=("c",))
+    assert s.parameters == {"sub.c": {"g": 7.0}}
+
+
+def test_two_connections_bringing_one_variable_two_values_are_refused(tmp_path):
+    """Two system connectors feeding a.k, bound in one set to two values: SSP allows one
+    connection into a parameter (5.3.2.1), no rule decides, neither value is guessed."""
+    text = ssd('<ssd:Connectors>' + connector("K", "parameter") + connector("L", "parameter")
+               + '</ssd:Connectors>'
+               + inline(parameter("K", "Real", "30"), parameter("L", "Real", "10"))
+               + elements(component("a", connector("k", "parameter")))
+               + connections(connection("", "K", "a", "k"), connection("", "L", "a", "k")))
+    with pytest.raises(SsdError, match=r"Parameter\[L\]: gives a.k the value 10.0; .*"
+                                       r"Parameter\[K\] gives it 30.0, at the same level and "
+                                       "through as many connections: no precedence decides"):
+        read(tmp_path, text, fmus=("a",))
 
 
 def test_a_value_for_a_system_connector_feeding_nothing_is_listed(tmp_path):
@@ -406,6 +445,53 @@ def test_an_unpacked_archive_folder_and_a_bare_ssd(tmp_path):
     bare = tmp_path / "alone.ssd"
     bare.write_text(NESTED)
     assert read_structure(bare).components["sub.a"] == "resources/a.fmu"   # not checked
+
+
+def test_ssd_selection_by_name_without_its_extension(tmp_path):
+    """libcosim's convention: --ssd SystemStructure2 names SystemStructure2.ssd."""
+    path = archive(tmp_path / "v.ssp", two_blocks(), ("a", "b"),
+                   **{"VarB.ssd": ssd(elements(component("a")), system="varB")})
+    assert set(read_structure(path, "VarB").components) == {"a"}
+    assert read_structure(path, "VarB") == read_structure(path, "VarB.ssd")
+    with pytest.raises(SsdError, match=r"v.ssp: no VarC; its SSD files: "):
+        read_structure(path, "VarC")
+    bare = tmp_path / "alone.ssd"
+    bare.write_text(two_blocks())
+    assert read_structure(bare, "alone") == read_structure(bare)
+
+
+def test_a_folder_on_disk_resolves_sources_relative_to_the_ssd(tmp_path):
+    """An SSD folder whose FMUs lie beside it (libcosim's test systems: ../fmi2/X.fmu):
+    read as other engines read it; the same SSD in a zip is refused, as are URIs and
+    absolute paths in either."""
+    text = two_blocks().replace('source="resources/', 'source="../fmi2/')
+    folder = tmp_path / "system"
+    folder.mkdir()
+    (folder / "SystemStructure.ssd").write_text(text)
+    with pytest.raises(SsdError, match=r"Component\[a\]: ../fmi2/a.fmu is not found \(beside "
+                                       r"the SSD, in .*system\)"):
+        read_structure(folder)
+    (tmp_path / "fmi2").mkdir()
+    for name in ("a", "b"):
+        (tmp_path / "fmi2" / f"{name}.fmu").write_bytes(b"not opened here")
+    s = read_structure(folder)
+    assert s.components == {"a": "../fmi2/a.fmu", "b": "../fmi2/b.fmu"}
+    assert read_structure(folder / "SystemStructure.ssd") == s         # the bare SSD too
+    ssv = parameter_set(parameter("a.k", "Real", "2"))                 # an .ssv beside it
+    (tmp_path / "p.ssv").write_text(ssv)
+    bound = two_blocks(body_inner=_binding('source="../p.ssv"')).replace(
+        'source="resources/', 'source="../fmi2/').replace(
+        connector("y", "output"), connector("y", "output") + connector("k", "parameter"))
+    (folder / "SystemStructure.ssd").write_text(bound)
+    assert read_structure(folder).parameters == {"a": {"k": 2.0}}
+    with pytest.raises(SsdError, match=r"source=\"../fmi2/a.fmu\": only relative paths "
+                                       "inside the archive"):
+        read(tmp_path, text)
+    for uri in ("file:///tmp/a.fmu", "/tmp/a.fmu", "http://example.org/a.fmu"):
+        (folder / "SystemStructure.ssd").write_text(text.replace("../fmi2/a.fmu", uri))
+        with pytest.raises(SsdError, match=f'source="{uri}": only relative paths are read '
+                                           r"\(no URI scheme, absolute path or fragment\)"):
+            read_structure(folder)
 
 
 def test_annotations_of_unknown_types_are_listed_and_the_oms_step_read(tmp_path):
@@ -454,7 +540,9 @@ REFUSED = {
     "absolute uri": (ssd(elements('<ssd:Component name="a" source="file:///tmp/a.fmu"/>')),
                      r'Component\[a\]: source="file:///tmp/a.fmu": only relative paths'),
     "out of the archive": (ssd(elements('<ssd:Component name="a" source="../a.fmu"/>')),
-                           r'Component\[a\]: source="../a.fmu": only relative paths'),
+                           r'Component\[a\]: source="../a.fmu": only relative paths '
+                           r"inside the archive are read \(no '..' out of it\)"),
+    "no namespace": (ssd("<Units/>"), r"System\[top\]/Units: element Units: not supported"),
     "missing fmu": (ssd(elements('<ssd:Component name="a" source="resources/z.fmu"/>')),
                     r"Component\[a\]: resources/z.fmu is not in the archive"),
     "signal dictionary": (ssd("<ssd:SignalDictionaries/>"),
