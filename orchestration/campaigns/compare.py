@@ -28,11 +28,13 @@ class Comparison:
     failed: tuple = None
 
 
-def compare(out, flight=None, record=None):
+def compare(out, flight=None, record=None, interrupted=None):
     """Fly ``flight``'s mission (a campaigns.flight.Flight; its ``rcita`` is overridden)
     with and without RCITA, write each run's files into out/rcita and out/no_rcita (each
     results.csv holding what ``record``'s patterns select, as run --record; None: the
-    outputs), and tracking_errors.png, comparison.txt and comparison.json into out."""
+    outputs), and tracking_errors.png, comparison.txt and comparison.json into out.
+    ``interrupted()`` (interrupt.catching_sigint) stops the run under way as it stops
+    ``run``: its rows and summary kept, the comparison not made."""
     flight = flight or Flight()
     mission = flight.mission
     stop, step = run_times(mission, flight.stop_time, flight.step_size)
@@ -51,8 +53,9 @@ def compare(out, flight=None, record=None):
                                                f"{mission}, {label}",
                                                coupling=flight.coupling,
                                                allow_ignored_values=flight.allow_ignored_values,
-                                               record=record)
+                                               record=record, interrupted=interrupted)
         if not result.completed:
+            reports[label] = report
             return Comparison(reports, failed=(result, folder, label))
         runs[label], reports[label] = data, report
     plot_comparison(runs, Path(out) / "tracking_errors.png")

@@ -186,11 +186,14 @@ def _cmd_validate(args):
 def _cmd_compare(args):
     from ..campaigns.compare import compare
     from .campaigns import flight_of
-    done = compare(args.out, flight_of(args, mission=args.mission or "square", rcita=True),
-                   record=args.record)
+    with catching_sigint() as interrupted:
+        done = compare(args.out, flight_of(args, mission=args.mission or "square",
+                                           rcita=True),
+                       record=args.record, interrupted=interrupted)
     if done.failed:
         result, folder, label = done.failed
-        return _report_failure(result, folder, f"run '{label}'")
+        return _report_failure(result, folder, f"run '{label}'", interrupted,
+                               done.reports.get(label))
     print(done.text)
     print(f"figure: {Path(args.out) / 'tracking_errors.png'}")
     return 0

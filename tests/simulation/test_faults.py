@@ -303,3 +303,21 @@ def _fill_the_cache(disk, tmp_path, fmus):
     assert "No space left on device while making it in the cache" in line, line
     assert "heli-cosim cache --prune" in line and "Traceback" not in run.stderr
     assert not list((disk / "cache").rglob("*.partial"))
+
+
+def test_compare_on_sigterm_keeps_the_run_under_way_and_exits_143(tmp_path):
+    """compare stops its run under way on SIGTERM as run does: that run's rows and
+    summary kept, one line, exit 143 (not killed by the signal, not 130)."""
+    out = tmp_path / "cmp"
+    with open(tmp_path / "cmp.err", "w") as err:
+        process = subprocess.Popen([*COMMAND, "compare", "--mission", "square",
+                                    "--stop-time", "3600", "--out", str(out)],
+                                   stdout=subprocess.DEVNULL, stderr=err)
+    wait_for_rows(process, out / "rcita" / "results.csv", rows=5)
+    process.send_signal(signal.SIGTERM)
+    code, err = ended(process, tmp_path / "cmp")
+    assert code == 128 + signal.SIGTERM, err
+    assert "interrupted" in err and "SIGTERM" in err, err
+    summary = json.loads((out / "rcita" / "summary.json").read_text())
+    assert summary["completed"] is False
+    assert not (out / "comparison.txt").exists()
