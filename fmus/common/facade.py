@@ -26,11 +26,52 @@ class Input:
 
 class Output:
     """An output; ``depends_on`` lists the inputs it depends on directly (ModelStructure):
-    empty for an output computed from states alone."""
+    empty for an output computed from states alone; ``of_state``: in a block with model
+    exchange, the continuous state it is computed from (a state itself: that state)."""
 
-    def __init__(self, name, unit, description, depends_on=()):
+    def __init__(self, name, unit, description, depends_on=(), of_state=None):
         self.name, self.unit, self.description = name, unit, description
         self.depends_on = tuple(depends_on)
+        self.of_state = of_state
+
+
+class Local:
+    """A variable of a block's model-exchange interface (FMI causality local): one of its
+    states' derivatives, or one of its event indicators (FMI 3.0 declares both as
+    variables; FMI 2.0 the derivatives only, its event indicators are a count)."""
+
+    def __init__(self, name, unit, description):
+        self.name, self.unit, self.description = name, unit, description
+
+
+# the unit of a state's derivative, by the state's unit
+_PER_SECOND = {"rad": "rad/s", "rad/s": "rad/s2"}
+
+
+def derivative_name(state):
+    """The name of a state's derivative variable, as Modelica tools write it."""
+    return f"der({state})"
+
+
+def state_derivatives(facade):
+    """The derivative variables of a facade's continuous states (Local), in the states'
+    order."""
+    units = {o.name: o.unit for o in facade.outputs}
+    return tuple(Local(derivative_name(state), _PER_SECOND[units[state]],
+                       f"time derivative of {state}") for state in facade.continuous_states)
+
+
+def output_states(facade, output):
+    """The continuous states an output is computed from (model exchange's ModelStructure:
+    its dependencies besides the inputs)."""
+    if output.name in facade.continuous_states:
+        return (output.name,)
+    return (output.of_state,) if output.of_state else ()
+
+
+def has_model_exchange(facade):
+    """A block with continuous states offers model exchange besides co-simulation."""
+    return bool(facade.continuous_states)
 
 
 # FMI 3.0's independent variable (the FMI 3.0 slave declares it; FMI 2.0 has none).
@@ -111,6 +152,13 @@ class BlockFacade:
     inputs = ()
     outputs = ()
     parameters = ()
+    # Model exchange (a block with continuous states): the output variables that are its
+    # states, in the order of its model's state vector ``x``, and its event indicators
+    # (Local: ``indicators``, as pythonfmu3 keeps a list named event_indicators); the
+    # model gives state_derivatives(t), event_indicators(t),
+    # event_update(t) and nominals() (fmus/plant/model.py).
+    continuous_states = ()
+    indicators = ()
     _REAL = None             # the slave's class of real variables (Real, Float64)
 
     def _announce(self):
@@ -186,6 +234,19 @@ class BlockFacade:
             self.register_variable(self._variable(
                 float, var.name, "output", var.description,
                 self._attribute_getter(var.name), None))
+        for k, var in enumerate(state_derivatives(self)):
+            self.register_variable(self._variable(
+                float, var.name, "local", var.description, self._vector_getter(
+                    "state_derivatives", k), None))
+        for k, var in enumerate(self.indicators):
+            self.register_variable(self._variable(
+                float, var.name, "local", var.description, self._vector_getter(
+                    "event_indicators", k), None))
+
+    def _vector_getter(self, method, k):
+        """Element k of the model's ``method``() (derivatives, event indicators)."""
+        model = self.model
+        return lambda: getattr(model, method)()[k]
 
     def _where(self):
         return f"{self.instance_name} ({type(self).__name__})"
@@ -258,6 +319,41 @@ class BlockFacade:
         if not (math.isfinite(step_size) and step_size > 0):
             raise ValueError(f"{self._where()}: communication step {step_size!r} "
                              f"at t = {current_time} must be positive")
+
+    # -- model exchange: the calls both standards make on a block with states -------------
+    def exchange_set_time(self, time):
+        if not math.isfinite(time):
+            raise ValueError(f"{self._where()}: setTime: the time {time!r} is not finite")
+        self.model.time = time
+
+    def exchange_states(self):
+        return list(self.model.x)
+
+    def exchange_set_states(self, values):
+        if self._phase == TERMINATED:
+            self._wrong_phase("setContinuousStates")
+        values = [float(v) for v in values]
+        if len(values) != len(self.continuous_states) or \
+                not all(map(math.isfinite, values)):
+            raise ValueError(f"{self._where()}: setContinuousStates: {values!r} are not "
+                             f"{len(self.continuous_states)} finite states")
+        self.model.x = values
+
+    def exchange_derivatives(self):
+        return list(self.model.state_derivatives())
+
+    def exchange_indicators(self):
+        return list(self.model.event_indicators())
+
+    def exchange_nominals(self):
+        return list(self.model.nominals())
+
+    def exchange_update(self):
+        """The event iteration's update at the model's time: True if the continuous
+        states changed (a stop's reset)."""
+        if self._phase != STEPPING:
+            self._wrong_phase("the discrete states' update")
+        return bool(self.model.event_update())
 
     # FMU state: the model's whole object graph, not only the registered variables.
     def _get_fmu_state(self):

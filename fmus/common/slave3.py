@@ -33,7 +33,7 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
 
     def _variable(self, kind, name, causality, description, getter, setter):
         variability = Fmi3Variability.fixed if causality == "parameter" else \
-            Fmi3Variability.continuous
+            Fmi3Variability.continuous     # (locals: a state's derivative, an indicator)
         return _FMI_TYPES[kind](name, causality=getattr(Fmi3Causality, causality),
                                 variability=variability, description=description,
                                 getter=getter, setter=setter)
@@ -55,6 +55,63 @@ class BlockSlave3(BlockFacade, Fmi3Slave):
         BlockFacade._set_fmu_state(self, state)
         self.time = state["time"]
 
+
+class _Update:
+    """What pythonfmu3's updateDiscreteStates reads of the slave's answer. Its binary asks
+    for ``nominalContinuousStatesChanged`` (its own dataclass names it
+    nominalsOfContinuousStatesChanged, so it would read an unwritten flag): both given."""
+
+    def __init__(self, values_changed):
+        self.discreteStatesNeedUpdate = self.terminateSimulation = False
+        self.nominalContinuousStatesChanged = self.nominalsOfContinuousStatesChanged = False
+        self.valuesOfContinuousStatesChanged = values_changed
+        self.nextEventTimeDefined, self.nextEventTime = False, 0.0
+
+
+class BlockExchange3:
+    """pythonfmu3's model-exchange interface on the facade's (facade.BlockFacade,
+    "model exchange"), for a block with continuous states: the entry class of its FMU is
+    (facade, BlockExchange3, BlockSlave3, Fmi3Slave, ModelExchange). pythonfmu3's
+    ModelExchange comes last: its metaclass wraps each class's __init__ in one that ends
+    in object.__init__, which must not be reached before BlockSlave3's. pythonfmu3 finds states through variables'
+    derivative attributes; ours are the facade's ``continuous_states``, so the state calls
+    are answered here. Its enterEventMode, enterContinuousTimeMode and
+    completedIntegratorStep do not reach Python (nothing to do for them)."""
+
+    def set_time(self, time):
+        self.exchange_set_time(time)
+        self.time = time
+
+    def get_number_of_continuous_states(self):
+        return len(self.continuous_states)
+
+    def get_number_of_event_indicators(self):
+        return len(self.indicators)
+
+    def get_continuous_states(self):
+        return self.exchange_states()
+
+    def set_continuous_states(self, values):
+        self.exchange_set_states(values)
+
+    def get_continuous_state_derivatives(self):
+        return self.exchange_derivatives()
+
+    def get_event_indicators(self):
+        return self.exchange_indicators()
+
+    def get_nominals_of_continuous_states(self, size):
+        return self.exchange_nominals()
+
+    def update_discrete_states(self):
+        return _Update(self.exchange_update())
+
+
+guard(BlockExchange3, ("set_time", "get_number_of_continuous_states",
+                       "get_number_of_event_indicators", "get_continuous_states",
+                       "set_continuous_states", "get_continuous_state_derivatives",
+                       "get_event_indicators", "get_nominals_of_continuous_states",
+                       "update_discrete_states"))
 
 # Every method pythonfmu3's wrapper calls on an instance is guarded (facade.guarded).
 guard(BlockSlave3, ("setup_experiment", "enter_initialization_mode",

@@ -1,5 +1,5 @@
 """FMI facade of the helicopter plant (docs/model.md §1, §7): declarations only, math in model.py."""
-from ..common.facade import BlockFacade, Input, Output, Param
+from ..common.facade import BlockFacade, Input, Local, Output, Param
 from .model import HelicopterPlantModel
 
 _AXES = {"e": "elevation", "p": "pitch", "t": "travel"}
@@ -24,9 +24,9 @@ class HelicopterPlant(BlockFacade):
         Input("Vb", "V", "back motor voltage, relative to the quiescent voltage"),
     )
     outputs = (
-        Output("elevation", "rad", "elevation angle, encoder reading"),
-        Output("pitch", "rad", "pitch angle, encoder reading"),
-        Output("travel", "rad", "travel angle, encoder reading"),
+        Output("elevation", "rad", "elevation angle, encoder reading", of_state="elevation_true"),
+        Output("pitch", "rad", "pitch angle, encoder reading", of_state="pitch_true"),
+        Output("travel", "rad", "travel angle, encoder reading", of_state="travel_true"),
         Output("elevation_true", "rad", "true elevation angle"),
         Output("pitch_true", "rad", "true pitch angle"),
         Output("travel_true", "rad", "true travel angle"),
@@ -34,6 +34,14 @@ class HelicopterPlant(BlockFacade):
         Output("pitch_rate", "rad/s", "true pitch rate"),
         Output("travel_rate", "rad/s", "true travel rate"),
     )
+    # Model exchange: the state x = [xi, xi', p, p', psi, psi'] and the stops' events
+    continuous_states = ("elevation_true", "elevation_rate", "pitch_true", "pitch_rate",
+                         "travel_true", "travel_rate")
+    indicators = tuple(
+        Local(f"{axis}_stop_{side}", "", f"event indicator of the {side} {axis} stop: "
+              "the distance to it while free, the acceleration into it while resting "
+              "against it")
+        for axis in ("elevation", "pitch") for side in ("upper", "lower"))
     parameters = (
         Param("a1_e", "rad/(s2.V)", "elevation input gain a1e"),
         Param("a2_e", "1/s", "elevation damping a2e"),

@@ -7,6 +7,11 @@
 Vf, Vb are relative to the quiescent voltage; the amplifier limits each motor's absolute
 voltage Vop/2 + Vi to +-v_abs_max. The inputs are held over a communication step and the
 state is integrated by classical RK4 on ``substeps`` internal steps (docs/model.md §1).
+
+Model exchange (docs/model-exchange.md, "Our plant as model exchange"): the importer's
+solver integrates ``x`` through ``state_derivatives``, which is ``derivatives`` (the one
+right-hand side the RK4 of ``step`` uses) with an axis resting against a stop held;
+a stop is a state event (``event_indicators``) and its reset (``event_update``).
 """
 import math
 
@@ -59,6 +64,14 @@ class PlantParameters(Parameters):
     substeps = 1          # RK4 steps per communication step
 
 
+# Model exchange: the axes with stops, as (index of the angle in x, lower, upper stop name).
+STOP_AXES = ((0, "elevation_min", "elevation_max"), (2, "pitch_min", "pitch_max"))
+# An angle this close to a stop at an event is on it (the integrator locates the crossing
+# to its tolerance, on either side of it).
+STOP_TOLERANCE = 1e-9     # rad
+FREE, AT_UPPER, AT_LOWER = 0, 1, -1
+
+
 def encoder(angle, counts):
     """Reading of an optical encoder: the angle rounded to the nearest count."""
     if counts == 0:
@@ -77,6 +90,8 @@ class HelicopterPlantModel(Block):
         self.Vf = 0.0
         self.Vb = 0.0
         self.x = [0.0] * 6
+        self.time = 0.0
+        self.contact = [FREE, FREE]   # model exchange: each stop axis free or resting
         self.initialize()
 
     def validate(self):
@@ -99,6 +114,7 @@ class HelicopterPlantModel(Block):
     def initialize(self):
         """Start at rest at the initial angles (called once the parameters are final)."""
         self.x = [self.p.elevation_0, 0.0, self.p.pitch_0, 0.0, self.p.travel_0, 0.0]
+        self.contact = [FREE, FREE]
 
     def voltage_limits(self):
         """Range of the relative voltage Vi: |Vop/2 + Vi| <= v_abs_max."""
@@ -148,6 +164,7 @@ class HelicopterPlantModel(Block):
             self._apply_stop(x, 0, self.p.elevation_min, self.p.elevation_max)
             self._apply_stop(x, 2, self.p.pitch_min, self.p.pitch_max)
         self.x = x
+        self.time = t + h
 
     @staticmethod
     def _apply_stop(x, i, low, high):
@@ -158,6 +175,63 @@ class HelicopterPlantModel(Block):
         elif x[i] <= low:
             x[i] = low
             x[i + 1] = max(x[i + 1], 0.0)
+
+    # -- model exchange: the importer's solver integrates x ------------------------------
+    def state_derivatives(self, t=None):
+        """dx/dt at t (default: self.time) for the state x: eq. (1) by ``derivatives``,
+        except that an axis resting against a stop stays there (its angle and rate held)."""
+        t = self.time if t is None else t
+        dx = list(self.derivatives(t, self.x, *self.applied_voltages()))
+        for axis, (i, _, _) in enumerate(STOP_AXES):
+            if self.contact[axis] != FREE:
+                dx[i] = dx[i + 1] = 0.0
+        return dx
+
+    def event_indicators(self, t=None):
+        """The state events of the stops, two an axis (upper, lower: elevation, then
+        pitch), each positive until it is due: a free axis's distance to the stop, a
+        resting axis's acceleration into it (it leaves when that changes sign)."""
+        t = self.time if t is None else t
+        free = self.derivatives(t, self.x, *self.applied_voltages())
+        z = []
+        for axis, (i, low, high) in enumerate(STOP_AXES):
+            contact, a = self.contact[axis], free[i + 1]
+            z.append(a if contact == AT_UPPER else getattr(self.p, high) - self.x[i])
+            z.append(-a if contact == AT_LOWER else self.x[i] - getattr(self.p, low))
+        return z
+
+    def event_update(self, t=None):
+        """The event at t: an axis at a stop is put on it with its velocity into it zeroed
+        (as ``_apply_stop`` after an RK4 substep) and rests there while the acceleration
+        pushes into it; a resting axis is freed when it pulls away. True if x changed."""
+        t = self.time if t is None else t
+        free = self.derivatives(t, self.x, *self.applied_voltages())
+        x, changed = self.x, False
+        for axis, (i, low, high) in enumerate(STOP_AXES):
+            a = free[i + 1]
+            low, high = getattr(self.p, low), getattr(self.p, high)
+            contact = self.contact[axis]
+            if contact == AT_UPPER and not a > 0 or contact == AT_LOWER and not a < 0:
+                contact = FREE
+            if contact == FREE and x[i] > high - STOP_TOLERANCE and \
+                    (x[i] > high or x[i + 1] >= 0):
+                changed |= x[i] != high or x[i + 1] > 0
+                x[i], x[i + 1] = high, min(x[i + 1], 0.0)
+                contact = AT_UPPER if x[i + 1] == 0 and a > 0 else FREE
+            elif contact == FREE and x[i] < low + STOP_TOLERANCE and \
+                    (x[i] < low or x[i + 1] <= 0):
+                changed |= x[i] != low or x[i + 1] < 0
+                x[i], x[i + 1] = low, max(x[i + 1], 0.0)
+                contact = AT_LOWER if x[i + 1] == 0 and a < 0 else FREE
+            self.contact[axis] = contact
+        return changed
+
+    def nominals(self):
+        """The scale of each state, for the solver's absolute tolerance: the stops' range
+        for elevation and pitch, half a turn for travel, 1 rad/s for the rates."""
+        p = self.p
+        return [max(abs(p.elevation_min), abs(p.elevation_max)), 1.0,
+                max(abs(p.pitch_min), abs(p.pitch_max)), 1.0, math.pi, 1.0]
 
     # Outputs: functions of the state alone (no direct feedthrough).
     @property

@@ -6,6 +6,12 @@ facade (fmus/<block>/fmu.py): units (UnitDefinitions) on every physical variable
 description on every variable, a DefaultExperiment, output dependencies and the initial
 unknowns with theirs. FMI 2.0 names variables by index in its ModelStructure, FMI 3.0 by
 value reference; the dependencies are the same.
+
+A block with continuous states (the plant) declares its model-exchange interface where
+its FMU serves it (``model_exchange_parts``): each state's derivative variable
+``der(<state>)`` with its ``derivative`` attribute, the Derivatives (FMI 2.0) or
+ContinuousStateDerivative and EventIndicator elements (FMI 3.0) of the ModelStructure,
+and the outputs' dependencies on the states they are computed from.
 """
 import importlib
 import importlib.util
@@ -16,6 +22,7 @@ from pathlib import Path
 from ..version import __version__
 from .toolchain import BuildError
 from ..fmus.common.facade import TIME, TIME_UNIT     # FMI 3.0's independent variable
+from ..fmus.common.facade import has_model_exchange, output_states, state_derivatives
 
 # unit -> SI base-unit exponents (BaseUnit attributes, the same in FMI 2.0 and 3.0)
 UNITS = {
@@ -56,11 +63,16 @@ def complete_model_description(xml_bytes, facade):
     root.set("generationTool", f"heli-cosim {__version__} ({tool})")
     root.set("version", __version__)
     root.set("description", (root.get("description") or "") + PYTHON_ONLY_NOTE)
+    exchange = fmi3 and has_model_exchange(facade)    # (pythonfmu 0.7: co-simulation only)
     if fmi3:
         # pythonfmu3 0.3.4 writes the last of its common options' values here (false);
         # our blocks take any positive communication step, as their FMI 2.0 builds say.
         root.find("CoSimulation").set("canHandleVariableCommunicationStepSize", "true")
-    declared = {v.name: v for v in (*facade.inputs, *facade.outputs, *facade.parameters)}
+    if exchange:
+        # (the same defect: its completedIntegratorStep does nothing, so it is not needed)
+        root.find("ModelExchange").set("needsCompletedIntegratorStep", "false")
+    declared = {v.name: v for v in (*facade.inputs, *facade.outputs, *facade.parameters,
+                                    *state_derivatives(facade), *facade.indicators)}
     variables = list(root.find("ModelVariables"))
     if fmi3:
         key = {sv.get("name"): sv.get("valueReference") for sv in variables}
@@ -99,7 +111,9 @@ def complete_model_description(xml_bytes, facade):
     position = list(root).index(root.find("CoSimulation")) + 1
     root.insert(position, units)
     _set_default_experiment(root)
-    _write_structure(root.find("ModelStructure"), facade, key, fmi3)
+    _write_structure(root.find("ModelStructure"), facade, key, fmi3, exchange)
+    if exchange:
+        mark_derivatives(root, facade, key, fmi3)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -116,29 +130,54 @@ def _exact_start(real, sv, model):
     real.set("start", repr(float(getattr(owner, name))))
 
 
-def _write_structure(structure, facade, key, fmi3):
-    """Outputs with the inputs they depend on directly; the initial unknowns, which in
-    initialisation mode may depend on the parameters too."""
+def _write_structure(structure, facade, key, fmi3, exchange=False):
+    """Outputs with the inputs they depend on directly (``exchange``: and the states they
+    are computed from); the initial unknowns, which in initialisation mode may depend on
+    the parameters too; ``exchange``: the state derivatives and event indicators."""
     parameters = [key[p.name] for p in facade.parameters]
     structure.clear()
     if fmi3:
-        outputs = initial = structure
-        output_tag, initial_tag, attribute = "Output", "InitialUnknown", "valueReference"
+        outputs = derivatives = initial = structure
+        output_tag, derivative_tag, initial_tag = ("Output", "ContinuousStateDerivative",
+                                                   "InitialUnknown")
+        attribute = "valueReference"
     else:
         outputs = ET.SubElement(structure, "Outputs")
+        derivatives = ET.SubElement(structure, "Derivatives") if exchange else None
         initial = ET.SubElement(structure, "InitialUnknowns")
-        output_tag = initial_tag = "Unknown"
+        output_tag = derivative_tag = initial_tag = "Unknown"
         attribute = "index"
     ordered = sorted(facade.outputs, key=lambda o: int(key[o.name]))
+
+    def knowns(out, states=()):
+        return sorted((key[name] for name in (*out.depends_on, *states)), key=int)
     for out in ordered:
-        inputs = sorted((key[name] for name in out.depends_on), key=int)
+        states = output_states(facade, out) if exchange else ()
         ET.SubElement(outputs, output_tag, {attribute: key[out.name],
-                                            "dependencies": " ".join(inputs)})
+                                            "dependencies": " ".join(knowns(out, states))})
+    # (a derivative depends on the inputs and on several states: no dependencies
+    # attribute, which says "on every known")
+    rates = [key[d.name] for d in state_derivatives(facade)] if exchange else []
+    for rate in rates:
+        ET.SubElement(derivatives, derivative_tag, {attribute: rate})
     for out in ordered:           # (FMI 3.0: every Output before the first InitialUnknown)
-        inputs = sorted((key[name] for name in out.depends_on), key=int)
         ET.SubElement(initial, initial_tag, {
             attribute: key[out.name],
-            "dependencies": " ".join(sorted(inputs + parameters, key=int))})
+            "dependencies": " ".join(sorted(knowns(out) + parameters, key=int))})
+    for rate in rates:
+        ET.SubElement(initial, initial_tag, {attribute: rate})
+    if fmi3 and exchange:
+        for indicator in facade.indicators:
+            ET.SubElement(structure, "EventIndicator", valueReference=key[indicator.name])
+
+
+def mark_derivatives(root, facade, key, fmi3):
+    """Each state's derivative variable names its state (FMI 2.0 by index, on its Real;
+    FMI 3.0 by value reference)."""
+    variables = {sv.get("name"): sv for sv in root.find("ModelVariables")}
+    for state, rate in zip(facade.continuous_states, state_derivatives(facade)):
+        sv = variables[rate.name]
+        (sv if fmi3 else sv.find("Real")).set("derivative", key[state])
 
 
 def _set_default_experiment(root):
@@ -169,3 +208,16 @@ def packager_version(name):
             pass
         module = importlib.import_module(name)
     return module.__version__
+
+
+def add_model_exchange(root, facade):
+    """An FMI 2.0 description completed as above (co-simulation only: pythonfmu 0.7
+    exports nothing else) made to declare model exchange as well, for a binary that serves
+    it (the native blocks): the derivatives marked, the ModelStructure with its
+    Derivatives and the outputs' dependencies on the states, the number of event
+    indicators. The <ModelExchange> element itself is the caller's (its capabilities are
+    the binary's)."""
+    key = {sv.get("name"): str(i + 1) for i, sv in enumerate(root.find("ModelVariables"))}
+    _write_structure(root.find("ModelStructure"), facade, key, False, True)
+    mark_derivatives(root, facade, key, False)
+    root.set("numberOfEventIndicators", str(len(facade.indicators)))

@@ -16,8 +16,10 @@
  * take the FMI 2.0 launcher's fast path into the Python slave (bridge.c); pythonfmu3's
  * binary beside this one (<identifier>.pythonfmu.so) gets every other call. Its fmi3DoStep
  * leaves eventHandlingNeeded and earlyReturn unwritten; they are written here (false).
- * Only co-simulation is offered, without event mode (the blocks have no events), as the
- * modelDescription says. */
+ * Co-simulation is offered without event mode (the blocks have no events); model exchange
+ * where the modelDescription declares it (a block with continuous states: the plant),
+ * its calls forwarded to pythonfmu3's (fmus/common/slave3.py BlockExchange3 answers
+ * them); scheduled execution is refused. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
@@ -33,7 +35,7 @@
 /* -- pythonfmu3's binary: the FMI functions we forward to ---------------------------------- */
 
 #define FMI3_FUNCTIONS(X) \
-    X(InstantiateCoSimulation) X(FreeInstance) X(SetDebugLogging) \
+    X(InstantiateCoSimulation) X(InstantiateModelExchange) X(FreeInstance) X(SetDebugLogging) \
     X(EnterInitializationMode) X(ExitInitializationMode) X(EnterEventMode) X(Terminate) \
     X(Reset) X(GetFloat32) X(GetFloat64) X(GetInt8) X(GetUInt8) X(GetInt16) X(GetUInt16) \
     X(GetInt32) X(GetUInt32) X(GetInt64) X(GetUInt64) X(GetBoolean) X(GetString) \
@@ -118,44 +120,40 @@ static void log_to_host(void *context, int status, const char *category, const c
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
-fmi3Instance fmi3InstantiateCoSimulation(
-    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
-    fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
-    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
-    fmi3LogMessageCallback log, fmi3IntermediateUpdateCallback update)
+/* What instantiating either interface takes: the resource path checked, the Python host
+ * prepared, pythonfmu3's instance made by `make` (given the checked path and our
+ * instance, whose relabel() is the logger it gets), the fast path attached. */
+typedef fmi3Instance Make(const char *path, Instance *instance, const void *args);
+
+static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String resourcePath,
+                                fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                                fmi3Boolean loggingOn, Make *make, const void *args)
 {
     char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
-    if (eventModeUsed) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: this FMU has no event mode "
-               "(hasEventMode is false); instantiate it with eventModeUsed = false");
-        return NULL;
-    }
     if (!host_resource_path(resourcePath, path, sizeof path)) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: resource path '%s' is not an "
-               "absolute path (or a local file URI)", resourcePath ? resourcePath : "(null)");
+        report(env, log, name, "%s: resource path '%s' is not an absolute path (or a local "
+               "file URI)", call, resourcePath ? resourcePath : "(null)");
         return NULL;
     }
     snprintf(check, sizeof check, "%s/slavemodule.txt", path);
     if (access(check, R_OK) != 0 || !host_entry_module(path, module, sizeof module)) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: resource path '%s' does not "
-               "hold this FMU's resources (no slavemodule.txt)", resourcePath);
+        report(env, log, name, "%s: resource path '%s' does not hold this FMU's resources "
+               "(no slavemodule.txt)", call, resourcePath);
         return NULL;
     }
     if (!host_prepare(load_functions, error, sizeof error)) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: %s", error);
+        report(env, log, name, "%s: %s", call, error);
         return NULL;
     }
     host_attach_thread();
     Instance *instance = calloc(1, sizeof *instance);
     if (!instance) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: out of memory");
+        report(env, log, name, "%s: out of memory", call);
         return NULL;
     }
     instance->env = env;
     instance->log = log;
-    instance->inner = inner.InstantiateCoSimulation(
-        name, token, path, visible, loggingOn, fmi3False, earlyReturnAllowed, required,
-        nRequired, log ? instance : env, log ? relabel : NULL, update);
+    instance->inner = make(path, instance, args);
     if (!instance->inner) {
         free(instance);
         return NULL;
@@ -166,13 +164,73 @@ fmi3Instance fmi3InstantiateCoSimulation(
     return instance;
 }
 
+typedef struct {
+    fmi3String name, token;
+    fmi3Boolean visible, loggingOn, earlyReturnAllowed;
+    const fmi3ValueReference *required;
+    size_t nRequired;
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+    fmi3IntermediateUpdateCallback update;
+} Arguments;
+
+static fmi3Instance make_co_simulation(const char *path, Instance *instance, const void *args)
+{
+    const Arguments *a = args;
+    return inner.InstantiateCoSimulation(
+        a->name, a->token, path, a->visible, a->loggingOn, fmi3False, a->earlyReturnAllowed,
+        a->required, a->nRequired, a->log ? instance : a->env, a->log ? relabel : NULL,
+        a->update);
+}
+
+static fmi3Instance make_model_exchange(const char *path, Instance *instance,
+                                        const void *args)
+{
+    const Arguments *a = args;
+    return inner.InstantiateModelExchange(a->name, a->token, path, a->visible, a->loggingOn,
+                                          a->log ? instance : a->env,
+                                          a->log ? relabel : NULL);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
+    fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
+    fmi3LogMessageCallback log, fmi3IntermediateUpdateCallback update)
+{
+    if (eventModeUsed) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: this FMU has no event mode "
+               "(hasEventMode is false); instantiate it with eventModeUsed = false");
+        return NULL;
+    }
+    Arguments args = {name, token, visible, loggingOn, earlyReturnAllowed, required,
+                      nRequired, env, log, update};
+    return instantiate("fmi3InstantiateCoSimulation", name, resourcePath, env, log,
+                       loggingOn, make_co_simulation, &args);
+}
+
+/* Model exchange, where the FMU has it: its entry class (the resources' <module>.py the
+ * build wrote, whose class statement pythonfmu3 reads too) derives from pythonfmu3's
+ * ModelExchange. For the others pythonfmu3 would make an instance with no states:
+ * refused. (Not the modelDescription: a host may unpack only binaries and resources.) */
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
                                           fmi3String resourcePath, fmi3Boolean visible,
                                           fmi3Boolean loggingOn, fmi3InstanceEnvironment env,
                                           fmi3LogMessageCallback log)
 {
-    report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers co-simulation only");
-    return NULL;
+    Arguments args = {name, token, visible, loggingOn, fmi3False, NULL, 0, env, log, NULL};
+    char path[PATH_MAX], module[256], script[PATH_MAX + 300];
+    if (host_resource_path(resourcePath, path, sizeof path) &&
+        host_entry_module(path, module, sizeof module)) {
+        snprintf(script, sizeof script, "%s/%s.py", path, module);
+        if (!host_file_contains(script, ", ModelExchange):")) {
+            report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers "
+                   "co-simulation only");
+            return NULL;
+        }
+    }
+    return instantiate("fmi3InstantiateModelExchange", name, resourcePath, env, log,
+                       loggingOn, make_model_exchange, &args);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(

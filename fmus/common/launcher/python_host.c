@@ -254,6 +254,25 @@ int host_entry_module(const char *resources, char *out, size_t size)
     return ok && *out;
 }
 
+int host_file_contains(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;
+    size_t n = strlen(text), kept = 0, got;
+    char buf[8192 + 256];
+    int found = 0;
+    /* blocks of the file, each after the last n - 1 bytes of the one before */
+    while (!found && n < 256 && (got = fread(buf + kept, 1, 8192, f)) > 0) {
+        buf[kept + got] = '\0';
+        found = strstr(buf, text) != NULL;
+        size_t total = kept + got;
+        kept = total < n - 1 ? total : n - 1;
+        memmove(buf, buf + total - kept, kept);
+    }
+    fclose(f);
+    return found;
+}
+
 void host_clean_message(const char *message, char *out, size_t size)
 {
     static const char prefix[] = "Fatal py exception encountered:";

@@ -24,6 +24,8 @@ int host_resource_path(const char *uri, char *out, size_t size);
  * (an exception of another type keeps it: "KeyError: x"); any other message unchanged.
  * Our slaves' ValueErrors name the instance, the block and the variable. */
 void host_clean_message(const char *message, char *out, size_t size);
+/* 1 if the file holds text (shorter than 256 bytes), 0 if not or it cannot be read. */
+int host_file_contains(const char *path, const char *text);
 /* The FMU's entry module, named in <resources>/slavemodule.txt; 0 if there is none. */
 int host_entry_module(const char *resources, char *out, size_t size);
 #endif
