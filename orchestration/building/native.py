@@ -26,7 +26,8 @@ from ..version import __version__
 from .native_description import (build_description, fmi3_description, native_description,
                                  variables_header)
 from . import platforms as targets
-from .python_fmus import BLOCKS, CBUILD_SOURCE, FMU_SOURCES, ensure_built
+from .python_fmus import (BLOCKS, CBUILD_SOURCE, DESCRIPTION_SOURCE, FMU_SOURCES, ensure_built,
+                          facade_class)
 from .toolchain import BuildError, compile_shared, compiler, fmi_headers
 
 COMMON_SOURCES = FMU_SOURCES / "common" / "native"
@@ -75,7 +76,8 @@ def native_digest(block, python_fmu, fmi_version="2.0", platforms=None, clocked=
             f"{','.join(checked_platforms(platforms))}")
     sources = block_sources(block, fmi_version)
     built_from = [Path(targets.__file__), *sources, Path(__file__), CBUILD_SOURCE,
-                  Path(__file__).with_name("native_description.py"), Path(python_fmu)]
+                  Path(__file__).with_name("native_description.py"), DESCRIPTION_SOURCE,
+                  Path(python_fmu)]
 
     def digest():
         h = hashlib.sha256(head.encode())
@@ -83,7 +85,8 @@ def native_digest(block, python_fmu, fmi_version="2.0", platforms=None, clocked=
         for path in sources:
             h.update(path.name.encode() + b"\0" + path.read_bytes())
         h.update(Path(__file__).read_bytes() + CBUILD_SOURCE.read_bytes()
-                 + Path(__file__).with_name("native_description.py").read_bytes())
+                 + Path(__file__).with_name("native_description.py").read_bytes()
+                 + DESCRIPTION_SOURCE.read_bytes())
         with zipfile.ZipFile(python_fmu) as z:
             md = ET.fromstring(z.read("modelDescription.xml"))
         for varying in ("guid", "generationDateAndTime"):
@@ -205,7 +208,8 @@ def write_native(block, path, python_fmu, fmi_version="2.0", platforms=None, clo
                                                               clocked))
         if fmi_version == "3.0":
             (sources / "buildDescription.xml").write_bytes(build_description(root))
-            root = fmi3_description(root, clocked)
+            root = fmi3_description(root, clocked, [indicator.name for indicator in
+                                                    facade_class(block).indicators])
         binaries = _binaries(identifier, sources, tmp / "binaries", fmi_version, platforms)
         ET.indent(root)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:

@@ -7,6 +7,12 @@ FMI 2.0 Real, Integer, Boolean become Float64, Int32, Boolean in FMI 3.0; ModelS
 names value references instead of indices; the source files go to
 sources/buildDescription.xml.
 
+A block with continuous states (the plant) declares model exchange beside co-simulation,
+served by the same binary (fmi2Functions.c, fmi3Functions.c over the model's derivatives,
+event indicators and event update): <ModelExchange>, its states' derivatives and event
+indicators (description.add_model_exchange), and in its variables.h
+HELI_MODEL_EXCHANGE with the numbers of states and event indicators.
+
 The clocked FMI 3.0 description (``clocked=True``, the two controllers) is the same one
 with one input Clock, ``sample`` (CLOCK_NAME, its value reference the one after time's),
 of a fixed interval of 10 ms, clocking every input and output; the parameters stay
@@ -19,7 +25,9 @@ import zipfile
 
 from ..fmus.common.facade import TIME, TIME_DESCRIPTION, TIME_UNIT
 from ..version import __version__
-from .description import PYTHON_ONLY_NOTE, add_unit
+from ..fmus.common.facade import has_model_exchange
+from .description import PYTHON_ONLY_NOTE, add_model_exchange, add_unit
+from .python_fmus import facade_class
 from .toolchain import BuildError
 
 
@@ -42,7 +50,23 @@ def native_description(block, python_fmu, guid, identifier, source_names, compil
     files = ET.SubElement(cs, "SourceFiles")
     for name in source_names:
         ET.SubElement(files, "File", name=name)
+    facade = facade_class(block)
+    if has_model_exchange(facade):
+        add_model_exchange(root, facade)
+        me = ET.Element("ModelExchange", modelIdentifier=identifier,
+                        needsExecutionTool="false", completedIntegratorStepNotNeeded="true",
+                        canBeInstantiatedOnlyOncePerProcess="false",
+                        canNotUseMemoryManagementFunctions="false",
+                        canGetAndSetFMUstate="true", canSerializeFMUstate="true",
+                        providesDirectionalDerivative="false")
+        me.append(ET.fromstring(ET.tostring(files)))
+        root.insert(list(root).index(cs), me)
     return root
+
+
+def c_name(name):
+    """A variable's name as a C identifier: der(elevation_true) -> der_elevation_true."""
+    return "".join(c if c.isalnum() or c == "_" else "_" for c in name).strip("_")
 
 
 def _x_list(name, entries):
@@ -71,7 +95,7 @@ def variables_header(block, model_name, root, clocked=False):
     refs = []
     for sv in root.find("ModelVariables").findall("ScalarVariable"):
         name, vr, causality = sv.get("name"), sv.get("valueReference"), sv.get("causality")
-        refs.append(f"#define VR_{name} {vr}u")
+        refs.append(f"#define VR_{c_name(name)} {vr}u")
         kind = next(child.tag for child in sv)
         start = sv.find(kind).get("start")
         if causality == "output" and kind == "Real":
@@ -85,6 +109,8 @@ def variables_header(block, model_name, root, clocked=False):
         elif causality == "parameter" and kind == "Boolean":
             lists["BOOLEAN_PARAMETERS"].append(
                 f"    X({name}, {vr}u, {int(start.lower() in ('true', '1'))})")
+        elif causality == "local" and kind == "Real" and root.find("ModelExchange") is not None:
+            pass               # (a derivative or event indicator: the model's output function)
         else:
             raise BuildError(f"native {block}: variable '{name}' ({causality} {kind}) is "
                              "not a Real input or output, nor a Real, Integer or Boolean "
@@ -98,6 +124,11 @@ def variables_header(block, model_name, root, clocked=False):
         *refs,
         "/* the independent variable of the FMI 3.0 description: the time */",
         f"#define VR_TIME {time_value_reference(root)}u",
+        *(["/* model exchange: the model's continuous states and event indicators */",
+           "#define HELI_MODEL_EXCHANGE 1",
+           f"#define N_CONTINUOUS_STATES {len(root.find('ModelStructure/Derivatives'))}u",
+           f"#define N_EVENT_INDICATORS {root.get('numberOfEventIndicators')}u"]
+          if root.find("ModelExchange") is not None else []),
         *(["/* the clocked build: one input clock, clocking every input and output */",
            "#define HELI_CLOCKED 1",
            f"#define VR_SAMPLE {clock_value_reference(root)}u",
@@ -117,9 +148,10 @@ def time_value_reference(root):
 TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 
 
-def fmi3_description(root2, clocked=False):
+def fmi3_description(root2, clocked=False, event_indicators=()):
     """The FMI 3.0 modelDescription of the FMI 2.0 one ``root2`` (an Element);
-    ``clocked``: with the input clock (see the module's docstring)."""
+    ``clocked``: with the input clock (see the module's docstring); a root2 with model
+    exchange: with it, its event indicators the variables named ``event_indicators``."""
     keep = ("modelName", "description", "generationTool", "generationDateAndTime",
             "version", "variableNamingConvention")
     root = ET.Element("fmiModelDescription", fmiVersion="3.0",
@@ -130,7 +162,8 @@ def fmi3_description(root2, clocked=False):
                   canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="true",
                   canSerializeFMUState="true", providesDirectionalDerivatives="false",
                   providesAdjointDerivatives="false")
-    if clocked:
+    exchange = root2.find("ModelExchange") is not None
+    if clocked or exchange:
         ET.SubElement(root, "ModelExchange", needsCompletedIntegratorStep="false", **common)
     ET.SubElement(root, "CoSimulation", **common,
                   canHandleVariableCommunicationStepSize="true",
@@ -160,6 +193,8 @@ def fmi3_description(root2, clocked=False):
         elif clocked and attributes["causality"] in ("input", "output"):
             attributes.update(variability="discrete", clocks=str(clock_value_reference(root2)))
         attributes.update({k: v for k, v in typed.attrib.items() if k in ("start", "unit")})
+        if typed.get("derivative"):
+            attributes["derivative"] = vr_of_index[typed.get("derivative")]
         ET.SubElement(variables, TYPES[typed.tag], attributes)
     if clocked:
         ET.SubElement(variables, "Clock", name=CLOCK_NAME,
@@ -170,12 +205,18 @@ def fmi3_description(root2, clocked=False):
     structure2 = root2.find("ModelStructure")
     # (clocked outputs are no initial unknowns: FMI 3.0 §2.4.8; the clocked build's
     # outputs are all clocked)
-    for group, tag in (("Outputs", "Output"),) + (() if clocked else (
-            ("InitialUnknowns", "InitialUnknown"),)):
+    for group, tag in (("Outputs", "Output"),) + (
+            (("Derivatives", "ContinuousStateDerivative"),) if exchange else ()) + (
+            () if clocked else (("InitialUnknowns", "InitialUnknown"),)):
         for unknown in structure2.find(group):
-            dependencies = " ".join(vr_of_index[i] for i in unknown.get("dependencies").split())
-            ET.SubElement(structure, tag, valueReference=vr_of_index[unknown.get("index")],
-                          dependencies=dependencies)
+            element = ET.SubElement(structure, tag,
+                                    valueReference=vr_of_index[unknown.get("index")])
+            if unknown.get("dependencies") is not None:   # (absent: on every known)
+                element.set("dependencies", " ".join(
+                    vr_of_index[i] for i in unknown.get("dependencies").split()))
+    vr_of_name = {sv.get("name"): sv.get("valueReference") for sv in svs}
+    for name in event_indicators if exchange else ():
+        ET.SubElement(structure, "EventIndicator", valueReference=vr_of_name[name])
     return root
 
 

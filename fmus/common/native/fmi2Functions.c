@@ -1,4 +1,5 @@
-/* FMI 2.0 co-simulation plumbing, written once for every native block: FMI 2.0's calls
+/* FMI 2.0 co-simulation (and, for a block with continuous states, model exchange)
+ * plumbing, written once for every native block: FMI 2.0's calls
  * mapped onto instance.c (the state, the checks, the phases, the messages, shared with
  * any other FMI version), the math in the block's model.c behind model_interface.h.
  *
@@ -8,7 +9,11 @@
  *
  * No C library beyond math.h: memory comes from the host's allocateMemory/freeMemory, at
  * fmi2Instantiate (and when the host asks for an FMU state), none while stepping; text is
- * written by text.c. */
+ * written by text.c.
+ *
+ * Model exchange (HELI_MODEL_EXCHANGE in the generated variables.h: the plant) is the
+ * same instance on the model's derivatives, event indicators and event update
+ * (model_interface.h), as the Reference FMUs serve both interfaces from one model.c. */
 #include "fmi2Functions.h"
 #include "instance.h"
 
@@ -82,10 +87,18 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         instantiate_error(cb, name, "no allocateMemory/freeMemory callbacks", "", "");
         return NULL;
     }
+#ifdef HELI_MODEL_EXCHANGE
+    if (type != fmi2CoSimulation && type != fmi2ModelExchange) {
+        instantiate_error(cb, name, "unknown FMU type (neither model exchange nor "
+                          "co-simulation)", "", "");
+        return NULL;
+    }
+#else
     if (type != fmi2CoSimulation) {
         instantiate_error(cb, name, "only co-simulation is supported", "", "");
         return NULL;
     }
+#endif
     if (!guid || !text_equal(guid, MODEL_GUID)) {
         instantiate_error(cb, name, "GUID '", guid, "' does not match this binary's "
                           MODEL_GUID);
@@ -113,6 +126,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     c->cb.componentEnvironment = cb->componentEnvironment;
     c->logging = logging;
     state_reset(&c->s);
+    c->s.exchange = type == fmi2ModelExchange;
     return c;
 }
 
@@ -160,7 +174,7 @@ fmi2Status fmi2Terminate(fmi2Component comp)
 
 fmi2Status fmi2Reset(fmi2Component comp)
 {
-    state_reset(&((Instance *)comp)->s);
+    state_reset(&((Instance *)comp)->s);     /* (its interface stays) */
     return fmi2OK;
 }
 
@@ -368,3 +382,87 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     (void)value;
     return report_vr(c, "fmi2GetStringStatus: unsupported status kind ", s);
 }
+
+/* -- model exchange ------------------------------------------------------------------------ */
+
+#ifdef HELI_MODEL_EXCHANGE
+fmi2Status fmi2EnterEventMode(fmi2Component comp)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_enter_event_mode(&c->s, c->name, "fmi2EnterEventMode", &message),
+                   &message);
+}
+
+/* The event iteration: the stops' resets (model_event_update); no time events. */
+fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
+{
+    Instance *c = comp;
+    Message message;
+    int changed = 0;
+    if (state_event_update(&c->s, c->name, "fmi2NewDiscreteStates", &changed, &message))
+        return report(c, message.buf);
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_enter_continuous(&c->s, c->name, "fmi2EnterContinuousTimeMode",
+                                             &message), &message);
+}
+
+/* No step events: the stops are state events (completedIntegratorStepNotNeeded). */
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean no_prior,
+                                       fmi2Boolean *enter_event_mode, fmi2Boolean *terminate)
+{
+    Instance *c = comp;
+    Message message;
+    (void)no_prior;
+    if (!state_allowed(&c->s, c->name, "fmi2CompletedIntegratorStep",
+                       PHASE_BIT(PHASE_CONTINUOUS), NULL, &message))
+        return report(c, message.buf);
+    *enter_event_mode = fmi2False;
+    *terminate = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_set_time(&c->s, c->name, "fmi2SetTime", time, &message),
+                   &message);
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t n)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_set_states(&c->s, c->name, "fmi2SetContinuousStates", x, n,
+                                       &message), &message);
+}
+
+/* The vectors: states, derivatives, nominals (N_CONTINUOUS_STATES), event indicators. */
+#define HELI_GET_VECTOR(call, expected, fill) \
+    fmi2Status call(fmi2Component comp, fmi2Real v[], size_t n) \
+    { \
+        Instance *c = comp; \
+        Message message; \
+        if (!state_vector_ready(&c->s, c->name, #call, n, expected, &message)) \
+            return report(c, message.buf); \
+        fill(&c->s.model, v); \
+        return fmi2OK; \
+    }
+HELI_GET_VECTOR(fmi2GetDerivatives, N_CONTINUOUS_STATES, model_derivatives)
+HELI_GET_VECTOR(fmi2GetEventIndicators, N_EVENT_INDICATORS, model_event_indicators)
+HELI_GET_VECTOR(fmi2GetContinuousStates, N_CONTINUOUS_STATES, model_get_states)
+HELI_GET_VECTOR(fmi2GetNominalsOfContinuousStates, N_CONTINUOUS_STATES, model_nominals)
+#endif

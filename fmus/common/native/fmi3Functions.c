@@ -12,6 +12,11 @@
  * exchange (the same in event mode; no continuous states, no event indicators) and
  * scheduled execution (fmi3ActivateModelPartition). See the block READMEs, "Clocked".
  *
+ * A block with continuous states (HELI_MODEL_EXCHANGE in its variables.h: the plant)
+ * offers model exchange beside co-simulation from the same model.c: its states,
+ * derivatives, event indicators and event update (model_interface.h), the modes through
+ * instance.c as fmi2Functions.c has them.
+ *
  * FMI 3.0 gives an FMU no memory callbacks, and these sources use no C library beyond
  * math.h: instances and FMU states come from fixed pools in this file (HELI_MAX_INSTANCES
  * and HELI_MAX_STATES, 16 each unless defined otherwise at compile time), taken and given
@@ -21,6 +26,10 @@
 #include <math.h>
 #include "fmi3Functions.h"
 #include "instance.h"
+
+#if defined(HELI_CLOCKED) && defined(HELI_MODEL_EXCHANGE)
+#error "a clocked block with continuous states is not built (the clocked blocks have none)"
+#endif
 
 #ifndef HELI_MAX_INSTANCES
 #define HELI_MAX_INSTANCES 16
@@ -135,6 +144,7 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3String re
     c->log = log;
     c->interface = interface;
     state_reset(&c->s);
+    c->s.exchange = interface == INTERFACE_ME;
     return c;
 }
 
@@ -165,7 +175,7 @@ fmi3Instance fmi3InstantiateModelExchange(
     fmi3Boolean logging, fmi3InstanceEnvironment environment, fmi3LogMessageCallback log)
 {
     (void)visible; (void)logging;
-#ifdef HELI_CLOCKED
+#if defined(HELI_CLOCKED) || defined(HELI_MODEL_EXCHANGE)
     return instantiate(name, token, resources, environment, log, INTERFACE_ME);
 #else
     (void)name; (void)token; (void)resources;
@@ -496,13 +506,17 @@ HELI_REFUSED(fmi3SetShiftFraction, const fmi3ValueReference vr[], size_t n,
              const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
 
 #ifndef HELI_CLOCKED
-HELI_REFUSED0(fmi3EnterEventMode)
-HELI_REFUSED0(fmi3EnterContinuousTimeMode)
 HELI_REFUSED(fmi3GetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
              fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
 HELI_REFUSED(fmi3GetShiftDecimal, const fmi3ValueReference vr[], size_t n, fmi3Float64 s[])
 HELI_REFUSED(fmi3SetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
              const fmi3Float64 intervals[])
+HELI_REFUSED(fmi3ActivateModelPartition, fmi3ValueReference clock, fmi3Float64 time)
+#endif
+
+#if !defined(HELI_CLOCKED) && !defined(HELI_MODEL_EXCHANGE)
+HELI_REFUSED0(fmi3EnterEventMode)
+HELI_REFUSED0(fmi3EnterContinuousTimeMode)
 HELI_REFUSED(fmi3UpdateDiscreteStates, fmi3Boolean *a, fmi3Boolean *b, fmi3Boolean *d,
              fmi3Boolean *e, fmi3Boolean *f, fmi3Float64 *g)
 HELI_REFUSED(fmi3CompletedIntegratorStep, fmi3Boolean no_prior, fmi3Boolean *a,
@@ -515,8 +529,112 @@ HELI_REFUSED(fmi3GetContinuousStates, fmi3Float64 x[], size_t n)
 HELI_REFUSED(fmi3GetNominalsOfContinuousStates, fmi3Float64 x[], size_t n)
 HELI_REFUSED(fmi3GetNumberOfEventIndicators, size_t *n)
 HELI_REFUSED(fmi3GetNumberOfContinuousStates, size_t *n)
-HELI_REFUSED(fmi3ActivateModelPartition, fmi3ValueReference clock, fmi3Float64 time)
-#else
+#endif
+
+#ifdef HELI_MODEL_EXCHANGE
+
+/* -- model exchange: the model's continuous states and the stops' events --------------- */
+
+fmi3Status fmi3EnterEventMode(fmi3Instance comp)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_enter_event_mode(&c->s, c->name, "fmi3EnterEventMode", &message),
+                   &message);
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance comp)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_enter_continuous(&c->s, c->name, "fmi3EnterContinuousTimeMode",
+                                             &message), &message);
+}
+
+/* The event iteration: the stops' resets (model_event_update); no time events. */
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance comp, fmi3Boolean *needs_update,
+                                    fmi3Boolean *terminate, fmi3Boolean *nominals_changed,
+                                    fmi3Boolean *values_changed,
+                                    fmi3Boolean *next_event_time_defined,
+                                    fmi3Float64 *next_event_time)
+{
+    Instance *c = comp;
+    Message message;
+    int changed = 0;
+    if (state_event_update(&c->s, c->name, "fmi3UpdateDiscreteStates", &changed, &message))
+        return report(c, message.buf);
+    *needs_update = fmi3False;
+    *terminate = fmi3False;
+    *nominals_changed = fmi3False;
+    *values_changed = changed ? fmi3True : fmi3False;
+    *next_event_time_defined = fmi3False;
+    *next_event_time = 0.0;
+    return fmi3OK;
+}
+
+/* No step events: the stops are state events (needsCompletedIntegratorStep false). */
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance comp, fmi3Boolean no_prior,
+                                       fmi3Boolean *enter_event_mode, fmi3Boolean *terminate)
+{
+    Instance *c = comp;
+    Message message;
+    (void)no_prior;
+    if (!state_allowed(&c->s, c->name, "fmi3CompletedIntegratorStep",
+                       PHASE_BIT(PHASE_CONTINUOUS), NULL, &message))
+        return report(c, message.buf);
+    *enter_event_mode = fmi3False;
+    *terminate = fmi3False;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetTime(fmi3Instance comp, fmi3Float64 time)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_set_time(&c->s, c->name, "fmi3SetTime", time, &message),
+                   &message);
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance comp, const fmi3Float64 x[], size_t n)
+{
+    Instance *c = comp;
+    Message message;
+    return outcome(c, state_set_states(&c->s, c->name, "fmi3SetContinuousStates", x, n,
+                                       &message), &message);
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n)
+{
+    (void)c;
+    *n = N_CONTINUOUS_STATES;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n)
+{
+    (void)c;
+    *n = N_EVENT_INDICATORS;
+    return fmi3OK;
+}
+
+/* The vectors: states, derivatives, nominals (N_CONTINUOUS_STATES), event indicators. */
+#define HELI_GET_VECTOR(call, expected, fill) \
+    fmi3Status call(fmi3Instance comp, fmi3Float64 v[], size_t n) \
+    { \
+        Instance *c = comp; \
+        Message message; \
+        if (!state_vector_ready(&c->s, c->name, #call, n, expected, &message)) \
+            return report(c, message.buf); \
+        fill(&c->s.model, v); \
+        return fmi3OK; \
+    }
+HELI_GET_VECTOR(fmi3GetContinuousStateDerivatives, N_CONTINUOUS_STATES, model_derivatives)
+HELI_GET_VECTOR(fmi3GetEventIndicators, N_EVENT_INDICATORS, model_event_indicators)
+HELI_GET_VECTOR(fmi3GetContinuousStates, N_CONTINUOUS_STATES, model_get_states)
+HELI_GET_VECTOR(fmi3GetNominalsOfContinuousStates, N_CONTINUOUS_STATES, model_nominals)
+#endif
+
+#ifdef HELI_CLOCKED
 
 /* -- the clocked build: the input clock SAMPLE_NAME and the modes around it ------------- */
 

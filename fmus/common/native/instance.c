@@ -256,7 +256,7 @@ int state_enter_initialization(BlockState *s, const char *instance, const char *
 
 int state_terminate(BlockState *s, const char *instance, const char *call, Message *message)
 {
-#ifdef HELI_CLOCKED
+#ifdef HELI_EVENT_MODES
     if (!state_allowed(s, instance, call, PHASE_BIT(PHASE_STEPPING) | PHASE_BIT(PHASE_EVENT) |
                        PHASE_BIT(PHASE_CONTINUOUS) | PHASE_BIT(PHASE_CLOCK_ACTIVATION),
                        NULL, message))
@@ -276,6 +276,9 @@ int state_exit_initialization(BlockState *s, const char *instance, Message *mess
     model_initialize(&s->model);
     s->initialized = 1;
     s->phase = PHASE_STEPPING;     /* (the clocked build's caller picks its mode) */
+#ifdef HELI_MODEL_EXCHANGE
+    if (s->exchange) s->phase = PHASE_EVENT;     /* model exchange goes on in event mode */
+#endif
 #ifdef HELI_CLOCKED
     state_hold_outputs(s);
 #endif
@@ -290,7 +293,12 @@ int state_do_step(BlockState *s, const char *instance, double t, double h, Messa
         return 1;
     }
     if (s->phase == PHASE_TERMINATED) return wrong_phase(s, instance, "doStep", message);
-#ifdef HELI_CLOCKED
+#ifdef HELI_EVENT_MODES
+    if (s->exchange) {
+        text_add(message_begin(message, instance), "doStep is for co-simulation instances; "
+                 "this is a model-exchange instance (the importer integrates it)");
+        return 1;
+    }
     if (!state_allowed(s, instance, "fmi3DoStep", PHASE_BIT(PHASE_STEPPING),
                        " (enter step mode first: fmi3EnterStepMode)", message))
         return 1;
@@ -311,7 +319,7 @@ int state_do_step(BlockState *s, const char *instance, double t, double h, Messa
     return 0;
 }
 
-#ifdef HELI_CLOCKED
+#ifdef HELI_EVENT_MODES
 int state_allowed(const BlockState *s, const char *instance, const char *call,
                   unsigned phases, const char *why, Message *message)
 {
@@ -320,7 +328,106 @@ int state_allowed(const BlockState *s, const char *instance, const char *call,
     if (why) text_add(&message->text, why);
     return 0;
 }
+#endif
 
+#ifdef HELI_MODEL_EXCHANGE
+#define EVENT_OR_CONTINUOUS (PHASE_BIT(PHASE_EVENT) | PHASE_BIT(PHASE_CONTINUOUS))
+
+/* 1 if the instance is a model-exchange one in one of `phases`, else 0 with the message. */
+static int exchange_allowed(const BlockState *s, const char *instance, const char *call,
+                            unsigned phases, Message *message)
+{
+    if (!s->exchange) {
+        Text *t = message_begin(message, instance);
+        text_add(t, call);
+        text_add(t, " is for model-exchange instances; this is a co-simulation instance");
+        return 0;
+    }
+    return state_allowed(s, instance, call, phases, NULL, message);
+}
+
+int state_enter_event_mode(BlockState *s, const char *instance, const char *call,
+                           Message *message)
+{
+    if (!exchange_allowed(s, instance, call, EVENT_OR_CONTINUOUS, message)) return 1;
+    s->phase = PHASE_EVENT;
+    return 0;
+}
+
+int state_enter_continuous(BlockState *s, const char *instance, const char *call,
+                           Message *message)
+{
+    if (!exchange_allowed(s, instance, call, PHASE_BIT(PHASE_EVENT), message)) return 1;
+    s->phase = PHASE_CONTINUOUS;
+    return 0;
+}
+
+int state_set_time(BlockState *s, const char *instance, const char *call, double time,
+                   Message *message)
+{
+    if (!exchange_allowed(s, instance, call, EVENT_OR_CONTINUOUS, message)) return 1;
+    if (!isfinite(time)) {
+        Text *t = message_begin(message, instance);
+        text_add(t, call);
+        text_add(t, ": the time ");
+        text_real(t, time);
+        text_add(t, " is not finite");
+        return 1;
+    }
+    s->time = s->model.time = time;
+    return 0;
+}
+
+int state_set_states(BlockState *s, const char *instance, const char *call,
+                     const double *x, size_t n, Message *message)
+{
+    if (!exchange_allowed(s, instance, call, EVENT_OR_CONTINUOUS, message) ||
+        !state_vector_ready(s, instance, call, n, N_CONTINUOUS_STATES, message))
+        return 1;
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(x[i])) {
+            Text *t = message_begin(message, instance);
+            text_add(t, call);
+            text_add(t, ": state ");
+            text_unsigned(t, i);
+            text_add(t, " = ");
+            text_real(t, x[i]);
+            text_add(t, " is not finite");
+            return 1;
+        }
+    model_set_states(&s->model, x);
+    return 0;
+}
+
+int state_event_update(BlockState *s, const char *instance, const char *call, int *changed,
+                       Message *message)
+{
+    if (!exchange_allowed(s, instance, call, PHASE_BIT(PHASE_EVENT), message)) return 1;
+    *changed = model_event_update(&s->model);
+    return 0;
+}
+
+int state_vector_ready(const BlockState *s, const char *instance, const char *call,
+                       size_t n, size_t expected, Message *message)
+{
+    if (s->phase == PHASE_INSTANTIATED) {
+        wrong_phase(s, instance, call, message);
+        return 0;
+    }
+    if (n != expected) {
+        Text *t = message_begin(message, instance);
+        text_add(t, call);
+        text_add(t, ": asked for ");
+        text_unsigned(t, n);
+        text_add(t, " values; the FMU has ");
+        text_unsigned(t, expected);
+        return 0;
+    }
+    return 1;
+}
+#endif
+
+#ifdef HELI_CLOCKED
 void state_hold_outputs(BlockState *s)
 {
     for (int i = 0; i < N_REAL_OUTPUTS; i++) model_output(&s->model, OUTPUT_VRS[i], &s->held[i]);

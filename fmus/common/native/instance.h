@@ -22,11 +22,15 @@
  * §4.2): a call out of its phase is refused with a message, so that a host's mistake
  * (doStep after terminate, a second exitInitializationMode re-initialising the model
  * mid-run) is reported instead of silently computing something else. */
+#if defined(HELI_CLOCKED) || defined(HELI_MODEL_EXCHANGE)
+#define HELI_EVENT_MODES 1
+#endif
 enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEPPING, PHASE_TERMINATED
-#ifdef HELI_CLOCKED
-       /* the clocked build (HELI_CLOCKED in the generated variables.h): FMI 3.0's event
-        * mode (co-simulation and model exchange), model exchange's continuous-time mode,
-        * scheduled execution's clock activation mode; PHASE_STEPPING is step mode */
+#ifdef HELI_EVENT_MODES
+       /* the clocked build (HELI_CLOCKED in the generated variables.h) and a block with
+        * model exchange (HELI_MODEL_EXCHANGE): event mode (FMI 3.0's co-simulation with
+        * event mode, model exchange), model exchange's continuous-time mode, scheduled
+        * execution's clock activation mode; PHASE_STEPPING is step mode */
        , PHASE_EVENT, PHASE_CONTINUOUS, PHASE_CLOCK_ACTIVATION
 #endif
 };
@@ -44,6 +48,7 @@ typedef struct {
     Model model;
     int initialized;       /* Python: BlockSlave.initialized (parameters fixed) */
     int phase;             /* PHASE_*; Python: BlockFacade._phase */
+    int exchange;          /* instantiated for model exchange */
     double time;           /* end of the last communication step */
 #ifdef HELI_CLOCKED
     double start;          /* the start time (the clock's first tick) */
@@ -90,16 +95,40 @@ int state_exit_initialization(BlockState *s, const char *instance, Message *mess
 int state_terminate(BlockState *s, const char *instance, const char *call, Message *message);
 int state_do_step(BlockState *s, const char *instance, double t, double h, Message *message);
 
+#ifdef HELI_EVENT_MODES
+/* 1 if the phase is one of `phases` (PHASE_BIT()s), else 0 with the message
+ * "<call> is not allowed <phase>" (and `why` after it, if not NULL). */
+int state_allowed(const BlockState *s, const char *instance, const char *call,
+                  unsigned phases, const char *why, Message *message);
+#endif
+
+#ifdef HELI_MODEL_EXCHANGE
+/* Model exchange's calls (FMI 2.0 and 3.0 alike), each refused out of its phase: event
+ * mode from continuous-time mode (or event mode), continuous-time mode from event mode,
+ * the time (event and continuous-time mode, finite), the states (finite); the event
+ * iteration's update in event mode (*changed: the states were reset). */
+int state_enter_event_mode(BlockState *s, const char *instance, const char *call,
+                           Message *message);
+int state_enter_continuous(BlockState *s, const char *instance, const char *call,
+                           Message *message);
+int state_set_time(BlockState *s, const char *instance, const char *call, double time,
+                   Message *message);
+int state_set_states(BlockState *s, const char *instance, const char *call,
+                     const double *x, size_t n, Message *message);
+int state_event_update(BlockState *s, const char *instance, const char *call, int *changed,
+                       Message *message);
+/* A vector of n values (states, derivatives, nominals: N_CONTINUOUS_STATES; event
+ * indicators: N_EVENT_INDICATORS) asked for with the right n, after instantiation. */
+int state_vector_ready(const BlockState *s, const char *instance, const char *call,
+                       size_t n, size_t expected, Message *message);
+#endif
+
 #ifdef HELI_CLOCKED
 /* The clocked build: the outputs are held from one activation of the clock to the next;
  * an activation at t holds the outputs the unclocked FMU gives at communication point t
  * (the output function on the state before the advance, with the inputs as set), then
  * advances the model as the unclocked doStep(t, interval) does. */
 
-/* 1 if the phase is one of `phases` (PHASE_BIT()s), else 0 with the message
- * "<call> is not allowed <phase>" (and `why` after it, if not NULL). */
-int state_allowed(const BlockState *s, const char *instance, const char *call,
-                  unsigned phases, const char *why, Message *message);
 /* The outputs as they are now, held (exitInitializationMode). */
 void state_hold_outputs(BlockState *s);
 /* The activation of the clock at t: hold the outputs, model_step(t, interval), time t. */

@@ -65,6 +65,23 @@ int model_output(Model *m, unsigned vr, double *value);
 /* Called after an input was set (Python's set_input): a kept output is stale. */
 void model_input_changed(Model *m);
 
+#ifdef HELI_MODEL_EXCHANGE
+/* Model exchange (a block with continuous states; variables.h defines
+ * HELI_MODEL_EXCHANGE, N_CONTINUOUS_STATES and N_EVENT_INDICATORS from its
+ * modelDescription), as the Reference FMUs' model.c does it: struct Model has `double
+ * time`, which the plumbing sets (fmi2SetTime, fmi3SetTime), and the model gives its
+ * state vector, its derivatives, event indicators, event update and nominals at that
+ * time and state (Python: the model's state_derivatives, event_indicators, event_update,
+ * nominals). */
+void model_get_states(const Model *m, double *x);
+void model_set_states(Model *m, const double *x);
+void model_derivatives(const Model *m, double *dx);
+void model_event_indicators(const Model *m, double *z);
+/* The event iteration's update: 1 if the continuous states changed (a reset). */
+int model_event_update(Model *m);
+void model_nominals(const Model *m, double *nominal);
+#endif
+
 /* The parameter checks of fmus/common/model.py, with its messages: 0 if the check holds,
  * else 1 with the message in `why`. */
 int parameter_invalid_real(Text *why, const char *name, double value, const char *rule);

@@ -10,6 +10,9 @@ struct Model {
     Parameters p;
     MODEL_INPUTS            /* Vf, Vb: relative to the quiescent voltage */
     double x[6];
+    double time;            /* model exchange: the time the importer set (CS: t + h) */
+    int contact[2];         /* model exchange: elevation, pitch free (0) or resting
+                               against the upper (1) or lower (-1) stop */
 };
 
 #endif
