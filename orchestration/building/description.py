@@ -53,9 +53,11 @@ def add_unit(units, name):
                       {k: str(v) for k, v in UNITS[name].items()})
 
 
-def complete_model_description(xml_bytes, facade):
+def complete_model_description(xml_bytes, facade, exchange=False):
     """The description pythonfmu or pythonfmu3 wrote, completed (FMI 2.0 §2.2.8,
-    FMI 3.0 §2.4.8)."""
+    FMI 3.0 §2.4.8); ``exchange``: the FMU serves model exchange (python_fmus
+    model_exchange_served), so it is declared (FMI 2.0: by us, pythonfmu 0.7 knows
+    none)."""
     root = ET.fromstring(xml_bytes)
     fmi3 = root.get("fmiVersion", "").startswith("3")
     tool = f"PythonFMU3 {packager_version('pythonfmu3')}" if fmi3 else \
@@ -63,12 +65,11 @@ def complete_model_description(xml_bytes, facade):
     root.set("generationTool", f"heli-cosim {__version__} ({tool})")
     root.set("version", __version__)
     root.set("description", (root.get("description") or "") + PYTHON_ONLY_NOTE)
-    exchange = fmi3 and has_model_exchange(facade)    # (pythonfmu 0.7: co-simulation only)
     if fmi3:
         # pythonfmu3 0.3.4 writes the last of its common options' values here (false);
         # our blocks take any positive communication step, as their FMI 2.0 builds say.
         root.find("CoSimulation").set("canHandleVariableCommunicationStepSize", "true")
-    if exchange:
+    if exchange and fmi3:
         # (the same defect: its completedIntegratorStep does nothing, so it is not needed)
         root.find("ModelExchange").set("needsCompletedIntegratorStep", "false")
     declared = {v.name: v for v in (*facade.inputs, *facade.outputs, *facade.parameters,
@@ -111,9 +112,9 @@ def complete_model_description(xml_bytes, facade):
     position = list(root).index(root.find("CoSimulation")) + 1
     root.insert(position, units)
     _set_default_experiment(root)
-    _write_structure(root.find("ModelStructure"), facade, key, fmi3, exchange)
+    _write_structure(root.find("ModelStructure"), facade, key, fmi3)
     if exchange:
-        mark_derivatives(root, facade, key, fmi3)
+        (add_model_exchange3 if fmi3 else add_model_exchange)(root, facade)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -210,14 +211,33 @@ def packager_version(name):
     return module.__version__
 
 
+# FMI 2.0's attributes of <CoSimulation> that <ModelExchange> has not
+_CO_SIMULATION_ONLY = ("canHandleVariableCommunicationStepSize", "canInterpolateInputs",
+                       "maxOutputDerivativeOrder", "canRunAsynchronuously")
+
+
 def add_model_exchange(root, facade):
-    """An FMI 2.0 description completed as above (co-simulation only: pythonfmu 0.7
-    exports nothing else) made to declare model exchange as well, for a binary that serves
-    it (the native blocks): the derivatives marked, the ModelStructure with its
+    """An FMI 2.0 description completed as above, co-simulation only, made to declare
+    model exchange as well, for a binary that serves it (the native blocks, our Python
+    FMUs' launcher): <ModelExchange> with the capabilities and source files of its
+    <CoSimulation> (no step events), the derivatives marked, the ModelStructure with its
     Derivatives and the outputs' dependencies on the states, the number of event
-    indicators. The <ModelExchange> element itself is the caller's (its capabilities are
-    the binary's)."""
+    indicators."""
     key = {sv.get("name"): str(i + 1) for i, sv in enumerate(root.find("ModelVariables"))}
+    cs = root.find("CoSimulation")
+    me = ET.Element("ModelExchange", {k: v for k, v in cs.attrib.items()
+                                      if k not in _CO_SIMULATION_ONLY})
+    me.set("completedIntegratorStepNotNeeded", "true")
+    for files in cs.findall("SourceFiles"):
+        me.append(ET.fromstring(ET.tostring(files)))
+    root.insert(list(root).index(cs), me)
     _write_structure(root.find("ModelStructure"), facade, key, False, True)
     mark_derivatives(root, facade, key, False)
     root.set("numberOfEventIndicators", str(len(facade.indicators)))
+
+
+def add_model_exchange3(root, facade):
+    """The same for FMI 3.0, whose <ModelExchange> pythonfmu3 writes."""
+    key = {sv.get("name"): sv.get("valueReference") for sv in root.find("ModelVariables")}
+    _write_structure(root.find("ModelStructure"), facade, key, True, True)
+    mark_derivatives(root, facade, key, True)

@@ -50,17 +50,10 @@ def native_description(block, python_fmu, guid, identifier, source_names, compil
     files = ET.SubElement(cs, "SourceFiles")
     for name in source_names:
         ET.SubElement(files, "File", name=name)
-    facade = facade_class(block)
-    if has_model_exchange(facade):
-        add_model_exchange(root, facade)
-        me = ET.Element("ModelExchange", modelIdentifier=identifier,
-                        needsExecutionTool="false", completedIntegratorStepNotNeeded="true",
-                        canBeInstantiatedOnlyOncePerProcess="false",
-                        canNotUseMemoryManagementFunctions="false",
-                        canGetAndSetFMUstate="true", canSerializeFMUstate="true",
-                        providesDirectionalDerivative="false")
-        me.append(ET.fromstring(ET.tostring(files)))
-        root.insert(list(root).index(cs), me)
+    for python_only in root.findall("ModelExchange"):   # (the Python FMU's, its launcher's)
+        root.remove(python_only)
+    if has_model_exchange(facade_class(block)):
+        add_model_exchange(root, facade_class(block))   # (the co-simulation's capabilities)
     return root
 
 

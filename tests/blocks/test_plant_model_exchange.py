@@ -1,6 +1,7 @@
 """The plant's model-exchange interface (docs/model-exchange.md, "Our plant as model
-exchange"): the native FMUs, FMI 2.0 and 3.0, and the Python FMI 3.0 FMU (pythonfmu3),
-integrated by the importer's solver.
+exchange"): the native FMUs, FMI 2.0 and 3.0, the Python FMI 3.0 FMU (pythonfmu3's
+ModelExchange) and the Python FMI 2.0 FMU (our launcher in front of pythonfmu 0.7, which
+has no model exchange), integrated by the importer's solver.
 
 * its derivatives and event indicators are the Python model's, to the bit, at any state,
   input and time; a stop is a state event whose reset is the CS plant's (angle on the
@@ -9,7 +10,6 @@ integrated by the importer's solver.
   inputs, into a stop and out of it: the deviation is the RK4's and shrinks with its step;
 * our master's model-exchange path (--replace plant=... --implementation
   plant=ModelExchange) against the CS plant on the square mission (closed loop).
-The Python FMI 2.0 FMU (pythonfmu 0.7, co-simulation only) does not offer it.
 """
 import csv
 import ctypes
@@ -24,7 +24,7 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 
 from heli_cosim.building.native import ensure_native
-from heli_cosim.building.python_fmus import ensure_built
+from heli_cosim.building.python_fmus import build_fmu, ensure_built
 from heli_cosim.cli.main import main
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 
@@ -32,6 +32,7 @@ BUILDS = {
     "native FMI 2.0": lambda: ensure_native(["plant"], "2.0")["plant"],
     "native FMI 3.0": lambda: ensure_native(["plant"], "3.0")["plant"],
     "Python FMI 3.0": lambda: ensure_built(["plant"], 3)["plant"],
+    "Python FMI 2.0": lambda: ensure_built(["plant"], 2)["plant"],
 }
 
 
@@ -114,9 +115,11 @@ def test_the_descriptions_declare_model_exchange_where_it_is_served(plant_fmu):
     assert deps["elevation"] == ["elevation_true"] and deps["pitch_rate"] == ["pitch_rate"]
 
 
-def test_the_python_fmi2_plant_is_co_simulation_only():
-    """pythonfmu 0.7 exports co-simulation only; its description says no more."""
-    md = read_model_description(ensure_built(["plant"], 2)["plant"])
+def test_without_our_launcher_the_python_fmi2_plant_is_co_simulation_only(tmp_path):
+    """pythonfmu 0.7's binary exports no model-exchange function: the FMI 2.0 Python
+    plant built with it alone (launcher=False) declares co-simulation only."""
+    path = build_fmu("plant", tmp_path, launcher=False, fmi_version=2)
+    md = read_model_description(path)
     assert md.modelExchange is None and md.coSimulation is not None
 
 

@@ -20,7 +20,11 @@
  * usable, see fmus/common/facade.py); a do_step that returns False is a discard.
  *
  * Values pass unchanged (C double <-> Python float), so results are bit-identical to
- * pythonfmu's path. */
+ * pythonfmu's path.
+ *
+ * Model exchange, which pythonfmu 0.7 does not have, goes this way only: the FMI 2.0
+ * launcher's fmi2SetTime, fmi2GetDerivatives, ... call the slave's exchange_* methods
+ * (bridge_call_real and the others below). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -367,6 +371,87 @@ int bridge_set_real(Bridge *b, const unsigned int vr[], size_t n, const double v
     }
     api.GILStateRelease(g);
     return 1;
+}
+
+/* -- model exchange: the slave's exchange_* methods ------------------------------------------ */
+
+/* Call slave.<method>(*args) (GIL held): its result, or NULL with the error reported. */
+static PyObject *call_method(Bridge *b, const char *method, PyObject *const *args, size_t n)
+{
+    PyObject *bound = api.GetAttrString(b->slave, method);
+    PyObject *result = bound ? api.Vectorcall(bound, args, n, NULL) : NULL;
+    if (bound) api.DecRef(bound);
+    if (!result) python_error(b, method);
+    return result;
+}
+
+int bridge_call_real(Bridge *b, const char *method, double value)
+{
+    int g = api.GILStateEnsure();
+    PyObject *arg = api.FloatFromDouble(value);
+    PyObject *result = call_method(b, method, &arg, 1);
+    api.DecRef(arg);
+    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
+    if (result) {
+        api.DecRef(result);
+        drain_log(b);
+    }
+    api.GILStateRelease(g);
+    return status;
+}
+
+int bridge_call_flag(Bridge *b, const char *method, int *flag)
+{
+    int g = api.GILStateEnsure();
+    PyObject *result = call_method(b, method, NULL, 0);
+    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
+    if (result) {
+        *flag = api.IsTrue(result) == 1;
+        api.DecRef(result);
+        drain_log(b);
+    }
+    api.GILStateRelease(g);
+    return status;
+}
+
+int bridge_set_vector(Bridge *b, const char *method, const double value[], size_t n)
+{
+    int g = api.GILStateEnsure();
+    PyObject *values = api.TupleNew((Py_ssize_t)n);
+    for (size_t i = 0; values && i < n; i++)
+        api.TupleSetItem(values, (Py_ssize_t)i, api.FloatFromDouble(value[i]));
+    PyObject *result = values ? call_method(b, method, &values, 1) : NULL;
+    if (values) api.DecRef(values);
+    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
+    if (result) {
+        api.DecRef(result);
+        drain_log(b);
+    }
+    api.GILStateRelease(g);
+    return status;
+}
+
+int bridge_get_vector(Bridge *b, const char *method, double value[], size_t n)
+{
+    int g = api.GILStateEnsure();
+    PyObject *result = call_method(b, method, NULL, 0);
+    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
+    if (result && api.ListSize(result) != (Py_ssize_t)n) {
+        char text[256];
+        snprintf(text, sizeof text, "%s: asked for %zu values; the FMU has %ld", method, n,
+                 (long)api.ListSize(result));
+        api.ErrClear();
+        log_text(b, BRIDGE_ERROR, "logStatusError", text);
+        status = BRIDGE_ERROR;
+    } else if (result) {
+        for (size_t i = 0; i < n; i++)
+            value[i] = api.FloatAsDouble(api.ListGetItem(result, (Py_ssize_t)i));
+        status = api.ErrOccurred() ? python_error(b, method) : BRIDGE_OK;
+        drain_log(b);
+    }
+    if (result) api.DecRef(result);
+    api.GILStateRelease(g);
+    return status;
 }
 
 double bridge_last_successful_time(const Bridge *b) { return b->last_successful_time; }

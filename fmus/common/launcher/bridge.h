@@ -27,6 +27,13 @@ int bridge_do_step(Bridge *b, double t, double h);
 int bridge_get_real(Bridge *b, const unsigned int vr[], size_t n, double value[], int *status);
 int bridge_set_real(Bridge *b, const unsigned int vr[], size_t n, const double value[],
                     int *status);
+/* Model exchange (the FMI 2.0 launcher; pythonfmu 0.7 has none): the slave's exchange_*
+ * methods (fmus/common/facade.py), each returning a status: a time or flag in or out, a
+ * vector of n values in or out (a vector of another length is an error). */
+int bridge_call_real(Bridge *b, const char *method, double value);
+int bridge_call_flag(Bridge *b, const char *method, int *flag);
+int bridge_set_vector(Bridge *b, const char *method, const double value[], size_t n);
+int bridge_get_vector(Bridge *b, const char *method, double value[], size_t n);
 double bridge_last_successful_time(const Bridge *b);
 int bridge_terminated(const Bridge *b);
 #endif

@@ -44,6 +44,13 @@
  *    spent 4-7 us of each call; the component handed to the host is ours, wrapping
  *    pythonfmu's.
  *
+ *  - model exchange, which pythonfmu 0.7 does not have (its binary exports no fmi2SetTime,
+ *    fmi2GetDerivatives, ...): for a block that serves it (host_model_exchange: the
+ *    plant), fmi2Instantiate(fmi2ModelExchange) makes pythonfmu's co-simulation instance
+ *    of the same slave, and the model-exchange calls go through the fast path to the
+ *    slave's exchange_* methods (fmus/common/facade.py), which the FMI 3.0 build's
+ *    pythonfmu3 ModelExchange calls too.
+ *
  * pythonfmu's own binary sits beside this one as <identifier>.pythonfmu.so and gets every
  * other FMI call unchanged; the Python C API is reached through dlsym, so no Python
  * headers are needed to build this file. */
@@ -113,6 +120,7 @@ typedef struct {
     fmi2CallbackFunctions cb;        /* the host's */
     fmi2CallbackFunctions relabelled; /* what pythonfmu gets: relabel() as its logger */
     int logging;             /* the host's debug logging: messages below Warning pass */
+    int exchange;            /* instantiated for model exchange */
     char name[256];
 } Instance;
 
@@ -163,6 +171,10 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                "FMU's resources (no slavemodule.txt)", uri, path);
         return NULL;
     }
+    if (type == fmi2ModelExchange && !host_model_exchange(path)) {
+        report(cb, name, "fmi2Instantiate: this FMU offers co-simulation only");
+        return NULL;
+    }
     if (!host_prepare(load_functions, error, sizeof error)) {
         report(cb, name, "fmi2Instantiate: %s", error);
         return NULL;
@@ -183,15 +195,23 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
      * gets logging on, and relabel() drops the debug messages the host did not ask for
      * (FMI 2.0 §2.1.5: loggingOn is debug logging; an error is reported whatever it is). */
     instance->logging = logging;
-    instance->inner = inner.Instantiate(name, type, guid, path, cb ? &instance->relabelled : cb,
-                                        visible, fmi2True);
+    /* (model exchange: pythonfmu's co-simulation instance of the same slave) */
+    instance->inner = inner.Instantiate(name, fmi2CoSimulation, guid, path,
+                                        cb ? &instance->relabelled : cb, visible, fmi2True);
     if (!instance->inner) {
         free(instance);
         return NULL;
     }
     snprintf(instance->name, sizeof instance->name, "%s", name ? name : "");
     instance->bridge = bridge_attach(module, log_to_host, instance, logging);
+    instance->exchange = type == fmi2ModelExchange;
     host_instance_made();
+    if (instance->exchange && !instance->bridge) {
+        report(cb, name, "fmi2Instantiate: model exchange goes through the launcher's path "
+               "into the Python slave, which could not be taken");
+        fmi2FreeInstance(instance);
+        return NULL;
+    }
     return instance;
 }
 
@@ -343,3 +363,78 @@ FORWARD(GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer 
         (INNER(c), k, v))
 FORWARD(GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v),
         (INNER(c), k, v))
+
+/* -- model exchange: the slave's exchange_* methods through the fast path ------------------ */
+
+/* The instance, if it is a model-exchange one (else NULL, the error reported). */
+static Instance *exchange_instance(fmi2Component c, const char *call)
+{
+    Instance *instance = c;
+    if (!c) return NULL;
+    host_attach_thread();
+    if (instance->exchange) return instance;
+    report(&instance->cb, instance->name, "%s is for model-exchange instances; this is a "
+           "co-simulation instance", call);
+    return NULL;
+}
+
+/* The modes are pythonfmu's co-simulation instance's step mode throughout: the slave
+ * checks what it is asked (exchange_update: after initialisation, before terminate). */
+fmi2Status fmi2EnterEventMode(fmi2Component c)
+{
+    return exchange_instance(c, "fmi2EnterEventMode") ? fmi2OK : fmi2Error;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
+{
+    return exchange_instance(c, "fmi2EnterContinuousTimeMode") ? fmi2OK : fmi2Error;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean no_prior,
+                                       fmi2Boolean *enter_event_mode, fmi2Boolean *terminate)
+{
+    (void)no_prior;
+    if (!exchange_instance(c, "fmi2CompletedIntegratorStep")) return fmi2Error;
+    *enter_event_mode = *terminate = fmi2False;          /* no step events */
+    return fmi2OK;
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
+{
+    Instance *instance = exchange_instance(c, "fmi2NewDiscreteStates");
+    int changed = 0;
+    if (!instance) return fmi2Error;
+    int status = bridge_call_flag(instance->bridge, "exchange_update", &changed);
+    info->newDiscreteStatesNeeded = info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = info->nextEventTimeDefined = fmi2False;
+    info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
+    info->nextEventTime = 0.0;
+    return (fmi2Status)status;
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
+{
+    Instance *instance = exchange_instance(c, "fmi2SetTime");
+    return instance ? (fmi2Status)bridge_call_real(instance->bridge, "exchange_set_time", time)
+                    : fmi2Error;
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n)
+{
+    Instance *instance = exchange_instance(c, "fmi2SetContinuousStates");
+    return instance ? (fmi2Status)bridge_set_vector(instance->bridge, "exchange_set_states",
+                                                    x, n)
+                    : fmi2Error;
+}
+
+#define HELI_GET_VECTOR(call, method) \
+    fmi2Status call(fmi2Component c, fmi2Real v[], size_t n) \
+    { \
+        Instance *instance = exchange_instance(c, #call); \
+        return instance ? (fmi2Status)bridge_get_vector(instance->bridge, method, v, n) \
+                        : fmi2Error; \
+    }
+HELI_GET_VECTOR(fmi2GetDerivatives, "exchange_derivatives")
+HELI_GET_VECTOR(fmi2GetEventIndicators, "exchange_indicators")
+HELI_GET_VECTOR(fmi2GetContinuousStates, "exchange_states")
+HELI_GET_VECTOR(fmi2GetNominalsOfContinuousStates, "exchange_nominals")

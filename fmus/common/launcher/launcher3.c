@@ -209,25 +209,20 @@ fmi3Instance fmi3InstantiateCoSimulation(
                        loggingOn, make_co_simulation, &args);
 }
 
-/* Model exchange, where the FMU has it: its entry class (the resources' <module>.py the
- * build wrote, whose class statement pythonfmu3 reads too) derives from pythonfmu3's
- * ModelExchange. For the others pythonfmu3 would make an instance with no states:
- * refused. (Not the modelDescription: a host may unpack only binaries and resources.) */
+/* Model exchange, where the FMU has it (host_model_exchange: its entry class is a
+ * pythonfmu3 ModelExchange). For the others pythonfmu3 would make an instance with no
+ * states: refused. */
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
                                           fmi3String resourcePath, fmi3Boolean visible,
                                           fmi3Boolean loggingOn, fmi3InstanceEnvironment env,
                                           fmi3LogMessageCallback log)
 {
     Arguments args = {name, token, visible, loggingOn, fmi3False, NULL, 0, env, log, NULL};
-    char path[PATH_MAX], module[256], script[PATH_MAX + 300];
-    if (host_resource_path(resourcePath, path, sizeof path) &&
-        host_entry_module(path, module, sizeof module)) {
-        snprintf(script, sizeof script, "%s/%s.py", path, module);
-        if (!host_file_contains(script, ", ModelExchange):")) {
-            report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers "
-                   "co-simulation only");
-            return NULL;
-        }
+    char path[PATH_MAX];
+    if (host_resource_path(resourcePath, path, sizeof path) && !host_model_exchange(path)) {
+        report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers co-simulation "
+               "only");
+        return NULL;
     }
     return instantiate("fmi3InstantiateModelExchange", name, resourcePath, env, log,
                        loggingOn, make_model_exchange, &args);

@@ -273,6 +273,14 @@ int host_file_contains(const char *path, const char *text)
     return found;
 }
 
+int host_model_exchange(const char *resources)
+{
+    char module[256], script[PATH_MAX + 300];
+    if (!host_entry_module(resources, module, sizeof module)) return 0;
+    snprintf(script, sizeof script, "%s/%s.py", resources, module);
+    return host_file_contains(script, "\n_heli_model_exchange = True");
+}
+
 void host_clean_message(const char *message, char *out, size_t size)
 {
     static const char prefix[] = "Fatal py exception encountered:";

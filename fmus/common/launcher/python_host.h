@@ -26,6 +26,11 @@ int host_resource_path(const char *uri, char *out, size_t size);
 void host_clean_message(const char *message, char *out, size_t size);
 /* 1 if the file holds text (shorter than 256 bytes), 0 if not or it cannot be read. */
 int host_file_contains(const char *path, const char *text);
+/* 1 if the FMU's entry module (<resources>/<module>.py, written by our build) says that
+ * its block serves model exchange ("_heli_model_exchange = True"): a block with
+ * continuous states. (Not the modelDescription: a host may unpack only the binaries and
+ * resources.) */
+int host_model_exchange(const char *resources);
 /* The FMU's entry module, named in <resources>/slavemodule.txt; 0 if there is none. */
 int host_entry_module(const char *resources, char *out, size_t size);
 #endif
