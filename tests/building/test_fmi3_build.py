@@ -29,13 +29,13 @@ def _declared(md):
     variables = {v.name: (v.causality, v.variability, fmi2_types.get(v.type, v.type),
                           v.unit, v.description, v.start)
                  for v in md.modelVariables if v.causality != "independent"}
-    outputs = {by_vr[u.variable.valueReference]:
-               sorted(by_vr[d.valueReference] for d in u.dependencies)
-               for u in md.outputs}
-    initial = {by_vr[u.variable.valueReference]:
-               sorted(by_vr[d.valueReference] for d in u.dependencies)
-               for u in md.initialUnknowns}
-    return variables, outputs, initial
+    def names(unknown):          # (None: no dependencies attribute, on every known)
+        deps = unknown.dependencies
+        return None if deps is None else sorted(by_vr[d.valueReference] for d in deps)
+    outputs = {by_vr[u.variable.valueReference]: names(u) for u in md.outputs}
+    initial = {by_vr[u.variable.valueReference]: names(u) for u in md.initialUnknowns}
+    derivatives = [by_vr[u.variable.valueReference] for u in md.derivatives]
+    return variables, outputs, initial, derivatives
 
 
 @pytest.mark.parametrize("block", BLOCKS)
@@ -43,7 +43,10 @@ def test_fmi3_build_declares_what_the_fmi2_build_does(fmus, fmus3, block):
     md2 = read_model_description(str(fmus[block]))
     md3 = read_model_description(str(fmus3[block]))
     assert md3.fmiVersion == "3.0" and md3.coSimulation is not None
-    assert md3.modelExchange is None and md3.scheduledExecution is None
+    # (the plant, with continuous states, offers model exchange too: both builds)
+    assert (md3.modelExchange is not None) == (block == "plant") == \
+        (md2.modelExchange is not None)
+    assert md3.scheduledExecution is None
     assert _declared(md3) == _declared(md2)
     units = {u.name: [(b.rad, b.s, b.kg, b.m, b.A) for b in [u.baseUnit]] for u in
              md2.unitDefinitions}

@@ -248,7 +248,9 @@ def test_an_archive_component_runs_the_interface_it_asks_for(dahlquist, tmp_path
 
 
 def test_an_interface_the_fmu_lacks_is_refused_naming_both(fmus, tmp_path, capsys):
-    exported = export_ssp(System({"plant": fmus["plant"]}, []), tmp_path / "any.ssp",
+    """(The reference has no continuous states: co-simulation only. The plant offers
+    model exchange too.)"""
+    exported = export_ssp(System({"reference": fmus["reference"]}, []), tmp_path / "any.ssp",
                           Experiment(0.0, 1.0, 0.01))
     archive = tmp_path / "p.ssp"            # (export-ssp itself refuses to write it)
     with zipfile.ZipFile(exported) as z, zipfile.ZipFile(archive, "w") as out:
@@ -261,8 +263,8 @@ def test_an_interface_the_fmu_lacks_is_refused_naming_both(fmus, tmp_path, capsy
             out.writestr(member, data)
     assert main(["run", "--system", str(archive), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
-    assert 'plant: implementation="ModelExchange" asks for model exchange; the FMU ' \
-           'HelicopterPlant.fmu offers co-simulation' in err
+    assert 'reference: implementation="ModelExchange" asks for model exchange; the FMU ' \
+           'MissionReference.fmu offers co-simulation' in err
     assert main(["validate", "--system", str(archive)]) == 1
     assert "asks for model exchange" in capsys.readouterr().out
 
