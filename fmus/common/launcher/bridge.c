@@ -385,17 +385,21 @@ static PyObject *call_method(Bridge *b, const char *method, PyObject *const *arg
     return result;
 }
 
+/* The status of a call whose result is not needed (GIL held; the result released). */
+static int done(Bridge *b, PyObject *result)
+{
+    if (!result) return BRIDGE_ERROR;
+    api.DecRef(result);
+    drain_log(b);
+    return BRIDGE_OK;
+}
+
 int bridge_call_real(Bridge *b, const char *method, double value)
 {
     int g = api.GILStateEnsure();
     PyObject *arg = api.FloatFromDouble(value);
-    PyObject *result = call_method(b, method, &arg, 1);
+    int status = done(b, call_method(b, method, &arg, 1));
     api.DecRef(arg);
-    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
-    if (result) {
-        api.DecRef(result);
-        drain_log(b);
-    }
     api.GILStateRelease(g);
     return status;
 }
@@ -404,12 +408,8 @@ int bridge_call_flag(Bridge *b, const char *method, int *flag)
 {
     int g = api.GILStateEnsure();
     PyObject *result = call_method(b, method, NULL, 0);
-    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
-    if (result) {
-        *flag = api.IsTrue(result) == 1;
-        api.DecRef(result);
-        drain_log(b);
-    }
+    if (result) *flag = api.IsTrue(result) == 1;
+    int status = done(b, result);
     api.GILStateRelease(g);
     return status;
 }
@@ -420,13 +420,8 @@ int bridge_set_vector(Bridge *b, const char *method, const double value[], size_
     PyObject *values = api.TupleNew((Py_ssize_t)n);
     for (size_t i = 0; values && i < n; i++)
         api.TupleSetItem(values, (Py_ssize_t)i, api.FloatFromDouble(value[i]));
-    PyObject *result = values ? call_method(b, method, &values, 1) : NULL;
+    int status = values ? done(b, call_method(b, method, &values, 1)) : BRIDGE_ERROR;
     if (values) api.DecRef(values);
-    int status = result ? BRIDGE_OK : BRIDGE_ERROR;
-    if (result) {
-        api.DecRef(result);
-        drain_log(b);
-    }
     api.GILStateRelease(g);
     return status;
 }

@@ -531,6 +531,28 @@ HELI_REFUSED(fmi3GetNumberOfEventIndicators, size_t *n)
 HELI_REFUSED(fmi3GetNumberOfContinuousStates, size_t *n)
 #endif
 
+#if defined(HELI_CLOCKED) || defined(HELI_MODEL_EXCHANGE)
+/* The numbers model exchange asks for: the clocked build has no states, no indicators. */
+#ifndef N_CONTINUOUS_STATES
+#define N_CONTINUOUS_STATES 0u
+#define N_EVENT_INDICATORS 0u
+#endif
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n)
+{
+    (void)c;
+    *n = N_CONTINUOUS_STATES;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n)
+{
+    (void)c;
+    *n = N_EVENT_INDICATORS;
+    return fmi3OK;
+}
+#endif
+
 #ifdef HELI_MODEL_EXCHANGE
 
 /* -- model exchange: the model's continuous states and the stops' events --------------- */
@@ -601,20 +623,6 @@ fmi3Status fmi3SetContinuousStates(fmi3Instance comp, const fmi3Float64 x[], siz
     Message message;
     return outcome(c, state_set_states(&c->s, c->name, "fmi3SetContinuousStates", x, n,
                                        &message), &message);
-}
-
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n)
-{
-    (void)c;
-    *n = N_CONTINUOUS_STATES;
-    return fmi3OK;
-}
-
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n)
-{
-    (void)c;
-    *n = N_EVENT_INDICATORS;
-    return fmi3OK;
 }
 
 /* The vectors: states, derivatives, nominals (N_CONTINUOUS_STATES), event indicators. */
@@ -834,20 +842,6 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance comp, fmi3Boolean no_prior,
         return fmi3Error;
     *enter_event_mode = fmi3False;
     *terminate = fmi3False;
-    return fmi3OK;
-}
-
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n)
-{
-    (void)c;
-    *n = 0;
-    return fmi3OK;
-}
-
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n)
-{
-    (void)c;
-    *n = 0;
     return fmi3OK;
 }
 
