@@ -20,8 +20,9 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Model
-from fmpy.fmi3 import FMU3Model
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from heli_cosim.building.native import ensure_native
 from heli_cosim.building.python_fmus import build_fmu, ensure_built
@@ -296,3 +297,51 @@ def test_a_co_simulation_only_block_refuses_model_exchange(tmp_path):
             assert b"<ModelExchange" not in z.read("modelDescription.xml")
         with pytest.raises(Exception, match="not supported"):
             simulate_fmu(path, fmi_type="ModelExchange", stop_time=0.1)
+
+
+def _refused(call, *args):
+    """The FMI call fails with an error status (fmpy raises FMICallException)."""
+    with pytest.raises(FMICallException) as failed:
+        call(*args)
+    assert failed.value.status == 3                          # Error, not Fatal
+
+
+def _status(fmu, name, *args):
+    """The status of an FMI call made on the binary directly (fmpy's classes have the
+    calls of one interface only)."""
+    prefix = "fmi3" if isinstance(fmu, (FMU3Model, FMU3Slave)) else "fmi2"
+    return getattr(fmu.dll, prefix + name)(ctypes.c_void_p(fmu.component), *args)
+
+
+def test_calls_of_the_wrong_interface_or_mode_are_refused_with_a_message(plant_fmu, capfd):
+    """A model-exchange instance refuses doStep, states of the wrong length or not
+    finite, and the event update outside event mode; a co-simulation instance refuses
+    the model-exchange calls: Error (not Fatal) with a message, the instance usable."""
+    fmu = Exchange(plant_fmu)
+    try:
+        flags = [ctypes.c_bool() for _ in range(3)] + [ctypes.c_double()]
+        step = [ctypes.c_bool(True), *map(ctypes.byref, flags)] if fmu.fmi3 else \
+            [ctypes.c_int(1)]
+        assert _status(fmu.fmu, "DoStep", ctypes.c_double(0.0), ctypes.c_double(0.01),
+                       *step) == 3
+        _refused(fmu.fmu.setContinuousStates, (ctypes.c_double * 5)(*[0.0] * 5), 5)
+        _refused(fmu.set_states, [float("nan")] + [0.0] * 5)
+        _refused(fmu.update)                                 # (in continuous-time mode)
+        assert fmu.derivatives() == HelicopterPlantModel().state_derivatives()   # usable
+    finally:
+        fmu.close()
+    text = "".join(capfd.readouterr())
+    assert "is for co-simulation instances" in text and "finite" in text
+    md = read_model_description(plant_fmu)
+    fmi3 = md.fmiVersion.startswith("3")
+    cs = (FMU3Slave if fmi3 else FMU2Slave)(
+        guid=md.instantiationToken if fmi3 else md.guid, unzipDirectory=extract(plant_fmu),
+        instanceName="plant", modelIdentifier=md.coSimulation.modelIdentifier)
+    cs.instantiate()
+    try:
+        assert _status(cs, "SetTime", ctypes.c_double(1.0)) == 3
+        assert _status(cs, "GetContinuousStates", (ctypes.c_double * 6)(),
+                       ctypes.c_size_t(6)) == 3
+    finally:
+        cs.freeInstance()
+    assert "is for model-exchange instances" in "".join(capfd.readouterr())

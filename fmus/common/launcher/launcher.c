@@ -121,6 +121,7 @@ typedef struct {
     fmi2CallbackFunctions relabelled; /* what pythonfmu gets: relabel() as its logger */
     int logging;             /* the host's debug logging: messages below Warning pass */
     int exchange;            /* instantiated for model exchange */
+    int event_mode;          /* model exchange: in event mode (else continuous-time) */
     char name[256];
 } Instance;
 
@@ -246,6 +247,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np)
     if (!c) return fmi2Error;
     host_attach_thread();
     Instance *instance = c;
+    if (instance->exchange) {
+        report(&instance->cb, instance->name, "fmi2DoStep is for co-simulation instances; "
+               "this is a model-exchange instance (the importer integrates it)");
+        return fmi2Error;
+    }
     if (instance->bridge) return (fmi2Status)bridge_do_step(instance->bridge, t, h);
     return instance_status(inner.DoStep(instance->inner, t, h, np));
 }
@@ -281,6 +287,7 @@ fmi2Status fmi2Reset(fmi2Component c)
     Instance *instance = c;
     fmi2Status status = instance_status(inner.Reset(instance->inner));
     instance->bridge = bridge_reattach(instance->bridge);
+    instance->event_mode = 0;
     return status;
 }
 
@@ -326,7 +333,14 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boo
 FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real start,
                           fmi2Boolean sd, fmi2Real stop), (INNER(c), td, tol, start, sd, stop))
 FORWARD(EnterInitializationMode, (fmi2Component c), (INNER(c)))
-FORWARD(ExitInitializationMode, (fmi2Component c), (INNER(c)))
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    if (!c) return fmi2Error;
+    host_attach_thread();
+    fmi2Status status = instance_status(inner.ExitInitializationMode(INNER(c)));
+    ((Instance *)c)->event_mode = status == fmi2OK;   /* (model exchange: event mode) */
+    return status;
+}
 FORWARD(Terminate, (fmi2Component c), (INNER(c)))
 FORWARD(GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
         (INNER(c), vr, n, v))
@@ -378,16 +392,20 @@ static Instance *exchange_instance(fmi2Component c, const char *call)
     return NULL;
 }
 
-/* The modes are pythonfmu's co-simulation instance's step mode throughout: the slave
- * checks what it is asked (exchange_update: after initialisation, before terminate). */
+/* The modes are kept here (pythonfmu's instance stays in its step mode throughout, and
+ * the slave checks the rest: exchange_update after initialisation, before terminate). */
 fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
-    return exchange_instance(c, "fmi2EnterEventMode") ? fmi2OK : fmi2Error;
+    Instance *instance = exchange_instance(c, "fmi2EnterEventMode");
+    if (instance) instance->event_mode = 1;
+    return instance ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
-    return exchange_instance(c, "fmi2EnterContinuousTimeMode") ? fmi2OK : fmi2Error;
+    Instance *instance = exchange_instance(c, "fmi2EnterContinuousTimeMode");
+    if (instance) instance->event_mode = 0;
+    return instance ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean no_prior,
@@ -404,6 +422,11 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
     Instance *instance = exchange_instance(c, "fmi2NewDiscreteStates");
     int changed = 0;
     if (!instance) return fmi2Error;
+    if (!instance->event_mode) {
+        report(&instance->cb, instance->name, "fmi2NewDiscreteStates is not allowed in "
+               "continuous-time mode (enter event mode first)");
+        return fmi2Error;
+    }
     int status = bridge_call_flag(instance->bridge, "exchange_update", &changed);
     info->newDiscreteStatesNeeded = info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = info->nextEventTimeDefined = fmi2False;

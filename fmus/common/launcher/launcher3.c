@@ -94,6 +94,9 @@ typedef struct {
     Bridge *bridge;          /* NULL: every call goes to pythonfmu3 */
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
+    int exchange;            /* instantiated for model exchange */
+    int event_mode;          /* model exchange: in event mode (else continuous-time) */
+    char name[256];
 } Instance;
 
 #define INNER(c) (((Instance *)(c))->inner)
@@ -124,6 +127,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
  * prepared, pythonfmu3's instance made by `make` (given the checked path and our
  * instance, whose relabel() is the logger it gets), the fast path attached. */
 typedef fmi3Instance Make(const char *path, Instance *instance, const void *args);
+static Make make_model_exchange;
 
 static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String resourcePath,
                                 fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
@@ -153,6 +157,8 @@ static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String re
     }
     instance->env = env;
     instance->log = log;
+    instance->exchange = make == make_model_exchange;
+    snprintf(instance->name, sizeof instance->name, "%s", name ? name : "");
     instance->inner = make(path, instance, args);
     if (!instance->inner) {
         free(instance);
@@ -262,13 +268,77 @@ static fmi3Status instance_status(fmi3Status status)
         return instance_status(inner.name args); \
     }
 
+/* pythonfmu3 does not tell its slave which interface it was made for, and would serve a
+ * model-exchange call on a co-simulation instance (and the other way round): refused
+ * here, with a message. */
+static int of_interface(fmi3Instance c, const char *call, int exchange)
+{
+    const Instance *instance = c;
+    if (instance->exchange == exchange) return 1;
+    report(instance->env, instance->log, instance->name, "%s is for %s instances; this is "
+           "a %s instance", call, exchange ? "model-exchange" : "co-simulation",
+           exchange ? "co-simulation" : "model-exchange");
+    return 0;
+}
+
+#define FORWARD_EXCHANGE(name, params, args) \
+    fmi3Status fmi3##name params { \
+        if (!c || !of_interface(c, "fmi3" #name, 1)) return fmi3Error; \
+        host_attach_thread(); \
+        return instance_status(inner.name args); \
+    }
+
 /* -- every other function: pythonfmu3's binary (the list of fmi3FunctionTypes.h) ---------- */
 
 FORWARD(EnterInitializationMode, (fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64
         tolerance, fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime),
         (INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime))
-FORWARD(ExitInitializationMode, (fmi3Instance c), (INNER(c)))
-FORWARD(EnterEventMode, (fmi3Instance c), (INNER(c)))
+/* Model exchange's modes, which pythonfmu3 does not pass on to its slave, are kept here:
+ * the event update is refused outside event mode. */
+fmi3Status fmi3ExitInitializationMode(fmi3Instance c)
+{
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    fmi3Status status = instance_status(inner.ExitInitializationMode(INNER(c)));
+    ((Instance *)c)->event_mode = status == fmi3OK;   /* (model exchange: event mode) */
+    return status;
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance c)
+{
+    if (!c || !of_interface(c, "fmi3EnterEventMode", 1)) return fmi3Error;
+    ((Instance *)c)->event_mode = 1;
+    host_attach_thread();
+    return instance_status(inner.EnterEventMode(INNER(c)));
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c)
+{
+    if (!c || !of_interface(c, "fmi3EnterContinuousTimeMode", 1)) return fmi3Error;
+    ((Instance *)c)->event_mode = 0;
+    host_attach_thread();
+    return instance_status(inner.EnterContinuousTimeMode(INNER(c)));
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needUpdate,
+                                    fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged,
+                                    fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime)
+{
+    Instance *instance = c;
+    if (!c || !of_interface(c, "fmi3UpdateDiscreteStates", 1)) return fmi3Error;
+    if (!instance->event_mode) {
+        report(instance->env, instance->log, instance->name, "fmi3UpdateDiscreteStates is "
+               "not allowed in continuous-time mode (enter event mode first)");
+        return fmi3Error;
+    }
+    host_attach_thread();
+    return instance_status(inner.UpdateDiscreteStates(INNER(c), needUpdate,
+                                                      terminateSimulation, nominalsChanged,
+                                                      valuesChanged, nextEventTimeDefined,
+                                                      nextEventTime));
+}
 FORWARD(Terminate, (fmi3Instance c), (INNER(c)))
 FORWARD(GetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
         nValueReferences, fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
@@ -399,27 +469,20 @@ FORWARD(SetShiftFraction, (fmi3Instance c, const fmi3ValueReference valueReferen
         nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]), (INNER(c),
         valueReferences, nValueReferences, counters, resolutions))
 FORWARD(EvaluateDiscreteStates, (fmi3Instance c), (INNER(c)))
-FORWARD(UpdateDiscreteStates, (fmi3Instance c, fmi3Boolean* discreteStatesNeedUpdate,
-        fmi3Boolean* terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged,
-        fmi3Boolean* valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined,
-        fmi3Float64* nextEventTime), (INNER(c), discreteStatesNeedUpdate, terminateSimulation,
-        nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged,
-        nextEventTimeDefined, nextEventTime))
-FORWARD(EnterContinuousTimeMode, (fmi3Instance c), (INNER(c)))
-FORWARD(CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean
+FORWARD_EXCHANGE(CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean
         noSetFMUStatePriorToCurrentPoint, fmi3Boolean* enterEventMode, fmi3Boolean*
         terminateSimulation), (INNER(c), noSetFMUStatePriorToCurrentPoint, enterEventMode,
         terminateSimulation))
-FORWARD(SetTime, (fmi3Instance c, fmi3Float64 time), (INNER(c), time))
-FORWARD(SetContinuousStates, (fmi3Instance c, const fmi3Float64 continuousStates[], size_t
+FORWARD_EXCHANGE(SetTime, (fmi3Instance c, fmi3Float64 time), (INNER(c), time))
+FORWARD_EXCHANGE(SetContinuousStates, (fmi3Instance c, const fmi3Float64 continuousStates[], size_t
         nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
-FORWARD(GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 derivatives[], size_t
+FORWARD_EXCHANGE(GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 derivatives[], size_t
         nContinuousStates), (INNER(c), derivatives, nContinuousStates))
-FORWARD(GetEventIndicators, (fmi3Instance c, fmi3Float64 eventIndicators[], size_t
+FORWARD_EXCHANGE(GetEventIndicators, (fmi3Instance c, fmi3Float64 eventIndicators[], size_t
         nEventIndicators), (INNER(c), eventIndicators, nEventIndicators))
-FORWARD(GetContinuousStates, (fmi3Instance c, fmi3Float64 continuousStates[], size_t
+FORWARD_EXCHANGE(GetContinuousStates, (fmi3Instance c, fmi3Float64 continuousStates[], size_t
         nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
-FORWARD(GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 nominals[], size_t
+FORWARD_EXCHANGE(GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 nominals[], size_t
         nContinuousStates), (INNER(c), nominals, nContinuousStates))
 FORWARD(GetNumberOfEventIndicators, (fmi3Instance c, size_t* nEventIndicators), (INNER(c),
         nEventIndicators))
@@ -442,6 +505,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
     host_attach_thread();
     Instance *instance = c;
     *eventHandlingNeeded = *terminateSimulation = *earlyReturn = fmi3False;
+    if (!of_interface(c, "fmi3DoStep", 0)) return fmi3Error;
     if (instance->bridge) {
         fmi3Status status = (fmi3Status)bridge_do_step(instance->bridge, t, h);
         *lastSuccessfulTime = bridge_last_successful_time(instance->bridge);
@@ -487,6 +551,7 @@ fmi3Status fmi3Reset(fmi3Instance c)
     Instance *instance = c;
     fmi3Status status = instance_status(inner.Reset(INNER(c)));
     instance->bridge = bridge_reattach(instance->bridge);
+    instance->event_mode = 0;
     return status;
 }
 
