@@ -113,6 +113,15 @@ def build_errors_host(out_dir):
     return build_program(ERRORS_SOURCE, out_dir, ("dl", "m"))
 
 
+ME_SOURCE = Path(__file__).with_name("harness") / "me_host.c"
+
+
+def build_me_host(out_dir):
+    """tests/harness/me_host.c: an FMI 2.0 FMU imported as model exchange, integrated by
+    the host (RK4 at a fixed step, events at the steps' ends)."""
+    return build_program(ME_SOURCE, out_dir, ("dl", "m"))
+
+
 THREADS_SOURCE = Path(__file__).with_name("harness") / "threads.c"
 
 
