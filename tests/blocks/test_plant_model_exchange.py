@@ -20,8 +20,11 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from heli_cosim.building.native import ensure_native
@@ -42,9 +45,27 @@ def plant_fmu(request):
     return BUILDS[request.param]()
 
 
+def instantiate(fmu, messages):
+    """fmpy's instantiate, the FMU's log messages appended to ``messages`` (FMI 2.0:
+    through fmpy's logger proxy, which serves the last callbacks registered)."""
+    def log(*args):
+        messages.append(args[-1].decode(errors="replace"))
+    if isinstance(fmu, (FMU3Model, FMU3Slave)):
+        fmu.instantiate(logMessage=log)
+        return
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    from fmpy.logging import addLoggerProxy
+    addLoggerProxy(ctypes.byref(callbacks))
+    fmu.instantiate(callbacks=callbacks)
+
+
 class Exchange:
     """A model-exchange instance of the plant through fmpy's low-level API, in
-    continuous-time mode after initialisation and the first event iteration."""
+    continuous-time mode after initialisation and the first event iteration; its log
+    messages in ``messages``."""
 
     def __init__(self, path):
         self.md = read_model_description(path)
@@ -54,7 +75,8 @@ class Exchange:
         self.fmu = model(guid=self.md.instantiationToken if self.fmi3 else self.md.guid,
                          unzipDirectory=extract(path), instanceName="plant",
                          modelIdentifier=self.md.modelExchange.modelIdentifier)
-        self.fmu.instantiate()
+        self.messages = []
+        instantiate(self.fmu, self.messages)
         if not self.fmi3:
             self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
@@ -313,7 +335,7 @@ def _status(fmu, name, *args):
     return getattr(fmu.dll, prefix + name)(ctypes.c_void_p(fmu.component), *args)
 
 
-def test_calls_of_the_wrong_interface_or_mode_are_refused_with_a_message(plant_fmu, capfd):
+def test_calls_of_the_wrong_interface_or_mode_are_refused_with_a_message(plant_fmu):
     """A model-exchange instance refuses doStep, states of the wrong length or not
     finite, and the event update outside event mode; a co-simulation instance refuses
     the model-exchange calls: Error (not Fatal) with a message, the instance usable."""
@@ -330,18 +352,20 @@ def test_calls_of_the_wrong_interface_or_mode_are_refused_with_a_message(plant_f
         assert fmu.derivatives() == HelicopterPlantModel().state_derivatives()   # usable
     finally:
         fmu.close()
-    text = "".join(capfd.readouterr())
+    text = "\n".join(fmu.messages)
     assert "is for co-simulation instances" in text and "finite" in text
+    assert "not allowed in continuous-time mode" in text
     md = read_model_description(plant_fmu)
     fmi3 = md.fmiVersion.startswith("3")
     cs = (FMU3Slave if fmi3 else FMU2Slave)(
         guid=md.instantiationToken if fmi3 else md.guid, unzipDirectory=extract(plant_fmu),
         instanceName="plant", modelIdentifier=md.coSimulation.modelIdentifier)
-    cs.instantiate()
+    messages = []
+    instantiate(cs, messages)
     try:
         assert _status(cs, "SetTime", ctypes.c_double(1.0)) == 3
         assert _status(cs, "GetContinuousStates", (ctypes.c_double * 6)(),
                        ctypes.c_size_t(6)) == 3
     finally:
         cs.freeInstance()
-    assert "is for model-exchange instances" in "".join(capfd.readouterr())
+    assert "is for model-exchange instances" in "\n".join(messages)
