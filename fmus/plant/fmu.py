@@ -38,9 +38,9 @@ class HelicopterPlant(BlockFacade):
     continuous_states = ("elevation_true", "elevation_rate", "pitch_true", "pitch_rate",
                          "travel_true", "travel_rate")
     indicators = tuple(
-        Local(f"{axis}_stop_{side}", "", f"event indicator of the {side} {axis} stop: "
-              "the distance to it while free, the acceleration into it while resting "
-              "against it")
+        Local(f"{axis}_stop_{side}", "rad", f"event indicator of the {side} {axis} stop: "
+              "the distance to it while free; while resting against it, the acceleration "
+              "into it times 1 s^2")
         for axis in ("elevation", "pitch") for side in ("upper", "lower"))
     parameters = (
         Param("a1_e", "rad/(s2.V)", "elevation input gain a1e"),

@@ -190,7 +190,8 @@ class HelicopterPlantModel(Block):
     def event_indicators(self, t=None):
         """The state events of the stops, two an axis (upper, lower: elevation, then
         pitch), each positive until it is due: a free axis's distance to the stop, a
-        resting axis's acceleration into it (it leaves when that changes sign)."""
+        resting axis's acceleration into it (times 1 s^2, in rad as the distance; it leaves
+        when that changes sign)."""
         t = self.time if t is None else t
         free = self.derivatives(t, self.x, *self.applied_voltages())
         z = []

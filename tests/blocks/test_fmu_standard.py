@@ -79,17 +79,24 @@ def test_units_descriptions_and_default_experiment(fmus, block):
 
 @pytest.mark.parametrize("block", list(CONTRACT))
 def test_model_structure(fmus, block):
-    """Outputs list their direct dependencies: none but for the attitude controller's
-    voltages, which depend on all six inputs; every output is an InitialUnknown."""
+    """Outputs list their direct dependencies: no input but for the attitude controller's
+    voltages, which depend on all six inputs (the plant, which offers model exchange too:
+    each output on the state it is read from); every output is an InitialUnknown, and
+    so is every state derivative."""
     md = read_model_description(str(fmus[block]))
     for unknown in md.outputs:
         deps = {d.name for d in unknown.dependencies}
         if block == "attitude_ctrl" and unknown.variable.name in ("Vf", "Vb"):
             assert deps == CONTRACT[block][1]
+        elif block == "plant":
+            name = unknown.variable.name
+            assert deps == {name if name.endswith(("_true", "_rate")) else f"{name}_true"}
         elif block != "attitude_ctrl":
             assert unknown.dependencies == [], unknown.variable.name
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
-    assert {u.variable.name for u in md.initialUnknowns} == outputs
+    derivatives = {d.variable.name for d in md.derivatives}
+    assert (len(derivatives) == 6) == (block == "plant")
+    assert {u.variable.name for u in md.initialUnknowns} == outputs | derivatives
 
 
 def test_module_names_are_unique_and_versioned(fmus):
