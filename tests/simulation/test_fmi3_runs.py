@@ -112,9 +112,11 @@ def test_native_fmi3_block_declares_what_the_python_fmi3_block_does(block):
         variables = {v.name: (v.valueReference, v.causality, v.variability, v.type, v.unit,
                               v.start) for v in md.modelVariables}
         descriptions = {v.name: v.description for v in md.modelVariables if v.name != "time"}
-        structure = [(u.variable.valueReference,
+        structure = [(u.variable.valueReference, None if u.dependencies is None else
                       sorted(d.valueReference for d in u.dependencies))
-                     for group in (md.outputs, md.initialUnknowns) for u in group]
+                     for group in (md.outputs, md.derivatives, md.initialUnknowns)
+                     for u in group]       # (None: no dependencies attribute, every known)
+        structure.append([i.variable.valueReference for i in md.eventIndicators])
         units = {u.name for u in md.unitDefinitions}
         return variables, descriptions, structure, units
     assert declared(native) == declared(python)
