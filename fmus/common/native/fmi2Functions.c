@@ -451,18 +451,12 @@ fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_
 }
 
 /* The vectors: states, derivatives, nominals (N_CONTINUOUS_STATES), event indicators. */
-#define HELI_GET_VECTOR(call, expected, fill) \
-    fmi2Status call(fmi2Component comp, fmi2Real v[], size_t n) \
-    { \
-        Instance *c = comp; \
-        Message message; \
-        if (!state_vector_ready(&c->s, c->name, #call, n, expected, &message)) \
-            return report(c, message.buf); \
-        fill(&c->s.model, v); \
-        return fmi2OK; \
-    }
-HELI_GET_VECTOR(fmi2GetDerivatives, N_CONTINUOUS_STATES, model_derivatives)
-HELI_GET_VECTOR(fmi2GetEventIndicators, N_EVENT_INDICATORS, model_event_indicators)
-HELI_GET_VECTOR(fmi2GetContinuousStates, N_CONTINUOUS_STATES, model_get_states)
-HELI_GET_VECTOR(fmi2GetNominalsOfContinuousStates, N_CONTINUOUS_STATES, model_nominals)
+HELI_GET_VECTOR(fmi2Status, fmi2OK, fmi2GetDerivatives,
+                N_CONTINUOUS_STATES, model_derivatives)
+HELI_GET_VECTOR(fmi2Status, fmi2OK, fmi2GetEventIndicators,
+                N_EVENT_INDICATORS, model_event_indicators)
+HELI_GET_VECTOR(fmi2Status, fmi2OK, fmi2GetContinuousStates,
+                N_CONTINUOUS_STATES, model_get_states)
+HELI_GET_VECTOR(fmi2Status, fmi2OK, fmi2GetNominalsOfContinuousStates,
+                N_CONTINUOUS_STATES, model_nominals)
 #endif

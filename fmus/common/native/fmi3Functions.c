@@ -626,20 +626,14 @@ fmi3Status fmi3SetContinuousStates(fmi3Instance comp, const fmi3Float64 x[], siz
 }
 
 /* The vectors: states, derivatives, nominals (N_CONTINUOUS_STATES), event indicators. */
-#define HELI_GET_VECTOR(call, expected, fill) \
-    fmi3Status call(fmi3Instance comp, fmi3Float64 v[], size_t n) \
-    { \
-        Instance *c = comp; \
-        Message message; \
-        if (!state_vector_ready(&c->s, c->name, #call, n, expected, &message)) \
-            return report(c, message.buf); \
-        fill(&c->s.model, v); \
-        return fmi3OK; \
-    }
-HELI_GET_VECTOR(fmi3GetContinuousStateDerivatives, N_CONTINUOUS_STATES, model_derivatives)
-HELI_GET_VECTOR(fmi3GetEventIndicators, N_EVENT_INDICATORS, model_event_indicators)
-HELI_GET_VECTOR(fmi3GetContinuousStates, N_CONTINUOUS_STATES, model_get_states)
-HELI_GET_VECTOR(fmi3GetNominalsOfContinuousStates, N_CONTINUOUS_STATES, model_nominals)
+HELI_GET_VECTOR(fmi3Status, fmi3OK, fmi3GetContinuousStateDerivatives,
+                N_CONTINUOUS_STATES, model_derivatives)
+HELI_GET_VECTOR(fmi3Status, fmi3OK, fmi3GetEventIndicators,
+                N_EVENT_INDICATORS, model_event_indicators)
+HELI_GET_VECTOR(fmi3Status, fmi3OK, fmi3GetContinuousStates,
+                N_CONTINUOUS_STATES, model_get_states)
+HELI_GET_VECTOR(fmi3Status, fmi3OK, fmi3GetNominalsOfContinuousStates,
+                N_CONTINUOUS_STATES, model_nominals)
 #endif
 
 #ifdef HELI_CLOCKED

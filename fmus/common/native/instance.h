@@ -121,6 +121,19 @@ int state_event_update(BlockState *s, const char *instance, const char *call, in
  * indicators: N_EVENT_INDICATORS) asked for with the right n, after instantiation. */
 int state_vector_ready(const BlockState *s, const char *instance, const char *call,
                        size_t n, size_t expected, Message *message);
+/* A plumbing file's getter of such a vector (fmi2GetDerivatives,
+ * fmi3GetContinuousStateDerivatives, ...), filled by the model's `fill`; expanded where
+ * `Instance` (its BlockState `s` and `name`) and report() are the file's own. */
+#define HELI_GET_VECTOR(Status, OK, call, expected, fill) \
+    Status call(void *comp, double v[], size_t n) \
+    { \
+        Instance *c = comp; \
+        Message message; \
+        if (!state_vector_ready(&c->s, c->name, #call, n, expected, &message)) \
+            return report(c, message.buf); \
+        fill(&c->s.model, v); \
+        return OK; \
+    }
 #endif
 
 #ifdef HELI_CLOCKED
