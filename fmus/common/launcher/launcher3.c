@@ -16,8 +16,10 @@
  * take the FMI 2.0 launcher's fast path into the Python slave (bridge.c); pythonfmu3's
  * binary beside this one (<identifier>.pythonfmu.so) gets every other call. Its fmi3DoStep
  * leaves eventHandlingNeeded and earlyReturn unwritten; they are written here (false).
- * Only co-simulation is offered, without event mode (the blocks have no events), as the
- * modelDescription says. */
+ * Co-simulation is offered without event mode (the blocks have no events); model exchange
+ * where the modelDescription declares it (a block with continuous states: the plant),
+ * its calls forwarded to pythonfmu3's (fmus/common/slave3.py BlockExchange3 answers
+ * them); scheduled execution is refused. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
@@ -33,7 +35,7 @@
 /* -- pythonfmu3's binary: the FMI functions we forward to ---------------------------------- */
 
 #define FMI3_FUNCTIONS(X) \
-    X(InstantiateCoSimulation) X(FreeInstance) X(SetDebugLogging) \
+    X(InstantiateCoSimulation) X(InstantiateModelExchange) X(FreeInstance) X(SetDebugLogging) \
     X(EnterInitializationMode) X(ExitInitializationMode) X(EnterEventMode) X(Terminate) \
     X(Reset) X(GetFloat32) X(GetFloat64) X(GetInt8) X(GetUInt8) X(GetInt16) X(GetUInt16) \
     X(GetInt32) X(GetUInt32) X(GetInt64) X(GetUInt64) X(GetBoolean) X(GetString) \
@@ -92,6 +94,9 @@ typedef struct {
     Bridge *bridge;          /* NULL: every call goes to pythonfmu3 */
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
+    int exchange;            /* instantiated for model exchange */
+    int event_mode;          /* model exchange: in event mode (else continuous-time) */
+    char name[256];
 } Instance;
 
 #define INNER(c) (((Instance *)(c))->inner)
@@ -118,44 +123,43 @@ static void log_to_host(void *context, int status, const char *category, const c
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
-fmi3Instance fmi3InstantiateCoSimulation(
-    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
-    fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
-    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
-    fmi3LogMessageCallback log, fmi3IntermediateUpdateCallback update)
+/* What instantiating either interface takes: the resource path checked, the Python host
+ * prepared, pythonfmu3's instance made by `make` (given the checked path and our
+ * instance, whose relabel() is the logger it gets), the fast path attached. */
+typedef fmi3Instance Make(const char *path, Instance *instance, const void *args);
+static Make make_model_exchange;
+
+static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String resourcePath,
+                                fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                                fmi3Boolean loggingOn, Make *make, const void *args)
 {
     char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
-    if (eventModeUsed) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: this FMU has no event mode "
-               "(hasEventMode is false); instantiate it with eventModeUsed = false");
-        return NULL;
-    }
     if (!host_resource_path(resourcePath, path, sizeof path)) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: resource path '%s' is not an "
-               "absolute path (or a local file URI)", resourcePath ? resourcePath : "(null)");
+        report(env, log, name, "%s: resource path '%s' is not an absolute path (or a local "
+               "file URI)", call, resourcePath ? resourcePath : "(null)");
         return NULL;
     }
     snprintf(check, sizeof check, "%s/slavemodule.txt", path);
     if (access(check, R_OK) != 0 || !host_entry_module(path, module, sizeof module)) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: resource path '%s' does not "
-               "hold this FMU's resources (no slavemodule.txt)", resourcePath);
+        report(env, log, name, "%s: resource path '%s' does not hold this FMU's resources "
+               "(no slavemodule.txt)", call, resourcePath);
         return NULL;
     }
     if (!host_prepare(load_functions, error, sizeof error)) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: %s", error);
+        report(env, log, name, "%s: %s", call, error);
         return NULL;
     }
     host_attach_thread();
     Instance *instance = calloc(1, sizeof *instance);
     if (!instance) {
-        report(env, log, name, "fmi3InstantiateCoSimulation: out of memory");
+        report(env, log, name, "%s: out of memory", call);
         return NULL;
     }
     instance->env = env;
     instance->log = log;
-    instance->inner = inner.InstantiateCoSimulation(
-        name, token, path, visible, loggingOn, fmi3False, earlyReturnAllowed, required,
-        nRequired, log ? instance : env, log ? relabel : NULL, update);
+    instance->exchange = make == make_model_exchange;
+    snprintf(instance->name, sizeof instance->name, "%s", name ? name : "");
+    instance->inner = make(path, instance, args);
     if (!instance->inner) {
         free(instance);
         return NULL;
@@ -166,13 +170,68 @@ fmi3Instance fmi3InstantiateCoSimulation(
     return instance;
 }
 
+typedef struct {
+    fmi3String name, token;
+    fmi3Boolean visible, loggingOn, earlyReturnAllowed;
+    const fmi3ValueReference *required;
+    size_t nRequired;
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+    fmi3IntermediateUpdateCallback update;
+} Arguments;
+
+static fmi3Instance make_co_simulation(const char *path, Instance *instance, const void *args)
+{
+    const Arguments *a = args;
+    return inner.InstantiateCoSimulation(
+        a->name, a->token, path, a->visible, a->loggingOn, fmi3False, a->earlyReturnAllowed,
+        a->required, a->nRequired, a->log ? instance : a->env, a->log ? relabel : NULL,
+        a->update);
+}
+
+static fmi3Instance make_model_exchange(const char *path, Instance *instance,
+                                        const void *args)
+{
+    const Arguments *a = args;
+    return inner.InstantiateModelExchange(a->name, a->token, path, a->visible, a->loggingOn,
+                                          a->log ? instance : a->env,
+                                          a->log ? relabel : NULL);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
+    fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
+    fmi3LogMessageCallback log, fmi3IntermediateUpdateCallback update)
+{
+    if (eventModeUsed) {
+        report(env, log, name, "fmi3InstantiateCoSimulation: this FMU has no event mode "
+               "(hasEventMode is false); instantiate it with eventModeUsed = false");
+        return NULL;
+    }
+    Arguments args = {name, token, visible, loggingOn, earlyReturnAllowed, required,
+                      nRequired, env, log, update};
+    return instantiate("fmi3InstantiateCoSimulation", name, resourcePath, env, log,
+                       loggingOn, make_co_simulation, &args);
+}
+
+/* Model exchange, where the FMU has it (host_model_exchange: its entry class is a
+ * pythonfmu3 ModelExchange). For the others pythonfmu3 would make an instance with no
+ * states: refused. */
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
                                           fmi3String resourcePath, fmi3Boolean visible,
                                           fmi3Boolean loggingOn, fmi3InstanceEnvironment env,
                                           fmi3LogMessageCallback log)
 {
-    report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers co-simulation only");
-    return NULL;
+    Arguments args = {name, token, visible, loggingOn, fmi3False, NULL, 0, env, log, NULL};
+    char path[PATH_MAX];
+    if (host_resource_path(resourcePath, path, sizeof path) && !host_model_exchange(path)) {
+        report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers co-simulation "
+               "only");
+        return NULL;
+    }
+    return instantiate("fmi3InstantiateModelExchange", name, resourcePath, env, log,
+                       loggingOn, make_model_exchange, &args);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(
@@ -209,13 +268,77 @@ static fmi3Status instance_status(fmi3Status status)
         return instance_status(inner.name args); \
     }
 
+/* pythonfmu3 does not tell its slave which interface it was made for, and would serve a
+ * model-exchange call on a co-simulation instance (and the other way round): refused
+ * here, with a message. */
+static int of_interface(fmi3Instance c, const char *call, int exchange)
+{
+    const Instance *instance = c;
+    if (instance->exchange == exchange) return 1;
+    report(instance->env, instance->log, instance->name, "%s is for %s instances; this is "
+           "a %s instance", call, exchange ? "model-exchange" : "co-simulation",
+           exchange ? "co-simulation" : "model-exchange");
+    return 0;
+}
+
+#define FORWARD_EXCHANGE(name, params, args) \
+    fmi3Status fmi3##name params { \
+        if (!c || !of_interface(c, "fmi3" #name, 1)) return fmi3Error; \
+        host_attach_thread(); \
+        return instance_status(inner.name args); \
+    }
+
 /* -- every other function: pythonfmu3's binary (the list of fmi3FunctionTypes.h) ---------- */
 
 FORWARD(EnterInitializationMode, (fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64
         tolerance, fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime),
         (INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime))
-FORWARD(ExitInitializationMode, (fmi3Instance c), (INNER(c)))
-FORWARD(EnterEventMode, (fmi3Instance c), (INNER(c)))
+/* Model exchange's modes, which pythonfmu3 does not pass on to its slave, are kept here:
+ * the event update is refused outside event mode. */
+fmi3Status fmi3ExitInitializationMode(fmi3Instance c)
+{
+    if (!c) return fmi3Error;
+    host_attach_thread();
+    fmi3Status status = instance_status(inner.ExitInitializationMode(INNER(c)));
+    ((Instance *)c)->event_mode = status == fmi3OK;   /* (model exchange: event mode) */
+    return status;
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance c)
+{
+    if (!c || !of_interface(c, "fmi3EnterEventMode", 1)) return fmi3Error;
+    ((Instance *)c)->event_mode = 1;
+    host_attach_thread();
+    return instance_status(inner.EnterEventMode(INNER(c)));
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c)
+{
+    if (!c || !of_interface(c, "fmi3EnterContinuousTimeMode", 1)) return fmi3Error;
+    ((Instance *)c)->event_mode = 0;
+    host_attach_thread();
+    return instance_status(inner.EnterContinuousTimeMode(INNER(c)));
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needUpdate,
+                                    fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged,
+                                    fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime)
+{
+    Instance *instance = c;
+    if (!c || !of_interface(c, "fmi3UpdateDiscreteStates", 1)) return fmi3Error;
+    if (!instance->event_mode) {
+        report(instance->env, instance->log, instance->name, "fmi3UpdateDiscreteStates is "
+               "not allowed in continuous-time mode (enter event mode first)");
+        return fmi3Error;
+    }
+    host_attach_thread();
+    return instance_status(inner.UpdateDiscreteStates(INNER(c), needUpdate,
+                                                      terminateSimulation, nominalsChanged,
+                                                      valuesChanged, nextEventTimeDefined,
+                                                      nextEventTime));
+}
 FORWARD(Terminate, (fmi3Instance c), (INNER(c)))
 FORWARD(GetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
         nValueReferences, fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
@@ -346,27 +469,20 @@ FORWARD(SetShiftFraction, (fmi3Instance c, const fmi3ValueReference valueReferen
         nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]), (INNER(c),
         valueReferences, nValueReferences, counters, resolutions))
 FORWARD(EvaluateDiscreteStates, (fmi3Instance c), (INNER(c)))
-FORWARD(UpdateDiscreteStates, (fmi3Instance c, fmi3Boolean* discreteStatesNeedUpdate,
-        fmi3Boolean* terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged,
-        fmi3Boolean* valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined,
-        fmi3Float64* nextEventTime), (INNER(c), discreteStatesNeedUpdate, terminateSimulation,
-        nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged,
-        nextEventTimeDefined, nextEventTime))
-FORWARD(EnterContinuousTimeMode, (fmi3Instance c), (INNER(c)))
-FORWARD(CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean
+FORWARD_EXCHANGE(CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean
         noSetFMUStatePriorToCurrentPoint, fmi3Boolean* enterEventMode, fmi3Boolean*
         terminateSimulation), (INNER(c), noSetFMUStatePriorToCurrentPoint, enterEventMode,
         terminateSimulation))
-FORWARD(SetTime, (fmi3Instance c, fmi3Float64 time), (INNER(c), time))
-FORWARD(SetContinuousStates, (fmi3Instance c, const fmi3Float64 continuousStates[], size_t
+FORWARD_EXCHANGE(SetTime, (fmi3Instance c, fmi3Float64 time), (INNER(c), time))
+FORWARD_EXCHANGE(SetContinuousStates, (fmi3Instance c, const fmi3Float64 continuousStates[], size_t
         nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
-FORWARD(GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 derivatives[], size_t
+FORWARD_EXCHANGE(GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 derivatives[], size_t
         nContinuousStates), (INNER(c), derivatives, nContinuousStates))
-FORWARD(GetEventIndicators, (fmi3Instance c, fmi3Float64 eventIndicators[], size_t
+FORWARD_EXCHANGE(GetEventIndicators, (fmi3Instance c, fmi3Float64 eventIndicators[], size_t
         nEventIndicators), (INNER(c), eventIndicators, nEventIndicators))
-FORWARD(GetContinuousStates, (fmi3Instance c, fmi3Float64 continuousStates[], size_t
+FORWARD_EXCHANGE(GetContinuousStates, (fmi3Instance c, fmi3Float64 continuousStates[], size_t
         nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
-FORWARD(GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 nominals[], size_t
+FORWARD_EXCHANGE(GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 nominals[], size_t
         nContinuousStates), (INNER(c), nominals, nContinuousStates))
 FORWARD(GetNumberOfEventIndicators, (fmi3Instance c, size_t* nEventIndicators), (INNER(c),
         nEventIndicators))
@@ -389,6 +505,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
     host_attach_thread();
     Instance *instance = c;
     *eventHandlingNeeded = *terminateSimulation = *earlyReturn = fmi3False;
+    if (!of_interface(c, "fmi3DoStep", 0)) return fmi3Error;
     if (instance->bridge) {
         fmi3Status status = (fmi3Status)bridge_do_step(instance->bridge, t, h);
         *lastSuccessfulTime = bridge_last_successful_time(instance->bridge);
@@ -434,6 +551,7 @@ fmi3Status fmi3Reset(fmi3Instance c)
     Instance *instance = c;
     fmi3Status status = instance_status(inner.Reset(INNER(c)));
     instance->bridge = bridge_reattach(instance->bridge);
+    instance->event_mode = 0;
     return status;
 }
 
