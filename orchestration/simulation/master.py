@@ -461,6 +461,8 @@ class Master:
             outcome, rows = loop.run(start_time, h, k, n, record_every, pace,
                                      pacer.chunk_rows(record_every) if pacer
                                      else stepper.CHUNK_ROWS)
+            if pacer is not None:            # first: how long the GIL took to come back
+                pacer.returned(outcome.k, pace, outcome.done)
             a = clock()
             if len(rows):
                 for r in recorders:

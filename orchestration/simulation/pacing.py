@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import UsageError
 from ..fmi.component import ComponentError
+from . import lateness
 
 SPIN_S = 0.3e-3       # the last part of a wait is spun, not slept
 LATE_S = 1e-3         # a point released later than this after its due time is late
@@ -29,6 +30,15 @@ MISS_POLICIES = ("warn", "abort")
 STALL_S = 0.1e-3      # a gap in the spin longer than this: the CPU was taken from the loop
 OVERRUNS_LISTED = 50  # the summary names the first overruns, and counts them all
 CHUNK_WALL_S = 0.1    # a paced compiled loop returns to Python this often (Ctrl-C, rows)
+ARRAYS = {            # a Pacer's arrays, a slot per point: (fill, dtype); lateness.py
+    "lateness": (0.0, float), "compute": (np.nan, float), "slowest": (-1, np.intc),
+    "slowest_s": (0.0, float),
+    "stall": (np.nan, float),     # the compiled loop's spin fills it
+    "arrive": (np.nan, float),    # when the loop came to the wait, against the due time
+    "woke": (np.nan, float),      # when its sleep returned, against the due time
+    "first": (False, bool),       # after a hand-over to Python
+    "gil": (np.nan, float),       # and how long it then waited for the GIL
+}
 
 
 class DeadlineMissed(ComponentError):
@@ -111,23 +121,19 @@ class Pacer:
         return MISS_FRACTION * self.period
 
     def begin(self, n, names=()):
-        """A run of points 0 .. n of the components ``names`` (the master's order)."""
+        """A run of points 0 .. n of the components ``names`` (the master's order): its
+        arrays, one slot per point, made here once (nothing grows during the run)."""
         self.names = list(names)
-        self.lateness = np.zeros(n + 1)
-        self.compute = np.full(n + 1, np.nan)
-        self.slowest = np.full(n + 1, -1, dtype=np.intc)
-        self.slowest_s = np.zeros(n + 1)
-        self.stall = np.full(n + 1, np.nan)            # the compiled loop's spin fills it
+        for name, (fill, dtype) in ARRAYS.items():
+            setattr(self, name, np.full(n + 1, fill, dtype=dtype))
         self._start, self._last_k, self.missed = None, 0, None
 
     def _room(self, k):
         if k >= len(self.lateness):                    # (a Pacer used without begin)
             extra = max(k + 1 - len(self.lateness), len(self.lateness))
-            self.lateness = np.concatenate([self.lateness, np.zeros(extra)])
-            self.compute = np.concatenate([self.compute, np.full(extra, np.nan)])
-            self.slowest = np.concatenate([self.slowest, np.full(extra, -1, np.intc)])
-            self.slowest_s = np.concatenate([self.slowest_s, np.zeros(extra)])
-            self.stall = np.concatenate([self.stall, np.full(extra, np.nan)])
+            for name, (fill, dtype) in ARRAYS.items():
+                setattr(self, name, np.concatenate([getattr(self, name),
+                                                    np.full(extra, fill, dtype=dtype)]))
 
     def wait(self, k):
         """Wait until point t_k is due, then note how late it is released. Point t_0 is
@@ -138,9 +144,12 @@ class Pacer:
             self._start = clock()
             return
         due = self._start + k * self.period
-        remaining = due - clock()
+        came = clock()
+        self.arrive[k], self.first[k] = came - due, True   # (Python ran before each one)
+        remaining = due - came
         if remaining > SPIN_S:
             time.sleep(remaining - SPIN_S)
+        self.woke[k] = clock() - due
         while clock() < due:
             pass
         self.reached(k, clock() - due)
@@ -175,7 +184,24 @@ class Pacer:
                             self.compute.ctypes.data_as(doubles),
                             self.slowest.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
                             self.slowest_s.ctypes.data_as(doubles), -1, self.spin * 1e9,
-                            self.stall.ctypes.data_as(doubles))
+                            self.stall.ctypes.data_as(doubles),
+                            self.arrive.ctypes.data_as(doubles),
+                            self.woke.ctypes.data_as(doubles))
+
+    def returned(self, k, pace, done=False):
+        """A chunk of the compiled loop returned to Python before point k (its next; not
+        ``done``): k follows a hand-over, and the loop waited ``gil`` s to run Python
+        again, from the end of point k - 1's work (the C loop's clock: the monotonic one)
+        to now: the GIL held by another thread of the run (or, for a loop that is not
+        SCHED_FIFO, the kernel running something else). Called first thing after the
+        chunk, once a chunk: a constant cost."""
+        if done or pace.missed >= 0 or pace.origin_ns < 0 or \
+                not 0 < k < len(self.lateness) or np.isnan(self.compute[k - 1]):
+            return
+        ended = 1e-9 * (pace.origin_ns + (k - 1) * pace.period_ns) \
+            + self.lateness[k - 1] + self.compute[k - 1]
+        self.first[k] = True
+        self.gil[k] = max(0.0, 1e-9 * time.clock_gettime_ns(time.CLOCK_MONOTONIC) - ended)
 
     def reached_compiled(self, k, pace, done):
         """After a chunk of the compiled loop that stopped at point k (done: the last
@@ -233,6 +259,8 @@ class Pacer:
                 "overrun_count": len(over),
                 "overruns": [self._overrun(i) for i in over[:OVERRUNS_LISTED]],
                 "machine_stalls": self._stalls(k),
+                "late_periods": lateness.late_periods(self, k),
+                "handover_ms": lateness.handovers(self, k),
                 "isolation": self.isolation_report}
 
     def _stalls(self, k):

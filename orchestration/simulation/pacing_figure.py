@@ -3,13 +3,15 @@ from the Pacer's arrays (the figure's process is busy with responses.png, and dr
 here after the last period keeps matplotlib out of the loop)."""
 import numpy as np
 
+from . import lateness
 from .pacing import MISS_FRACTION
 
 
 def plot_pacing(pacer, path, title):
     """Draw the lateness of points 1 .. K (ms) against the simulated time, with the
-    deadline threshold, and its histogram on a log scale; nothing for a run without one
-    paced point."""
+    deadline threshold and the late periods marked as the run's own (red crosses) or the
+    machine's (grey rings, lateness.py), and its histogram on a log scale; nothing for a
+    run without one paced point."""
     k = pacer.figures()["steps"]
     if k < 1:
         return
@@ -22,6 +24,15 @@ def plot_pacing(pacer, path, title):
     fig, (over_time, histogram) = plt.subplots(1, 2, figsize=(11, 4),
                                                gridspec_kw={"width_ratios": [2, 1]})
     over_time.plot(times, late, lw=0.6)
+    points, cause, _ = lateness.causes(pacer, k)
+    own = np.isin(cause, [lateness.CAUSES.index(c) for c in lateness.OWN])
+    for mine, style, whose in ((own, dict(marker="x", color="tab:red"), "the run's own"),
+                               (~own, dict(marker="o", facecolors="none",
+                                           edgecolors="tab:gray"), "the machine's")):
+        if mine.any():
+            at = points[mine]
+            over_time.scatter(at * pacer.step_size, pacer.lateness[at] * 1e3, s=18,
+                              zorder=3, label=f"late, {whose} ({int(mine.sum())})", **style)
     over_time.axhline(limit, color="tab:red", lw=0.8, ls="--",
                       label=f"{MISS_FRACTION:.0%} of the period ({limit:g} ms)")
     over_time.set_xlabel("simulated time [s]")

@@ -17,7 +17,10 @@
  * Paced (a Pace given: --real-time) each point waits for its due time here, with an
  * absolute-deadline sleep on the monotonic clock, so no Python runs between two periods;
  * how late each point was released and how long its work took (and which doStep took
- * longest) go into the Pace's arrays, which the figures come from.
+ * longest) go into the Pace's arrays, which the figures come from, with what came before
+ * each release (when the loop reached the wait, when its sleep returned, the longest gap
+ * in its spin): pacing.py tells from them the late periods that are the run's own from
+ * the machine's.
  *
  * Compiled once per source version into the cache with the system C compiler; no FMI or
  * Python headers are needed. */
@@ -84,6 +87,10 @@ typedef struct {
     double spin_ns;                        /* the last part of each wait spun, not slept */
     double *stall;                         /* s: the longest gap between two clock reads of
                                             * the spin (the CPU taken from the loop) */
+    double *arrive;                        /* s: when the loop came to the wait, against the
+                                            * due time (> 0: late before it waited) */
+    double *woke;                          /* s: when its sleep returned, against the due
+                                            * time (> 0: the kernel woke it late) */
 } Pace;
 
 #define MARK(i, which) do { if (watch) { watch->k = k; watch->component = (i); \
@@ -139,9 +146,11 @@ static int pace_point(Pace *pace, long k)
         pace->origin_ns = now_ns() - (long long)(k * pace->period_ns);
     }
     long long due = pace->origin_ns + (long long)(k * pace->period_ns + 0.5);
+    pace->arrive[k] = 1e-9 * (double)(now_ns() - due);   /* > 0: its own work ran past */
     if (pace->spin_ns > 0) {               /* wake early, then spin to the deadline: a */
         sleep_until(due - (long long)pace->spin_ns);   /* late wake-up is absorbed */
         long long last = now_ns(), t, gap = 0; /* a spinning thread reads its clock every */
+        pace->woke[k] = 1e-9 * (double)(last - due);
         while ((t = now_ns()) < due) {         /* ~30 ns: a longer gap is a time the CPU */
             if (t - last > gap) gap = t - last; /* was not the loop's (an interrupt, */
             last = t;                           /* another task, the hypervisor) */
@@ -150,6 +159,7 @@ static int pace_point(Pace *pace, long k)
         pace->stall[k] = 1e-9 * (double)gap;
     } else {
         sleep_until(due);
+        pace->woke[k] = 1e-9 * (double)(now_ns() - due);
     }
     double late = 1e-9 * (double)(now_ns() - due);
     pace->lateness[k] = late;

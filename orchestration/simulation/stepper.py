@@ -67,12 +67,15 @@ class _Outcome(ctypes.Structure):
 
 class Pace(ctypes.Structure):
     """stepper.c's Pace: a paced run's clock (its origin kept across chunks) and the
-    arrays, one slot per point, that the C loop fills (pacing.Pacer owns them)."""
+    arrays, one slot per point, that the C loop fills (pacing.Pacer owns them): each
+    point's lateness, computation, slowest doStep, the longest gap in its spin, and when
+    the loop came to its wait and its sleep returned (lateness.py's causes)."""
     _fields_ = [("period_ns", ctypes.c_double), ("origin_ns", ctypes.c_longlong),
                 ("miss_limit", ctypes.c_double), ("lateness", _Doubles),
                 ("compute", _Doubles), ("slowest", ctypes.POINTER(ctypes.c_int)),
                 ("slowest_s", _Doubles), ("missed", ctypes.c_long),
-                ("spin_ns", ctypes.c_double), ("stall", _Doubles)]
+                ("spin_ns", ctypes.c_double), ("stall", _Doubles),
+                ("arrive", _Doubles), ("woke", _Doubles)]
 
 
 _LIBRARY = []
