@@ -15,9 +15,19 @@ the loop spins as long as a run lasts and counts the gaps the machine leaves it
 (``realtime.probe``): a floor no loop can beat here. Run by hand (the default is 200 s a
 run: over 30 minutes for all ways).
 
+``--long 200,1800`` instead flies the HIL options (native FMUs, ``isolated+spin``) for
+each of those durations (1800: 30 minutes, 180 000 periods), as a test rig is signed
+off: the machine probed right before and right after each run (``--probe-seconds``), and
+the run's late periods split by cause into its own and the machine's
+(summary["real_time"]["late_periods"], lateness.py), with the time its hand-overs to
+Python took over its first and its last tenth (a cost that grew with the run would show
+there). Goals, at every duration: none of the run's own periods late by more than 1 ms,
+the 99.9th percentile under 0.05 ms; the machine's late periods are counted and named.
+
     python benchmarks/bench_realtime.py [--stop-time 200] [--factor 1] [--rt-priority 80]
                                         [--cpu N] [--spin-us 500] [--fmus native,python]
                                         [--ways "isolated,isolated+long spin"] [--no-machine]
+    python benchmarks/bench_realtime.py --long 200,1800 --cpu 1 [--probe-seconds 60]
 """
 import argparse
 import contextlib
@@ -29,6 +39,7 @@ from heli_cosim.simulation import stepper
 
 WAYS = ("python loop", "compiled", "isolated", "isolated+spin", "isolated+long spin")
 GOALS = {"native": {"max": 1.0, "p99.9": 0.3}, "python": {"max": 2.0}}     # ms
+LONG_GOALS = {"own max": 1.0, "p99.9": 0.05}          # ms, the --long runs (HIL options)
 
 
 @contextlib.contextmanager
@@ -42,9 +53,10 @@ def python_loop():
         stepper.applicable = applicable
 
 
-def paced(fmus, args, way):
+def paced(fmus, args, way, stop_time=None):
     """One paced run of the mission: its summary's real_time figures."""
-    options = dict(stop_time=args.stop_time, real_time=args.factor, native=fmus == "native")
+    options = dict(stop_time=stop_time or args.stop_time, real_time=args.factor,
+                   native=fmus == "native")
     if way.startswith("isolated"):
         options.update(rt_priority=args.rt_priority, cpu=args.cpu)
     if way == "isolated+spin":
@@ -68,11 +80,11 @@ def line(fmus, way, f):
             f"{f['overrun_count']:4d}  {f['achieved_factor']:.5f} {seen}")
 
 
-def machine(args):
+def machine(args, seconds=None):
     """The machine's own gaps: a thread isolated as the loop is, spinning for as long as a
     run lasts (realtime.probe)."""
     from heli_cosim.simulation.realtime import probe, probe_text
-    found = probe(args.stop_time / args.factor, args.rt_priority, args.cpu)
+    found = probe(seconds or args.stop_time / args.factor, args.rt_priority, args.cpu)
     if found is None:
         return "  machine: no compiled stepper (no C compiler)"
     return "  machine: " + probe_text(found).replace("\n", "\n  ")
@@ -88,6 +100,59 @@ def goals_met(fmus, f):
     return out
 
 
+def load():
+    """The machine's load average over the last minute (the figures depend on it)."""
+    with open("/proc/loadavg") as f:
+        return float(f.read().split()[0])
+
+
+def causes_text(f):
+    """The lines of a run's late periods by cause, own and the machine's, with times."""
+    out = []
+    for side in ("own", "machine"):
+        part = f["late_periods"][side]
+        counts = ", ".join(f"{c} {n}" for c, n in part["by_cause"].items() if n) or "none"
+        when = ", ".join(f"{e['time_s']:g} s {e['lateness_ms']:.2f} ms {e['cause']}"
+                         + (" (carried)" if e["carried"] else "")
+                         for e in part["listed"][:8])
+        whose = "the run's own" if side == "own" else "the machine's"
+        out.append(f"    {whose}: {part['count']} late, largest {part['max_ms']:.3f} ms "
+                   f"({counts})" + (f"; at {when}" if when else ""))
+    h = f["handover_ms"]
+    if h:
+        out.append(f"    hand-overs to Python: {h['count']}, p50 {h['p50']:.3f} ms, max "
+                   f"{h['max']:.3f} ms; first tenth p50 {h['first_tenth']['p50']:.3f} / max "
+                   f"{h['first_tenth']['max']:.3f}, last tenth p50 "
+                   f"{h['last_tenth']['p50']:.3f} / max {h['last_tenth']['max']:.3f} ms; "
+                   f"longest wait for the GIL {h['gil_max'] or 0:.3f} ms")
+    return out
+
+
+def long_runs(args):
+    """--long: the HIL options for each duration, the machine probed before and after."""
+    print(f"the {args.mission} mission at x{args.factor:g}, native FMUs, --rt-priority "
+          f"{args.rt_priority}" + (f" --cpu {args.cpu}" if args.cpu is not None else "")
+          + f" --spin-us {args.spin_us:g}; probes of {args.probe_seconds:g} s before and "
+          "after each run", flush=True)
+    for seconds in (float(d) for d in args.long.split(",")):
+        print(f"load {load():.2f}, before:\n  " + machine(args, args.probe_seconds)
+              .replace("\n", "\n  "), flush=True)
+        f = paced("native", args, "isolated+spin", seconds)
+        late = f["lateness_ms"]
+        own = f["late_periods"]["own"]
+        print(f"{seconds:g} s ({f['steps']} periods), load {load():.2f}: lateness p50 "
+              f"{late['p50']:.4f}, p99 {late['p99']:.4f}, p99.9 {late['p99.9']:.4f}, max "
+              f"{late['max']:.3f} ms; {f['periods_late']} late (> "
+              f"{f['deadline_threshold_ms']:g} ms), {f['overrun_count']} overruns")
+        print("\n".join(causes_text(f)))
+        for name, value in (("own max", own["max_ms"]), ("p99.9", late["p99.9"])):
+            limit = LONG_GOALS[name]
+            print(f"  goal {name} < {limit:g} ms: {value:.4f} ms "
+                  f"{'met' if value < limit else 'NOT met'}")
+        print(f"load {load():.2f}, after:\n  " + machine(args, args.probe_seconds)
+              .replace("\n", "\n  "), flush=True)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--stop-time", type=float, default=200.0)
@@ -101,7 +166,15 @@ def main():
     p.add_argument("--machine", action=argparse.BooleanOptionalAction, default=True,
                    help="also spin a thread isolated as the loop for as long as a run "
                         "(realtime.probe): the gaps the machine itself leaves")
+    p.add_argument("--long", default=None, metavar="SECONDS,...",
+                   help="the HIL options (native, isolated+spin) for each of these "
+                        "durations, the machine probed before and after each")
+    p.add_argument("--probe-seconds", type=float, default=60.0,
+                   help="--long: how long each probe spins")
     args = p.parse_args()
+    if args.long:
+        heli_cosim.simulate("hover", stop_time=0.1, native=True)
+        return long_runs(args)
     kinds = args.fmus.split(",")
     for fmus in kinds:                       # builds and warms up the FMUs
         heli_cosim.simulate("hover", stop_time=0.1, native=fmus == "native")

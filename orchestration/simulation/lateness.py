@@ -19,9 +19,11 @@ arrays, filled in stepper.c's pace_point or in Pacer.wait):
 
 A late period (later than the deadline threshold) is, in this order:
 
+- ``overrun`` (own): its predecessor's computation alone was longer than the period and
+  the deadline threshold;
 - ``carried``: it came late because the period before was late and its work reached into
   this one; it takes that one's cause (and is counted under it, ``carried`` noted);
-- ``overrun`` (own): its predecessor's computation ran past this release;
+- ``overrun`` (own) too: its predecessor's work ran past this release otherwise;
 - ``gil`` (own): it followed a hand-over in which the wait for the GIL alone made it late;
 - ``handover`` (own): it followed a hand-over whose Python work ran past the release;
 - ``preempted`` (machine): it came late with neither its predecessor's computation nor a
@@ -62,6 +64,8 @@ def _cause(p, i, known):
         before = p.lateness[i - 1] if i > 1 else 0.0
         ran = np.nan_to_num(p.compute[i - 1]) if i > 1 else 0.0
         reached = before + ran - p.period        # where the work before ended, vs due
+        if ran - p.period > limit:               # its computation alone made it late
+            return CAUSES.index("overrun"), False
         if i - 1 in known and reached > 0:
             return known[i - 1], True
         if reached > 0:

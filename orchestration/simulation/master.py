@@ -458,9 +458,9 @@ class Master:
         k, last = 0, None
         self._reached = (k, last)
         while True:
-            outcome, rows = loop.run(start_time, h, k, n, record_every, pace,
-                                     pacer.chunk_rows(record_every) if pacer
-                                     else stepper.CHUNK_ROWS)
+            if pacer is not None:
+                pacer.chunk(k, pace)          # (its wall time: CHUNK_WALL_S)
+            outcome, rows = loop.run(start_time, h, k, n, record_every, pace)
             if pacer is not None:            # first: how long the GIL took to come back
                 pacer.returned(outcome.k, pace, outcome.done)
             a = clock()

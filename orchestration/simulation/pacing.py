@@ -38,6 +38,7 @@ ARRAYS = {            # a Pacer's arrays, a slot per point: (fill, dtype); laten
     "woke": (np.nan, float),      # when its sleep returned, against the due time
     "first": (False, bool),       # after a hand-over to Python
     "gil": (np.nan, float),       # and how long it then waited for the GIL
+    "python": (np.nan, float),    # and the Python between the chunks, on the Pacer's clock
 }
 
 
@@ -110,7 +111,7 @@ class Pacer:
             _check_throttling(spin, self.period)
         self.isolation_report = {}
         self.loop = "python"                           # who paced: "python", "compiled"
-        self._clock = clock
+        self._clock = clock          # the Python loop's, and the hand-overs' Python
         self._start = None
         self._last_k = 0
         self.names = []
@@ -126,7 +127,7 @@ class Pacer:
         self.names = list(names)
         for name, (fill, dtype) in ARRAYS.items():
             setattr(self, name, np.full(n + 1, fill, dtype=dtype))
-        self._start, self._last_k, self.missed = None, 0, None
+        self._start, self._last_k, self.missed, self._handed = None, 0, None, None
 
     def _room(self, k):
         if k >= len(self.lateness):                    # (a Pacer used without begin)
@@ -167,11 +168,15 @@ class Pacer:
         (an index in ``names``) the longest, ``slowest_s``."""
         self.compute[k], self.slowest[k], self.slowest_s[k] = computation, slowest, slowest_s
 
-    def chunk_rows(self, record_every=1):
-        """Rows a chunk of the paced compiled loop (a row every ``record_every`` points):
-        about CHUNK_WALL_S of wall time, so Ctrl-C is seen within it and the rows reach
-        results.csv as they come (unpaced, a chunk is 500 rows: 5 s at real time)."""
-        return max(1, int(CHUNK_WALL_S / self.period / record_every))
+    def chunk(self, k, pace):
+        """The next chunk of the paced compiled loop, from point k: it returns to Python
+        before waiting for the point CHUNK_WALL_S of wall time later (pace.until), so
+        Ctrl-C is seen within it and the rows reach results.csv as they come, whatever
+        --record-every (unpaced, a chunk is 500 rows: 5 s at real time; paced, it ends
+        at 500 rows too if that comes first)."""
+        pace.until = k + max(1, int(CHUNK_WALL_S / self.period))
+        if self._handed is not None and self.first[k]:
+            self.python[k] = self._clock() - self._handed
 
     def pace(self, stepper):
         """A stepper.Pace on this Pacer's arrays, for the compiled loop to fill."""
@@ -186,7 +191,7 @@ class Pacer:
                             self.slowest_s.ctypes.data_as(doubles), -1, self.spin * 1e9,
                             self.stall.ctypes.data_as(doubles),
                             self.arrive.ctypes.data_as(doubles),
-                            self.woke.ctypes.data_as(doubles))
+                            self.woke.ctypes.data_as(doubles), -1)
 
     def returned(self, k, pace, done=False):
         """A chunk of the compiled loop returned to Python before point k (its next; not
@@ -202,6 +207,7 @@ class Pacer:
             + self.lateness[k - 1] + self.compute[k - 1]
         self.first[k] = True
         self.gil[k] = max(0.0, 1e-9 * time.clock_gettime_ns(time.CLOCK_MONOTONIC) - ended)
+        self._handed = self._clock()     # chunk() notes the Python since, in ``python``
 
     def reached_compiled(self, k, pace, done):
         """After a chunk of the compiled loop that stopped at point k (done: the last

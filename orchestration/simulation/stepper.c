@@ -91,6 +91,8 @@ typedef struct {
                                             * due time (> 0: late before it waited) */
     double *woke;                          /* s: when its sleep returned, against the due
                                             * time (> 0: the kernel woke it late) */
+    long until;                            /* the chunk ends before waiting for this point
+                                            * (its wall time is up); < 0: at its rows */
 } Pace;
 
 #define MARK(i, which) do { if (watch) { watch->k = k; watch->component = (i); \
@@ -136,9 +138,12 @@ int stepper_pacing(void)
 #endif
 }
 
-/* Wait for point k; 1 if it came later than the Pace's miss limit. */
+/* Wait for point k; 1 if it came later than the Pace's miss limit, 2 (not waited for)
+ * if the chunk's wall time is up before it: a chunk is as long in time whatever the rows
+ * (--record-every), so the hand-overs to Python are as frequent and as small. */
 static int pace_point(Pace *pace, long k)
 {
+    if (pace->until >= 0 && k >= pace->until && pace->origin_ns >= 0) return 2;
     if (pace->origin_ns < 0) {
 #ifdef __linux__
         prctl(PR_SET_TIMERSLACK, 1UL);     /* wake within 1 ns of a due time, not 50 us */

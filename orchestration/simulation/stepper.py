@@ -75,7 +75,7 @@ class Pace(ctypes.Structure):
                 ("compute", _Doubles), ("slowest", ctypes.POINTER(ctypes.c_int)),
                 ("slowest_s", _Doubles), ("missed", ctypes.c_long),
                 ("spin_ns", ctypes.c_double), ("stall", _Doubles),
-                ("arrive", _Doubles), ("woke", _Doubles)]
+                ("arrive", _Doubles), ("woke", _Doubles), ("until", ctypes.c_long)]
 
 
 _LIBRARY = []

@@ -30,7 +30,8 @@ HOVER = ["run", "--mission", "hover"]
 KEYS = {"factor", "achieved_factor", "steps", "steps_late", "late_threshold_ms",
         "max_lateness_ms", "mean_lateness_ms", "loop", "period_ms", "lateness_ms",
         "computation_ms", "deadline_threshold_ms", "periods_late", "deadline_miss",
-        "overrun_count", "overruns", "machine_stalls", "isolation"}
+        "overrun_count", "overruns", "machine_stalls", "isolation", "late_periods",
+        "handover_ms"}
 
 
 def timed_cli(capsys, *args):
