@@ -6,8 +6,8 @@ the compiled loop isolated (``--rt-priority``, optionally ``--cpu``), isolated w
 last ``--spin-us`` of each wait spun (a late wake-up absorbed), and isolated with 90 %
 of each period spun (the CPU hardly ever idles, so a virtual machine's vCPU is not
 descheduled by its host between two periods; a time the CPU was taken from the loop is
-seen as a gap in its spin), each writing its output folder as ``heli-cosim run`` does, and prints the lateness
-of the periods' starts (summary["real_time"]) side by side, with the late periods that a
+seen as a gap in its spin), each writing its output folder as ``heli-cosim run`` does, and
+prints the lateness of the periods' starts (summary["real_time"]) side by side, with the late periods that a
 gap in the spin alone made late (summary["real_time"]["machine_stalls"]). Then it checks
 the goals on the isolated runs: native, no period late by more than 1 ms and the 99.9th
 percentile under 0.3 ms; Python, none late by more than 2 ms. Last, a thread isolated as
@@ -15,10 +15,11 @@ the loop spins as long as a run lasts and counts the gaps the machine leaves it
 (``realtime.probe``): a floor no loop can beat here. Run by hand (the default is 200 s a
 run: over 30 minutes for all ways).
 
-``--long 200,1800`` instead flies the HIL options (native FMUs, ``isolated+spin``) for
-each of those durations (1800: 30 minutes, 180 000 periods), as a test rig is signed
-off: the machine probed right before and right after each run (``--probe-seconds``), and
-the run's late periods split by cause into its own and the machine's
+``--long 200,1800`` instead flies the HIL options (``heli-cosim run --native --real-time
+--rt-priority 80 --cpu N --spin-us 500``, a process of its own) for each of those
+durations (1800: 30 minutes, 180 000 periods), as a test rig is signed off: the machine
+probed right before and right after each run (``--probe-seconds``), and the run's late
+periods split by cause into its own and the machine's
 (summary["real_time"]["late_periods"], lateness.py), with the time its hand-overs to
 Python took over its first and its last tenth (a cost that grew with the run would show
 there). Goals, at every duration: none of the run's own periods late by more than 1 ms,
@@ -31,8 +32,12 @@ the 99.9th percentile under 0.05 ms; the machine's late periods are counted and 
 """
 import argparse
 import contextlib
+import json
+import subprocess
+import sys
 import tempfile
 import warnings
+from pathlib import Path
 
 import heli_cosim
 from heli_cosim.simulation import stepper
@@ -128,6 +133,22 @@ def causes_text(f):
     return out
 
 
+def command_run(args, seconds):
+    """``heli-cosim run`` with the HIL options of docs/realtime.md, in a process of its
+    own as on a rig (results.csv streamed, nothing kept in memory): its real_time."""
+    with tempfile.TemporaryDirectory() as out:
+        command = [sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission",
+                   args.mission, "--native", "--stop-time", f"{seconds:g}", "--real-time",
+                   f"{args.factor:g}", "--rt-priority", str(args.rt_priority),
+                   "--spin-us", f"{args.spin_us:g}", "--out", out]
+        if args.cpu is not None:
+            command += ["--cpu", str(args.cpu)]
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise SystemExit(f"{' '.join(command)}: exit {done.returncode}: {done.stderr}")
+        return json.loads((Path(out) / "summary.json").read_text())["real_time"]
+
+
 def long_runs(args):
     """--long: the HIL options for each duration, the machine probed before and after."""
     print(f"the {args.mission} mission at x{args.factor:g}, native FMUs, --rt-priority "
@@ -137,7 +158,7 @@ def long_runs(args):
     for seconds in (float(d) for d in args.long.split(",")):
         print(f"load {load():.2f}, before:\n  " + machine(args, args.probe_seconds)
               .replace("\n", "\n  "), flush=True)
-        f = paced("native", args, "isolated+spin", seconds)
+        f = command_run(args, seconds)
         late = f["lateness_ms"]
         own = f["late_periods"]["own"]
         print(f"{seconds:g} s ({f['steps']} periods), load {load():.2f}: lateness p50 "
