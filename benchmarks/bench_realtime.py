@@ -164,7 +164,8 @@ def long_runs(args):
         print(f"{seconds:g} s ({f['steps']} periods), load {load():.2f}: lateness p50 "
               f"{late['p50']:.4f}, p99 {late['p99']:.4f}, p99.9 {late['p99.9']:.4f}, max "
               f"{late['max']:.3f} ms; {f['periods_late']} late (> "
-              f"{f['deadline_threshold_ms']:g} ms), {f['overrun_count']} overruns")
+              f"{f['deadline_threshold_ms']:g} ms), {f['overrun_count']} overruns; the "
+              f"host took {f['isolation'].get('steal_ms')} ms from the loop's CPU (steal)")
         print("\n".join(causes_text(f)))
         for name, value in (("own max", own["max_ms"]), ("p99.9", late["p99.9"])):
             limit = LONG_GOALS[name]

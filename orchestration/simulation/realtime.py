@@ -21,6 +21,7 @@ import ctypes.util
 import gc
 import os
 import struct
+from pathlib import Path
 
 from ..errors import UsageError
 
@@ -86,6 +87,22 @@ def background_process(process, pacer):
         os.setpriority(os.PRIO_PROCESS, process.pid, BACKGROUND_NICE)
 
 
+def steal_ms(cpu=None):
+    """The time a virtual machine's host has taken from the CPU ``cpu`` (None: from all
+    of them) since boot, ms (/proc/stat's steal, in ticks of 1/100 s); None where
+    unknown. Read before and after the loop (``steal_ms`` in the isolation's report):
+    the machine's share of a run's late periods, in the host's own count."""
+    name = "cpu" if cpu is None else f"cpu{cpu}"
+    try:
+        for line in Path("/proc/stat").read_text().splitlines():
+            fields = line.split()
+            if fields[0] == name and len(fields) > 8:
+                return int(fields[8]) * 1000 // os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError):
+        return None
+    return None
+
+
 def _libc():
     return ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
 
@@ -96,8 +113,9 @@ class Isolation:
     def __init__(self, priority, cpu, lock_memory):
         self.priority, self.cpu, self.lock_memory = priority, cpu, lock_memory
         self.warnings = []
+        self._stolen = None
         self.report = {"rt_priority": None, "cpu": None, "memory_locked": False,
-                       "gc_frozen": False, "cpu_dma_latency_us": None}
+                       "gc_frozen": False, "cpu_dma_latency_us": None, "steal_ms": None}
         self._undo = contextlib.ExitStack()
 
     def _warn(self, what, error):
@@ -175,6 +193,7 @@ class Isolation:
             self._hold_idle_states()
         _ACTIVE.update(cpu=self.report["cpu"], cpus=cpus)
         self._undo.callback(_ACTIVE.clear)
+        self._stolen = steal_ms(self.report["cpu"])
         return self
 
     @staticmethod
@@ -187,6 +206,9 @@ class Isolation:
 
     def __exit__(self, *exc):
         self._undo.close()
+        stolen = steal_ms(self.report["cpu"])
+        if stolen is not None and self._stolen is not None:
+            self.report["steal_ms"] = stolen - self._stolen
 
 
 def isolated(priority=None, cpu=None, lock_memory=True, warn=None):
