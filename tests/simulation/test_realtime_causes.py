@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from heli_cosim.simulation import lateness, pacing
+from heli_cosim.simulation import pacing
 from heli_cosim.simulation.master import Master
 from heli_cosim.simulation.recorders import CsvRecorder, LoopRecorder, MemoryRecorder
 from heli_cosim.simulation.runner import make_system
