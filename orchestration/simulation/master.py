@@ -514,9 +514,12 @@ class Master:
         k, last = 0, None
         self._reached = (k, last)
         while True:
-            outcome, rows = loop.run(start_time, h, k, n, record_every, pace,
-                                     pacer.chunk_rows(record_every) if pacer
-                                     else stepper.CHUNK_ROWS, stop_time, last_h)
+            if pacer is not None:
+                pacer.chunk(k, pace)          # (its wall time: CHUNK_WALL_S)
+            outcome, rows = loop.run(start_time, h, k, n, record_every, pace, stepper.CHUNK_ROWS,
+                                     stop_time, last_h)
+            if pacer is not None:            # first: how long the GIL took to come back
+                pacer.returned(outcome.k, pace, outcome.done)
             a = clock()
             if len(rows):
                 for r in recorders:
