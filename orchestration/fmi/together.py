@@ -188,10 +188,18 @@ class SolvedTogether:
     # -- the right-hand side ----------------------------------------------------------------
     def solve(self):
         """The connections between the members, in dependency order; an algebraic loop
-        iterated until no value moves by more than the loop tolerance."""
-        change = math.inf
+        iterated to its fixed point as far as the arithmetic goes (until no value moves,
+        or the change stops shrinking once within the loop tolerance), refused if not
+        within the loop tolerance after the iterations allowed. Not merely to the loop
+        tolerance: the right-hand side would then carry the iteration's remainder, a
+        noise of about that size that depends on where the iteration started, and CVODE's
+        difference-quotient Jacobian, over increments far smaller, is garbage (measured
+        on two members in a loop of gain 0.25: 1.6e-2 off the exact solution at a
+        relative tolerance of 1e-6 when stopped at 1e-10, 1e-5 iterated to the bit;
+        tests/fmi/test_solved_together_ours.py)."""
+        change = previous = math.inf
         for _ in range(self.loop_iterations if self.loop else 1):
-            change = 0.0
+            previous, change = change, 0.0
             for i, (read, write, transformation) in enumerate(self._flows):
                 new = read()
                 if transformation is not None:
@@ -202,8 +210,10 @@ class SolvedTogether:
                     change = max([change] + ([abs(a - b) for a, b in zip(new, old)]
                                              if old is not None else [math.inf]))
                     self._last[i] = new
-            if not self.loop or change <= self.loop_tolerance:
+            if not self.loop or change == 0.0 or previous <= change <= self.loop_tolerance:
                 return
+        if change <= self.loop_tolerance:
+            return
         raise ComponentError(f"{', '.join(self.names)} (solved together): the algebraic "
                              f"loop of their connections did not converge within "
                              f"{self.loop_iterations} iterations (last change {change:.3g})")
