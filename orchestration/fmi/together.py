@@ -382,8 +382,7 @@ def bind(components, groups, connections, loop_tolerance=1e-10, loop_iterations=
     """Make the components of every group (``Together``) its members (GroupMember, in
     place of their ExchangeComponent); returns the groups' integrators."""
     solved = []
-    for together in groups:
-        group = SolvedTogether(together, connections, loop_tolerance, loop_iterations)
+    for together in groups:          # (all checked first: a refusal leaves none half bound)
         for name in together.names:
             c = components[name]
             if c.interface != "model exchange":
@@ -392,6 +391,10 @@ def bind(components, groups, connections, loop_tolerance=1e-10, loop_iterations=
             if c.has_clocks:
                 raise ComponentError(f"{name}: an FMU with clocks is not solved together "
                                      f"({together.asked_by})")
+    for together in groups:
+        group = SolvedTogether(together, connections, loop_tolerance, loop_iterations)
+        for name in together.names:
+            c = components[name]
             if not isinstance(c, GroupMember):
                 components[name] = GroupMember(c.name, c.path, c.md, group)
             else:

@@ -130,10 +130,12 @@ class System:
 
     def implementation(self, component):
         """What the component asks for: any, CoSimulation or ModelExchange (a member of a
-        group solved together: ModelExchange, unless it asks for another)."""
-        default = "ModelExchange" if any(component in g.names for g in self.together) \
-            else "any"
-        return self.implementations.get(component, default)
+        group solved together: ModelExchange, unless it asks for another; an SSD's
+        component says "any" where it names none, which asks for no other)."""
+        asked = self.implementations.get(component, "any")
+        if asked == "any" and any(component in g.names for g in self.together):
+            return "ModelExchange"
+        return asked
 
     def interface(self, component):
         """The FMU's interface the component runs (standards.interface), or a

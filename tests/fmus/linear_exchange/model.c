@@ -4,7 +4,8 @@
  * One continuous state x, one input u, one discrete state `level`:
  *     der(x) = a x + b u + g level          y = c x + d u + e level
  * `level` is level0 before t_switch and level1 from it on: a time event at t_switch
- * (nextEventTime). When an integrator step completes with x > reset_above, the FMU asks
+ * (nextEventTime); with a period > 0, from t_switch on a square wave: level1 for half
+ * the period, level0 for the other half, an event at every edge. When an integrator step completes with x > reset_above, the FMU asks
  * for event mode (a step event, fmi2CompletedIntegratorStep) and the event resets x to
  * x0. `evaluations` counts the calls of fmi2GetDerivatives (the right-hand sides an
  * integrator evaluated: at least one per integrator step). With these parameters one
@@ -16,7 +17,7 @@
 #include "fmi2Functions.h"
 
 enum { VR_X, VR_DER_X, VR_U, VR_Y, VR_A, VR_B, VR_C, VR_D, VR_G, VR_E, VR_X0, VR_LEVEL0,
-       VR_LEVEL1, VR_T_SWITCH, VR_RESET_ABOVE, VR_EVALUATIONS, VR_LEVEL, N_VR };
+       VR_LEVEL1, VR_T_SWITCH, VR_RESET_ABOVE, VR_EVALUATIONS, VR_LEVEL, VR_PERIOD, N_VR };
 enum { INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS, TERMINATED };
 
 typedef struct {
@@ -39,11 +40,31 @@ static void start(Model *m)
     m->phase = INSTANTIATED;
 }
 
+/* The square wave's half periods since t_switch (the edge at t counted from t on), or
+ * -1 before t_switch. */
+static double edges(const Model *m)
+{
+    const double *p = m->v;
+    if (m->time < p[VR_T_SWITCH] - 1e-12 * fmax(1.0, fabs(m->time))) return -1.0;
+    if (!(p[VR_PERIOD] > 0)) return 0.0;
+    return floor((m->time - p[VR_T_SWITCH]) / (p[VR_PERIOD] / 2) + 1e-9);
+}
+
 static void level_at(Model *m)
 {
-    double *p = m->v;
-    p[VR_LEVEL] = m->time >= p[VR_T_SWITCH] - 1e-12 * fmax(1.0, fabs(m->time))
-        ? p[VR_LEVEL1] : p[VR_LEVEL0];
+    double k = edges(m);
+    m->v[VR_LEVEL] = k < 0 || fmod(k, 2.0) != 0.0 ? m->v[VR_LEVEL0] : m->v[VR_LEVEL1];
+}
+
+/* The next time event after the time: t_switch, the square wave's next edge, or none
+ * (NEVER). */
+static double next_event(const Model *m)
+{
+    const double *p = m->v;
+    double k = edges(m);
+    if (p[VR_T_SWITCH] >= NEVER) return NEVER;
+    if (k < 0) return p[VR_T_SWITCH];
+    return p[VR_PERIOD] > 0 ? p[VR_T_SWITCH] + (k + 1) * (p[VR_PERIOD] / 2) : NEVER;
 }
 
 static double derivative(Model *m)
@@ -114,7 +135,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 {
     Model *m = c;
     for (size_t i = 0; i < n; i++) {
-        int parameter = vr[i] >= VR_A && vr[i] <= VR_RESET_ABOVE;
+        int parameter = (vr[i] >= VR_A && vr[i] <= VR_RESET_ABOVE) || vr[i] == VR_PERIOD;
         if (!(vr[i] == VR_U || (parameter && m->phase <= INITIALIZATION)))
             return fail(m, "fmi2SetReal", vr[i]);
         m->v[vr[i]] = in[i];
@@ -152,9 +173,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = reset ? fmi2True : fmi2False;
-    info->nextEventTimeDefined = p[VR_T_SWITCH] < NEVER && p[VR_LEVEL] != p[VR_LEVEL1]
-        ? fmi2True : fmi2False;
-    info->nextEventTime = info->nextEventTimeDefined ? p[VR_T_SWITCH] : 0.0;
+    info->nextEventTime = next_event(m);
+    info->nextEventTimeDefined = info->nextEventTime < NEVER ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

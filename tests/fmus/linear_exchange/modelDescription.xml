@@ -59,6 +59,9 @@
     <ScalarVariable name="level" valueReference="16" causality="local" variability="discrete" initial="calculated" description="level0 before t_switch, level1 from it on">
       <Real/>
     </ScalarVariable>
+    <ScalarVariable name="period" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="from t_switch on a square wave of this period (level1, then level0); 0: level1 for ever">
+      <Real start="0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
