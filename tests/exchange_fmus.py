@@ -19,7 +19,8 @@ def build_linear_exchange(folder, feedthrough=False):
     name = "LinearExchangeFeedthrough" if feedthrough else "LinearExchange"
     binaries = folder / f"{name}.tree" / "binaries" / fmpy.platform
     binaries.mkdir(parents=True, exist_ok=True)
-    binary = compile_shared([SOURCE / "model.c"], binaries / "LinearExchange.so",
+    binary = compile_shared([SOURCE / "model.c", SOURCE.parent / "fmi2_unsupported.c"],
+                            binaries / "LinearExchange.so",
                             libraries=["m"])
     text = (SOURCE / "modelDescription.xml").read_text().replace(
         "{Y_DEPENDENCIES}", "1 3" if feedthrough else "1")

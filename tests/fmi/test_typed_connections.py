@@ -27,7 +27,8 @@ def build_typed_source(folder):
     source = HERE / "fmus" / "typed_source"
     tree = folder / "TypedSource"
     (tree / "binaries" / "linux64").mkdir(parents=True)
-    compile_shared([source / "model.c"], tree / "binaries" / "linux64" / "TypedSource.so")
+    compile_shared([source / "model.c", source.parent / "fmi2_unsupported.c"],
+                   tree / "binaries" / "linux64" / "TypedSource.so")
     shutil.copy(source / "modelDescription.xml", tree)
     c_fmu = folder / "TypedSource.fmu"
     with zipfile.ZipFile(c_fmu, "w") as z:
