@@ -66,7 +66,7 @@ def test_the_plant_solved_together_flies_the_square_mission_as_co_simulation_doe
 def test_a_member_that_runs_co_simulation_is_refused_in_one_line(flown, capsys):
     """The plant asked to run co-simulation (--implementation) in the group: one line
     naming it, exit 2, nothing run."""
-    folder, archive = flown
+    folder, archive, _ = flown
     assert main(["run", "--system", str(archive), "--solve-together", ME_GROUP,
                  "--implementation", "plant=CoSimulation", "--stop-time", "1",
                  "--out", str(folder / "refused")]) == 2
