@@ -213,3 +213,19 @@ def test_the_api_solves_a_group_together(fmus, tmp_path):
     assert how["lag2"]["events"]["time"] == 1
     first, second = cascade_step(result.time, STEP_AT)
     assert np.max(np.abs(result["lag2.x"] - second)) < 1e-4      # (1e-6: the default tolerance)
+
+
+def test_a_member_refused_leaves_no_group_half_bound(fmus, tmp_path):
+    """A group whose second member runs co-simulation (it asks for it; TypedSource, our
+    C co-simulation FMU): the run fails before its first step naming that member, and
+    the first member is left an FMU integrated alone (its summary as such), not a member
+    of a group never made (whose summary raised and hid the refusal)."""
+    from test_typed_connections import build_typed_source
+    system = System({"lag": fmus["plain"], "src": build_typed_source(tmp_path)}, [], {},
+                    implementations={"src": "CoSimulation"},
+                    together=[Together(("lag", "src"))])
+    master = Master(system, 0.01)
+    result = master.run(0.1, [MemoryRecorder()])
+    assert not result.completed and result.error.startswith(
+        "src: solved together (--solve-together) needs its model-exchange interface"), result
+    assert "solved_together" not in master.integration["lag"]
