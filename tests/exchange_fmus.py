@@ -48,12 +48,13 @@ _REFERENCE_OUTPUTS = {"elevation_ref": ("filter2", "x"), "travel_ref": ("filter2
                       "travel_ref_dot": ("filter2", "y")}
 
 
-def square_mission_with_me_reference(folder, fmi_version=2):
-    """The square mission with our native FMUs (the plant offers model exchange), its
-    reference block replaced by the three model-exchange FMUs above: a System."""
+def square_mission_with_me_reference(folder, fmi_version=2, native=True):
+    """The square mission with our FMUs (native, or Python; the plant offers model
+    exchange), its reference block replaced by the three model-exchange FMUs above: a
+    System."""
     from heli_cosim.simulation.runner import make_system
     from heli_cosim.simulation.system import Connection, System
-    mission = make_system("square", native=True, fmi_version=fmi_version)
+    mission = make_system("square", native=native, fmi_version=fmi_version)
     plain, feedthrough = build_linear_exchange(folder), build_linear_exchange(folder, True)
     components = {n: p for n, p in mission.components.items() if n != "reference"}
     components.update(square=plain, filter1=plain, filter2=feedthrough)
@@ -66,10 +67,10 @@ def square_mission_with_me_reference(folder, fmi_version=2):
     return System(components, connections, parameters)
 
 
-def me_square_archive(folder, fmi_version=2):
+def me_square_archive(folder, fmi_version=2, native=True):
     """The SSP archive of square_mission_with_me_reference, in folder."""
     from heli_cosim.simulation.ssp import Experiment, export_ssp
-    system = square_mission_with_me_reference(folder, fmi_version)
+    system = square_mission_with_me_reference(folder, fmi_version, native)
     return export_ssp(system, Path(folder) / "me_square.ssp", Experiment(0.0, 200.0, 0.01))
 
 

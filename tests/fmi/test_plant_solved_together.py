@@ -8,7 +8,7 @@ that the system is the same one and any difference is the integration's: one CVO
 the plant's six states and the reference's three, the wave-to-filter connections solved
 at every right-hand side, the plant's voltages (from the co-simulated controllers) held
 over each 10 ms step. The co-simulation run: the plant's RK4 and the reference's exact
-discretisation. The plant native, FMI 2.0 and FMI 3.0. Measured over 60 s
+discretisation. The plant native and Python, FMI 2.0 and 3.0. Measured over 60 s
 (docs/model-exchange.md has the 200 s figures): the reference within 6e-6 rad of the
 exact one (CVODE's relative tolerance of 1e-6), the plant's true angles within 2.0e-4
 (elevation), 1.6e-2 (pitch, in its fast transients) and 2.7e-4 rad (travel), the
@@ -32,17 +32,22 @@ BOUNDS = {"plant.elevation_true": 1e-3, "plant.pitch_true": 5e-2, "plant.travel_
           "reference.elevation_ref": 1e-4, "reference.elevation_ref_dot": 1e-4}
 
 
-@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+@pytest.fixture(scope="module", params=[(2, True), (3, True), (2, False), (3, False)],
+                ids=["native-fmi2", "native-fmi3", "python-fmi2", "python-fmi3"])
 def flown(request, tmp_path_factory):
-    """(folder, the archive, the plant's FMI version): our native FMUs of that version,
-    the LinearExchange members FMI 2.0 (a group may mix the two)."""
-    folder = tmp_path_factory.mktemp(f"me_square_fmi{request.param}")
-    return folder, me_square_archive(folder, request.param), request.param
+    """(folder, the archive, the options of our FMUs' co-simulation run): our native or
+    Python FMUs of that FMI version, the LinearExchange members FMI 2.0 (a group may mix
+    the two)."""
+    version, native = request.param
+    folder = tmp_path_factory.mktemp(f"me_square_{'native' if native else 'python'}"
+                                     f"_fmi{version}")
+    options = ["--fmi-version", str(version)] + (["--native"] if native else [])
+    return folder, me_square_archive(folder, version, native), options
 
 
 def test_the_plant_solved_together_flies_the_square_mission_as_co_simulation_does(flown,
                                                                                  capsys):
-    folder, archive, version = flown
+    folder, archive, ours = flown
     assert main(["run", "--system", str(archive), "--solve-together", ME_GROUP,
                  "--stop-time", STOP, "--out", str(folder / "me")]) == 0
     terminal = capsys.readouterr().out
@@ -53,8 +58,8 @@ def test_the_plant_solved_together_flies_the_square_mission_as_co_simulation_doe
     assert how["plant"]["solved_together"] == ["square", "filter1", "filter2", "plant"]
     assert how["plant"]["continuous_states"] == 9 and how["plant"]["connections_solved"] == 2
     assert how["plant"]["events"]["time"] == 1                  # (the edge at 50 s)
-    assert main(["run", "--mission", "square", "--native", "--fmi-version", str(version),
-                 "--stop-time", STOP, "--out", str(folder / "cs")]) == 0
+    assert main(["run", "--mission", "square", *ours, "--stop-time", STOP,
+                 "--out", str(folder / "cs")]) == 0
     me, cs = read_results(folder / "me" / "results.csv"), read_results(folder / "cs" /
                                                                        "results.csv")
     assert list(me["time"]) == list(cs["time"])
