@@ -222,3 +222,17 @@ def test_bad_groups_are_refused_in_one_line(om, tmp_path, capsys):
                  "--out", str(tmp_path / "b")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sc.s1" in err[0] and "model exchange" in err[0], err
+
+
+def test_the_ssds_largest_step_is_cvodes(om, whole, tmp_path):
+    """OMSimulator's cvode with a maximumStepSize: the group's CVODE is given it (the
+    summary's max_step) and the halves still match the monolithic model."""
+    archive = oms_ssp(tmp_path / "max.ssp", om,
+                      'description="cvode" relativeTolerance="1e-8" maximumStepSize="0.002"')
+    assert main(["run", "--system", str(archive), "--out", str(tmp_path / "out")]) == 0
+    how = json.loads((tmp_path / "out" / "summary.json").read_text())["model_exchange"]
+    assert how["sc.s1"]["max_step"] == 0.002 == how["sc.s2"]["max_step"]
+    with open(tmp_path / "out" / "results.csv") as f:
+        rows = list(csv.reader(f))
+    data = {name: np.array([float(r[i]) for r in rows[1:]]) for i, name in enumerate(rows[0])}
+    assert off(data, whole, "sc.") < 1e-6
