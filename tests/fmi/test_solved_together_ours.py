@@ -8,7 +8,8 @@ x above reset_above (x reset to x0), and ``evaluations``, its right-hand sides c
 The paths the public FMUs do not take: an algebraic loop between members (converging,
 against the linear ODE it makes; not converging: one line naming the group), a group fed
 from outside (the input held over the step, one event at its change), a time event and a
-step event of a member, the SSD's maximumStepSize, and the API's solve_together.
+step event of a member, the SSD's maximumStepSize, the API's solve_together, and a
+refused member leaving no group half bound.
 """
 import json
 import zipfile
