@@ -4,6 +4,7 @@ attitude controller; the fixed-point loop resolves it and the run equals the FMI
 bit for bit. A Python exception in its do_step is fmi3Fatal, and pythonfmu3 0.3.4's binary
 has released its objects by then: the master calls nothing of that FMU again (calling
 fmi3FreeInstance crashes the process, shown here under Python's debug allocator)."""
+import json
 import subprocess
 import sys
 import textwrap
@@ -86,7 +87,9 @@ def test_the_command_line_ends_cleanly_after_the_fatal(plant3, tmp_path):
     lines = done.stderr.strip().splitlines()
     assert lines == ["heli-cosim: run stopped: plant: doStep failed at t = 0.3 s "
                      "(fmi3Fatal): plant: failing at t = 0.3 as asked; results up to "
-                     f"t = 0.3 s kept in {tmp_path / 'results.csv'}"]
+                     f"t = 0.3 s kept in {tmp_path / 'results.csv'}; summary: "
+                     f"{tmp_path / 'summary.json'}"]
+    assert json.loads((tmp_path / "summary.json").read_text())["completed"] is False
     assert len((tmp_path / "results.csv").read_text().splitlines()) == 32
 
 
