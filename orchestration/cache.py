@@ -227,8 +227,12 @@ def ensure(target, make, valid):
             if not valid(target):
                 raise RuntimeError(f"{target}: made, but not valid")
             made = True
-    finally:
-        fcntl.flock(lock, fcntl.LOCK_SH)     # held, shared, from now on
+    except BaseException:
+        # nothing made: let go, or every other process that needs the entry would wait
+        # for ever behind a shared lock on an entry that is not there
+        fcntl.flock(lock, fcntl.LOCK_UN)
+        raise
+    fcntl.flock(lock, fcntl.LOCK_SH)         # held, shared, from now on
     _used(lock)
     if made:
         prune()

@@ -139,3 +139,25 @@ def test_the_limit_and_the_place_from_the_config_file(tmp_path, monkeypatch, cap
     assert main(["cache"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "config.toml: [cache] size lots" in err
+
+
+def test_a_make_that_fails_leaves_no_lock_behind(tmp_path, monkeypatch):
+    """A process whose make of an entry failed (a build error, a full disk) holds nothing
+    of it: another process makes the entry at once (it waited for ever behind the failed
+    one's shared lock)."""
+    monkeypatch.setenv("HELI_COSIM_CACHE", str(tmp_path))
+    target = tmp_path / "entry" / "data.bin"
+
+    def failing(path):
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError):
+        cache.ensure(target, failing, lambda p: p.is_file())
+    other = subprocess.run(
+        [sys.executable, "-c", "import sys; from pathlib import Path; "
+         "from heli_cosim.cache import ensure; "
+         "ensure(Path(sys.argv[1]), lambda p: p.write_bytes(b'whole'), Path.is_file)",
+         str(target)], capture_output=True, text=True, timeout=60)
+    assert other.returncode == 0, other.stderr
+    assert target.read_bytes() == b"whole"
+    assert cache.ensure(target, failing, lambda p: p.is_file()) == target  # now held here
