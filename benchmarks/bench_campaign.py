@@ -32,8 +32,8 @@ from heli_cosim.campaigns.cluster import dask_client, fmu_payload, run_cases  # 
 from heli_cosim.campaigns.montecarlo import make_cases  # noqa: E402
 from heli_cosim.campaigns.worker import Evaluator, Settings  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
-from heli_cosim.simulation.master import Master  # noqa: E402
-from heli_cosim.simulation.recorders import MemoryRecorder  # noqa: E402
+from heli_cosim.master.master import Master  # noqa: E402
+from heli_cosim.output.recorders import MemoryRecorder  # noqa: E402
 
 
 def campaign_cost(system, runs, workers, stop):

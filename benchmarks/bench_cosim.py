@@ -17,16 +17,16 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from chost import ecos_binary  # noqa: E402
-from heli_cosim.building import python_fmus as build
+from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cli import main as cli  # noqa: E402
 from heli_cosim.fmus.attitude_ctrl.model import AttitudeControllerModel
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 from heli_cosim.fmus.position_ctrl.model import PositionControllerModel
 from heli_cosim.fmus.reference.model import MissionReferenceModel
-from heli_cosim.simulation.master import Master
-from heli_cosim.building.native import ensure_native
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import read_system
+from heli_cosim.master.master import Master
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.structure import read_loop
 
 STOP, STEP = 200.0, 0.01
 ATTITUDE_INPUTS = ("elevation", "pitch", "elevation_ref", "elevation_ref_dot", "pitch_ref",
@@ -56,7 +56,7 @@ def monolithic():
 
 
 def cosimulation(fmus, compiled=True):
-    system = read_system(fmus=fmus)
+    system = read_loop(fmus=fmus)
     system.set_parameter("reference", "mission", 1)
     master = Master(system, STEP, compiled=compiled)
     result = master.run(STOP, [MemoryRecorder()])

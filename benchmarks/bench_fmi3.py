@@ -26,12 +26,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from fmi3_fmus import build_c_reference, build_pythonfmu3_plant  # noqa: E402
-from heli_cosim.building import python_fmus as build  # noqa: E402
+from heli_cosim.blocks import python_fmus as build  # noqa: E402
 from heli_cosim.fmi.instances import initialised  # noqa: E402
-from heli_cosim.simulation.master import Master  # noqa: E402
-from heli_cosim.building.native import ensure_native, ensure_native_plant  # noqa: E402
-from heli_cosim.simulation.recorders import MemoryRecorder  # noqa: E402
-from heli_cosim.simulation.runner import make_system  # noqa: E402
+from heli_cosim.master.master import Master  # noqa: E402
+from heli_cosim.blocks.native import ensure_native, ensure_native_plant  # noqa: E402
+from heli_cosim.output.recorders import MemoryRecorder  # noqa: E402
+from heli_cosim.helicopter.runner import make_system  # noqa: E402
 
 
 def per_call(path, block, output, calls):

@@ -16,8 +16,8 @@ from pathlib import Path
 TESTS = Path(__file__).resolve().parents[1] / "tests"
 sys.path.insert(0, str(TESTS))
 
-from heli_cosim.building.native import ensure_native  # noqa: E402
-from heli_cosim.building.python_fmus import ensure_built  # noqa: E402
+from heli_cosim.blocks.native import ensure_native  # noqa: E402
+from heli_cosim.blocks.python_fmus import ensure_built  # noqa: E402
 
 KINDS = {"native FMI 2.0": (2, ensure_native), "native FMI 3.0": (3, ensure_native),
          "python FMI 2.0": (2, ensure_built), "python FMI 3.0": (3, ensure_built)}

@@ -15,10 +15,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from chost import (build_host, clean_environment, python_environment, run_host,  # noqa: E402
                    write_plan)
-from heli_cosim.building import python_fmus as build  # noqa: E402
+from heli_cosim.blocks import python_fmus as build  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
 from heli_cosim.fmi.instances import initialised  # noqa: E402
-from heli_cosim.building.native import ensure_native  # noqa: E402
+from heli_cosim.blocks.native import ensure_native  # noqa: E402
 
 STOP = 200.0
 FIRST_OUTPUT = {"plant": "elevation", "position_ctrl": "pitch_ref", "attitude_ctrl": "Vf",

@@ -14,7 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from heli_cosim.simulation import recorders
+from heli_cosim.output import recorders
+from heli_cosim.helicopter.loop_recorder import LoopRecorder
 from heli_cosim.analysis.tracking import summary
 
 
@@ -63,7 +64,7 @@ def recorder_kinds(folder):
     return {"MemoryRecorder, then arrays and summary": (
                 recorders.MemoryRecorder, lambda r: summary(r.arrays(), "hover", limits)),
             "LoopRecorder, then report and series": (
-                lambda: recorders.LoopRecorder("hover", limits),
+                lambda: LoopRecorder("hover", limits),
                 lambda r: (r.report(), r.series.arrays())),
             "CsvRecorder (flushed every row)": (
                 lambda: recorders.CsvRecorder(folder / "bench.csv"), lambda r: None)}

@@ -18,8 +18,8 @@ from bench_cosim import whole_process  # noqa: E402
 from bench_hosts import c_host_run  # noqa: E402
 from chost import build_host, clean_environment  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
-from heli_cosim.simulation.master import Master  # noqa: E402
-from heli_cosim.simulation.recorders import MemoryRecorder  # noqa: E402
+from heli_cosim.master.master import Master  # noqa: E402
+from heli_cosim.output.recorders import MemoryRecorder  # noqa: E402
 
 STOP = 200.0
 

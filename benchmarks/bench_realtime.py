@@ -40,7 +40,7 @@ import warnings
 from pathlib import Path
 
 import heli_cosim
-from heli_cosim.simulation import stepper
+from heli_cosim.master import stepper
 
 WAYS = ("python loop", "compiled", "isolated", "isolated+spin", "isolated+long spin")
 GOALS = {"native": {"max": 1.0, "p99.9": 0.3}, "python": {"max": 2.0}}     # ms
@@ -88,7 +88,7 @@ def line(fmus, way, f):
 def machine(args, seconds=None):
     """The machine's own gaps: a thread isolated as the loop is, spinning for as long as a
     run lasts (realtime.probe)."""
-    from heli_cosim.simulation.realtime import probe, probe_text
+    from heli_cosim.realtime.isolation import probe, probe_text
     found = probe(seconds or args.stop_time / args.factor, args.rt_priority, args.cpu)
     if found is None:
         return "  machine: no compiled stepper (no C compiler)"

@@ -19,11 +19,11 @@ import time
 import zipfile
 from pathlib import Path
 
-from heli_cosim.building.native import build_native
+from heli_cosim.blocks.native import build_native
 from heli_cosim.cli.main import make_system
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import System
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.system.system import System
 
 STOP = 200.0
 

@@ -11,7 +11,7 @@ import fmpy
 import numpy as np
 
 from heli_cosim.fmi.component import Component
-from heli_cosim.simulation.master import propagation_plan
+from heli_cosim.master.master import propagation_plan
 from heli_cosim.fmi.standards import standard
 from heli_cosim.building.toolchain import compiler, fmi_headers
 

@@ -15,7 +15,7 @@ for _folder in [_TESTS] + sorted(p for p in _TESTS.iterdir()
     if str(_folder) not in sys.path:
         sys.path.insert(0, str(_folder))
 
-from heli_cosim.building.python_fmus import build_all
+from heli_cosim.blocks.python_fmus import build_all
 
 
 @pytest.fixture(scope="session")
@@ -44,5 +44,5 @@ def fmi2_run(tmp_path_factory):
 @pytest.fixture(scope="session")
 def native_fmus(fmus, tmp_path_factory):
     """The four native C FMUs, built once per test session from the same descriptions."""
-    from heli_cosim.building.native import build_all_native
+    from heli_cosim.blocks.native import build_all_native
     return build_all_native(tmp_path_factory.mktemp("native"), fmus)

@@ -52,8 +52,8 @@ def square_mission_with_me_reference(folder, fmi_version=2, native=True):
     """The square mission with our FMUs (native, or Python; the plant offers model
     exchange), its reference block replaced by the three model-exchange FMUs above: a
     System."""
-    from heli_cosim.simulation.runner import make_system
-    from heli_cosim.simulation.system import Connection, System
+    from heli_cosim.helicopter.runner import make_system
+    from heli_cosim.system.system import Connection, System
     mission = make_system("square", native=native, fmi_version=fmi_version)
     plain, feedthrough = build_linear_exchange(folder), build_linear_exchange(folder, True)
     components = {n: p for n, p in mission.components.items() if n != "reference"}
@@ -69,7 +69,7 @@ def square_mission_with_me_reference(folder, fmi_version=2, native=True):
 
 def me_square_archive(folder, fmi_version=2, native=True):
     """The SSP archive of square_mission_with_me_reference, in folder."""
-    from heli_cosim.simulation.ssp import Experiment, export_ssp
+    from heli_cosim.ssp.archive import Experiment, export_ssp
     system = square_mission_with_me_reference(folder, fmi_version, native)
     return export_ssp(system, Path(folder) / "me_square.ssp", Experiment(0.0, 200.0, 0.01))
 

@@ -97,7 +97,8 @@ def mermaid():
     for every import between two of them (the foundations, which every layer may use,
     left out of the arrows and shown once)."""
     graph = layer_graph()
-    order = ["cli", "api", "validation", "campaigns", "simulation", "fmi", "analysis", "building"]
+    order = ["cli", "api", "validation", "campaigns", "helicopter", "blocks", "analysis",
+             "output", "realtime", "master", "ssp", "system", "building", "fmi"]
     assert set(graph) <= set(order), sorted(set(graph) - set(order))
     lines = ["```mermaid", "flowchart TD"]
     for sub in order:
@@ -109,7 +110,7 @@ def mermaid():
         for target in sorted(graph.get(sub, ()), ):
             if target in order:
                 lines.append(f"    {sub} --> {target}")
-    for sub in ("fmi", "analysis", "building"):
+    for sub in ("fmi", "analysis"):
         lines.append(f"    {sub} -.-> base")
     lines.append("```")
     return "\n".join(lines)

@@ -7,14 +7,14 @@ used and the rows recorded; exit 0 only if the run completed in that loop."""
 import sys
 
 from heli_cosim.analysis.tracking import MISSIONS
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import read_system
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.structure import read_loop
 
 
 def main(argv):
     mission, stop, loop, *assignments = argv
-    system = read_system(fmus=dict(a.split("=", 1) for a in assignments))   # (none built)
+    system = read_loop(fmus=dict(a.split("=", 1) for a in assignments))   # (none built)
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
     memory = MemoryRecorder()
     master = Master(system)

@@ -12,8 +12,8 @@ import os
 import subprocess
 from pathlib import Path
 
-from heli_cosim.building.native import CFLAGS
-from heli_cosim.building.python_fmus import LAUNCHER_FILES, LAUNCHER_SOURCE
+from heli_cosim.blocks.native import CFLAGS
+from heli_cosim.blocks.python_fmus import LAUNCHER_FILES, LAUNCHER_SOURCE
 from heli_cosim.building.toolchain import compile_shared, compiler, fmi_headers
 
 from system import missing

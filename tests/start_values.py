@@ -14,7 +14,7 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from heli_cosim.building.native import CFLAGS
+from heli_cosim.blocks.native import CFLAGS
 from heli_cosim.building.toolchain import compile_shared
 from heli_cosim.fmi.component import load_model_description
 from heli_cosim.fmi.standards import standard

@@ -6,7 +6,7 @@ numbers of results.csv and the command's one-line error, raised as a HeliCosimEr
 """
 import warnings
 
-from ..simulation import runner
+from ..helicopter import runner
 from ..errors import HeliCosimError, UsageError, error_line
 
 

@@ -20,6 +20,8 @@ from pathlib import Path
 
 from .toolchain import BuildError
 
+from .toolchain import BuildError
+
 
 class ToolchainError(BuildError):
     """A platform cannot be built (or run) here; the message names the platform and what is
@@ -238,3 +240,22 @@ def fmu_binaries(identifier, platforms, fmi_version, out_dir, build):
             shutil.copy2(darwin[0], universal)
         files.append((f"binaries/darwin64/{universal.name}", universal))
     return files
+
+
+def checked_platforms(platforms=None):
+    """The platform names of ``platforms`` (names, FMI 2.0 folders, "all", or a
+    comma-separated text of them), in build order; None: this machine's alone."""
+    if platforms is None:
+        here = this_platform()
+        if here is None:
+            raise BuildError("this machine is none of the native FMUs' platforms "
+                             f"({', '.join(p.name for p in PLATFORMS)}): name them")
+        return (here.name,)
+    if isinstance(platforms, str):
+        platforms = [p.strip() for p in platforms.split(",") if p.strip()]
+    if list(platforms) == ["all"]:
+        platforms = [p.name for p in PLATFORMS]
+    names = [platform_named(p).name for p in platforms]
+    if not names:
+        raise BuildError("no platform named to build for")
+    return tuple(p.name for p in PLATFORMS if p.name in names)

@@ -331,7 +331,7 @@ def add_platforms(fmu, platforms, out):
     or a comma-separated text of them: native.checked_platforms) for each interface it
     has sources for; binaries it has for other platforms are kept. Returns ``out``."""
     from ..fmi.component import load_model_description
-    from .native import checked_platforms
+    from .platforms import checked_platforms
     fmu, out = Path(fmu), Path(out)
     md = load_model_description(fmu, fmu.name)
     names = checked_platforms(platforms)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import fmpy
 
+from ..cache import cache_dir, ensure, is_elf_whole
 from ..errors import HeliCosimError
 
 
@@ -40,3 +41,11 @@ def compile_shared(sources, output, include_dirs=(), flags=(), libraries=()):
         raise BuildError(f"compiling {', '.join(Path(s).name for s in sources)} failed:\n"
                            f"{done.stderr.strip()}")
     return Path(output)
+
+
+def cached_library(name, sources, libraries=(), file_name="lib.so"):
+    """A shared library compiled from ``sources`` once into the cache folder ``name``,
+    by one process at a time (cache.ensure)."""
+    return ensure(cache_dir() / name / file_name,
+                  lambda path: compile_shared(sources, path, libraries=libraries),
+                  is_elf_whole)

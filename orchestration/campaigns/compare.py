@@ -7,8 +7,8 @@ from pathlib import Path
 from ..analysis.figures import plot_comparison
 from ..analysis.tracking import LOOP_COLUMNS
 from ..errors import UsageError
-from ..simulation.selection import Selection
-from ..simulation.runner import (chosen_implementations, given_ticks, isolated, make_system,
+from ..master.selection import Selection
+from ..helicopter.runner import (chosen_implementations, given_ticks, isolated, make_system,
                                  multirate, run_times, simulate_system)
 from .flight import Flight
 

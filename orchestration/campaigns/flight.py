@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 
 from ..analysis.tracking import MISSIONS
 from ..errors import UsageError
-from ..simulation.interrupt import catching_sigint
-from ..simulation.master import checked_coupling
-from ..simulation.runner import (chosen_implementations, given_ticks, isolated, make_system,
+from ..master.interrupt import catching_sigint
+from ..master.master import checked_coupling
+from ..helicopter.runner import (chosen_implementations, given_ticks, isolated, make_system,
                                  multirate, run_times)
 from .isolation import DEFAULT_RUN_TIMEOUT
 from .worker import Settings
@@ -22,7 +22,7 @@ class Flight:
     texts; ``stop_time``, ``step_size`` None for the mission's own; ``native``,
     ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
     between runs instead of loading the FMUs again; ``coupling``: "ordered", "jacobi" or "jacobi-ns"
-    (simulation.master); ``allow_ignored_values``: a run goes on where an FMU does not hold
+    (master.master); ``allow_ignored_values``: a run goes on where an FMU does not hold
     a value set (otherwise that run is a failed row naming the value); ``isolate``,
     ``call_timeout``: as --isolate and --call-timeout, on every worker; ``clocked``,
     ``component_steps``, ``implementations``, ``ticks``: as --clocked, --step-size NAME=H,

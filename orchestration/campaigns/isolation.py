@@ -25,7 +25,7 @@ import tempfile
 import threading
 import time
 
-from ..simulation.stepper import CALL_GET, CALL_SET, CALL_STEP, Watch, fmi_function
+from ..master.stepper import CALL_GET, CALL_SET, CALL_STEP, Watch, fmi_function
 from .worker import Evaluator
 
 DEFAULT_RUN_TIMEOUT = 600.0       # s of wall time: a hung run ends in minutes, not never

@@ -14,10 +14,10 @@ import numpy as np
 
 from ..analysis.tracking import DEG, errors, summary
 from ..analysis.verdict import PAPER_ENVELOPE
-from ..building.python_fmus import facade_class
-from ..simulation.master import Master
-from ..simulation.recorders import MemoryRecorder
-from ..simulation.system import read_system
+from ..blocks.python_fmus import facade_class
+from ..master.master import Master
+from ..output.recorders import MemoryRecorder
+from ..helicopter.structure import read_loop
 
 TRAJECTORY_EVERY = 10             # travel trajectory kept every 10th point for the envelope
 
@@ -110,7 +110,7 @@ class Evaluator:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(blob)
             paths[block] = path
-        self.system = read_system(fmus=paths)
+        self.system = read_loop(fmus=paths)
         self.system.isolated = set(settings.isolated)
         self.system.step_sizes = dict(settings.component_steps)
         self.system.implementations.update(settings.implementations)

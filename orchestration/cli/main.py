@@ -11,13 +11,13 @@ import os
 import sys
 from pathlib import Path
 
-from ..building import python_fmus as build
+from ..blocks import python_fmus as build
 from ..building.platforms import DEFAULT_PLATFORMS, PLATFORMS
 from ..analysis.tracking import LOOP_COLUMNS, format_summary
 from ..errors import HeliCosimError, UsageError, error_line, is_machine_fault
-from ..simulation.interrupt import catching_sigint
-from ..simulation.master import COUPLINGS
-from ..simulation.runner import (DEFAULT_STEP, chosen_implementations, make_system, multirate,
+from ..master.interrupt import catching_sigint
+from ..master.master import COUPLINGS
+from ..helicopter.runner import (DEFAULT_STEP, chosen_implementations, make_system, multirate,
                                  run, run_times as _run_times)
 from ..version import __version__
 
@@ -33,7 +33,7 @@ def _cmd_build(args):
     if args.clocked and args.fmi_version != 3:
         raise UsageError("--clocked: clocks are FMI 3.0: give --fmi-version 3")
     if args.native:
-        from ..building.native import build_all_native
+        from ..blocks.native import build_all_native
         built = build_all_native(args.out, fmi_version=args.fmi_version,
                                  platforms=args.platforms, clocked=args.clocked)
     else:
@@ -130,7 +130,7 @@ def _run_and_report(args, interrupted):
 
 
 def _cmd_export_ssp(args):
-    from ..simulation.ssp import Experiment, export_ssp
+    from ..ssp.archive import Experiment, export_ssp
     args.mission = args.mission or "square"
     stop, step = run_times(args)
     if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:
@@ -155,7 +155,7 @@ def _cmd_add_platforms(args):
     fmu = Path(args.fmu)
     if not fmu.is_file():
         raise UsageError(f"FMU file not found: {fmu}")
-    from ..building.native import checked_platforms
+    from ..building.platforms import checked_platforms
     platforms = checked_platforms(args.platforms)
     out = add_platforms(fmu, platforms, args.out)
     print(f"{out}: binaries for {', '.join(platforms)}, compiled from the sources of "
@@ -200,7 +200,7 @@ def _cmd_compare(args):
 
 
 def _cmd_latency(args):
-    from ..simulation import realtime
+    from ..realtime import isolation as realtime
     if not args.seconds > 0:
         raise UsageError(f"--seconds must be positive, got {args.seconds:g}")
     realtime.checked(args.rt_priority, args.cpu, real_time=1.0)
@@ -433,7 +433,7 @@ def main(argv=None):
     if args.run is _cmd_run:
         # the figure's process first, so that its imports go on beside ours and the run;
         # as the command, the answer does not wait for the figure (painter.py)
-        from ..simulation import painter
+        from ..helicopter import painter
         painter.prestart(background=_running_as_command[0])
     try:
         _apply_unpacked_size(args)
@@ -446,7 +446,7 @@ def main(argv=None):
         return 130
     finally:
         if args.run is _cmd_run:
-            from ..simulation import painter
+            from ..helicopter import painter
             painter.discard()           # (one that no run took: the run failed early)
 
 

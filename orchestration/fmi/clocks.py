@@ -1,6 +1,6 @@
 """FMI 3.0 clocks as the master carries them: what an FMU declares (its Clock variables and
 the variables they clock) and the clock calls on an instance (fmi3SetClock, fmi3GetClock,
-the intervals and shifts). When each clock ticks is the master's (simulation.clocking);
+the intervals and shifts). When each clock ticks is the master's (master.clocking);
 the interfaces' ways of activating one are in component.py (event mode, model partitions).
 docs/clocks.md says what each interface does and what is refused.
 """

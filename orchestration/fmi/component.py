@@ -301,7 +301,7 @@ class Component:
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
         self.in_event_mode = self.event_mode       # (FMI 3.0 §4.2.2: then in event mode)
 
-    # -- clocks (fmi.clocks; the master's part: simulation.clocking) ------------------------
+    # -- clocks (fmi.clocks; the master's part: master.clocking) ------------------------
     def _clock_call(self, what, status, clock_names=()):
         if status > WARNING:
             self._fail(what, status, ", ".join(clock_names) or None)

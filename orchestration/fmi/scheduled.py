@@ -6,7 +6,7 @@ tick together in the order of their clocks' priorities (the lower first). The in
 set before and the outputs read after the activations of a point; a countdown clock the
 FMU sets in a partition is asked for (fmi3GetIntervalDecimal) after each activation, as
 the clockUpdate callback would tell, and one of 0 s runs at the same point
-(simulation.clocking). There is no event mode: between ticks nothing is called.
+(master.clocking). There is no event mode: between ticks nothing is called.
 """
 from .component import Component
 

@@ -20,7 +20,7 @@ parameter's start value) is its elements, row-major (the order FMI 3.0 §2.2.6.3
 them in a getter's values), named ``name[i]`` or ``name[i,j]`` counting from 1: a batch's
 values are flat, one per element, and an FMI 3.0 getter or setter is called with nvr
 value references and nValues elements. A Clock is not a value: clock connections join
-clocks (simulation.clocking); a clocked variable is a value like another, read and set by
+clocks (master.clocking); a clocked variable is a value like another, read and set by
 the master only while its clock is active.
 """
 import ctypes

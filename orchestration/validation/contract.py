@@ -8,10 +8,10 @@ system does not feed.
 """
 from dataclasses import dataclass
 
-from ..building.python_fmus import BLOCKS, facade_class
-from ..simulation.system import read_system
+from ..blocks.python_fmus import BLOCKS, facade_class
+from ..helicopter.structure import read_loop
 
-# parameters the command line sets on a block (heli_cosim.simulation.runner.make_system)
+# parameters the command line sets on a block (heli_cosim.helicopter.runner.make_system)
 SET_BY_THE_CLI = {"reference": ("mission",), "position_ctrl": ("rcita",)}
 _FMI_TYPE = {bool: "Boolean", int: "Integer", float: "Real"}
 
@@ -29,7 +29,7 @@ def block_contract(block):
     """The ports a replacement for ``block`` must have, inputs first."""
     if block not in BLOCKS:
         raise ValueError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
-    system = read_system()
+    system = read_loop()
     facade = facade_class(block)
     declared = {v.name: v for v in (*facade.inputs, *facade.outputs)}
     ports = []

@@ -8,7 +8,7 @@ import csv
 import math
 import sys
 
-from ..building.python_fmus import FMU_SOURCES, build_all
+from ..blocks.python_fmus import FMU_SOURCES, build_all
 from ..fmi.instances import initialised
 
 STEP = 0.01

@@ -11,8 +11,8 @@ listed: reading the archive fails on it, in one line (exit 2), as the run would.
 """
 import tempfile
 
-from ..simulation.ssp import read_ssp
-from ..simulation.system import SystemDescriptionError
+from ..ssp.archive import read_ssp
+from ..system.system import SystemDescriptionError
 from ..fmi.component import ComponentError
 from .validate import Report
 

@@ -18,12 +18,12 @@ from fmpy.validation import validate_fmu
 from ..fmi.clocks import has_clocks, variability
 from ..fmi.component import ComponentError, load_model_description
 from ..fmi.instances import initialised
-from ..building.python_fmus import BLOCKS
+from ..blocks.python_fmus import BLOCKS
 from .contract import block_contract
 from ..errors import UsageError
 from ..fmi.standards import interface, model_identifier, standard
 from ..building.toolchain import BuildError
-from ..simulation.system import System, SystemDescriptionError, missing_binary
+from ..system.system import System, SystemDescriptionError, missing_binary
 from .references import STEP, drive
 from ..fmi.values import kind, shape, unsupported
 
@@ -139,8 +139,8 @@ def _clocked_smoke(block, path, duration, parameters, held, outputs):
     """The final outputs of an FMU with clocks, its inputs held at ``held``: flown by the
     master alone (its clocks activated at their ticks, the inputs set before
     initialisation, as start values), as a run flies it."""
-    from ..simulation.master import Master
-    from ..simulation.recorders import MemoryRecorder
+    from ..master.master import Master
+    from ..output.recorders import MemoryRecorder
     system = System({block: Path(path)}, [], {block: {**parameters, **held}})
     rows = MemoryRecorder()
     result = Master(system, STEP).run(duration, [rows])

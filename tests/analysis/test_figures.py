@@ -11,7 +11,7 @@ from heli_cosim.analysis.tracking import DEG
 
 from heli_cosim.analysis.figures import comparison_figure, responses_figure
 from heli_cosim.analysis.decimate import envelope
-from heli_cosim.simulation.recorders import LoopRecorder
+from heli_cosim.helicopter.loop_recorder import LoopRecorder
 
 COUNT = 2 * np.pi / 4096          # one elevation encoder count
 
@@ -89,7 +89,7 @@ def test_the_painter_draws_the_same_png_as_the_drawing_code(tmp_path):
     (its series file, a partial PNG)."""
     import tempfile
     from heli_cosim.analysis.figures import plot_responses
-    from heli_cosim.simulation import painter
+    from heli_cosim.helicopter import painter
     data = synthetic_run()
     title = "square mission, with RCITA"
     plot_responses(data, tmp_path / "here.png", title, 12.5)
@@ -115,7 +115,7 @@ def test_the_command_answers_before_its_figure_is_needed_and_draws_the_same(tmp_
     import subprocess
     import sys
     from heli_cosim.analysis.figures import plot_responses
-    from heli_cosim.simulation.runner import run
+    from heli_cosim.helicopter.runner import run
     out = tmp_path / "command"
     with open(tmp_path / "stderr.txt", "w") as err:
         done = subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission",

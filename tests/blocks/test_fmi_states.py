@@ -17,7 +17,7 @@ import pytest
 from pythonfmu import FmuBuilder
 
 from heli_cosim.fmi.component import ERROR, ComponentError
-from heli_cosim.simulation.master import Master
+from heli_cosim.master.master import Master
 from heli_cosim.cli.main import make_system
 
 from helpers import spy_on_close

@@ -27,8 +27,8 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackLoggerTYPE)
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from heli_cosim.building.native import ensure_native
-from heli_cosim.building.python_fmus import build_fmu, ensure_built
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.blocks.python_fmus import build_fmu, ensure_built
 from heli_cosim.cli.main import main
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 

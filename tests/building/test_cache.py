@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from heli_cosim.building import python_fmus as build
+from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
 from heli_cosim.fmi.unpack import content_digest, unpacked
 from helpers import open_block
@@ -158,7 +158,7 @@ def test_a_model_description_is_parsed_once_per_content_and_read_back_the_same(
     from fmpy import read_model_description
     from heli_cosim.cache import cache_dir
     from heli_cosim.fmi import component
-    from heli_cosim.building.native import ensure_native
+    from heli_cosim.blocks.native import ensure_native
     for fmu in [*fmus.values(), *ensure_native().values(), *ensure_native(fmi_version=3).values()]:
         fresh = read_model_description(str(fmu), validate=False)
         first = component.load_model_description(fmu)

@@ -17,9 +17,9 @@ from fmpy.fmi3 import (FMU3Model, FMU3ScheduledExecution, FMU3Slave, fmi3Float64
                        fmi3ValueReference)
 from fmpy.validation import validate_fmu
 
-from heli_cosim.building.native import (CLOCKED_BLOCKS, build_native, native_identifier)
-from heli_cosim.building.native_description import CLOCK_NAME
-from heli_cosim.building.python_fmus import BLOCKS
+from heli_cosim.blocks.native import (CLOCKED_BLOCKS, build_native, native_identifier)
+from heli_cosim.blocks.native_description import CLOCK_NAME
+from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.cli.main import main
 from heli_cosim.validation.references import SCENARIOS
 
@@ -212,7 +212,7 @@ def closed_loop():
     """Today's master on the native FMI 3.0 FMUs (the square mission, 3 s): every output
     at every communication point, and the connections."""
     import heli_cosim
-    from heli_cosim.simulation.runner import make_system
+    from heli_cosim.helicopter.runner import make_system
     result = heli_cosim.simulate("square", stop_time=3.0, native=True, fmi_version=3)
     assert result.completed
     return result, make_system("square").connections

@@ -10,7 +10,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from heli_cosim.building.python_fmus import BLOCKS, build_all
+from heli_cosim.blocks.python_fmus import BLOCKS, build_all
 from heli_cosim.cli.main import main
 
 from helpers import FmpyInstance

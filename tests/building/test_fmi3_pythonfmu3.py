@@ -13,9 +13,9 @@ import zipfile
 import pytest
 
 from heli_cosim.fmi.component import Component
-from heli_cosim.simulation.master import Master, propagation_plan
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.master.master import Master, propagation_plan
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.runner import make_system
 
 from fmi3_fmus import STOP, build_pythonfmu3_plant
 from helpers import spy_on_close

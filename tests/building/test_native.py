@@ -8,11 +8,11 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from heli_cosim.building.python_fmus import BLOCKS
+from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.cli.main import main, make_system
-from heli_cosim.simulation.master import Master
-from heli_cosim.building.native import native_identifier
-from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.master.master import Master
+from heli_cosim.blocks.native import native_identifier
+from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.validation.references import read_reference, run_scenario
 
 from helpers import default_experiment, open_block, run

@@ -10,8 +10,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from heli_cosim.building.python_fmus import BLOCKS
-from heli_cosim.building.native import build_native, native_identifier
+from heli_cosim.blocks.python_fmus import BLOCKS
+from heli_cosim.blocks.native import build_native, native_identifier
 from heli_cosim.validation.references import SCENARIOS, STEP, drive, run_scenario
 
 from helpers import FmpyInstance

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from heli_cosim.building.python_fmus import BLOCKS
+from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.building.toolchain import compiler
-from heli_cosim.building.native import native_identifier
+from heli_cosim.blocks.native import native_identifier
 from heli_cosim.validation.references import run_scenario
 
 # What a binary built from our sources may import: libm's functions and what the
@@ -116,7 +116,7 @@ def test_numbers_in_messages_are_written_as_python_writes_them(tmp_path):
     and short decimals, powers of ten and the edges of fixed notation."""
     import random
     import struct
-    from heli_cosim.building.native import COMMON_SOURCES
+    from heli_cosim.blocks.native import COMMON_SOURCES
     exe = tmp_path / "repr_check"
     subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{COMMON_SOURCES}",
                     str(Path(__file__).parents[1] / "harness" / "repr_check.c"),

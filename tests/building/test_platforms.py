@@ -16,11 +16,11 @@ from chost import HOST_SOURCE, ERRORS_SOURCE, build_errors_host, build_host, \
     clean_environment, run_host, write_plan
 from cross import (binary_exports, binary_format, binary_imports, file_uri, glibc_versions,
                    macos_minimum, runner, target_path, wine_session)
-from heli_cosim.building.native import BLOCKS, build_all_native, native_identifier
+from heli_cosim.blocks.native import BLOCKS, build_all_native, native_identifier
 from heli_cosim.building.platforms import BY_NAME, DEFAULT_PLATFORMS, PLATFORMS, \
     ToolchainError, compile_program
 from heli_cosim.building.toolchain import fmi_headers
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.helicopter.runner import make_system
 from system import missing
 from test_c_host import ALL_OUTPUTS, BAD_INPUT
 

@@ -16,14 +16,14 @@ import foreign
 from chost import build_host, clean_environment, run_host, write_plan
 from cross import binary_format, target_path
 from heli_cosim.building import sources
-from heli_cosim.building.native import build_native, native_identifier
+from heli_cosim.blocks.native import build_native, native_identifier
 from heli_cosim.building.platforms import BY_NAME, compile_program
 from heli_cosim.building.toolchain import BuildError, fmi_headers
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import load_model_description
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import System, missing_binary
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.system.system import System, missing_binary
 from test_platforms import cross_plan, run_prefix, wine  # noqa: F401 (wine: a fixture)
 
 HOST_SOURCE = Path(__file__).parents[1] / "harness" / "host.c"

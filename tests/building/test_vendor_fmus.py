@@ -11,15 +11,15 @@ import pytest
 from pythonfmu import FmuBuilder
 
 from heli_cosim.building import out_of_process
-from heli_cosim.building.native import build_native, ensure_native
-from heli_cosim.building.python_fmus import BLOCKS
+from heli_cosim.blocks.native import build_native, ensure_native
+from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.campaigns.flight import Cluster, Flight
 from heli_cosim.campaigns.montecarlo import montecarlo
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import Component
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import System, SystemDescriptionError
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.system.system import System, SystemDescriptionError
 
 from system import need_program
 from test_typed_connections import HERE
@@ -241,7 +241,7 @@ def test_isolate_names_an_unknown_component(tmp_path, capsys):
 
 def test_a_campaign_run_whose_isolated_plant_crashes_is_a_row_and_the_next_flies(misbehaving):
     """--isolate in a campaign: the crash ends that run's call, not the worker's process."""
-    from heli_cosim.building.python_fmus import ensure_built
+    from heli_cosim.blocks.python_fmus import ensure_built
     from heli_cosim.campaigns.worker import Case, Evaluator, Settings
     fmus = dict(ensure_built())
     fmus["plant"] = misbehaving

@@ -164,7 +164,7 @@ def test_a_run_whose_fmu_went_fatal_retires_its_runner_process(tmp_path):
     import os
     from pathlib import Path
     from pythonfmu import FmuBuilder
-    from heli_cosim.building import python_fmus as build
+    from heli_cosim.blocks import python_fmus as build
     from heli_cosim.campaigns.worker import Case
     raising = FmuBuilder.build_FMU(Path(__file__).parents[1] / "fmus" / "raising_plant.py",
                                    dest=tmp_path)

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim.building import python_fmus as build
+from heli_cosim.blocks import python_fmus as build
 from heli_cosim.campaigns.cluster import dask_client
 
 from collect import collected
@@ -55,9 +55,9 @@ def test_both_loops_keep_the_watch_current(native, loop, misbehaving):
     """The point, component and call under way, stored before each call: what a runner's
     watcher reads when its process dies (the compiled loop in stepper.c, the Python loop
     in Master)."""
-    from heli_cosim.simulation.master import Master
-    from heli_cosim.simulation.runner import make_system
-    from heli_cosim.simulation.stepper import Watch
+    from heli_cosim.master.master import Master
+    from heli_cosim.helicopter.runner import make_system
+    from heli_cosim.master.stepper import Watch
     system = make_system("hover", native=native,
                          replaces=[] if native else [f"plant={misbehaving['plant']}"])
     watch = Watch(-1, -1, 0)

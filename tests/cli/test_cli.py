@@ -8,7 +8,7 @@ import pytest
 
 from heli_cosim.analysis import tracking as analysis
 
-from heli_cosim.building import python_fmus as build
+from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cli.main import main
 from test_recording import assert_same_summary
 
@@ -125,7 +125,7 @@ def failing_plant(tmp_path_factory):
     """Our native plant rebuilt to return fmi2Discard (no end: fmi2Terminated false) from
     t = 0.5 s on (tests/ending.py; pythonfmu's Discard says fmi2Terminated, an end)."""
     from ending import ending_plant
-    from heli_cosim.building.native import ensure_native
+    from heli_cosim.blocks.native import ensure_native
     return ending_plant("discards", 2, ensure_native(["plant"])["plant"],
                         tmp_path_factory.mktemp("failing"))
 

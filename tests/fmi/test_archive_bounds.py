@@ -70,7 +70,7 @@ def test_only_what_the_system_uses_is_unpacked(archive, tmp_path, monkeypatch, c
     the run; the FMUs are unpacked."""
     padded = rewritten(archive, tmp_path / "padded.ssp",
                        lambda n, d: d if n else {"resources/unused.bin": bytes(64 * MB)})
-    from heli_cosim.simulation.ssp import read_ssp
+    from heli_cosim.ssp.archive import read_ssp
     monkeypatch.setenv(bounded.ENVIRONMENT, "2M")
     work = tmp_path / "work"
     system, _ = read_ssp(padded, work)
@@ -102,7 +102,7 @@ def test_a_bomb_member_of_the_ssp_itself_is_refused(archive, tmp_path, monkeypat
     bomb = rewritten(archive, tmp_path / "big.ssp",
                      lambda n, d: (bytes(40 * MB) if n == plant else d) if n else None)
     monkeypatch.setenv(bounded.ENVIRONMENT, "16M")
-    from heli_cosim.simulation.ssp import read_ssp
+    from heli_cosim.ssp.archive import read_ssp
     with pytest.raises(bounded.ArchiveError, match=f"big.ssp: {plant}: unpacks to more"):
         read_ssp(bomb, tmp_path / "work")
     assert not (tmp_path / "work" / plant).exists()

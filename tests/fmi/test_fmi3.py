@@ -14,10 +14,10 @@ import fmpy
 import pytest
 
 import heli_cosim
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.runner import make_system
-from heli_cosim.simulation.ssp import Experiment, export_ssp
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.runner import make_system
+from heli_cosim.ssp.archive import Experiment, export_ssp
 
 from fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
 from helpers import spy_on_close
@@ -297,7 +297,7 @@ def test_an_fmi3_array_input_fed_by_a_scalar_is_refused(c_reference, tmp_path, c
     fmu = fake_fmu(tmp_path, "ArrayInput", text)
     system = make_system("square")
     system.components["reference"] = fmu
-    from heli_cosim.simulation.system import Connection, SystemDescriptionError
+    from heli_cosim.system.system import Connection, SystemDescriptionError
     system.connections.append(Connection("plant", "elevation", "reference", "elevation"))
     with pytest.raises(SystemDescriptionError, match=r"connection plant.elevation -> "
                        r"reference.elevation: shapes do not match: a scalar output, 2 input"):

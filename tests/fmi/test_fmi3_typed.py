@@ -10,10 +10,10 @@ import zipfile
 
 import pytest
 
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.ssp import Experiment, export_ssp
-from heli_cosim.simulation.system import Connection, System, SystemDescriptionError
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.ssp.archive import Experiment, export_ssp
+from heli_cosim.system.system import Connection, System, SystemDescriptionError
 
 from fmi3_fmus import HERE, fake_fmu, pythonfmu3_build
 from test_typed_connections import CONNECTIONS, STEP, STOP, build_typed_source, expected_rows

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import Connection, System, SystemDescriptionError
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.system.system import Connection, System, SystemDescriptionError
 
 from chost import clean_environment, ecos_binary
 from foreign import fmus

@@ -10,12 +10,12 @@ import fmpy
 import numpy as np
 import pytest
 
-from heli_cosim.building.native import ensure_native
-from heli_cosim.building.python_fmus import ensure_built
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.blocks.python_fmus import ensure_built
 from heli_cosim.campaigns.worker import Case, Evaluator, Settings
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.runner import make_system
 
 from ending import END, ending_plant
 from helpers import spy_on_close
@@ -145,7 +145,7 @@ def test_the_reference_stair_ends_its_run_at_9_s_as_in_fmpy(standard, coupling):
     with fmi2Terminated; FMI 3.0: terminateSimulation): asked for 12 s, the run is
     completed with fmpy's 901 rows, the last at 9 s with the count 10."""
     from foreign import fmus
-    from heli_cosim.simulation.system import System
+    from heli_cosim.system.system import System
     stair = fmus(standard)["Stair"]
     master = Master(System({"stair": stair}, [], {}), 0.01, coupling=coupling)
     memory = MemoryRecorder()

@@ -19,9 +19,9 @@ from fmpy import simulate_fmu
 
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.together import Together
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import Connection, System
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.system.system import Connection, System
 
 from foreign import fmus
 from test_model_exchange import model_exchange_only

@@ -20,10 +20,10 @@ import pytest
 import heli_cosim
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.together import Together
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.ssp import Experiment, export_ssp
-from heli_cosim.simulation.system import Connection, System
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.ssp.archive import Experiment, export_ssp
+from heli_cosim.system.system import Connection, System
 
 from exchange_fmus import build_linear_exchange
 

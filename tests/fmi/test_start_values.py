@@ -12,15 +12,15 @@ import zipfile
 import pytest
 
 import heli_cosim
-from heli_cosim.building.native import ensure_native
-from heli_cosim.building.python_fmus import ensure_built
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.blocks.python_fmus import ensure_built
 from heli_cosim.campaigns.worker import Case, Evaluator, Settings
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import Component, IgnoredValueError
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.ssp import Experiment, export_ssp
-from heli_cosim.simulation.system import System
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.ssp.archive import Experiment, export_ssp
+from heli_cosim.system.system import System
 
 from chost import libcosim_process
 from start_values import CLAMP, crane_archive, keeper, native_plant

@@ -13,10 +13,10 @@ import pytest
 from pythonfmu import FmuBuilder
 
 from heli_cosim.building.toolchain import compile_shared
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.ssp import Experiment, export_ssp
-from heli_cosim.simulation.system import Connection, System, SystemDescriptionError
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.ssp.archive import Experiment, export_ssp
+from heli_cosim.system.system import Connection, System, SystemDescriptionError
 
 HERE = Path(__file__).parents[1]      # (tests/)
 STEP, STOP = 0.01, 0.2

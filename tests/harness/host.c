@@ -11,7 +11,7 @@
  *   connect SOURCE VR TARGET VR
  *   order NAME FEEDTHROUGH      (propagation order; FEEDTHROUGH 1: re-read after feeding)
  *   record NAME VR LABEL
- * The master semantics are those of heli_cosim.simulation.master: at t_k read all connected outputs,
+ * The master semantics are those of heli_cosim.master.master: at t_k read all connected outputs,
  * feed the components in order (re-reading a direct-feedthrough one), record, step all.
  *
  * Usage: host PLAN OUT.csv   -> writes the recorded columns; timing figures on stdout

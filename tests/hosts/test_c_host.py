@@ -4,10 +4,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from heli_cosim.building.python_fmus import BLOCKS, build_fmu
+from heli_cosim.blocks.python_fmus import BLOCKS, build_fmu
 from heli_cosim.cli.main import make_system
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
 
 from helpers import open_block, run
 from chost import build_errors_host, build_host, clean_environment, fmu_argument

@@ -4,9 +4,9 @@ a host that has none) and the native FMI 3.0 blocks (no Python in the process at
 import numpy as np
 import pytest
 
-from heli_cosim.building.python_fmus import ensure_built
-from heli_cosim.building.native import ensure_native
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.blocks.python_fmus import ensure_built
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.helicopter.runner import make_system
 
 from chost import build_host, clean_environment, run_host, write_plan
 from test_c_host import ALL_OUTPUTS, fmpy_run

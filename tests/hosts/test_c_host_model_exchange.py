@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from heli_cosim.building.native import ensure_native
+from heli_cosim.blocks.native import ensure_native
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 
 from chost import build_me_host, clean_environment, extracted

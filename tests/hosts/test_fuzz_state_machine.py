@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from heli_cosim.building.native import ensure_native
-from heli_cosim.building.python_fmus import ensure_built
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.blocks.python_fmus import ensure_built
 
 import fuzz_model as fm
 

@@ -38,8 +38,8 @@ def fmu_arguments(fmus, native_fmus, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def fmi3_arguments(tmp_path_factory):
-    from heli_cosim.building.python_fmus import ensure_built
-    from heli_cosim.building.native import ensure_native
+    from heli_cosim.blocks.python_fmus import ensure_built
+    from heli_cosim.blocks.native import ensure_native
     return thread_arguments(tmp_path_factory.mktemp("extracted3"), ensure_built(fmi_version=3),
                      ensure_native(fmi_version=3))
 
@@ -78,7 +78,7 @@ def test_threading_pattern_is_clean_under_valgrind(threads_host, arguments, stan
 def test_the_patterns_reach_a_defect(threads_host, fmu_arguments, tmp_path):
     """The harness can fail: a launcher whose thread destructor uses PyGILState_Release
     (as ours did) aborts in the pool pattern."""
-    import heli_cosim.building.python_fmus as build
+    import heli_cosim.blocks.python_fmus as build
     from heli_cosim.building.toolchain import compile_shared
     host_source = build.LAUNCHER_SOURCE.with_name("python_host.c")
     source = host_source.read_text()

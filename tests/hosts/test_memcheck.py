@@ -20,9 +20,9 @@ from pathlib import Path
 
 import pytest
 
-from heli_cosim.building.python_fmus import BLOCKS
-from heli_cosim.building.native import native_identifier
-from heli_cosim.simulation.ssp import Experiment, export_ssp
+from heli_cosim.blocks.python_fmus import BLOCKS
+from heli_cosim.blocks.native import native_identifier
+from heli_cosim.ssp.archive import Experiment, export_ssp
 
 from fmi3_fmus import HERE, pythonfmu3_build
 from memcheck import memcheck, memory_errors, our_leaks

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from heli_cosim.building.native import ensure_native
-from heli_cosim.building.python_fmus import ensure_built
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.blocks.python_fmus import ensure_built
 from heli_cosim.fmi.standards import standard
 
 import sanitized

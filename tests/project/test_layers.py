@@ -3,14 +3,21 @@ ones included) goes to a module its subpackage's docstring allows ("May import: 
 no two modules import each other through any chain (no circle)."""
 
 import ast
+import re
 
 from layers import (ARCHITECTURE, FMU_SOURCES, PACKAGE, TOP_LEAVES, against_layering,
                     imports_in, imports_of, layer, mermaid, modules)
 
+# the generic engine, bottom up, and the helicopter's layers above it
+ENGINE = ("fmi", "building", "system", "ssp", "master", "realtime", "output")
+HELICOPTER = ("analysis", "blocks", "helicopter", "validation", "campaigns", "api", "cli")
+# what only the helicopter's layers may name: its blocks and their options
+OURS = re.compile(r"rcita|position_ctrl|attitude_ctrl|v_min")
+
 
 def test_every_subpackage_says_what_it_may_import_and_imports_only_that():
     subpackages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
-    assert {"fmi", "building", "simulation", "cli", "api"} <= subpackages
+    assert set(ENGINE) | set(HELICOPTER) <= subpackages
     wrong = [line for name, path in sorted(modules().items())
              for line in against_layering(name, imports_of(path))]
     assert not wrong, "imports against the layering:\n" + "\n".join(wrong)
@@ -39,7 +46,7 @@ def test_the_fmu_sources_import_nothing_of_the_orchestration():
                     a.name.split(".")[0] == "heli_cosim" for a in node.names):
                 wrong.append(f"{path}: import heli_cosim")
     assert not wrong, "\n".join(wrong)
-    probe = "from ...simulation import master\n"
+    probe = "from ...master import master\n"
     assert ast.parse(probe).body[0].level > 2            # (what the check catches)
 
 
@@ -77,8 +84,10 @@ def test_the_checker_sees_an_upward_import():
                    "def f():\n    from ..cli import main\n",
                    "import heli_cosim.campaigns.cluster\n"):
         assert against_layering("fmi.probe", imports_in("fmi.probe", source)), source
-    assert not against_layering("simulation.probe",
-                                imports_in("simulation.probe", "from ..fmi import values\n"))
+    assert not against_layering("master.probe",
+                                imports_in("master.probe", "from ..fmi import values\n"))
+    assert against_layering("master.probe",
+                            imports_in("master.probe", "from ..helicopter import runner\n"))
 
 
 def test_the_architecture_page_holds_the_picture_of_todays_code():
@@ -86,3 +95,20 @@ def test_the_architecture_page_holds_the_picture_of_todays_code():
     it must be what the code's imports give now."""
     page = ARCHITECTURE.read_text()
     assert mermaid() in page, "regenerate the picture: python tests/layers.py"
+
+
+def test_the_engine_knows_no_helicopter():
+    """The engine's layers import none of the helicopter's, and their files (Python, C and
+    any other) name none of our blocks or their options: any SSP runs on it as ours does."""
+    for name, path in modules().items():
+        if layer(name) in ENGINE:
+            climbing = [t for t in imports_of(path) if layer(t) in HELICOPTER]
+            assert not climbing, f"heli_cosim.{name} imports {climbing}"
+    named = []
+    for room in ENGINE:
+        for path in sorted((PACKAGE / room).rglob("*")):
+            if path.is_file() and path.suffix in (".py", ".c", ".h", ".ssd", ".xml"):
+                for number, line in enumerate(path.read_text().splitlines(), 1):
+                    if OURS.search(line):
+                        named.append(f"{path.relative_to(PACKAGE)}:{number}: {line.strip()}")
+    assert not named, "the engine names the helicopter:\n" + "\n".join(named)

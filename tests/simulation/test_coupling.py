@@ -1,10 +1,10 @@
-"""--coupling ordered | jacobi: the master's two ways of passing values (simulation.master);
+"""--coupling ordered | jacobi: the master's two ways of passing values (master.master);
 the Ecos comparison that pins jacobi down to the digit is in test_engines."""
 import pytest
 
 import heli_cosim
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.master.master import Master
+from heli_cosim.helicopter.runner import make_system
 
 
 def test_an_unknown_coupling_is_refused_by_name():
@@ -45,7 +45,7 @@ def test_an_fmu_that_refuses_steps_past_its_stop_time_runs_under_every_coupling(
     were given. jacobi's clock sums the steps (as Ecos's does): 100 steps of 10 ms end a
     bit past 1 s, so its last step is cut to end on it (it failed at 0.99 s)."""
     from foreign import fmus
-    from heli_cosim.simulation.system import Connection, System
+    from heli_cosim.system.system import Connection, System
     om = fmus("openmodelica")
     system = System({"s1": om["MassSpringSubSystem1"], "s2": om["MassSpringSubSystem2"]},
                     [Connection("s1", "x1", "s2", "x1"), Connection("s2", "x2", "s1", "x2")])

@@ -4,7 +4,7 @@ and their neighbours, subnormals, integers, short decimals and the special value
 import numpy as np
 import pytest
 
-from heli_cosim.simulation import csvformat
+from heli_cosim.output import csvformat
 
 pytestmark = pytest.mark.skipif(csvformat.library() is None, reason="no C compiler")
 

@@ -6,7 +6,7 @@ import pytest
 from fmpy import read_model_description
 
 import heli_cosim
-from heli_cosim.building.python_fmus import BLOCKS, ensure_built
+from heli_cosim.blocks.python_fmus import BLOCKS, ensure_built
 from heli_cosim.cli.main import main
 
 STOP = 60.0          # past the square wave's first edge at 50 s
@@ -84,7 +84,7 @@ def test_validate_accepts_each_fmi3_block(block, kind):
 
 
 def _native(blocks, fmi_version):
-    from heli_cosim.building.native import ensure_native
+    from heli_cosim.blocks.native import ensure_native
     return {b: str(p) for b, p in ensure_native(blocks, fmi_version=fmi_version).items()}
 
 

@@ -13,7 +13,7 @@ import pytest
 from pythonfmu import FmuBuilder
 
 import heli_cosim
-from heli_cosim.building import python_fmus as build
+from heli_cosim.blocks import python_fmus as build
 HERE = Path(__file__).parents[1]      # (tests/)
 
 

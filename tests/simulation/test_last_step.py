@@ -8,10 +8,10 @@ import random
 import numpy as np
 import pytest
 
-from heli_cosim.building.native import ensure_native
-from heli_cosim.simulation.master import Master, last_step
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.blocks.native import ensure_native
+from heli_cosim.master.master import Master, last_step
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.runner import make_system
 
 from ending import ending_plant
 
@@ -112,7 +112,7 @@ def test_openmodelica_fmus_run_6_s_at_1_ms_in_the_ordered_coupling():
     """The public case: OpenModelica 1.21's MassSpringSubSystem1/2 refuse a step past the
     stop time (before: 'doStep failed at t = 5.999 s'); both loops now end on 6 s."""
     from foreign import fmus
-    from heli_cosim.simulation.system import Connection, System
+    from heli_cosim.system.system import Connection, System
     om = fmus("openmodelica")
     system = System({"s1": om["MassSpringSubSystem1"], "s2": om["MassSpringSubSystem2"]},
                     [Connection("s1", "x1", "s2", "x1"), Connection("s2", "x2", "s1", "x2")])

@@ -2,8 +2,8 @@
 import numpy as np
 
 from heli_cosim.cli.main import make_system
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
 
 
 def run(master, stop=3.0):
@@ -118,7 +118,7 @@ def without_feedthrough(fmu, out):
 def test_results_csv_is_the_same_text_from_either_loop(tmp_path):
     """The compiled loop's chunks are written by the CSV writer process with the same
     text as the Python loop's rows."""
-    from heli_cosim.simulation.recorders import CsvRecorder
+    from heli_cosim.output.recorders import CsvRecorder
     system = make_system("square")
     for compiled in (True, False):
         assert Master(system, compiled=compiled).run(
@@ -132,7 +132,7 @@ def test_the_summary_and_figure_series_are_the_same_from_either_loop():
     """LoopRecorder takes the compiled loop's blocks in the same 5000-row chunks as rows
     one by one: the same summary dict and series, to the last bit."""
     import json
-    from heli_cosim.simulation.recorders import LoopRecorder
+    from heli_cosim.helicopter.loop_recorder import LoopRecorder
     system = make_system("square")
     out = {}
     for compiled in (True, False):

@@ -19,10 +19,10 @@ import pytest
 from pythonfmu import FmuBuilder
 
 import heli_cosim
-from heli_cosim.simulation import pacing, realtime
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.realtime import pacing, isolation as realtime
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.helicopter.runner import make_system
 from heli_cosim.cli.main import parser
 from test_cli import cli
 

@@ -7,10 +7,11 @@ import time
 import numpy as np
 import pytest
 
-from heli_cosim.simulation import pacing
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import CsvRecorder, LoopRecorder, MemoryRecorder
-from heli_cosim.simulation.runner import make_system
+from heli_cosim.realtime import pacing
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import CsvRecorder, MemoryRecorder
+from heli_cosim.helicopter.loop_recorder import LoopRecorder
+from heli_cosim.helicopter.runner import make_system
 
 
 def noted_pacer(**arrays):

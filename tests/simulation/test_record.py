@@ -11,8 +11,8 @@ import pytest
 from heli_cosim import simulate
 from heli_cosim.cli.main import main, make_system
 from heli_cosim.errors import HeliCosimError, UsageError
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
 
 
 def recorded(system, record, compiled=True, stop=3.0, every=1):

@@ -6,8 +6,8 @@ import pytest
 
 from heli_cosim.analysis.tracking import LOOP_COLUMNS, MOTOR_COLUMNS, errors, steady_mask, summary
 from heli_cosim.analysis.decimate import extremes, thinned
-from heli_cosim.simulation.recorders import LoopRecorder
-from heli_cosim.simulation.series import COLUMNS, FigureSeries
+from heli_cosim.helicopter.loop_recorder import LoopRecorder
+from heli_cosim.helicopter.series import COLUMNS, FigureSeries
 
 LIMITS = (-16.55, 16.55)
 
@@ -180,7 +180,7 @@ def test_a_failed_write_of_the_rows_is_named_and_the_rows_before_it_are_kept(tmp
     """The compiled loop's chunks are written by the recorder's thread; if a write fails
     (a full disk), the recorder keeps the failure and the time of its last row, and the
     rows written before it are in the file, whole (a real full disk: test_faults.py)."""
-    from heli_cosim.simulation import csvformat, recorders
+    from heli_cosim.output import csvformat, recorders
     written = []
     real = csvformat.rows_text
 
@@ -224,7 +224,7 @@ def test_the_csv_of_a_run_faster_than_its_writer_is_the_text_of_row_by_row(tmp_p
     reuses the buffer they come in); a row recorded one by one after them goes after
     them: the file is the same text, in the same order, as every row recorded one by
     one."""
-    from heli_cosim.simulation.recorders import CsvRecorder
+    from heli_cosim.output.recorders import CsvRecorder
     rng = np.random.default_rng(7)
     blocks = [np.column_stack([np.arange(k, k + 500) * 0.01, rng.standard_normal((500, 3)),
                                np.full(500, -0.0), rng.random(500) * 1e-300])

@@ -37,9 +37,9 @@ from pathlib import Path
 import pytest
 
 from heli_cosim.cli.main import main
-from heli_cosim.simulation.master import Master
-from heli_cosim.simulation.recorders import MemoryRecorder
-from heli_cosim.simulation.system import System
+from heli_cosim.master.master import Master
+from heli_cosim.output.recorders import MemoryRecorder
+from heli_cosim.system.system import System
 
 FMU_VARIABLE = "HELI_COSIM_REFERENCE_CLOCKS_FMU"
 CSV_VARIABLE = "HELI_COSIM_SCS_SYNCHRONOUS_CSV"

@@ -1,4 +1,4 @@
-"""The strict SSP 1.0 / 2.0 reader (heli_cosim.simulation.ssd) on archives the tests
+"""The strict SSP 1.0 / 2.0 reader (heli_cosim.system.ssd) on archives the tests
 write: hand-written SSD, SSV and SSM files zipped with dummy FMU files (reading the
 structure opens no FMU), and our own exported archive."""
 import math
@@ -9,8 +9,8 @@ import pytest
 
 from heli_cosim.cli.main import main
 from heli_cosim.errors import HeliCosimError
-from heli_cosim.simulation.ssd import SsdError, read_structure
-from heli_cosim.simulation.ssp import read_ssp
+from heli_cosim.system.ssd import SsdError, read_structure
+from heli_cosim.ssp.archive import read_ssp
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '

@@ -10,7 +10,7 @@ from fmpy.ssp.ssd import read_ssd, read_ssv
 
 from heli_cosim.analysis.tracking import summary
 from heli_cosim.cli.main import main
-from heli_cosim.simulation.ssp import NS, PARAMETERS
+from heli_cosim.ssp.archive import NS, PARAMETERS
 
 from test_cli import cli
 
@@ -90,7 +90,7 @@ def test_names_are_identifiers_and_the_oms_step_annotation(square_ssp):
 def test_run_system_reads_the_step_from_either_annotation(square_ssp, tmp_path):
     """An archive with only the OMSimulator annotation (as OMSimulator writes them) runs
     at its step too."""
-    from heli_cosim.simulation.ssp import OpenedSSP
+    from heli_cosim.ssp.archive import OpenedSSP
     with zipfile.ZipFile(square_ssp) as z:
         items = {name: z.read(name) for name in z.namelist()}
     text = items["SystemStructure.ssd"].decode()
@@ -134,7 +134,7 @@ def test_fmpy_simulates_the_archive_to_the_end(square_ssp):
 
 
 def test_export_with_overrides_and_a_replaced_block(tmp_path, capsys, fmus):
-    from heli_cosim.building.native import build_native_plant
+    from heli_cosim.blocks.native import build_native_plant
     native = build_native_plant(tmp_path / "native", fmus["plant"])
     archive = tmp_path / "custom.ssp"
     code, _, err = cli(capsys, "export-ssp", archive, "--mission", "hover", "--no-rcita",
@@ -177,7 +177,7 @@ def test_a_users_archive_with_inline_component_parameters(fmus, tmp_path, capsys
     """An archive written by hand as another tool would: our SSD as it ships, parameter
     values inline on a component, no step annotation. run --system takes it; the mission
     is read from the reference block's parameter."""
-    from heli_cosim.simulation.system import SYSTEM_STRUCTURE
+    from heli_cosim.helicopter.structure import SYSTEM_STRUCTURE
     text = SYSTEM_STRUCTURE.read_text()
     inline = """<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
       <ssv:ParameterSet version="1.0" name="hover"><ssv:Parameters>
@@ -209,7 +209,7 @@ def test_a_users_archive_with_inline_component_parameters(fmus, tmp_path, capsys
 def test_an_archive_of_another_system_runs_without_the_loop_summary(fmus, tmp_path, capsys):
     """A user's archive with other component names: it runs; no tracking summary."""
     from heli_cosim.cli.main import make_system
-    from heli_cosim.simulation.ssp import Experiment, export_ssp
+    from heli_cosim.ssp.archive import Experiment, export_ssp
     system = make_system("hover")
     system.components = {"ref": fmus["reference"]}
     system.connections = []

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from heli_cosim.building.python_fmus import BLOCKS
+from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.fmi.component import ERROR, Component, ComponentError, fmu_message
 from helpers import open_block
 

@@ -4,7 +4,7 @@ import zipfile
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim.building.python_fmus import BLOCKS
+from heli_cosim.blocks.python_fmus import BLOCKS
 
 from test_cli import cli
 

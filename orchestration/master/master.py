@@ -55,7 +55,6 @@ from ..fmi.instances import make_component
 from ..fmi.together import bind
 from ..fmi.values import element_names, size
 from .interrupt import is_interruption
-from .realtime import isolated
 from .selection import Rows, Selection
 
 
@@ -653,8 +652,7 @@ class Master:
                 r.open(self.columns)
             if pacer is not None:
                 pacer.begin(n, list(self.components))
-                isolation = stack.enter_context(isolated(**pacer.isolation))
-                pacer.isolation_report = isolation.report
+                stack.enter_context(pacer.isolated())
             if self.compiled and stepper.applicable(self) and \
                     (pacer is None or stepper.pacing() is not None):
                 self.loop_used = "compiled"

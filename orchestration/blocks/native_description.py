@@ -28,7 +28,7 @@ from ..version import __version__
 from ..fmus.common.facade import has_model_exchange
 from .description import PYTHON_ONLY_NOTE, add_model_exchange, add_unit
 from .python_fmus import facade_class
-from .toolchain import BuildError
+from ..building.toolchain import BuildError
 
 
 def native_description(block, python_fmu, guid, identifier, source_names, compiler_name):

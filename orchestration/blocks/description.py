@@ -20,7 +20,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from ..version import __version__
-from .toolchain import BuildError
+from ..building.toolchain import BuildError
 from ..fmus.common.facade import TIME, TIME_UNIT     # FMI 3.0's independent variable
 from ..fmus.common.facade import has_model_exchange, output_states, state_derivatives
 

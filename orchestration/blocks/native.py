@@ -25,10 +25,10 @@ from ..cache import cache_dir, ensure, is_fmu_whole, remembered, writing
 from ..version import __version__
 from .native_description import (build_description, fmi3_description, native_description,
                                  variables_header)
-from . import platforms as targets
+from ..building import platforms as targets
 from .python_fmus import (BLOCKS, CBUILD_SOURCE, DESCRIPTION_SOURCE, FMU_SOURCES, ensure_built,
                           facade_class)
-from .toolchain import BuildError, compile_shared, compiler, fmi_headers
+from ..building.toolchain import BuildError, compile_shared, compiler, fmi_headers
 
 COMMON_SOURCES = FMU_SOURCES / "common" / "native"
 # FMI version -> the plumbing file that maps its calls onto instance.c, and its headers
@@ -73,7 +73,7 @@ def native_digest(block, python_fmu, fmi_version="2.0", platforms=None, clocked=
     the same sources (GUID, date), so that rebuilding the Python FMU does not rebuild the
     native one."""
     head = (f"{__version__} native {block} FMI {fmi_version} {'clocked ' if clocked else ''}"
-            f"{','.join(checked_platforms(platforms))}")
+            f"{','.join(targets.checked_platforms(platforms))}")
     sources = block_sources(block, fmi_version)
     built_from = [Path(targets.__file__), *sources, Path(__file__), CBUILD_SOURCE,
                   Path(__file__).with_name("native_description.py"), DESCRIPTION_SOURCE,
@@ -104,25 +104,6 @@ def standard(fmi_version):
     if key not in PLUMBING:
         raise BuildError(f"native FMUs are FMI {' or '.join(PLUMBING)}, not {fmi_version}")
     return key
-
-
-def checked_platforms(platforms=None):
-    """The platform names of ``platforms`` (names, FMI 2.0 folders, "all", or a
-    comma-separated text of them), in build order; None: this machine's alone."""
-    if platforms is None:
-        here = targets.this_platform()
-        if here is None:
-            raise BuildError("this machine is none of the native FMUs' platforms "
-                             f"({', '.join(p.name for p in targets.PLATFORMS)}): name them")
-        return (here.name,)
-    if isinstance(platforms, str):
-        platforms = [p.strip() for p in platforms.split(",") if p.strip()]
-    if list(platforms) == ["all"]:
-        platforms = [p.name for p in targets.PLATFORMS]
-    names = [targets.platform_named(p).name for p in platforms]
-    if not names:
-        raise BuildError("no platform named to build for")
-    return tuple(p.name for p in targets.PLATFORMS if p.name in names)
 
 
 def _binaries(identifier, sources, out_dir, fmi_version, platforms):
@@ -191,7 +172,7 @@ def write_native(block, path, python_fmu, fmi_version="2.0", platforms=None, clo
     fmi_version = standard(fmi_version)
     if clocked:
         check_clocked(block, fmi_version)
-    platforms = checked_platforms(platforms)
+    platforms = targets.checked_platforms(platforms)
     identifier = native_identifier(block, clocked)
     root = native_description(block, python_fmu, str(uuid.uuid4()), identifier,
                               [p.name for p in block_sources(block) if p.suffix == ".c"],
@@ -232,7 +213,7 @@ def ensure_native(blocks=None, fmi_version="2.0", platforms=None, clocked=False)
     blocks = tuple(blocks or (CLOCKED_BLOCKS if clocked else BLOCKS))
     for block in blocks if clocked else ():
         check_clocked(block, fmi_version)
-    platforms = checked_platforms(platforms)
+    platforms = targets.checked_platforms(platforms)
     suffix = ("" if fmi_version == "2.0" else "-fmi3") + ("-clocked" if clocked else "")
     python_fmus = ensure_built(blocks)
     paths = {}

@@ -13,6 +13,7 @@ run's bit for bit (tested). A point released more than LATE_S after its due time
 a run that cannot keep up (``shortfall``: below 99 % of the factor, or a whole step late)
 is reported in one line and goes on.
 """
+import contextlib
 import math
 import time
 from pathlib import Path
@@ -22,6 +23,7 @@ import numpy as np
 from ..errors import UsageError
 from ..fmi.component import ComponentError
 from . import lateness
+from .isolation import isolated
 
 SPIN_S = 0.3e-3       # the last part of a wait is spun, not slept
 LATE_S = 1e-3         # a point released later than this after its due time is late
@@ -116,6 +118,14 @@ class Pacer:
         self._last_k = 0
         self.names = []
         self.begin(0)
+
+    @contextlib.contextmanager
+    def isolated(self):
+        """``with pacer.isolated():`` the loop's thread isolated as asked (isolation.py),
+        its report kept for the figures."""
+        with isolated(**self.isolation) as isolation:
+            self.isolation_report = isolation.report
+            yield isolation
 
     @property
     def miss_limit(self):

@@ -14,7 +14,7 @@ the figure: its painter does its imports (and warms up its fonts and renderer) o
 other core while the run goes, and draws as soon as the series arrives. Where the painter
 cannot start or fails before it has the job, the figure is drawn in this process.
 
-    python -m heli_cosim.simulation.painter [--nice]    (reads one job, a JSON line, from
+    python -m heli_cosim.helicopter.painter [--nice]    (reads one job, a JSON line, from
                                                         standard input; --nice: niceness 10)
 """
 import json
@@ -33,7 +33,7 @@ def _start(background):
     nothing of it holds our standard output."""
     try:
         return subprocess.Popen(
-            [sys.executable, "-m", "heli_cosim.simulation.painter"]
+            [sys.executable, "-m", "heli_cosim.helicopter.painter"]
             + (["--nice"] if background else []), stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL, stderr=None if background else subprocess.PIPE,
             text=True, start_new_session=True)   # Ctrl-C is the run's to handle, not its own

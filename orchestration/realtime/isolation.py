@@ -237,7 +237,7 @@ def probe(seconds, priority=None, cpu=None, period=0.01, window=0.005, threshold
     meets); None without the compiled stepper. No paced run here can be released closer
     to its deadlines than these."""
     import numpy as np
-    from .stepper import library
+    from ..master.stepper import library
     lib = library()
     if lib is None:
         return None

@@ -26,8 +26,8 @@ from fmpy.ssp.ssd import read_ssd          # (its SSP 1.0 schema checks what we 
 from ..version import __version__
 from ..fmi.values import kind as value_kind, unsupported
 from ..fmi import bounded
-from .ssd import SsdError, read_structure
-from .system import System, SystemDescriptionError, connections_of
+from ..system.ssd import SsdError, read_structure
+from ..system.system import System, SystemDescriptionError, connections_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

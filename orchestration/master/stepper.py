@@ -89,7 +89,7 @@ def library():
         return _LIBRARY[0]
     if compiler() is None or not SOURCE.is_file():
         return None
-    from ..building.python_fmus import cached_library
+    from ..building.toolchain import cached_library
     digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
     try:
         path = cached_library(f"stepper-{digest}", [SOURCE])

@@ -29,10 +29,10 @@ from pathlib import Path
 import fmpy
 
 from ..version import __version__
-from . import toolchain as cbuild
+from ..building import toolchain as cbuild
 from .. import fmus
 from ..cache import cache_dir, ensure, is_elf_whole, is_fmu_whole, remembered, writing
-from .toolchain import BuildError, compile_shared, compiler
+from ..building.toolchain import BuildError, cached_library, compile_shared, compiler
 from ..fmus.common.facade import has_model_exchange
 
 FMI_VERSIONS = (2, 3)
@@ -243,14 +243,6 @@ def launcher_binary(fmi_version=2):
     suffix = "" if fmi_version == 2 else f"-fmi{fmi_version}"
     files = [LAUNCHER_SOURCE.with_name(name) for name in LAUNCHER_FILES[fmi_version]]
     return cached_library(f"launcher{suffix}-{digest}", files, ["dl", "pthread"], "launcher.so")
-
-
-def cached_library(name, sources, libraries=(), file_name="lib.so"):
-    """A shared library compiled from ``sources`` once into the cache folder ``name``,
-    by one process at a time (cache.ensure)."""
-    return ensure(cache_dir() / name / file_name,
-                  lambda path: compile_shared(sources, path, libraries=libraries),
-                  is_elf_whole)
 
 
 def _python_record():

@@ -13,19 +13,20 @@ import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..building import python_fmus as build
+from ..blocks import python_fmus as build
 from ..cache import writing
 from ..fmi import values
 from ..analysis.tracking import MISSIONS
 from ..analysis.verdict import lost_warning
 from ..errors import UsageError
-from .clocking import whole_steps
-from .master import Master, checked_coupling
-from .pacing import Pacer, checked_factor, checked_policy
-from .realtime import background_process, checked as checked_isolation, checked_spin
-from .recorders import CsvRecorder, LoopRecorder, MemoryRecorder
-from .selection import Selection
-from .system import read_system
+from ..master.clocking import whole_steps
+from ..master.master import Master, checked_coupling
+from ..realtime.pacing import Pacer, checked_factor, checked_policy
+from ..realtime.isolation import background_process, checked as checked_isolation, checked_spin
+from ..output.recorders import CsvRecorder, MemoryRecorder
+from .loop_recorder import LoopRecorder
+from ..master.selection import Selection
+from .structure import read_loop
 
 DEFAULT_STEP = 0.01
 
@@ -81,7 +82,7 @@ def our_fmus(native=False, fmi_version=2, platforms=None, clocked=False):
                          "are native only (pythonfmu3 declares no clocks): give --native "
                          "--fmi-version 3")
     if native:
-        from ..building.native import ensure_native
+        from ..blocks.native import ensure_native
         fmus = ensure_native(fmi_version=fmi_version, platforms=platforms)
         if clocked:
             fmus.update(ensure_native(fmi_version=fmi_version, platforms=platforms,
@@ -97,7 +98,7 @@ def make_system(mission, rcita=True, sets=(), replaces=(), native=False, fmi_ver
     replacement FMU may be of either version."""
     if mission not in MISSIONS:
         raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
-    system = read_system(fmus=our_fmus(native, fmi_version, platforms, clocked))
+    system = read_loop(fmus=our_fmus(native, fmi_version, platforms, clocked))
     _replace(system, replaces)
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
     system.set_parameter("position_ctrl", "rcita", rcita)
@@ -159,7 +160,7 @@ def opened_system(mission=None, rcita=None, sets=(), replaces=(), archive=None, 
         raise UsageError(f"--fmi-version {fmi_version} chooses our own FMUs; an archive "
                          f"(--system) brings its own: export it with export-ssp "
                          f"--fmi-version {fmi_version}")
-    from .ssp import OpenedSSP               # (only an archive's run needs it: SSP, lxml)
+    from ..ssp.archive import OpenedSSP               # (only an archive's run needs it: SSP, lxml)
     with OpenedSSP(archive, ssd_name) as (system, experiment):
         _replace(system, replaces)
         if rcita is not None:
@@ -417,7 +418,7 @@ def simulate_system(system, mission, stop_time, step_size, out_dir, label, recor
             for line in pacer.warnings() if warn and pacer.missed is None else ():
                 warn(line)
             if out_dir is not None:
-                from .pacing_figure import plot_pacing
+                from ..realtime.pacing_figure import plot_pacing
                 _written_or_told(lambda: plot_pacing(pacer, out_dir / "pacing.png", label),
                                  warn)
         if out_dir is not None:

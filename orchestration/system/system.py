@@ -31,7 +31,6 @@ from ..errors import HeliCosimError
 from ..fmi.values import mismatch, narrowing, unfit, unsupported
 from .ssd import read_structure
 
-SYSTEM_STRUCTURE = Path(__file__).with_name("SystemStructure.ssd")
 _NAMES = {}                # FMU file version -> its member names
 
 
@@ -391,7 +390,7 @@ def connections_of(structure):
                        link.transformation, link.unit) for link in structure.connections]
 
 
-def read_system(ssd_file=SYSTEM_STRUCTURE, fmus=None):
+def read_system(ssd_file, fmus=None):
     """System from an SSD file. ``fmus`` maps each component to its FMU path (defaults to
     the component's source, relative to the SSD's folder)."""
     ssd_file = Path(ssd_file)

@@ -1,0 +1,5 @@
+"""SSP archives in and out: an archive opened for a run (its FMUs extracted, its parameter
+sets applied) and a system written as one (``archive``).
+
+May import: errors, cache, version, fmi, building, system
+"""
