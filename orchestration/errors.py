@@ -5,6 +5,7 @@ fit together, a failed build) is a ``HeliCosimError``, so that a script catches 
 the command line prints the same message as its one-line error. This module imports
 nothing of ours, so that ``import heli_cosim`` stays cheap.
 """
+import difflib
 import errno
 
 
@@ -35,3 +36,10 @@ def is_machine_fault(error):
     not bad input; the same input runs once there is room."""
     return isinstance(error, OSError) and error.errno in MACHINE_FAULTS
 
+
+
+def did_you_mean(name, known):
+    """"; did you mean 'x'?" where one of the names ``known`` is close to ``name`` (a
+    misspelling), else "": the tail of an error line naming something unknown."""
+    near = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return f"; did you mean '{near[0]}'?" if near else ""

@@ -18,6 +18,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import did_you_mean
 from .toolchain import BuildError
 
 from .toolchain import BuildError
@@ -83,7 +84,8 @@ def platform_named(name):
     if len(folders) == 1:
         return folders[0]
     raise ToolchainError(f"unknown platform '{name}'; known: "
-                         f"{', '.join(p.name for p in PLATFORMS)}")
+                         f"{', '.join(p.name for p in PLATFORMS)}"
+                         f"{did_you_mean(name, [p.name for p in PLATFORMS] + ['all'])}")
 
 
 def this_platform():

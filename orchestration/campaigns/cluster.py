@@ -88,7 +88,7 @@ def dask_client(workers=None, scheduler=None, tls=None):
     else:
         n = workers or os.cpu_count() or 1
         if n < 1:
-            raise ValueError(f"--workers must be at least 1, got {n}")
+            raise UsageError(f"--workers must be at least 1, got {n}")
         cluster = local_cluster(n)
         client = Client(cluster)
         try:

@@ -40,7 +40,7 @@ DISTURBANCE_AXES = ("e", "p", "t")
 def draw(seed, run, spread):
     """The plant parameters of run ``run`` of the campaign ``seed``."""
     if not 0 <= spread < 1:
-        raise ValueError(f"--spread must be in [0, 1), got {spread:g}")
+        raise UsageError(f"--spread must be in [0, 1), got {spread:g}")
     rng = np.random.default_rng([int(seed), int(run)])
     plant = {}
     for name in COEFFICIENTS:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UsageError
+from ..errors import UsageError, did_you_mean
 from .flight import Cluster, Flight, fly_cases, prepared
 from .journal import Journal
 from .montecarlo import table_columns
@@ -32,9 +32,9 @@ def parse_values(text):
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise ValueError(f"--values '{text}': expected numbers separated by commas") from None
+        raise UsageError(f"--values '{text}': expected numbers separated by commas") from None
     if len(values) < 2 or any(not (math.isfinite(v) and v > 0) for v in values):
-        raise ValueError(f"--values '{text}': at least two positive values are needed")
+        raise UsageError(f"--values '{text}': at least two positive values are needed")
     return values
 
 
@@ -45,7 +45,7 @@ def parse_couple(text, parameter):
     match = re.fullmatch(r"\s*([A-Za-z_]\w*)\s*=\s*([0-9.eE+-]+)?\s*\*?\s*([A-Za-z_]\w*)\s*",
                          text)
     if not match or match.group(3) not in (swept.split("_")[0], swept):
-        raise ValueError(f"--couple '{text}': expected NAME=FACTOR{swept.split('_')[0]}, "
+        raise UsageError(f"--couple '{text}': expected NAME=FACTOR{swept.split('_')[0]}, "
                          f"e.g. f=5{swept.split('_')[0]}")
     name, factor = match.group(1), float(match.group(2) or 1.0)
     suffix = swept[len(swept.split("_")[0]):]
@@ -115,7 +115,8 @@ def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=F
     ``out`` holds, flying only its missing values)."""
     flight, cluster = flight or Flight(mission="hover"), cluster or Cluster()
     if parameter not in CHANNELS:
-        raise UsageError(f"--parameter {parameter}: the sweep knows {', '.join(CHANNELS)}")
+        raise UsageError(f"--parameter {parameter}: the sweep knows {', '.join(CHANNELS)}"
+                         f"{did_you_mean(parameter, CHANNELS)}")
     values = parse_values(values if isinstance(values, str) else
                           ",".join(str(v) for v in values))
     couples = [parse_couple(text, parameter) for text in couple]

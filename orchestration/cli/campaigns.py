@@ -1,9 +1,11 @@
 """``heli-cosim montecarlo`` and ``heli-cosim sweep``: their options parsed into a Flight
 and a Cluster, the campaign functions called (heli_cosim.campaigns), the results printed."""
+import functools
 import signal
 import sys
 from pathlib import Path
 
+from ..campaigns.cluster import ClusterLost
 from ..campaigns.flight import Cluster, Flight
 from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
 from ..campaigns.montecarlo import montecarlo
@@ -42,6 +44,20 @@ def _interrupted(report, total, table):
     return 128 + signal.Signals[name]
 
 
+def _cluster_kept(command):
+    """A campaign whose Dask cluster went away part way failed there, neither bad input
+    nor a fault of ours: one line, exit 1 (its rows kept; --resume flies the rest)."""
+    @functools.wraps(command)
+    def run(args):
+        try:
+            return command(args)
+        except ClusterLost as error:
+            print(f"heli-cosim: {error}", file=sys.stderr)
+            return 1
+    return run
+
+
+@_cluster_kept
 def cmd_montecarlo(args):
     done = montecarlo(args.out, args.runs, args.spread, args.seed, flight_of(args),
                       cluster_of(args), args.resume)
@@ -57,6 +73,7 @@ def cmd_montecarlo(args):
     return 0
 
 
+@_cluster_kept
 def cmd_sweep(args):
     done = sweep(args.out, args.parameter, args.values, args.couple, flight_of(args),
                  cluster_of(args), args.resume)
@@ -76,6 +93,7 @@ def cmd_sweep(args):
     return 0 if all(r["status"] == "completed" for r in rows) else 1
 
 
+@_cluster_kept
 def cmd_steps(args):
     done = steps(args.out, args.steps, flight_of(args), cluster_of(args), args.resolution,
                  args.resume)

@@ -20,6 +20,8 @@ from ..master.master import COUPLINGS
 from ..helicopter.runner import (DEFAULT_STEP, chosen_implementations, make_system, multirate,
                                  run, run_times as _run_times)
 from ..version import __version__
+from .internal import EXIT_INTERNAL, internal_error_line
+from .parsing import Parser
 
 
 def _cmd_build(args):
@@ -291,9 +293,9 @@ def _add_fmi_version(p, verb):
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="heli-cosim", description=__doc__.split("\n")[0])
+    p = Parser(prog="heli-cosim", description=__doc__.split("\n")[0])
     p.add_argument("--version", action="version", version=f"heli-cosim {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     b = sub.add_parser("build", help="build the four FMUs and print their paths")
     b.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
     b.add_argument("--native", action="store_true",
@@ -438,12 +440,16 @@ def main(argv=None):
     try:
         _apply_unpacked_size(args)
         return _exit_after_fatal(args.run(args))
-    except (HeliCosimError, ValueError, RuntimeError, OSError) as error:
+    except (HeliCosimError, OSError) as error:     # bad input, or the machine's fault
         print(f"heli-cosim: error: {error_line(error)}", file=sys.stderr)
         return 1 if is_machine_fault(error) else 2
     except KeyboardInterrupt:           # Ctrl-C outside a run's own handling
         print("heli-cosim: interrupted", file=sys.stderr)
         return 130
+    except Exception as error:          # no check of ours raised it: a bug of ours
+        print(f"heli-cosim: {internal_error_line(error, getattr(args, 'out', None), argv)}",
+              file=sys.stderr)
+        return EXIT_INTERNAL
     finally:
         if args.run is _cmd_run:
             from ..helicopter import painter

@@ -18,7 +18,7 @@ from ..cache import writing
 from ..fmi import values
 from ..analysis.tracking import MISSIONS
 from ..analysis.verdict import lost_warning
-from ..errors import UsageError
+from ..errors import UsageError, did_you_mean
 from ..master.clocking import whole_steps
 from ..master.master import Master, checked_coupling
 from ..realtime.pacing import Pacer, checked_factor, checked_policy
@@ -49,7 +49,8 @@ def _typed(system, component, variable, text):
     var = next((v for v in md.modelVariables if v.name == variable), None)
     if var is None:
         raise UsageError(f"--set {component}.{variable}: {component} has no variable "
-                         f"'{variable}'")
+                         f"'{variable}'"
+                         f"{did_you_mean(variable, [v.name for v in md.modelVariables])}")
     if var.type == "Clock":
         try:
             return float(text)
@@ -97,7 +98,8 @@ def make_system(mission, rcita=True, sets=(), replaces=(), native=False, fmi_ver
     binaries for ``platforms``) of that FMI version, a mission and overrides; a
     replacement FMU may be of either version."""
     if mission not in MISSIONS:
-        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
+        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}"
+                         f"{did_you_mean(mission, MISSIONS)}")
     system = read_loop(fmus=our_fmus(native, fmi_version, platforms, clocked))
     _replace(system, replaces)
     system.set_parameter("reference", "mission", MISSIONS[mission]["code"])
@@ -117,7 +119,8 @@ def _set(system, sets):
         component, variable, value = _parse_assignment(text, "--set")
         if component not in system.components:
             raise UsageError(f"--set {component}.{variable}: unknown component '{component}'; "
-                             f"the system has {', '.join(system.components)}")
+                             f"the system has {', '.join(system.components)}"
+                             f"{did_you_mean(component, system.components)}")
         system.set_parameter(component, variable, _typed(system, component, variable, value))
 
 
@@ -185,7 +188,8 @@ def isolated(system, isolate, call_timeout=None):
     for name in names:
         if name != "all" and name not in system.components:
             raise UsageError(f"--isolate {name}: unknown component; the system has "
-                             f"{', '.join(system.components)} (or all)")
+                             f"{', '.join(system.components)} (or all)"
+                             f"{did_you_mean(name, list(system.components) + ['all'])}")
     system.isolated = set(names)
 
 
@@ -195,7 +199,8 @@ def multirate(system, component_steps, step):
     for name, H in dict(component_steps or {}).items():
         if name not in system.components:
             raise UsageError(f"--step-size {name}={H:g}: unknown component; the system has "
-                             f"{', '.join(system.components)}")
+                             f"{', '.join(system.components)}"
+                             f"{did_you_mean(name, system.components)}")
         if whole_steps(H, step) is None:
             raise UsageError(f"--step-size {name}={H:g}: a component's step must be a "
                              f"positive whole multiple of the base step {step:g} s")
@@ -211,10 +216,11 @@ def chosen_implementations(system, implementations):
         name, kind = name.strip(), kind.strip()
         if name not in system.components:
             raise UsageError(f"--implementation {name}={kind}: unknown component; the "
-                             f"system has {', '.join(system.components)}")
+                             f"system has {', '.join(system.components)}"
+                             f"{did_you_mean(name, system.components)}")
         if kind not in IMPLEMENTATIONS:
             raise UsageError(f"--implementation {name}={kind}: the interfaces are "
-                             f"{', '.join(IMPLEMENTATIONS)}")
+                             f"{', '.join(IMPLEMENTATIONS)}{did_you_mean(kind, IMPLEMENTATIONS)}")
         system.implementations[name] = kind
         system.interface(name)               # (one the FMU lacks: refused naming both)
 
@@ -238,7 +244,8 @@ def solved_together(system, groups, warn=None):
         for name in together.names:
             if name not in system.components:
                 raise UsageError(f"{option}: {name}: unknown component; the system has "
-                                 f"{', '.join(system.components)}")
+                                 f"{', '.join(system.components)}"
+                                 f"{did_you_mean(name, system.components)}")
             if name in seen:
                 raise UsageError(f"{option}: {name} is solved together with "
                                  f"{', '.join(seen[name].names)} already "
@@ -289,7 +296,8 @@ def run_times(mission, stop_time=None, step_size=None, experiment=None):
     if stop_time is not None and not stop_time > 0:
         raise UsageError(f"--stop-time must be positive, got {stop_time:g}")
     if mission not in MISSIONS:
-        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}")
+        raise UsageError(f"unknown mission '{mission}'; known: {', '.join(MISSIONS)}"
+                         f"{did_you_mean(mission, MISSIONS)}")
     stop_default = experiment.stop_time if experiment and experiment.stop_time else None
     step_default = experiment.step_size if experiment and experiment.step_size else None
     return (stop_time or stop_default or MISSIONS[mission]["stop_time"],

@@ -50,6 +50,7 @@ import time as _time
 from dataclasses import dataclass
 
 from . import clocking, stepper
+from ..errors import UsageError
 from ..fmi.component import ComponentError, IgnoredValueError, SimulationEnded
 from ..fmi.instances import make_component
 from ..fmi.together import bind
@@ -66,9 +67,9 @@ COUPLINGS = ("ordered", "jacobi", "jacobi-ns")
 
 
 def checked_coupling(coupling):
-    """``coupling`` if it is one the master knows; a ValueError naming them otherwise."""
+    """``coupling`` if it is one the master knows; a UsageError naming them otherwise."""
     if coupling not in COUPLINGS:
-        raise ValueError(f"coupling '{coupling}': the master knows {', '.join(COUPLINGS)}")
+        raise UsageError(f"coupling '{coupling}': the master knows {', '.join(COUPLINGS)}")
     return coupling
 
 
@@ -189,11 +190,11 @@ class Master:
                  keep_instances=False, compiled=True, coupling="ordered", watch=None,
                  allow_ignored_values=False, component_steps=None, record=None):
         if not step_size > 0:
-            raise ValueError(f"step size must be positive, got {step_size}")
+            raise UsageError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
-            raise ValueError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
+            raise UsageError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
         if not loop_tolerance >= 0:
-            raise ValueError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
+            raise UsageError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
         self.system = system
         self.coupling = checked_coupling(coupling)
         # stepper.Watch, kept current (point, component, call) where another process
@@ -273,10 +274,10 @@ class Master:
                 continue
             m = clocking.whole_steps(H, self.step_size)
             if m is None:
-                raise ValueError(f"{name}: its communication step {H:g} s is no whole "
+                raise UsageError(f"{name}: its communication step {H:g} s is no whole "
                                  f"multiple of the base step {self.step_size:g} s")
             if m > 1 and self.components[name].has_clocks:
-                raise ValueError(f"{name}: an FMU with clocks steps at the base step "
+                raise UsageError(f"{name}: an FMU with clocks steps at the base step "
                                  f"(its clocks give its rate), not {H:g} s")
             rates[name] = m
         return rates
@@ -329,14 +330,14 @@ class Master:
             if self.coupling == "jacobi":    # (re-read after the feed, as Ecos records)
                 self._reread = [n for n, through in self._feedthrough.items() if through]
             if self._clocked:
-                raise ValueError(f"{', '.join(self._clocked)}: FMUs with clocks run in the "
+                raise UsageError(f"{', '.join(self._clocked)}: FMUs with clocks run in the "
                                  f"ordered coupling, not {self.coupling} (a tick's inputs, "
                                  "activation and outputs belong to one point)")
             self._plan = [([name], False) for name in self.components]
             self._feedthrough = dict.fromkeys(self.components, False)
         for group, is_loop in self._plan:      # (a cycle of clock connections is one too)
             if is_loop and any(name in self._clocked for name in group):
-                raise ValueError(f"algebraic loop through {', '.join(group)}, with clocks: "
+                raise UsageError(f"algebraic loop through {', '.join(group)}, with clocks: "
                                  "the master does not iterate a clocked FMU's tick")
         self._tick_columns = [(c.name, clock.name) for c in comps for clock in c.clocks]
         self.clock_ticks = {f"{n}.{clock}": 0 for n, clock in self._tick_columns}
@@ -631,9 +632,9 @@ class Master:
         runs (an absolute-deadline sleep per point), else in the Python loop; the loop
         runs inside the pacer's real-time isolation (realtime.Isolation)."""
         if not stop_time > start_time:
-            raise ValueError(f"stop time must be after the start time, got {stop_time}")
+            raise UsageError(f"stop time must be after the start time, got {stop_time}")
         if record_every < 1:
-            raise ValueError(f"record every N-th point needs N >= 1, got {record_every}")
+            raise UsageError(f"record every N-th point needs N >= 1, got {record_every}")
         h = self.step_size
         n = int(round((stop_time - start_time) / h))
         t = start_time

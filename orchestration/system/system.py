@@ -27,7 +27,7 @@ from ..fmi.clocks import (attributes as clock_attributes, has_clocks, variabilit
 from ..fmi.component import ComponentError, load_model_description
 from ..fmi.instances import chosen_interface
 from ..fmi.standards import standard
-from ..errors import HeliCosimError
+from ..errors import HeliCosimError, did_you_mean
 from ..fmi.values import mismatch, narrowing, unfit, unsupported
 from .ssd import read_structure
 
@@ -116,14 +116,14 @@ class System:
         if component not in self.components:
             raise SystemDescriptionError(
                 f"unknown component '{component}'; the system has "
-                f"{', '.join(self.components)}")
+                f"{', '.join(self.components)}{did_you_mean(component, self.components)}")
         self.parameters.setdefault(component, {})[variable] = value
 
     def replace(self, component, path):
         if component not in self.components:
             raise SystemDescriptionError(
                 f"cannot replace '{component}': no such component; the system "
-                f"has {', '.join(self.components)}")
+                f"has {', '.join(self.components)}{did_you_mean(component, self.components)}")
         self.components[component] = Path(path)
         self.description(component)          # a missing or corrupt FMU is named now
 

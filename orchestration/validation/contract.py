@@ -8,6 +8,7 @@ system does not feed.
 """
 from dataclasses import dataclass
 
+from ..errors import UsageError, did_you_mean
 from ..blocks.python_fmus import BLOCKS, facade_class
 from ..helicopter.structure import read_loop
 
@@ -28,7 +29,8 @@ class Port:
 def block_contract(block):
     """The ports a replacement for ``block`` must have, inputs first."""
     if block not in BLOCKS:
-        raise ValueError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
+        raise UsageError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}"
+                         f"{did_you_mean(block, BLOCKS)}")
     system = read_loop()
     facade = facade_class(block)
     declared = {v.name: v for v in (*facade.inputs, *facade.outputs)}
