@@ -15,12 +15,37 @@ LOOP_COLUMNS = ("plant.elevation", "plant.pitch", "plant.travel", "reference.ele
                 "reference.travel_ref", "position_ctrl.pitch_ref")
 
 
+STEADY_START_S = 30.0              # the steady window's start (in each half-period)
+
+
 def steady_mask(t, mission):
     """Where the tracking is in steady state: hover t >= 30 s (docs/model.md §6); square: the last
     20 s of each 50 s half-period, when the filtered reference has settled."""
     if mission == "hover":
-        return t >= 30.0
-    return np.mod(t, 50.0) >= 30.0
+        return t >= STEADY_START_S
+    return np.mod(t, 50.0) >= STEADY_START_S
+
+
+# A figure a run cannot have (a steady-state figure of a run that ends before the steady
+# window starts) is None in a summary (JSON null) and NOT_AVAILABLE in every terminal
+# table, its reason said once below the table (STEADY_NOTE).
+NOT_AVAILABLE = "n/a"
+STEADY_NOTE = (f"{NOT_AVAILABLE}: a steady-state figure of a run that ends before "
+               f"{STEADY_START_S:g} s, where the steady window starts")
+
+
+def shown(value, spec=".4f"):
+    """A figure as a table shows it: formatted by ``spec``, or NOT_AVAILABLE for None or
+    NaN (a table read back from CSV has NaN where the summary has None)."""
+    missing = value is None or (isinstance(value, float) and math.isnan(value))
+    return format(NOT_AVAILABLE, _width(spec)) if missing else format(value, spec)
+
+
+def _width(spec):
+    """The text format of ``spec``'s alignment and width (">10" of "10.4f")."""
+    head = spec.split(".")[0]
+    digits = "".join(c for c in head if c.isdigit())
+    return f">{digits}" if digits else ""
 
 
 def errors(data):
@@ -148,12 +173,13 @@ def summary(data, mission, v_limits=None, stops=None):
 def format_summary(s):
     lines = [f"mission {s['mission']}, {s['stop_time']:g} s"]
     for axis, v in s["errors_deg"].items():
-        fmt = lambda x: "n/a" if x is None else f"{x:.4f}"  # noqa: E731
-        lines.append(f"  {axis:9s} error [deg]: peak {fmt(v['peak'])}, steady max "
-                     f"{fmt(v['steady_max'])}, steady rms {fmt(v['steady_rms'])}")
+        lines.append(f"  {axis:9s} error [deg]: peak {shown(v['peak'])}, steady max "
+                     f"{shown(v['steady_max'])}, steady rms {shown(v['steady_rms'])}")
+    if any(v["steady_max"] is None for v in s["errors_deg"].values()):
+        lines.append(f"  ({STEADY_NOTE})")
     lines.append(f"  pitch [deg]: {s['pitch_deg']['min']:.2f} .. {s['pitch_deg']['max']:.2f}")
     sat = s["saturation_time_s"]
-    lines.append(f"  motor saturation: {'n/a' if sat is None else f'{sat:.2f} s'}")
+    lines.append(f"  motor saturation: {NOT_AVAILABLE if sat is None else f'{sat:.2f} s'}")
     if "tracking" in s:
         lines.append(format_verdict(s["tracking"]))
     return "\n".join(lines)

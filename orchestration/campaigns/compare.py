@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..analysis.figures import plot_comparison
-from ..analysis.tracking import LOOP_COLUMNS
+from ..analysis.tracking import LOOP_COLUMNS, STEADY_NOTE, shown
 from ..errors import UsageError
 from ..master.selection import Selection
 from ..helicopter.runner import (chosen_implementations, given_ticks, isolated, make_system,
@@ -62,7 +62,9 @@ def compare(out, flight=None, record=None, interrupted=None):
     rows = [(f"{axis} {key}", *(reports[label]["errors_deg"][axis][key] for label in runs))
             for axis, key in QUANTITIES]
     text = "\n".join(["quantity [deg]                  with RCITA   without RCITA",
-                      *(f"{q:30s} {_shown(a)}   {_shown(b)}" for q, a, b in rows)])
+                      *(f"{q:30s} {shown(a, '10.4f')}   {shown(b, '10.4f')}"
+                        for q, a, b in rows)]
+                     + ([STEADY_NOTE] if any(None in row for row in rows) else []))
     (Path(out) / "comparison.txt").write_text(text + "\n")
     (Path(out) / "comparison.json").write_text(json.dumps(reports, indent=2))
     return Comparison(reports, rows, text)
@@ -80,9 +82,3 @@ def _records_the_loop(system, record):
         raise UsageError(f"--record {' '.join(selection.patterns)}: compare is made of the loop's "
                          f"columns, and these leave out {', '.join(lacking)} (add "
                          "--record output to keep the outputs)")
-
-
-def _shown(value):
-    """A table cell; a steady-state figure of a run too short to reach its steady
-    window is None, shown as "-"."""
-    return f"{'-':>10s}" if value is None else f"{value:10.4f}"

@@ -26,6 +26,7 @@ import numpy as np
 from ..errors import UsageError
 from .flight import Cluster, Flight, fly_cases, prepared
 from .journal import Journal
+from ..analysis.tracking import STEADY_NOTE, shown
 from ..analysis.verdict import PAPER_ENVELOPE
 from .worker import Case, default_of
 
@@ -134,8 +135,12 @@ def format_percentiles(figures, table):
              f"{figures.failed} failed; {figures.within} within the paper's error envelope "
              f"(elevation {PAPER_ENVELOPE['elevation']}°, travel {PAPER_ENVELOPE['travel']}°)",
              f"{'figure':28s} {'p5':>9s} {'p50':>9s} {'p95':>9s} {'max':>9s}"]
-    for key, p in table.items():
-        lines.append(f"{key:28s} {p['p5']:9.4f} {p['p50']:9.4f} {p['p95']:9.4f} {p['max']:9.4f}")
+    for key in PERCENTILE_KEYS:
+        p = table.get(key, {})
+        lines.append(f"{key:28s} " + " ".join(shown(p.get(q), "9.4f")
+                                              for q in ("p5", "p50", "p95", "max")))
+    if any(key not in table for key in PERCENTILE_KEYS):
+        lines.append(f"{STEADY_NOTE}, or of no completed run")
     return "\n".join(lines)
 
 

@@ -67,7 +67,8 @@ def sweep_cases(parameter, values, couples):
 
 
 def fitted_slope(values, errors):
-    """Least-squares slope of log(error) on log(g) over the finite, positive points."""
+    """Least-squares slope of log(error) on log(g) over the finite, positive points; NaN
+    where there are fewer than two (sweep.json has null)."""
     pts = [(math.log(g), math.log(e)) for g, e in zip(values, errors)
            if e is not None and math.isfinite(e) and e > 0]
     if len(pts) < 2:
@@ -140,7 +141,8 @@ def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=F
     plot_sweep(values, errors, parameter, channel, slope, out / "sweep.png")
     errors = [None if e is None or e != e else e for e in errors]       # NaN: none
     report = {"parameter": parameter, "values": values, "couple": couples,
-              "channel": channel, "ultimate_error_deg": errors, "slope": slope, **timing,
+              "channel": channel, "ultimate_error_deg": errors,
+              "slope": slope if math.isfinite(slope) else None, **timing,
               "runs_resumed": len(before)}
     (out / "sweep.json").write_text(json.dumps(report, indent=2))
     return Sweep(rows, report)

@@ -5,6 +5,7 @@ import signal
 import sys
 from pathlib import Path
 
+from ..analysis.tracking import STEADY_NOTE, shown
 from ..campaigns.cluster import ClusterLost
 from ..campaigns.flight import Cluster, Flight
 from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
@@ -86,9 +87,12 @@ def cmd_sweep(args):
     print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")
     print(f"  {'value':>8s}  {'ultimate ' + channel + ' error [deg]':>28s}  status")
     for value, row, error in zip(report["values"], rows, report["ultimate_error_deg"]):
-        shown = f"{error:.5f}" if error is not None else "-"
-        print(f"  {value:8g}  {shown:>28s}  {row['status']} {row.get('error', '')}")
-    print(f"  log-log slope {report['slope']:.3f} (Lemma 1 with f ∝ g: -1)")
+        print(f"  {value:8g}  {shown(error, '>28.5f')}  {row['status']} {row.get('error', '')}")
+    if None in report["ultimate_error_deg"]:
+        print(f"  ({STEADY_NOTE}, or of a run that failed)")
+    slope = report["slope"]
+    print(f"  log-log slope {shown(slope, '.3f')} (Lemma 1 with f ∝ g: -1)"
+          + ("" if slope is not None else ": fewer than two values have an ultimate error"))
     print(f"table: {out / 'sweep.csv'}, figure: {out / 'sweep.png'}")
     return 0 if all(r["status"] == "completed" for r in rows) else 1
 
@@ -104,15 +108,19 @@ def cmd_steps(args):
           f"{args.coupling} coupling:")
     print(f"  {'step [s]':>9s}  {'verdict':9s}  {'travel peak':>11s}  {'travel steady':>13s}"
           f"  {'elevation peak':>14s}")
+    missing = False
     for row in done.rows:
         cells = [row[k] for k in ("travel_peak_deg", "travel_steady_max_deg",
                                   "elevation_peak_deg")]
-        shown = [f"{c:.4g}" if isinstance(c, float) else "-" for c in cells]
-        print(f"  {row['step_size']:9.4g}  {row['verdict']:9s}  {shown[0]:>11s}  "
-              f"{shown[1]:>13s}  {shown[2]:>14s}")
+        cells = [c if isinstance(c, float) else None for c in cells]
+        missing = missing or None in cells or any(c != c for c in cells)
+        print(f"  {row['step_size']:9.4g}  {row['verdict']:9s}  {shown(cells[0], '>11.4g')}  "
+              f"{shown(cells[1], '>13.4g')}  {shown(cells[2], '>14.4g')}")
+    if missing:
+        print(f"  ({STEADY_NOTE}, or of a run that failed)")
     limit = report["largest_stable_step"]
     print(f"  largest ok step: {report['largest_ok_step']}, largest stable step: "
-          f"{'-' if limit is None else f'{limit:g} s'} (resolution "
+          f"{'none' if limit is None else f'{limit:g} s'} (resolution "
           f"{report['resolution_s']:g} s, {report['bisection_runs']} bisection runs)")
     print(f"table: {out / 'steps.csv'}, figure: {out / 'steps.png'}, "
           f"summary: {out / 'steps.json'}")
