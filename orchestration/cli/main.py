@@ -2,9 +2,12 @@
 
 Every error a user can cause (a mission, component, variable or value that does not
 exist, a missing or corrupt FMU, a bad step or stop time, an FMU failing part way) ends in
-one line naming the culprit and a non-zero exit: 2 for bad input, 1 for a run that failed
-part way (its results up to the failure are kept), 130 for a run stopped by Ctrl-C
-(interrupt.py). The runs themselves are runner.py's, shared with the Python API (api.py).
+one line naming the culprit and a non-zero exit: 2 for bad input (a HeliCosimError, or an
+argparse error: parsing.py), 1 for a run that failed part way (its results up to the
+failure are kept) or a full disk, 130 for a run stopped by Ctrl-C (interrupt.py). Any
+other exception is a bug of ours: exit 70, "internal error", its traceback in a file
+(internal.py). The exit statuses of each command are listed in docs/usage.md (usage.py).
+The runs themselves are runner.py's, shared with the Python API (api.py).
 """
 import argparse
 import os

@@ -240,7 +240,8 @@ def test_a_scheduler_lost_part_way_writes_no_row_of_it_and_resumes(external, loc
         doomed.close()
     kept = rows_in(out / "runs.csv")
     print(f"scheduler killed: {len(kept)} rows kept; {err.strip().splitlines()[-1]}")
-    assert campaign.returncode == 2 and "lost its Dask cluster" in err, err
+    # a campaign failed part way (exit 1), not bad input
+    assert campaign.returncode == 1 and "lost its Dask cluster" in err, err
     assert len(kept) < RUNS and not [row for row in kept if ",failed," in row]
     finished(heli_cosim(*CAMPAIGN, "--scheduler", external.address, "--resume", "--out", out))
     assert (out / "runs.csv").read_bytes() == local_table

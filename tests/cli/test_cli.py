@@ -162,7 +162,7 @@ def test_bad_input_is_one_clear_line(tmp_path, capsys, args, expected):
     if expected is None:          # setting an input's start value is allowed
         assert code == 0, err
         return
-    assert code != 0
+    assert code == 2, err                   # bad input, not a fault of ours (70)
     assert expected in err, err
     assert len(err.strip().splitlines()) == 1
 
