@@ -53,7 +53,7 @@ def _cluster_kept(command):
         try:
             return command(args)
         except ClusterLost as error:
-            print(f"heli-cosim: {error}", file=sys.stderr)
+            print(f"heli-cosim: {' '.join(str(error).split())}", file=sys.stderr)
             return 1
     return run
 
