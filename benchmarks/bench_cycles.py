@@ -39,7 +39,7 @@ import fmpy
 from fmpy.fmi2 import FMU2Slave
 
 from heli_cosim.blocks import python_fmus as build
-from heli_cosim.fmi.component import load_model_description
+from heli_cosim.fmi.model_description import load_model_description
 from heli_cosim.fmi.instances import initialised
 from heli_cosim.fmi.unpack import unpacked
 

@@ -16,7 +16,7 @@ from pythonfmu import FmuBuilder
 
 from heli_cosim.blocks.native import CFLAGS
 from heli_cosim.building.toolchain import compile_shared
-from heli_cosim.fmi.component import load_model_description
+from heli_cosim.fmi.model_description import load_model_description
 from heli_cosim.fmi.standards import standard
 
 from fmi3_fmus import pythonfmu3_build

@@ -330,7 +330,7 @@ def add_platforms(fmu, platforms, out):
     """A copy of the source FMU at ``out`` with binaries for ``platforms`` (names, "all",
     or a comma-separated text of them: native.checked_platforms) for each interface it
     has sources for; binaries it has for other platforms are kept. Returns ``out``."""
-    from ..fmi.component import load_model_description
+    from ..fmi.model_description import load_model_description
     from .platforms import checked_platforms
     fmu, out = Path(fmu), Path(out)
     md = load_model_description(fmu, fmu.name)

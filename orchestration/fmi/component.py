@@ -3,8 +3,9 @@ model-exchange FMU: ``exchange``, the same class with an integrator).
 
 A ``Component`` knows its FMU's variables by name, sets and gets them by name (and, on
 the master's hot path, in batches on preallocated arrays, ``values``), keeps what the FMU
-logs, and turns every failed FMI call into a ``ComponentError`` that names the component,
-the call, the variable (where there is one), the time and the FMU's own message.
+logs, and turns every failed FMI call into a ``ComponentError`` (``failures``) that names
+the component, the call, the variable (where there is one), the time and the FMU's own
+message. Its model description is read by ``model_description``.
 
 The standard is read from the model description (``fmiVersion``), never assumed: what
 differs between FMI 2.0 and 3.0 in an instance's life (instantiation and its callbacks,
@@ -17,22 +18,17 @@ FreeInstance may be called; after Fatal no function of that FMU may be called ag
 even FreeInstance on any of its instances, so its library stays loaded and its callbacks
 alive for the rest of the process. ``close`` ends every instance as its state allows.
 """
-import re
-import zipfile
 from pathlib import Path
 
-from fmpy import __version__ as fmpy_version, read_model_description
 from fmpy.fmi1 import FMICallException
 
-from . import bounded, clocks, held, keeper, values
-from ..cache import remembered
-from ..errors import HeliCosimError
+from . import clocks, held, keeper, values
+from .failures import ComponentError, SimulationEnded, fmu_message
+from .model_description import load_model_description
 from .standards import DISCARD, ERROR, FATAL, OK, WARNING, standard
-from .unpack import content_digest, unpacked
+from .unpack import unpacked
 
-__all__ = ["Component", "ComponentError", "IgnoredValueError", "SimulationEnded",
-           "load_model_description",
-           "fatal_fmus", "fmu_message", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
+__all__ = ["Component", "fatal_fmus", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
 EVENT_ITERATIONS = 1000     # an event's updates at most before the FMU is said not to settle
 
@@ -43,82 +39,9 @@ _FATAL_FMUS = set()
 _KEPT_ALIVE = []
 
 
-class ComponentError(HeliCosimError, RuntimeError):
-    """An FMU or its use failed; the message names the component and what failed."""
-
-    def __init__(self, message, status=ERROR):
-        super().__init__(message)
-        self.status = status
-
-    @property
-    def fatal(self):
-        return self.status == FATAL
-
-
-class IgnoredValueError(ComponentError):
-    """FMUs do not hold values the master set (held.Ignored): bad input for the run,
-    reported before any step (exit 2)."""
-
-    def __init__(self, ignored):
-        self.ignored = list(ignored)
-        first, more = self.ignored[0], len(self.ignored) - 1
-        also = f" (and {more} more: {'; '.join(map(str, self.ignored[1:4]))}" \
-               f"{'; ...' if more > 3 else ''})" if more else ""
-        super().__init__(f"{first} after initialisation{also}; no step was taken "
-                         "(--allow-ignored-values runs it anyway, for an FMU known to "
-                         "recompute a value)")
-
-
-class SimulationEnded(ComponentError):
-    """An FMU ended the simulation (FMI 2.0: fmi2Discard from doStep with fmi2Terminated
-    true; FMI 3.0: terminateSimulation from fmi3DoStep or fmi3UpdateDiscreteStates): the
-    end of the run, not a failure. ``reached``: the FMU got to the end of the step it was
-    asked (or the point, for an event), so that point is recorded before the run ends;
-    ``at``: the time it reached (fmi2LastSuccessfulTime, lastSuccessfulTime)."""
-
-    def __init__(self, component, call, at, reached, how):
-        self.component, self.call, self.at, self.reached, self.how = \
-            component, call, at, reached, how
-        super().__init__(f"{component}: the FMU ended the simulation in its {call} at "
-                         f"t = {at:g} s ({how})", DISCARD)
-
-    def as_dict(self):
-        """For the summary: who ended the run, in which call, when, and how it said so."""
-        return {"component": self.component, "call": self.call, "at_s": self.at,
-                "signal": self.how}
-
-
 def fatal_fmus():
     """The FMU files that went fatal in this process: none of them may be used again."""
     return set(_FATAL_FMUS)
-
-
-def load_model_description(path, component="FMU"):
-    path = Path(path)
-    if not path.is_file():
-        raise ComponentError(f"{component}: FMU file not found: {path}")
-    name = bounded.shown(path)     # "square.ssp: resources/Plant.fmu" for an SSP's FMU
-    if not zipfile.is_zipfile(path):
-        raise ComponentError(f"{component}: {name} is not an FMU (not a zip archive)")
-    with zipfile.ZipFile(path) as z:
-        if "modelDescription.xml" not in z.namelist():
-            raise ComponentError(f"{component}: {name}: no modelDescription.xml")
-        bounded.read_member(z, "modelDescription.xml", name)     # a bomb refused first
-    try:
-        md = remembered("descriptions", [],     # parsed once per FMU content (unpack.py)
-                        lambda: read_model_description(str(path), validate=False),
-                        f"fmpy {fmpy_version} {content_digest(path)}")
-    except Exception as error:   # fmpy raises a variety of parse errors
-        raise ComponentError(f"{component}: cannot read the modelDescription.xml of "
-                             f"{name}: {error}") from None
-    if md.fmiVersion != "2.0" and not str(md.fmiVersion).startswith("3."):
-        raise ComponentError(f"{component}: {path} is FMI {md.fmiVersion}; FMI 2.0 or 3.0 "
-                             "is needed")
-    if md.coSimulation is None and md.modelExchange is None and \
-            getattr(md, "scheduledExecution", None) is None:
-        raise ComponentError(f"{component}: {path} offers neither co-simulation, model "
-                             "exchange nor scheduled execution")
-    return md
 
 
 class Component:
@@ -510,22 +433,3 @@ class Component:
 
     def free_state(self, state):
         self._call(*self.standard.state_call("Free", self._fmu), state)
-
-
-# pythonfmu 0.7 logs a Python exception as "Fatal py exception encountered: [doStep]
-# PyObject_CallMethod" and the exception's repr on the next line.
-_PYTHONFMU_PREFIX = re.compile(r"^Fatal py exception encountered:\s*\[\w+\]\s*\w+\s*")
-_EXCEPTION_REPR = re.compile(r"^(\w+)\((['\"])(.*)\2,?\)$", re.S)
-
-
-def fmu_message(text):
-    """An FMU's log message on one line, without pythonfmu's internal prefix: its
-    ``ValueError('x is bad')`` becomes ``x is bad`` (another exception keeps its type)."""
-    text = _PYTHONFMU_PREFIX.sub("", str(text).strip())
-    match = _EXCEPTION_REPR.match(text)
-    if match:
-        kind, quote, body = match.groups()
-        body = body.replace("\\" + quote, quote).replace("\\\\", "\\")
-        text = body if kind == "ValueError" else f"{kind}: {body}"
-    return " ".join(text.split())
-

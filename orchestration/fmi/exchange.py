@@ -28,7 +28,8 @@ co-simulation interface otherwise (standards.interface).
 """
 import math
 
-from .component import Component, ComponentError
+from .component import Component
+from .failures import ComponentError
 from .standards import ERROR
 
 RELATIVE_TOLERANCE = 1e-6      # where the FMU's DefaultExperiment gives none

@@ -5,7 +5,7 @@ keep it: 20-sim's reset their parameters to the start values in fmi2SetupExperim
 recompute a start value during initialisation, some return OK and drop the value. Each is
 a run that completes with a wrong result. So the master reads every value it set back
 after initialisation (one batched get per type per FMU) and compares; a value the FMU
-does not hold is refused by name before any step (component.IgnoredValueError;
+does not hold is refused by name before any step (failures.IgnoredValueError;
 docs/master-and-build.md, 'Start').
 """
 from dataclasses import dataclass

@@ -3,7 +3,9 @@ ExchangeComponent (exchange.py) for the FMU's model-exchange interface, or a
 ScheduledComponent (scheduled.py) for its scheduled execution."""
 import contextlib
 
-from .component import Component, ComponentError, IgnoredValueError, load_model_description
+from .component import Component
+from .failures import ComponentError, IgnoredValueError
+from .model_description import load_model_description
 from .exchange import ExchangeComponent
 from .scheduled import ScheduledComponent
 from .standards import IMPLEMENTATIONS, interface, offered

@@ -32,7 +32,8 @@ import graphlib
 import math
 from dataclasses import dataclass
 
-from .component import EVENT_ITERATIONS, Component, ComponentError
+from .component import EVENT_ITERATIONS, Component
+from .failures import ComponentError
 from .exchange import RELATIVE_TOLERANCE, ExchangeComponent, _HeldInputs, _same, counted
 from .standards import ERROR
 from .values import size

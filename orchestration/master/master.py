@@ -50,7 +50,7 @@ import time as _time
 from dataclasses import dataclass
 
 from . import clocking, stepper
-from ..fmi.component import ComponentError, IgnoredValueError, SimulationEnded
+from ..fmi.failures import ComponentError, IgnoredValueError, SimulationEnded
 from ..fmi.instances import make_component
 from ..fmi.together import bind
 from ..fmi.values import element_names, size

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UsageError
-from ..fmi.component import ComponentError
+from ..fmi.failures import ComponentError
 from . import lateness
 from .isolation import isolated
 

@@ -24,7 +24,8 @@ from pathlib import Path
 
 from ..fmi.clocks import (attributes as clock_attributes, has_clocks, variability,
                           without_event_mode)
-from ..fmi.component import ComponentError, load_model_description
+from ..fmi.failures import ComponentError
+from ..fmi.model_description import load_model_description
 from ..fmi.instances import chosen_interface
 from ..fmi.standards import standard
 from ..errors import HeliCosimError

@@ -13,7 +13,7 @@ import tempfile
 
 from ..ssp.archive import read_ssp
 from ..system.system import SystemDescriptionError
-from ..fmi.component import ComponentError
+from ..fmi.failures import ComponentError
 from .validate import Report
 
 

@@ -16,7 +16,8 @@ from typing import NamedTuple
 from fmpy.validation import validate_fmu
 
 from ..fmi.clocks import has_clocks, variability
-from ..fmi.component import ComponentError, load_model_description
+from ..fmi.failures import ComponentError
+from ..fmi.model_description import load_model_description
 from ..fmi.instances import initialised
 from ..blocks.python_fmus import BLOCKS
 from .contract import block_contract

@@ -120,7 +120,7 @@ def test_public_error_names_and_no_import_circle():
     """Every error of ours is a HeliCosimError; the campaign commands need the run's
     set-up (runner, errors), not the command line that imports them."""
     from heli_cosim.blocks.python_fmus import BuildError
-    from heli_cosim.fmi.component import ComponentError
+    from heli_cosim.fmi.failures import ComponentError
     from heli_cosim.errors import UsageError
     from heli_cosim.system.system import SystemDescriptionError
     for error in (BuildError, ComponentError, UsageError, SystemDescriptionError):

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from pythonfmu import FmuBuilder
 
-from heli_cosim.fmi.component import ERROR, ComponentError
+from heli_cosim.fmi.component import ERROR
+from heli_cosim.fmi.failures import ComponentError
 from heli_cosim.master.master import Master
 from heli_cosim.cli.main import make_system
 
@@ -75,7 +76,8 @@ def test_a_pythonfmu_discard_is_the_fmus_end_of_the_run(plain_plants, tmp_path):
 
 CALLS_AFTER_FATAL = textwrap.dedent('''
     import sys
-    from heli_cosim.fmi.component import Component, ComponentError
+    from heli_cosim.fmi.component import Component
+    from heli_cosim.fmi.failures import ComponentError
     path = sys.argv[1]
     calls = []
     first, second = Component("first", path), Component("second", path)

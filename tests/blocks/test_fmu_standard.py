@@ -11,7 +11,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from heli_cosim.blocks import python_fmus as build
-from heli_cosim.fmi.component import ComponentError
+from heli_cosim.fmi.failures import ComponentError
 from heli_cosim.validation.references import read_reference, run_scenario
 from helpers import STEP, default_experiment, open_block, run
 

@@ -157,7 +157,7 @@ def test_a_model_description_is_parsed_once_per_content_and_read_back_the_same(
     elsewhere is not parsed again, and what is read back is the parse field by field."""
     from fmpy import read_model_description
     from heli_cosim.cache import cache_dir
-    from heli_cosim.fmi import component
+    from heli_cosim.fmi import model_description as component
     from heli_cosim.blocks.native import ensure_native
     for fmu in [*fmus.values(), *ensure_native().values(), *ensure_native(fmi_version=3).values()]:
         fresh = read_model_description(str(fmu), validate=False)

@@ -95,7 +95,8 @@ def test_the_command_line_ends_cleanly_after_the_fatal(plant3, tmp_path):
 
 AFTER_FATAL = textwrap.dedent('''
     import gc, sys, weakref
-    from heli_cosim.fmi.component import Component, ComponentError
+    from heli_cosim.fmi.component import Component
+    from heli_cosim.fmi.failures import ComponentError
     c = Component("plant", sys.argv[1])
     c.instantiate(); c.set("fail_at", 0.0); c.start(0.0, 1.0); c.exit_initialization()
     cls = sys.modules["fmi3_plant"].HelicopterPlant3

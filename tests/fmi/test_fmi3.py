@@ -42,7 +42,7 @@ def rows(system, compiled=True, stop=float(STOP)):
 
 
 def test_the_c_fmu_is_fmi3_co_simulation(c_reference):
-    from heli_cosim.fmi.component import load_model_description
+    from heli_cosim.fmi.model_description import load_model_description
     md = load_model_description(c_reference)
     assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == "MissionReference3"
     time = next(v for v in md.modelVariables if v.name == "time")

@@ -16,7 +16,8 @@ from heli_cosim.blocks.native import ensure_native
 from heli_cosim.blocks.python_fmus import ensure_built
 from heli_cosim.campaigns.worker import Case, Evaluator, Settings
 from heli_cosim.cli.main import main
-from heli_cosim.fmi.component import Component, IgnoredValueError
+from heli_cosim.fmi.component import Component
+from heli_cosim.fmi.failures import IgnoredValueError
 from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.ssp.archive import Experiment, export_ssp

@@ -53,7 +53,7 @@ def fly(system, stop, h, **options):
 
 def test_the_strict_plant_refuses_a_step_past_its_stop_time(strict):
     """The test build does refuse: asked one ulp past the stop time, it fails."""
-    from heli_cosim.fmi.component import ComponentError
+    from heli_cosim.fmi.failures import ComponentError
     from heli_cosim.fmi.instances import make_component
     system = make_system("hover", replaces=[f"plant={strict[2]}"], native=True)
     plant = make_component("plant", strict[2], system.description("plant"))

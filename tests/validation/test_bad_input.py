@@ -5,7 +5,8 @@ import math
 import pytest
 
 from heli_cosim.blocks.python_fmus import BLOCKS
-from heli_cosim.fmi.component import ERROR, Component, ComponentError, fmu_message
+from heli_cosim.fmi.component import ERROR, Component
+from heli_cosim.fmi.failures import ComponentError, fmu_message
 from helpers import open_block
 
 
