@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, field
 
 from ..analysis.tracking import MISSIONS
+from ..building.runnable import prepare
 from ..errors import UsageError
 from ..master.interrupt import catching_sigint
 from ..master.master import checked_coupling
@@ -73,6 +74,7 @@ def prepared(flight, cluster):
     chosen_implementations(system, flight.implementations)
     given_ticks(system, flight.ticks)
     system.check()
+    prepare(system)                  # an FMU that cannot run here: refused before the cluster
     settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
                         system.parameters, reuse_instances=flight.reuse_instances,
                         coupling=checked_coupling(flight.coupling),

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..blocks import python_fmus as build
+from ..building.runnable import prepare
 from ..cache import writing
 from ..fmi import values
 from ..analysis.tracking import MISSIONS
@@ -547,6 +548,7 @@ def run(mission=None, rcita=None, sets=(), replaces=(), archive=None, stop_time=
         solved_together(system, solve_together, warn)
         given_ticks(system, ticks)
         system.check()
+        prepare(system)          # each FMU made runnable here, or refused, before the run
         unconnected = system.unconnected_inputs()
         if unconnected and warn:
             warn(f"{len(unconnected)} input(s) not connected, kept at their start or set "

@@ -50,6 +50,7 @@ import time as _time
 from dataclasses import dataclass
 
 from . import clocking, stepper
+from ..building.runnable import prepare
 from ..fmi.failures import ComponentError, IgnoredValueError, SimulationEnded
 from ..fmi.instances import make_component
 from ..fmi.together import bind
@@ -222,7 +223,7 @@ class Master:
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
         descriptions = self.system.check()
-        paths = {name: self.system.route(name)[0] for name in self.system.components}
+        paths = {name: run.path for name, run in prepare(self.system).items()}
         reuse = (self.components and all(c.reusable for c in self.components.values())
                  and {n: c.path for n, c in self.components.items()} == paths
                  and all(c.interface == self.system.interface(n)

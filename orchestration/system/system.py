@@ -16,9 +16,12 @@ shape, element by element. FMI 3.0 clocks: a clock connection joins an output cl
 triggered input clock (clocking.py); a clocked variable connects as any other. Every
 output is a connector (the master records them all; a clock's ticks). An input that no connection feeds keeps its start value or the
 value set for it (``unconnected_inputs`` lists them).
+
+The system describes; it builds nothing. Which file the master loads for a component
+and how it runs (in this process, compiled from its sources, in a process of its own,
+under wine) is the building step's (``building.runnable.prepare``), which hands its
+answers to the system; ``route`` gives them.
 """
-import platform
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,36 +35,6 @@ from ..errors import HeliCosimError
 from ..fmi.values import mismatch, narrowing, unfit, unsupported
 from .ssd import read_structure
 
-_NAMES = {}                # FMU file version -> its member names
-
-
-
-WINDOWS_FOLDER = {2: "win64", 3: "x86_64-windows"}
-
-
-def zip_names(path):
-    """The member names of an FMU file, read once per file version."""
-    st = Path(path).stat()
-    key = (str(path), st.st_mtime_ns, st.st_size)
-    if key not in _NAMES:
-        with zipfile.ZipFile(path) as z:
-            _NAMES[key] = frozenset(z.namelist())
-    return _NAMES[key]
-
-
-def binary_platforms(path):
-    """The binaries/ folders an FMU carries a library in (win64, x86_64-linux, ...)."""
-    return sorted({n.split("/")[1] for n in zip_names(path)
-                   if n.startswith("binaries/") and n.count("/") == 2
-                   and n.rsplit(".", 1)[-1] in ("so", "dll", "dylib")})
-
-
-def missing_binary(path, md, interface_name=None):
-    """The path in the FMU of the binary this machine would load for that interface (its
-    standard's platform folder), if the FMU lacks it; None if it has it. Remembered per
-    file version."""
-    binary = standard(md).binary(md, interface_name)
-    return None if binary in zip_names(path) else binary
 
 class SystemDescriptionError(HeliCosimError, ValueError):
     """The system description or its parameters are wrong; names what is."""
@@ -101,7 +74,9 @@ class System:
     together: list = field(default_factory=list)
     # what the SSD asked for that a run replaces (ssd_solvers): lines for the terminal
     replaced: list = field(default_factory=list)
-    _routes: dict = field(default_factory=dict, repr=False)   # (path, isolated) -> route
+    # each component's runnable FMU as the building step prepared it (building.runnable):
+    # (path, isolated, interface) -> Runnable
+    _routes: dict = field(default_factory=dict, repr=False)
     _descriptions: dict = field(default_factory=dict, repr=False)   # path -> read once
     _by_name: dict = field(default_factory=dict, repr=False)        # path -> {name: var}
     _checked: tuple = field(default=None, repr=False)   # the structure last found right
@@ -219,8 +194,6 @@ class System:
                     f"{c.target}.{c.input} is fed twice: by {fed[c.target, c.input]} "
                     f"and by {c}")
             fed[c.target, c.input] = c
-        for name in mds:
-            self.route(name)
 
     def _check_parameters(self, variables):
         for component, values in self.parameters.items():
@@ -248,55 +221,29 @@ class System:
     def is_isolated(self, component):
         return component in self.isolated or "all" in self.isolated
 
+    def _route_key(self, component):
+        return (str(self.components[component]), self.is_isolated(component),
+                self.interface(component))
+
+    def prepared(self, component):
+        """The Runnable the building step prepared for the component as the system now
+        describes it (its FMU file, isolation, interface), or None."""
+        return self._routes.get(self._route_key(component))
+
+    def run_as(self, component, runnable):
+        """Takes the building step's answer for the component (building.runnable)."""
+        self._routes[self._route_key(component)] = runnable
+
     def route(self, component):
         """(the FMU file the master loads for the component, how it runs: None in this
-        process as it is, or a phrase for the terminal and the summary). An FMU whose only
-        binary is for x86_64 Windows runs under wine, one that is isolated (--isolate) in
-        a process of its own (building.out_of_process); one without a binary it can run here
-        is bad input, refused before anything is instantiated."""
-        path = self.components[component]
-        key = (str(path), self.is_isolated(component), self.interface(component))
-        if key not in self._routes:
-            self._routes[key] = self._find_route(component, path)
-        return self._routes[key]
-
-    def _find_route(self, component, path):
-        md = self.description(component)
-        interface = self.interface(component)
-        binary = missing_binary(path, md, interface)
-        how = []
-        if binary is not None:
-            from ..building.sources import ensure_compiled, why_not
-            not_compiled = why_not(path, md, interface)
-            if not_compiled is None:        # sources for this machine: compiled here
-                path, binary = ensure_compiled(path, md, interface), None
-                how.append("compiled from its sources")
-        if binary is None and not self.is_isolated(component):
-            return path, ", ".join(how) or None
-        if has_clocks(md):          # (the proxy forwards no clock calls: refused here)
-            raise SystemDescriptionError(
-                f"{component}: the FMU {Path(path).name} has clocks, and an FMU in a process "
-                "of its own (--isolate, or a Windows binary under wine) gets no clock calls "
-                "forwarded; run it in this process")
-        from ..building.out_of_process import out_of_process, wine
-        if binary is None:
-            how.append("in its own process (--isolate)")
-            return out_of_process(path, "native"), ", ".join(how)
-        carried = binary_platforms(path)
-        windows = Path(binary).parent.with_name(WINDOWS_FOLDER[standard(md).version]).as_posix()
-        if f"{windows}/{Path(binary).stem}.dll" in zip_names(path) and \
-                platform.system() == "Linux" and platform.machine() in ("x86_64", "AMD64"):
-            if wine() is None:
-                raise SystemDescriptionError(
-                    f"{component}: the FMU {Path(path).name} carries binaries for "
-                    f"{', '.join(carried)} only; this machine runs its x86_64 Windows binary "
-                    "under wine, which is not installed (Debian: apt-get install wine64)")
-            return out_of_process(path, "wine"), "Windows binary, under wine, in its own " \
-                                                 "process"
-        raise SystemDescriptionError(
-            f"{component}: the FMU {Path(path).name} has no binary for this platform "
-            f"({binary}); it carries {', '.join(carried) or 'no binary'}, and its sources "
-            f"are not compiled: {not_compiled}")
+        process as it is, or a phrase for the terminal and the summary): the Runnable
+        that building.runnable.prepare made of its FMU (compiled from its sources, in a
+        process of its own, under wine), which refused one that cannot run here."""
+        runnable = self.prepared(component)
+        if runnable is None:
+            raise RuntimeError(f"{component}: not prepared to run; "
+                               "building.runnable.prepare(system) prepares it")
+        return runnable
 
     def _check_clocks(self, component, md):
         """What of an FMU's clocks the master cannot carry out, refused naming it: clocks

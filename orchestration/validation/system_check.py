@@ -11,6 +11,7 @@ listed: reading the archive fails on it, in one line (exit 2), as the run would.
 """
 import tempfile
 
+from ..building.runnable import NotRunnable, prepare
 from ..ssp.archive import read_ssp
 from ..system.system import SystemDescriptionError
 from ..fmi.failures import ComponentError
@@ -42,7 +43,8 @@ def validate_system(archive, ssd_name=None):
                          f"{'-' if step is None else f'{step:g} s'}")
         try:
             system.check()
-        except (SystemDescriptionError, ComponentError) as error:
+            prepare(system)
+        except (SystemDescriptionError, NotRunnable, ComponentError) as error:
             report.add("FAIL", f"system check: {error}")
         else:
             report.add("ok", f"system check: {len(system.components)} components and "

@@ -23,8 +23,9 @@ from ..blocks.python_fmus import BLOCKS
 from .contract import block_contract
 from ..errors import UsageError
 from ..fmi.standards import interface, model_identifier, standard
+from ..building.runnable import missing_binary, prepare
 from ..building.toolchain import BuildError
-from ..system.system import System, SystemDescriptionError, missing_binary
+from ..system.system import System, SystemDescriptionError
 from .references import STEP, drive
 from ..fmi.values import kind, shape, unsupported
 
@@ -164,7 +165,7 @@ def _check_file(report, path):
     report.runnable, report.run_path = True, path
     if missing_binary(path, md):
         try:                      # compiled from its sources, or under wine (vendor-fmus.md)
-            report.run_path, how = System({report.block: path}, []).route(report.block)
+            report.run_path, how = prepare(System({report.block: path}, []))[report.block]
             report.add("ok", f"no binary for this machine ({binary}): {how}")
         except (SystemDescriptionError, BuildError) as error:
             report.add("warn", f"no binary for this machine ({binary}): its behaviour cannot "

@@ -11,6 +11,7 @@ import pytest
 from pythonfmu import FmuBuilder
 
 from heli_cosim.building import out_of_process
+from heli_cosim.building.runnable import NotRunnable, prepare
 from heli_cosim.blocks.native import build_native, ensure_native
 from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.campaigns.flight import Cluster, Flight
@@ -19,7 +20,7 @@ from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import Component
 from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
-from heli_cosim.system.system import System, SystemDescriptionError
+from heli_cosim.system.system import System
 
 from system import need_program
 from test_typed_connections import HERE
@@ -129,11 +130,11 @@ def test_another_exporters_fmus_windows_only_give_their_linux_results(wine, tmp_
 def test_without_wine_one_line_names_the_fmu_its_platforms_and_the_package(ours, monkeypatch):
     monkeypatch.setattr(out_of_process, "wine", lambda: None)
     system = System({"plant": ours[2]["plant"][1]}, [])
-    with pytest.raises(SystemDescriptionError, match=r"plant: the FMU HelicopterPlantNative"
+    with pytest.raises(NotRunnable, match=r"plant: the FMU HelicopterPlantNative"
                        r"\.fmu carries binaries for win64 only; this machine runs its x86_64 "
                        r"Windows binary under wine, which is not installed \(Debian: "
                        r"apt-get install wine64\)"):
-        system.check()
+        prepare(system)
 
 
 def test_a_campaign_on_two_workers_flies_a_windows_only_plant(wine, ours, tmp_path):

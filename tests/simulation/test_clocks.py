@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from fmi3_fmus import zip_tree
+from heli_cosim.building.runnable import NotRunnable, prepare
 from heli_cosim.building.toolchain import compile_shared
 from heli_cosim.cli.main import main
 from heli_cosim.master.clocking import ClockError
@@ -222,9 +223,10 @@ def test_an_interval_the_fmu_refuses_is_one_line(clock_kinds, tmp_path, capsys):
 def test_a_clocked_fmu_in_a_process_of_its_own_is_refused(clock_kinds):
     system = pair(clock_kinds)
     system.isolated = {"a"}
-    with pytest.raises(SystemDescriptionError, match=r"a: the FMU ClockKinds.fmu has clocks, "
-                                                     r"and an FMU in a process of its own"):
-        system.check()
+    system.check()                      # (the description fits; running it so does not)
+    with pytest.raises(NotRunnable, match=r"a: the FMU ClockKinds.fmu has clocks, "
+                                          r"and an FMU in a process of its own"):
+        prepare(system)
 
 
 def test_an_event_that_never_settles_stops_the_run_naming_it(clock_kinds):
