@@ -200,7 +200,12 @@ def _made(make, path, target):
 def ensure(target, make, valid):
     """``target``, made by ``make(path)`` (which writes a file or folder at ``path``)
     unless ``valid(target)`` already holds; made by one process at a time, then held
-    (a shared lock) by every process that used it, for as long as it lives."""
+    (a shared lock) by every process that used it, for as long as it lives.
+
+    Two locks per entry: the use lock, shared by every holder and taken exclusively only
+    by eviction, without waiting; and the make lock, exclusive while one process makes
+    the entry. A process that waited to make an entry another made took the use lock's
+    exclusive lock before, and waited for ever: the maker held it shared for life."""
     target = Path(target)
     if fcntl is None:                    # not POSIX: no lock, no eviction
         if not valid(target):
@@ -210,33 +215,37 @@ def ensure(target, make, valid):
         return target
     target.parent.mkdir(parents=True, exist_ok=True)
     lock = _held(target)
+    fcntl.flock(lock, fcntl.LOCK_SH)         # (waits only while another evicts it)
     if valid(target):
-        fcntl.flock(lock, fcntl.LOCK_SH)     # (waits while another makes or evicts it)
-        if valid(target):
-            _used(lock)
-            return target
+        _used(lock)
+        return target
     made = False
-    fcntl.flock(lock, fcntl.LOCK_EX)
     try:
-        if not valid(target):                # (else made by another while we waited)
-            for leftover in target.parent.glob(f".{target.name}*.partial"):
-                _remove(leftover)            # under the lock, only the dead leave these
-            _remove(target)                  # truncated or empty: made again
-            with writing(target) as path:
-                _made(make, path, target)
-            if not valid(target):
-                raise RuntimeError(f"{target}: made, but not valid")
-            made = True
+        with open(_make_lock_of(target), "a") as making:
+            fcntl.flock(making, fcntl.LOCK_EX)   # (waits while another makes it)
+            if not valid(target):                # (else made by another while we waited)
+                for leftover in target.parent.glob(f".{target.name}*.partial"):
+                    _remove(leftover)            # under the lock, only the dead leave these
+                _remove(target)                  # truncated or empty: made again
+                with writing(target) as path:
+                    _made(make, path, target)
+                if not valid(target):
+                    raise RuntimeError(f"{target}: made, but not valid")
+                made = True
     except BaseException:
-        # nothing made: let go, or every other process that needs the entry would wait
-        # for ever behind a shared lock on an entry that is not there
+        # nothing made: let go, or eviction could never take the entry's place back
         fcntl.flock(lock, fcntl.LOCK_UN)
         raise
-    fcntl.flock(lock, fcntl.LOCK_SH)         # held, shared, from now on
     _used(lock)
     if made:
         prune()
     return target
+
+
+def _make_lock_of(target):
+    """The lock held while ``target``'s entry is made (never removed, as the use lock;
+    not named *.lock, so that entries() does not take it for an entry's)."""
+    return target.with_name(f".{target.name}.making")
 
 
 @dataclass

@@ -101,7 +101,8 @@ def test_ensure_makes_an_entry_once_and_keeps_nothing_of_a_failure(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         ensure(target, fail, valid)
     assert not target.exists()
-    assert [p.name for p in target.parent.iterdir()] == [".file.txt.lock"]
+    assert sorted(p.name for p in target.parent.iterdir()) == [".file.txt.lock",
+                                                                 ".file.txt.making"]
 
 
 def test_unpacked_once_per_content_and_kept(tmp_path, fmus):

@@ -161,3 +161,36 @@ def test_a_make_that_fails_leaves_no_lock_behind(tmp_path, monkeypatch):
     assert other.returncode == 0, other.stderr
     assert target.read_bytes() == b"whole"
     assert cache.ensure(target, failing, lambda p: p.is_file()) == target  # now held here
+
+
+RACER = """import sys, time
+from pathlib import Path
+from heli_cosim.cache import ensure
+def make(path):
+    time.sleep(1.0)
+    path.write_bytes(b"whole")
+ensure(Path(sys.argv[1]), make, Path.is_file)
+print("holding", flush=True)
+sys.stdin.read()              # holds the entry, as a Dask worker does, until told to go
+"""
+
+
+def test_processes_that_need_one_entry_at_once_all_get_it(tmp_path, monkeypatch):
+    """Two workers of a campaign started on an empty cache need the same entry: one makes
+    it and holds it for as long as it lives; the other, which waited while it was made,
+    uses it (it waited for ever: the first campaign of a new user's machine hung)."""
+    monkeypatch.setenv("HELI_COSIM_CACHE", str(tmp_path))
+    target = tmp_path / "entry" / "lib.so"
+    racers = [subprocess.Popen([sys.executable, "-c", RACER, str(target)],
+                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+              for _ in range(3)]
+    try:
+        lines = [r.stdout.readline() for r in racers]     # (a hang: the test's timeout)
+        assert lines == ["holding\n"] * 3
+        assert target.read_bytes() == b"whole"
+        assert not cache.clear()[0]                       # held by all three: kept
+    finally:
+        for r in racers:
+            r.stdin.close()
+            r.wait(timeout=60)
+    assert cache.clear()[0][0].path == target             # let go: evicted
