@@ -27,7 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from bench_cosim import whole_process  # noqa: E402
-from chost import build_host, clean_environment, run_host, write_plan  # noqa: E402
+from support.chost import build_host, clean_environment, run_host, write_plan  # noqa: E402
 from heli_cosim.campaigns.cluster import dask_client, fmu_payload, run_cases  # noqa: E402
 from heli_cosim.campaigns.montecarlo import make_cases  # noqa: E402
 from heli_cosim.campaigns.worker import Evaluator, Settings  # noqa: E402

@@ -16,7 +16,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from chost import ecos_binary  # noqa: E402
+from support.chost import ecos_binary  # noqa: E402
 from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cli import main as cli  # noqa: E402
 from heli_cosim.fmus.attitude_ctrl.model import AttitudeControllerModel

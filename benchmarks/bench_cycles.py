@@ -146,7 +146,7 @@ def measure(way, cycles, trace, fmus):
 def measure_c_host(way, cycles, fmus, folder):
     """The threads host's cycles: it prints "rss CYCLE KB" lines itself."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from chost import build_threads_host, clean_environment, fmu_argument
+    from support.chost import build_threads_host, clean_environment, fmu_argument
     host = build_threads_host(folder)
     arguments = [fmu_argument(path, Path(folder) / block) for block, path in fmus.items()]
     began = time.perf_counter()

@@ -25,7 +25,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from fmi3_fmus import build_c_reference, build_pythonfmu3_plant  # noqa: E402
+from support.fmi3_fmus import build_c_reference, build_pythonfmu3_plant  # noqa: E402
 from heli_cosim.blocks import python_fmus as build  # noqa: E402
 from heli_cosim.fmi.instances import initialised  # noqa: E402
 from heli_cosim.master.master import Master  # noqa: E402

@@ -1,6 +1,6 @@
 """Benchmark: the state-machine fuzzing of tests/hosts/test_fuzz_state_machine.py at scale, with
-random sequences (tests/fuzz_model.random_calls) instead of hypothesis's, in batches of
-driver processes (tests/fuzz_driver.py) over the four kinds of FMUs (native and Python,
+random sequences (tests/support/fuzz_model.random_calls) instead of hypothesis's, in batches of
+driver processes (tests/support/fuzz_driver.py) over the four kinds of FMUs (native and Python,
 FMI 2.0 and 3.0). Prints sequences, calls, calls a second and every property violation
 per kind; a driver that dies or hangs is reported with its batch's seed.
 
@@ -26,8 +26,8 @@ KINDS = {"native FMI 2.0": (2, ensure_native), "native FMI 3.0": (3, ensure_nati
 def fuzz_kind(fmi, paths, calls, batch, seed):
     done = {"sequences": 0, "calls": 0, "violations": [], "failures": []}
     while done["calls"] < calls:
-        command = [sys.executable, str(TESTS / "fuzz_driver.py"), "--random", str(batch),
-                   "--seed", str(seed), "--fmi", str(fmi), *map(str, paths)]
+        command = [sys.executable, str(TESTS / "support" / "fuzz_driver.py"), "--random",
+                   str(batch), "--seed", str(seed), "--fmi", str(fmi), *map(str, paths)]
         try:
             run = subprocess.run(command, capture_output=True, text=True, timeout=600,
                                  cwd=TESTS)

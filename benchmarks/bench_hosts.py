@@ -13,8 +13,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from chost import (build_host, clean_environment, python_environment, run_host,  # noqa: E402
-                   write_plan)
+from support.chost import (build_host, clean_environment, python_environment,  # noqa: E402
+                           run_host, write_plan)
 from heli_cosim.blocks import python_fmus as build  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
 from heli_cosim.fmi.instances import initialised  # noqa: E402

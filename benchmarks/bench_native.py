@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from bench_cosim import whole_process  # noqa: E402
 from bench_hosts import c_host_run  # noqa: E402
-from chost import build_host, clean_environment  # noqa: E402
+from support.chost import build_host, clean_environment  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
 from heli_cosim.master.master import Master  # noqa: E402
 from heli_cosim.output.recorders import MemoryRecorder  # noqa: E402

@@ -1,7 +1,7 @@
 """The plant as model exchange solved together with model-exchange FMUs of ours, on the
 square mission, against the co-simulation run: the deviations and the wall time.
 
-The reference is made of three LinearExchange FMUs (tests/exchange_fmus.py: the wave,
+The reference is made of three LinearExchange FMUs (tests/support/exchange_fmus.py: the wave,
 the filter's two lags), solved together with the native plant (FMI 2.0 and 3.0) in one
 CVODE; beside it, the plant as model exchange integrated alone (its own CVODE, the
 reference block co-simulated), so that the group's share of the deviation shows.
@@ -16,7 +16,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from exchange_fmus import ME_GROUP, deviations, me_square_archive, read_results  # noqa: E402
+from support.exchange_fmus import (ME_GROUP, deviations, me_square_archive,  # noqa: E402
+                                   read_results)
 from heli_cosim.cli.main import main  # noqa: E402
 
 

@@ -1,21 +1,16 @@
-"""Shared fixture: the four FMUs, built once per test session from the sources.
+"""Shared fixtures: the four FMUs, built once per test session from the sources, and what
+tests of more than one group use.
 
-The tests are grouped as the package is (tests/<layer>/test_*.py); the modules they share
-(helpers, foreign FMUs, C hosts, ...) lie in tests/ itself. Both are put on the import
-path here, so a test imports a shared module, or another group's test module, by name."""
-import sys
-from pathlib import Path
-
+The tests are grouped as the package is (tests/<layer>/test_*.py); what they share lies in
+the package tests/support (helpers, foreign FMUs, C hosts, ...), imported by name (``from
+support import chost``): pyproject.toml's pytest ``pythonpath`` puts tests/ on the import
+path, and nothing here adds to it. No test module imports another
+(tests/project/test_tests.py)."""
 import pytest
 
-_TESTS = Path(__file__).parent
-for _folder in [_TESTS] + sorted(p for p in _TESTS.iterdir()
-                                 if p.is_dir() and p.glob("test_*.py") and
-                                 any(p.glob("test_*.py"))):
-    if str(_folder) not in sys.path:
-        sys.path.insert(0, str(_folder))
-
 from heli_cosim.blocks.python_fmus import build_all
+
+pytest.register_assert_rewrite("support")      # (its asserts explain themselves as a test's)
 
 
 @pytest.fixture(scope="session")
@@ -37,7 +32,7 @@ def fmu_cache(tmp_path_factory):
 def fmi2_run(tmp_path_factory):
     """The all-FMI-2.0 square mission's results (fmi3_fmus.STOP), to compare FMI 3.0
     replacements with."""
-    from fmi3_fmus import run_fmi2_square
+    from support.fmi3_fmus import run_fmi2_square
     return run_fmi2_square(tmp_path_factory.mktemp("fmi2_run"))
 
 
@@ -46,3 +41,13 @@ def native_fmus(fmus, tmp_path_factory):
     """The four native C FMUs, built once per test session from the same descriptions."""
     from heli_cosim.blocks.native import build_all_native
     return build_all_native(tmp_path_factory.mktemp("native"), fmus)
+
+
+@pytest.fixture(scope="module")
+def failing_plant(tmp_path_factory):
+    """Our native plant rebuilt to return fmi2Discard (no end: fmi2Terminated false) from
+    t = 0.5 s on (tests/support/ending.py; pythonfmu's Discard says fmi2Terminated, an end)."""
+    from support.ending import ending_plant
+    from heli_cosim.blocks.native import ensure_native
+    return ending_plant("discards", 2, ensure_native(["plant"])["plant"],
+                        tmp_path_factory.mktemp("failing"))

@@ -6,7 +6,7 @@ one wheel, macOS included, with a glibc 2.17 floor on Linux so that the binaries
 old boards; Debian's gcc cross compilers (``compiler="gcc"``: cc, aarch64-linux-gnu-gcc,
 x86_64-w64-mingw32-gcc) are the other choice, without macOS (docs/platforms.md says why
 zig). Which of the binaries are run here, and under what, is the tests' business
-(tests/cross.py); this module only builds.
+(tests/support/cross.py); this module only builds.
 """
 import os
 import platform as _platform

@@ -8,10 +8,7 @@ import numpy as np
 import pytest
 
 import heli_cosim
-import test_cli
-from test_cli import cli
-
-failing_plant = test_cli.failing_plant           # a fixture, for the tests below
+from support.cli import cli
 
 RUN = ["--mission", "square", "--stop-time", "12", "--set", "attitude_ctrl.g_e=5"]
 

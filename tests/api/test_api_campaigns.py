@@ -9,7 +9,7 @@ import pytest
 
 import heli_cosim
 from heli_cosim.api.tables import Table, structured
-from test_cli import cli
+from support.cli import cli
 
 CAMPAIGN = {"mission": "square", "runs": 2, "workers": 1, "stop_time": 3, "seed": 4}
 SWEEP = {"parameter": "attitude_ctrl.g_e", "values": [2, 5], "couple": ["f=5g"],

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from helpers import STEP, continuous_compensator_response, open_block, phasor, run
-from helpers import sampled_compensator_response
+from support.helpers import STEP, continuous_compensator_response, open_block, phasor, run
+from support.helpers import sampled_compensator_response
 
 BN = {"e": 0.0858, "p": 0.581}
 K1 = {"e": 2.79, "p": 34.9}

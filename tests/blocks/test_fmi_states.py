@@ -20,7 +20,7 @@ from heli_cosim.fmi.component import ERROR, ComponentError
 from heli_cosim.master.master import Master
 from heli_cosim.cli.main import make_system
 
-from helpers import spy_on_close
+from support.helpers import spy_on_close
 
 HERE = Path(__file__).parents[1]      # (tests/)
 

@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 from heli_cosim.blocks import python_fmus as build
 from heli_cosim.fmi.component import ComponentError
 from heli_cosim.validation.references import read_reference, run_scenario
-from helpers import STEP, default_experiment, open_block, run
+from support.helpers import STEP, default_experiment, open_block, run
 
 CONTRACT = {   # docs/model.md §5: block -> (model identifier, inputs, outputs at least, parameters)
     "plant": ("HelicopterPlant", {"Vf", "Vb"},

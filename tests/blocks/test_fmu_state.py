@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import STEP, open_block
+from support.helpers import STEP, open_block
 
 INPUTS = {
     "plant": lambda t: {"Vf": 0.3 + 0.2 * math.sin(0.7 * t), "Vb": 0.2 + 0.1 * math.cos(t)},

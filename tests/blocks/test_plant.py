@@ -5,7 +5,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from helpers import open_block, run
+from support.helpers import open_block, run
 
 DEG = math.pi / 180
 # docs/model.md §1 defaults, written out here independently of the model code

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from helpers import STEP, continuous_compensator_response, open_block, phasor, run
-from helpers import sampled_compensator_response
+from support.helpers import STEP, continuous_compensator_response, open_block, phasor, run
+from support.helpers import sampled_compensator_response
 
 BN, K1, K2, F, G, TAU_PRE, TAU_RATE = 0.0825, 0.496, 0.330, 1.0, 0.2, 0.01, 0.5
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import open_block, run
+from support.helpers import open_block, run
 
 AMPLITUDE, PERIOD, TAU = 20 * math.pi / 180, 100.0, 3.0
 

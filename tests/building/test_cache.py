@@ -10,7 +10,7 @@ import pytest
 from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
 from heli_cosim.fmi.unpack import content_digest, unpacked
-from helpers import open_block
+from support.helpers import open_block
 
 
 def start_all(cache, tmp_path, fmus):

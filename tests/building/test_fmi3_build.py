@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 from heli_cosim.blocks.python_fmus import BLOCKS, build_all
 from heli_cosim.cli.main import main
 
-from helpers import FmpyInstance
+from support.helpers import FmpyInstance
 
 
 @pytest.fixture(scope="session")

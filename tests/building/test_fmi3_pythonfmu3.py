@@ -17,9 +17,9 @@ from heli_cosim.master.master import Master, propagation_plan
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
 
-from fmi3_fmus import STOP, build_pythonfmu3_plant
-from helpers import spy_on_close
-from test_cli import cli
+from support.fmi3_fmus import STOP, build_pythonfmu3_plant
+from support.helpers import spy_on_close
+from support.cli import cli
 
 @pytest.fixture(scope="module")
 def plant3(tmp_path_factory):

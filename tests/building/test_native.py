@@ -15,7 +15,7 @@ from heli_cosim.blocks.native import native_identifier
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.validation.references import read_reference, run_scenario
 
-from helpers import default_experiment, open_block, run
+from support.helpers import default_experiment, open_block, run
 
 IDEAL = {"counts_e": 0, "counts_p": 0, "counts_t": 0}
 

@@ -14,8 +14,8 @@ from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.blocks.native import build_native, native_identifier
 from heli_cosim.validation.references import SCENARIOS, STEP, drive, run_scenario
 
-from helpers import FmpyInstance
-from test_native_sources import MATH, RUNTIME, undefined_symbols
+from support.helpers import FmpyInstance
+from support.symbols import MATH, RUNTIME, undefined_symbols
 
 
 @pytest.fixture(scope="module")

@@ -15,19 +15,7 @@ from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.building.toolchain import compiler
 from heli_cosim.blocks.native import native_identifier
 from heli_cosim.validation.references import run_scenario
-
-# What a binary built from our sources may import: libm's functions and what the
-# compiler's start-up files reference (weak symbols: C++ transactional memory, gprof,
-# atexit of a shared object). No printf, malloc, memcpy, strlen, ... .
-MATH = {"sin", "cos", "exp", "expm1", "floor", "ceil", "fmod", "log10"}
-RUNTIME = {"_ITM_deregisterTMCloneTable", "_ITM_registerTMCloneTable", "__cxa_finalize",
-           "__gmon_start__"}
-
-
-def undefined_symbols(binary):
-    done = subprocess.run(["nm", "-u", "-D", str(binary)], capture_output=True, text=True,
-                          check=True)
-    return {line.split()[-1].split("@")[0] for line in done.stdout.splitlines() if line}
+from support.symbols import MATH, RUNTIME, undefined_symbols
 
 
 def source_only_copy(fmu, folder):

@@ -12,17 +12,15 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from chost import HOST_SOURCE, ERRORS_SOURCE, build_errors_host, build_host, \
+from support.chost import HOST_SOURCE, ERRORS_SOURCE, build_errors_host, build_host, \
     clean_environment, run_host, write_plan
-from cross import (binary_exports, binary_format, binary_imports, file_uri, glibc_versions,
-                   macos_minimum, runner, target_path, wine_session)
+from support.cross import (binary_exports, binary_format, binary_imports, cross_plan,
+                           file_uri, glibc_versions, macos_minimum, run_prefix, target_path)
 from heli_cosim.blocks.native import BLOCKS, build_all_native, native_identifier
-from heli_cosim.building.platforms import BY_NAME, DEFAULT_PLATFORMS, PLATFORMS, \
-    ToolchainError, compile_program
+from heli_cosim.building.platforms import BY_NAME, DEFAULT_PLATFORMS, PLATFORMS, compile_program
 from heli_cosim.building.toolchain import fmi_headers
 from heli_cosim.helicopter.runner import make_system
-from system import missing
-from test_c_host import ALL_OUTPUTS, BAD_INPUT
+from support.host_cases import ALL_OUTPUTS, BAD_INPUT
 
 RUN_HERE = [name for name in DEFAULT_PLATFORMS if name != "x86_64-linux"]
 FMI2_FOLDERS = {"x86_64-linux": "linux64", "aarch64-linux": "aarch64-linux",
@@ -35,19 +33,6 @@ def multi(tmp_path_factory, fmus):
     return {version: build_all_native(tmp_path_factory.mktemp(f"multi{version}"), fmus,
                                       fmi_version=version, platforms="all")
             for version in (2, 3)}
-
-
-@pytest.fixture(scope="module")
-def wine():
-    with wine_session() as session:
-        yield session
-
-
-def run_prefix(platform):
-    try:
-        return runner(platform)
-    except ToolchainError as error:
-        missing(str(error))
 
 
 def cross_host(platform, source, out_dir, libraries=()):
@@ -112,30 +97,6 @@ def test_the_binaries_need_nothing_a_bare_target_lacks_and_export_only_fmi(
                 assert tuple(map(int, newest.split("."))) <= (2, 17), (where, newest)
             assert exports and all(e.startswith(prefix) for e in exports), (where, exports)
     assert version == 2 or len(exports) > 60          # (FMI 3.0: every function)
-
-
-def cross_plan(plan, platform, version):
-    """The Linux plan rewritten for ``platform``: each FMU's binary of that platform, its
-    resource location, as a program of the platform sees them."""
-    p = BY_NAME[platform]
-    lines = []
-    for line in plan.read_text().splitlines():
-        words = line.split(" ")
-        if words[0] in ("fmu", "fmu3"):
-            binary, identifier = words[2], words[3]
-            folder = p.fmi2_folder if words[0] == "fmu" else p.fmi3_folder
-            extracted = binary.split("/binaries/")[0]
-            words[2] = target_path(platform, f"{extracted}/binaries/{folder}/{identifier}"
-                                             f"{p.extension}")
-            if words[0] == "fmu":
-                words[5] = file_uri(platform, f"{extracted}/resources")
-            else:
-                words[5] = target_path(platform, f"{extracted}/resources") + \
-                    ("\\" if p.windows else "/")
-        lines.append(" ".join(words))
-    out = plan.with_name(f"plan-{platform}.txt")
-    out.write_text("\n".join(lines) + "\n")
-    return out
 
 
 @pytest.mark.parametrize("version", [2, 3])

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import foreign
-from chost import build_host, clean_environment, run_host, write_plan
-from cross import binary_format, target_path
+from support import foreign
+from support.chost import build_host, clean_environment, run_host, write_plan
+from support.cross import binary_format, cross_plan, run_prefix, target_path
 from heli_cosim.building import sources
 from heli_cosim.blocks.native import build_native, native_identifier
 from heli_cosim.building.platforms import BY_NAME, compile_program
@@ -24,7 +24,6 @@ from heli_cosim.fmi.component import load_model_description
 from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.system.system import System, missing_binary
-from test_platforms import cross_plan, run_prefix, wine  # noqa: F401 (wine: a fixture)
 
 HOST_SOURCE = Path(__file__).parents[1] / "harness" / "host.c"
 PLANT_INPUTS = {"Vf": 6.0, "Vb": 5.5}        # off balance: the plant climbs and turns

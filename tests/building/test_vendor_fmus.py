@@ -21,8 +21,8 @@ from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.system.system import System, SystemDescriptionError
 
-from system import need_program
-from test_typed_connections import HERE
+from support.system import need_program
+from support import TESTS as HERE
 
 WINDOWS = {2: "win64", 3: "x86_64-windows"}
 
@@ -114,7 +114,7 @@ def test_another_exporters_fmus_windows_only_give_their_linux_results(wine, tmp_
     FMI 3.0's Float32 ... Binary, Strings), arrays (StateSpace) and model exchange
     (BouncingBall, integrated by the master, every call forwarded) against the same FMUs'
     Linux binaries in process."""
-    from foreign import fmus
+    from support.foreign import fmus
     fmu = fmus(standard)[name]
     win = windows_only(fmu, tmp_path / f"{name}.fmu")
     linux, _ = fly(reference_system(fmu, name), 1.0)

@@ -11,8 +11,8 @@ from heli_cosim.cli.main import make_system
 from heli_cosim.campaigns.cluster import dask_client
 from heli_cosim.campaigns.sweep import fitted_slope, parse_couple
 
-from collect import collected
-from test_cli import cli
+from support.collect import collected
+from support.cli import cli
 
 SHORT = ["--mission", "square", "--stop-time", "3"]
 

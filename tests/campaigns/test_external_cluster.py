@@ -8,43 +8,20 @@ against the same scheduler to the uninterrupted table."""
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 from distributed import Client
 
-from collect import collected
+from support.clusters import WAIT, _end, _session, finished, heli_cosim
+from support.collect import collected, rows_in
 from heli_cosim.campaigns.worker import Case, Settings
-from test_isolation import misbehaving  # noqa: F401  (the fixture: the misbehaving plant)
-from test_resume import rows_in
 
 # native FMUs, 20 s square missions: ~0.02 s a run, so 400 runs take some seconds on two
 # workers and a kill lands with some rows written and many not
 RUNS = 400
 CAMPAIGN = ["montecarlo", "--native", "--runs", str(RUNS), "--seed", "3", "--stop-time", "20"]
-WAIT = 120                     # s: generous, for a slow machine; the test takes far less
-
-
-def _session(*args, log):
-    return subprocess.Popen([sys.executable, *map(str, args)], stdout=log,
-                            stderr=subprocess.STDOUT, start_new_session=True)
-
-
-def _end(process):
-    """The process and its group (a worker's nanny, its worker), TERM then KILL."""
-    for sig, grace in ((signal.SIGTERM, 10), (signal.SIGKILL, 10)):
-        try:
-            os.killpg(process.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            process.wait(timeout=grace)
-            return
-        except subprocess.TimeoutExpired:
-            pass
 
 
 class External:
@@ -97,18 +74,6 @@ def external(tmp_path_factory):
         yield cluster
     finally:
         cluster.close()
-
-
-def heli_cosim(*args):
-    return subprocess.Popen([sys.executable, "-m", "heli_cosim.cli", *map(str, args)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-
-
-def finished(process):
-    out, err = process.communicate(timeout=WAIT)
-    assert process.returncode == 0, err
-    return out
 
 
 @pytest.fixture(scope="module")

@@ -2,23 +2,13 @@
 its process is one ``crashed`` row (tried twice), a run that hangs is a ``timed out`` row,
 each with the simulated time reached, and the other runs complete on the same workers."""
 import os
-from pathlib import Path
 
 import pytest
-from pythonfmu import FmuBuilder
 
-from heli_cosim.blocks import python_fmus as build
 from heli_cosim.campaigns.cluster import dask_client
 
-from collect import collected
+from support.collect import collected
 from heli_cosim.campaigns.worker import Case, Settings
-
-
-@pytest.fixture(scope="module")
-def misbehaving(tmp_path_factory):
-    built = FmuBuilder.build_FMU(Path(__file__).parents[1] / "fmus" / "misbehaving_plant.py",
-                                 dest=tmp_path_factory.mktemp("misbehaving"))
-    return dict(build.ensure_built(), plant=Path(built))
 
 
 def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):

@@ -11,6 +11,8 @@ import time
 
 import pytest
 
+from support.collect import rows_in
+
 # Python FMUs and 100 s missions: each run takes a good part of a second, so that the kill
 # lands with some runs done and some not
 RUNS = 10
@@ -22,13 +24,6 @@ def heli_cosim(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "heli_cosim.cli", *map(str, args)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True, **kw)
-
-
-def rows_in(path):
-    if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        return [line for line in f.read().splitlines(keepends=True) if line.endswith("\n")][1:]
 
 
 def test_a_campaign_killed_with_sigkill_resumes_to_the_uninterrupted_table(tmp_path):

@@ -9,9 +9,9 @@ import time
 
 import pytest
 
-from system import need_program
-from test_resume import rows_in
-from test_external_cluster import WAIT, _end, _session, finished, heli_cosim
+from support.clusters import WAIT, _end, _session, finished, heli_cosim
+from support.collect import rows_in
+from support.system import need_program
 
 RUNS = 20
 CAMPAIGN = ["montecarlo", "--native", "--runs", str(RUNS), "--seed", "5", "--stop-time", "5"]

@@ -10,15 +10,8 @@ from heli_cosim.analysis import tracking as analysis
 
 from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cli.main import main
-from test_recording import assert_same_summary
-
-
-
-def cli(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    assert "Traceback" not in out + err
-    return code, out, err
+from support.cli import cli
+from support.summaries import assert_same_summary
 
 
 def summary(folder):
@@ -118,16 +111,6 @@ def test_compare_draws_fig8(tmp_path, capsys):
     assert (tmp_path / "tracking_errors.png").exists()
     report = json.loads((tmp_path / "comparison.json").read_text())
     assert set(report) == {"with RCITA", "without RCITA"}
-
-
-@pytest.fixture(scope="module")
-def failing_plant(tmp_path_factory):
-    """Our native plant rebuilt to return fmi2Discard (no end: fmi2Terminated false) from
-    t = 0.5 s on (tests/ending.py; pythonfmu's Discard says fmi2Terminated, an end)."""
-    from ending import ending_plant
-    from heli_cosim.blocks.native import ensure_native
-    return ending_plant("discards", 2, ensure_native(["plant"])["plant"],
-                        tmp_path_factory.mktemp("failing"))
 
 
 def test_failure_part_way_keeps_results_and_names_component_and_time(failing_plant, tmp_path,

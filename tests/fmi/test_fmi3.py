@@ -19,9 +19,9 @@ from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
 from heli_cosim.ssp.archive import Experiment, export_ssp
 
-from fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
-from helpers import spy_on_close
-from test_cli import cli
+from support.fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
+from support.helpers import spy_on_close
+from support.cli import cli
 
 @pytest.fixture(scope="module")
 def c_reference(tmp_path_factory):

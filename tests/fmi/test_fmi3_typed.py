@@ -13,10 +13,11 @@ import pytest
 from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.ssp.archive import Experiment, export_ssp
-from heli_cosim.system.system import Connection, System, SystemDescriptionError
+from heli_cosim.system.system import Connection, SystemDescriptionError
 
-from fmi3_fmus import HERE, fake_fmu, pythonfmu3_build
-from test_typed_connections import CONNECTIONS, STEP, STOP, build_typed_source, expected_rows
+from support.fmi3_fmus import HERE, fake_fmu, pythonfmu3_build
+from support.typed import (CONNECTIONS, MODE, STEP, STOP, build_typed_source, expected_rows,
+                           mixed)
 
 
 @pytest.fixture(scope="module")
@@ -28,13 +29,6 @@ def source(tmp_path_factory):
 def counter3(tmp_path_factory):
     return pythonfmu3_build(HERE / "typed_counter3.py", tmp_path_factory.mktemp("counter3"),
                             "TypedCounter3")
-
-
-MODE = Connection("src", "phase", "ctr", "mode")        # FMI 2.0 -> FMI 3.0 Enumeration
-
-
-def mixed(source, counter3, connections=CONNECTIONS + [MODE]):
-    return System({"src": source, "ctr": counter3}, list(connections))
 
 
 def test_every_type_flows_between_the_standards(source, counter3):

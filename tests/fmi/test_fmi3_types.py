@@ -1,4 +1,4 @@
-"""Every FMI 3.0 scalar type and arrays, on the FMI 3.0 Reference FMUs (tests/foreign.py):
+"""Every FMI 3.0 scalar type and arrays, on the FMI 3.0 Reference FMUs (tests/support/foreign.py):
 two Feedthrough instances, every output feeding the other's input of its type, its
 inputs set through the API, ``--set`` and an SSP 2.0 archive's parameter bindings, every
 recorded value checked exactly (UInt64 2^64 - 1 and Int64 -2^63 in results.csv, Float32
@@ -19,9 +19,9 @@ from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.system.system import Connection, System, SystemDescriptionError
 
-from chost import clean_environment, ecos_binary
-from foreign import fmus
-from system import missing
+from support.chost import clean_environment, ecos_binary
+from support.foreign import fmus
+from support.system import missing
 
 STEP, STOP = 0.1, 0.5
 # Feedthrough's input -> the value set; its output of the same type gives it back

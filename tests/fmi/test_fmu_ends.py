@@ -3,7 +3,7 @@ Component.ended): FMI 2.0's fmi2Discard from doStep with fmi2GetBooleanStatus
 (fmi2Terminated) true, FMI 3.0's terminateSimulation. The run is completed (exit 0), has
 every row up to the point the FMU reached, and the summary and the terminal say who ended
 it and when; a Discard that is no end stays a failure (exit 1). Our plant recompiled so
-(tests/ending.py) and the Reference FMUs' Stair, against fmpy's own run of it."""
+(tests/support/ending.py) and the Reference FMUs' Stair, against fmpy's own run of it."""
 import json
 
 import fmpy
@@ -17,9 +17,9 @@ from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
 
-from ending import END, ending_plant
-from helpers import spy_on_close
-from test_cli import cli
+from support.ending import END, ending_plant
+from support.helpers import spy_on_close
+from support.cli import cli
 
 
 @pytest.fixture(scope="module")
@@ -144,7 +144,7 @@ def test_the_reference_stair_ends_its_run_at_9_s_as_in_fmpy(standard, coupling):
     """Stair counts up every second and ends the simulation at 9 s (FMI 2.0: fmi2Discard
     with fmi2Terminated; FMI 3.0: terminateSimulation): asked for 12 s, the run is
     completed with fmpy's 901 rows, the last at 9 s with the count 10."""
-    from foreign import fmus
+    from support.foreign import fmus
     from heli_cosim.system.system import System
     stair = fmus(standard)["Stair"]
     master = Master(System({"stair": stair}, [], {}), 0.01, coupling=coupling)

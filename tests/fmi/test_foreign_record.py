@@ -1,5 +1,5 @@
 """--record on FMUs of others (the Reference FMUs, taken from the package registry by
-tests/foreign.py): their interesting values are locals (the derivatives) and parameters,
+tests/support/foreign.py): their interesting values are locals (the derivatives) and parameters,
 which only outputs would leave out of results.csv.
 
 BouncingBall and VanDerPol (FMI 2.0) in a pyssp-standard archive, their locals,
@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from heli_cosim.cli.main import main
-from test_foreign import ECOS_DIGITS, STEP, deviation, ecos, fmu_set, read_table, write_archive
+from support.foreign_runs import (ECOS_DIGITS, STEP, deviation, ecos, fmu_set, read_table,
+                                  write_archive)
 
 
 def test_reference_locals_and_parameters_are_recorded_as_fmpy_gives_them(tmp_path):

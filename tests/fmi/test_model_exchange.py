@@ -1,7 +1,7 @@
 """Model-exchange FMUs in the master (fmi.exchange): integrated over each communication
 step by CVODE, with their time, state and step events, inputs held over the step.
 
-On FMUs other tools wrote (tests/foreign.py): the Reference FMUs, FMI 2.0 and 3.0, made
+On FMUs other tools wrote (tests/support/foreign.py): the Reference FMUs, FMI 2.0 and 3.0, made
 model-exchange only by dropping <CoSimulation> from their model description (as many
 tools export them), checked against the solutions known in closed form and against
 fmpy's own model-exchange run; OpenModelica's MassSpringSubSystem1/2, coupled as model
@@ -9,9 +9,7 @@ exchange, against its monolithic MassSpringSystem.
 """
 import json
 import math
-import re
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,21 +20,9 @@ from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.system.system import Connection, System
 
-from foreign import fmus
-from test_ssd import component, connections, connector, elements, ssd
-
-
-def model_exchange_only(source, target):
-    """A copy of the FMU without its co-simulation interface."""
-    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = re.sub(rb"<CoSimulation[^>]*?(/>|>.*?</CoSimulation>)", b"", data,
-                              flags=re.S)
-                assert b"<CoSimulation" not in data and b"<ModelExchange" in data
-            zout.writestr(item, data)
-    return Path(target)
+from support.exchange_only import model_exchange_only
+from support.foreign import fmus
+from support.ssd_text import component, connections, connector, elements, ssd
 
 
 @pytest.fixture(scope="module", params=["reference2", "reference3"])

@@ -3,7 +3,7 @@ our own, flown on the square mission against the co-simulation run.
 
 The second model-exchange FMU is the mission's reference itself: the square wave through
 1/(3 s + 1)^2 made of three LinearExchange FMUs (the wave, whose edges are time events,
-and the filter's two lags; tests/exchange_fmus.py), in place of the reference block, so
+and the filter's two lags; tests/support/exchange_fmus.py), in place of the reference block, so
 that the system is the same one and any difference is the integration's: one CVODE over
 the plant's six states and the reference's three, the wave-to-filter connections solved
 at every right-hand side, the plant's voltages (from the co-simulated controllers) held
@@ -21,7 +21,7 @@ import pytest
 
 from heli_cosim.cli.main import main
 
-from exchange_fmus import ME_GROUP, deviations, me_square_archive, read_results
+from support.exchange_fmus import ME_GROUP, deviations, me_square_archive, read_results
 
 STOP = "60"                   # past the square wave's first edge, at 50 s
 COUNT_ELEVATION = 2 * math.pi / 4096           # the encoders' counts (SPEC §6)

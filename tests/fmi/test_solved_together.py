@@ -2,7 +2,7 @@
 of them, the connections between them solved at every right-hand side, events of every
 member; chosen by --solve-together or an SSD system's oms:VariableStepSolver.
 
-On FMUs other tools wrote (tests/foreign.py): OpenModelica's MassSpringSubSystem1 and 2,
+On FMUs other tools wrote (tests/support/foreign.py): OpenModelica's MassSpringSubSystem1 and 2,
 the two halves of its MassSpringSystem, solved together against the monolithic model
 (co-simulated they are 3.3e-3 off at 10 ms steps); the Reference FMUs BouncingBall and
 Stair solved together, each with its own events.
@@ -23,8 +23,8 @@ from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.system.system import Connection, System
 
-from foreign import fmus
-from test_model_exchange import model_exchange_only
+from support.foreign import fmus
+from support.exchange_only import model_exchange_only
 
 LINKS = [Connection("s1", "x1", "s2", "x1"), Connection("s2", "x2", "s1", "x2")]
 SIGNALS = (("s1", "x1"), ("s2", "x2"), ("s1", "v1"), ("s2", "v2"))

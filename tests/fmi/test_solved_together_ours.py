@@ -1,6 +1,6 @@
 """Model-exchange FMUs solved together (fmi.together), on an FMU of our own whose
 behaviour each test chooses through its parameters: LinearExchange (tests/fmus/
-linear_exchange, hand-written C, FMI 2.0 model exchange only; tests/exchange_fmus.py),
+linear_exchange, hand-written C, FMI 2.0 model exchange only; tests/support/exchange_fmus.py),
 der(x) = a x + b u + g level, y = c x + d u + e level, a time event at t_switch (the
 level steps from level0 to level1), a step event when a completed integrator step finds
 x above reset_above (x reset to x0), and ``evaluations``, its right-hand sides counted.
@@ -25,7 +25,7 @@ from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.ssp.archive import Experiment, export_ssp
 from heli_cosim.system.system import Connection, System
 
-from exchange_fmus import build_linear_exchange
+from support.exchange_fmus import build_linear_exchange
 
 LAG = {"a": -5.0, "b": 5.0}                          # x' = (u - x) / 0.2, y = x
 STEP_AT = 0.505                                      # between two communication points
@@ -221,7 +221,7 @@ def test_a_member_refused_leaves_no_group_half_bound(fmus, tmp_path):
     C co-simulation FMU): the run fails before its first step naming that member, and
     the first member is left an FMU integrated alone (its summary as such), not a member
     of a group never made (whose summary raised and hid the refusal)."""
-    from test_typed_connections import build_typed_source
+    from support.typed import build_typed_source
     system = System({"lag": fmus["plain"], "src": build_typed_source(tmp_path)}, [], {},
                     implementations={"src": "CoSimulation"},
                     together=[Together(("lag", "src"))])

@@ -1,7 +1,7 @@
 """Every value the master sets reaches the FMU, or the run is refused naming it: FMUs of
 ours that reset their parameters in fmi2SetupExperiment as 20-sim's do (FMI 3.0: in
 enterInitializationMode), that drop a value set, that recompute a start value
-(tests/start_values.py), as plain pythonfmu/pythonfmu3 FMUs and as our native plant, FMI
+(tests/support/start_values.py), as plain pythonfmu/pythonfmu3 FMUs and as our native plant, FMI
 2.0 and 3.0; SSP bindings, --set, the API, a reused instance after Reset, a campaign's
 run. And an SSP component's ``implementation`` runs the interface it asks for."""
 import csv
@@ -22,8 +22,8 @@ from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.ssp.archive import Experiment, export_ssp
 from heli_cosim.system.system import System
 
-from chost import libcosim_process
-from start_values import CLAMP, crane_archive, keeper, native_plant
+from support.chost import libcosim_process
+from support.start_values import CLAMP, crane_archive, keeper, native_plant
 
 A1_E = 0.12                           # the native plant's a1_e set (default 0.09438)
 STOP, STEP = 0.5, 0.01
@@ -215,8 +215,8 @@ def test_libcosim_holds_the_binding_the_fmu_resets_as_we_do(keepers, tmp_path):
 @pytest.fixture(scope="module")
 def dahlquist():
     """The Reference FMUs' Dahlquist 2.0 (x' = -k x, x(0) = 1), co-simulation and model
-    exchange in one FMU (tests/foreign.py)."""
-    from foreign import fmus
+    exchange in one FMU (tests/support/foreign.py)."""
+    from support.foreign import fmus
     return fmus("reference2")["Dahlquist"]
 
 

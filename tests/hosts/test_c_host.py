@@ -6,13 +6,12 @@ import pytest
 
 from heli_cosim.blocks.python_fmus import BLOCKS, build_fmu
 from heli_cosim.cli.main import make_system
-from heli_cosim.master.master import Master
-from heli_cosim.output.recorders import MemoryRecorder
 
-from helpers import open_block, run
-from chost import build_errors_host, build_host, clean_environment, fmu_argument
-from chost import python_environment, run_host, write_plan
-from system import need_program
+from support.helpers import open_block, run
+from support.chost import build_errors_host, build_host, clean_environment, fmu_argument
+from support.chost import python_environment, run_host, write_plan
+from support.host_cases import ALL_OUTPUTS, BAD_INPUT, fmpy_run
+from support.system import need_program
 
 COLUMNS = ["plant.elevation", "plant.pitch", "plant.travel", "plant.travel_true",
            "attitude_ctrl.Vf", "attitude_ctrl.Vb", "position_ctrl.pitch_ref"]
@@ -29,13 +28,6 @@ def square(fmus):
     for block, path in fmus.items():
         system.replace(block, path)
     return system
-
-
-def fmpy_run(system, stop):
-    memory = MemoryRecorder()
-    result = Master(system).run(stop, [memory])
-    assert result.completed, result.error
-    return memory.arrays()
 
 
 def test_host_links_no_python(host):
@@ -82,15 +74,6 @@ def single_block_plan(fmu, block, folder, stop=0.1, record=(), parameters=None):
     system.connections = []
     system.parameters = {block: parameters or {}}
     return write_plan(system, folder, stop, record=record)
-
-
-ALL_OUTPUTS = [f"{block}.{name}" for block, names in {
-    "plant": ["elevation", "pitch", "travel", "elevation_true", "pitch_true", "travel_true",
-              "elevation_rate", "pitch_rate", "travel_rate"],
-    "position_ctrl": ["pitch_ref", "pitch_ref_dot", "pitch_cmd", "u_rc"],
-    "attitude_ctrl": ["Vf", "Vb", "u_rc_e", "u_rc_p"],
-    "reference": ["elevation_ref", "elevation_ref_dot", "travel_ref", "travel_ref_dot"],
-}.items() for name in names]
 
 
 def test_four_native_fmus_fly_the_mission_with_no_python_in_the_process(
@@ -191,19 +174,6 @@ def test_pythonfmu_binary_alone_has_the_exit_defect(host, tmp_path):
                            str(tmp_path / "out.csv")], capture_output=True, text=True,
                           env=python_environment(), timeout=600)
     assert "Invalid read" in done.stderr and "finalizePythonInterpreter" in done.stderr
-
-
-# block -> (input, parameter set out of range, its message, an output)
-BAD_INPUT = {
-    "plant": ("Vf", "Vop", "0.0", "parameter 'Vop' = 0.0 is invalid: must be > 0", "pitch"),
-    "position_ctrl": ("travel", "g_t", "0", "parameter 'g_t' = 0.0 is invalid: must be > 0",
-                      "pitch_ref"),
-    "attitude_ctrl": ("pitch_ref", "v_max", "-20",
-                      "parameters 'v_min' = -16.55 and 'v_max' = -20.0 are out of order: "
-                      "v_min must be below v_max", "Vf"),
-    "reference": (None, "period", "-1", "parameter 'period' = -1.0 is invalid: must be > 0",
-                  "travel_ref"),
-}
 
 
 @pytest.mark.parametrize("valgrind", [False, True], ids=["plain", "valgrind"])

@@ -8,8 +8,8 @@ from heli_cosim.blocks.python_fmus import ensure_built
 from heli_cosim.blocks.native import ensure_native
 from heli_cosim.helicopter.runner import make_system
 
-from chost import build_host, clean_environment, run_host, write_plan
-from test_c_host import ALL_OUTPUTS, fmpy_run
+from support.chost import build_host, clean_environment, run_host, write_plan
+from support.host_cases import ALL_OUTPUTS, fmpy_run, square_system
 
 STOP = 60.0
 
@@ -24,13 +24,6 @@ def fmi2_square():
     return fmpy_run(make_system("square"), STOP)
 
 
-def _system(paths):
-    system = make_system("square")
-    for block, path in paths.items():
-        system.replace(block, path)
-    return system
-
-
 @pytest.mark.parametrize("kind", ["python FMI 3.0", "native FMI 3.0", "mixed"])
 def test_fmi3_fmus_fly_the_mission_in_the_c_host(host, fmi2_square, tmp_path, kind):
     python3, native3 = ensure_built(fmi_version=3), ensure_native(fmi_version=3)
@@ -38,7 +31,7 @@ def test_fmi3_fmus_fly_the_mission_in_the_c_host(host, fmi2_square, tmp_path, ki
              "mixed": {"plant": native3["plant"], "attitude_ctrl": python3["attitude_ctrl"],
                        **{b: p for b, p in ensure_built().items()
                           if b in ("position_ctrl", "reference")}}}[kind]
-    plan = write_plan(_system(paths), tmp_path, STOP, record=ALL_OUTPUTS)
+    plan = write_plan(square_system(paths), tmp_path, STOP, record=ALL_OUTPUTS)
     done, timing, data = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())
     assert done.returncode == 0, done.stderr
     assert len(data) == int(STOP / 0.01) + 1
@@ -54,7 +47,7 @@ def test_fmi3_error_in_the_c_host_is_named_and_not_fatal(host, tmp_path):
     """A parameter out of range in our Python FMI 3.0 attitude controller: the host hears
     fmi3Error (status 3, not fmi3Fatal) with the message naming the parameter, in the
     exception's words, and exits 1 after freeing every instance."""
-    system = _system(ensure_built(fmi_version=3))
+    system = square_system(ensure_built(fmi_version=3))
     system.set_parameter("attitude_ctrl", "f_e", -1.0)
     plan = write_plan(system, tmp_path, 1.0, record=["plant.elevation"])
     done, _, _ = run_host(host, plan, tmp_path / "out.csv", env=clean_environment())

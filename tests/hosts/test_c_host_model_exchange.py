@@ -12,8 +12,8 @@ from fmpy import read_model_description
 from heli_cosim.blocks.native import ensure_native
 from heli_cosim.fmus.plant.model import HelicopterPlantModel
 
-from chost import build_me_host, clean_environment, extracted
-from system import need_program
+from support.chost import build_me_host, clean_environment, extracted
+from support.system import need_program
 
 
 @pytest.mark.parametrize("valgrind", [False, True], ids=["plain", "valgrind"])

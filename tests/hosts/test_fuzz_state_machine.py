@@ -18,9 +18,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from heli_cosim.blocks.native import ensure_native
 from heli_cosim.blocks.python_fmus import ensure_built
 
-import fuzz_model as fm
+from support import fuzz_model as fm
 
-DRIVER = Path(__file__).parents[1] / "fuzz_driver.py"
+DRIVER = Path(__file__).parents[1] / "support" / "fuzz_driver.py"
 EXAMPLES = 10              # batches a kind, each of SEQUENCES sequences (~5000 calls a kind)
 SEQUENCES = 20
 TIMEOUT = 120              # s a batch: a hang is a failure too

@@ -13,8 +13,8 @@ import subprocess
 
 import pytest
 
-from chost import build_threads_host, clean_environment, fmu_argument
-from system import need_program
+from support.chost import build_threads_host, clean_environment, fmu_argument
+from support.system import need_program
 
 PATTERNS = ["pool-before-free", "pool-after-free", "handoff", "unload-live-threads",
             "exit-without-free", "exit-after-free"]

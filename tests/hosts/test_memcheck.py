@@ -1,4 +1,4 @@
-"""Our master's process under valgrind memcheck (tests/memcheck.py): no invalid read,
+"""Our master's process under valgrind memcheck (tests/support/memcheck.py): no invalid read,
 write or free anywhere in it, and no definite leak made by our code, for the three kinds
 of runs that put foreign and compiled code in one Python process: the mixed FMI 2.0 / 3.0
 typed archive (a C FMU, a plain pythonfmu3 FMU, our values code), a mission of our Python
@@ -24,12 +24,11 @@ from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.blocks.native import native_identifier
 from heli_cosim.ssp.archive import Experiment, export_ssp
 
-from fmi3_fmus import HERE, pythonfmu3_build
-from memcheck import memcheck, memory_errors, our_leaks
-from test_fmi3_typed import mixed
-from test_typed_connections import STEP, STOP, build_typed_source, expected_rows
+from support.fmi3_fmus import HERE, pythonfmu3_build
+from support.memcheck import memcheck, memory_errors, our_leaks
+from support.typed import STEP, STOP, build_typed_source, expected_rows, mixed
 
-MISSION = Path(__file__).parents[1] / "memcheck_mission.py"
+MISSION = Path(__file__).parents[1] / "support" / "memcheck_mission.py"
 MISSION_STOP = 5.0
 
 

@@ -13,11 +13,10 @@ from heli_cosim.blocks.native import ensure_native
 from heli_cosim.blocks.python_fmus import ensure_built
 from heli_cosim.fmi.standards import standard
 
-import sanitized
-from chost import ERRORS_SOURCE, HOST_SOURCE, clean_environment, fmu_argument, run_host
-from chost import write_plan
-from test_c_host import ALL_OUTPUTS, BAD_INPUT, fmpy_run
-from test_c_host_fmi3 import _system
+from support import sanitized
+from support.chost import ERRORS_SOURCE, HOST_SOURCE, clean_environment, fmu_argument, run_host
+from support.chost import write_plan
+from support.host_cases import ALL_OUTPUTS, BAD_INPUT, fmpy_run, square_system
 
 STOP = 200.0
 
@@ -53,7 +52,7 @@ def test_the_square_mission_has_no_sanitizer_report(hosts, tmp_path, kind):
     """The whole 200 s mission in the sanitized C host; every output of every block
     equals our master's run of the same (unsanitized) FMUs, to the bit."""
     paths = FMU_SETS[kind]()
-    system = _system(paths)
+    system = square_system(paths)
     plan = write_plan(system, tmp_path, STOP, record=ALL_OUTPUTS)
     sanitize_extracted(tmp_path, paths)
     env = sanitized.environment(clean_environment(), python=kind.startswith("python"))
@@ -98,11 +97,9 @@ def test_bad_input_has_no_sanitizer_report(hosts, tmp_path, kind, block):
 # messages formatted; their outputs are those of the plain binaries.
 CLOCKED_DRIVER = """
 import json, math, sys, tempfile, pathlib
-tests = pathlib.Path(sys.argv[1])               # (the tests' folder and its groups)
-sys.path[:0] = [str(tests)] + [str(p) for p in sorted(tests.iterdir()) if p.is_dir()]
+sys.path.insert(0, sys.argv[1])                 # (the tests' folder: its support package)
 from fmpy.fmi3 import fmi3Float64, fmi3ValueReference
-from test_clocked_controllers import (CLOCK_NAME, INTERFACES, Instance, clocked_rows,
-                                      scenario_inputs)
+from support.clocked import CLOCK_NAME, INTERFACES, Instance, clocked_rows, scenario_inputs
 folder, out = pathlib.Path(tempfile.mkdtemp()), {}
 for block, fmu in json.loads(sys.argv[2]).items():
     for interface in INTERFACES:
@@ -137,7 +134,7 @@ def test_clocked_controllers_have_no_sanitizer_report(hosts, tmp_path):
     import zipfile
     from pathlib import Path
     from heli_cosim.building.toolchain import compiler
-    from test_clocked_controllers import INTERFACES, clocked_rows, scenario_inputs
+    from support.clocked import INTERFACES, clocked_rows, scenario_inputs
     plain = ensure_native(fmi_version=3, clocked=True)
     sanitized_fmus = {}
     for block, fmu in plain.items():

@@ -5,8 +5,8 @@ no two modules import each other through any chain (no circle)."""
 import ast
 import re
 
-from layers import (ARCHITECTURE, FMU_SOURCES, PACKAGE, TOP_LEAVES, against_layering,
-                    imports_in, imports_of, layer, mermaid, modules)
+from support.layers import (ARCHITECTURE, FMU_SOURCES, PACKAGE, TOP_LEAVES, against_layering,
+                            imports_in, imports_of, layer, mermaid, modules)
 
 # the generic engine, bottom up, and the helicopter's layers above it
 ENGINE = ("fmi", "building", "system", "ssp", "master", "realtime", "output")
@@ -91,10 +91,10 @@ def test_the_checker_sees_an_upward_import():
 
 
 def test_the_architecture_page_holds_the_picture_of_todays_code():
-    """docs/architecture.md's picture is generated (python tests/layers.py), never drawn:
-    it must be what the code's imports give now."""
+    """docs/architecture.md's picture is generated (python tests/support/layers.py), never
+    drawn: it must be what the code's imports give now."""
     page = ARCHITECTURE.read_text()
-    assert mermaid() in page, "regenerate the picture: python tests/layers.py"
+    assert mermaid() in page, "regenerate the picture: python tests/support/layers.py"
 
 
 def test_the_engine_knows_no_helicopter():

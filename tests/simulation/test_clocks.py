@@ -11,7 +11,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from fmi3_fmus import zip_tree
+from support.fmi3_fmus import zip_tree
 from heli_cosim.building.toolchain import compile_shared
 from heli_cosim.cli.main import main
 from heli_cosim.master.clocking import ClockError

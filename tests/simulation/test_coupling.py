@@ -44,7 +44,7 @@ def test_an_fmu_that_refuses_steps_past_its_stop_time_runs_under_every_coupling(
     """OpenModelica's co-simulation FMUs refuse a doStep that ends past the stop time they
     were given. jacobi's clock sums the steps (as Ecos's does): 100 steps of 10 ms end a
     bit past 1 s, so its last step is cut to end on it (it failed at 0.99 s)."""
-    from foreign import fmus
+    from support.foreign import fmus
     from heli_cosim.system.system import Connection, System
     om = fmus("openmodelica")
     system = System({"s1": om["MassSpringSubSystem1"], "s2": om["MassSpringSubSystem2"]},

@@ -24,8 +24,8 @@ import pytest
 from heli_cosim.analysis.tracking import summary
 from heli_cosim.cli.main import main
 
-from chost import clean_environment, ecos_binary, libcosim_process
-from system import missing
+from support.chost import clean_environment, ecos_binary, libcosim_process
+from support.system import missing
 
 STOP = 200.0
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from system import mounted_tmpfs
+from support.system import mounted_tmpfs
 
 COMMAND = [sys.executable, "-m", "heli_cosim.cli.main"]
 SIGNALS = 100                     # SIGTERMs at random points

@@ -1,7 +1,7 @@
 """The last step ends on the stop time the FMUs were told, never past it (master.py,
 ``last_step``): t_0 + k h, or a sum of steps, may pass it by an ulp (5999 steps of 1 ms end
 at 5.9990000000000006, plus 1 ms is 6.000000000000001), and an FMU that checks the stop
-time (OpenModelica's, our ``strict`` test build of the plant: tests/ending.py) refuses
+time (OpenModelica's, our ``strict`` test build of the plant: tests/support/ending.py) refuses
 that step. Where the last step already ends there it keeps h (the main job's)."""
 import random
 
@@ -13,7 +13,7 @@ from heli_cosim.master.master import Master, last_step
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
 
-from ending import ending_plant
+from support.ending import ending_plant
 
 
 def test_the_last_step_is_cut_only_where_it_would_miss_the_stop_time():
@@ -111,7 +111,7 @@ def test_clocked_controllers_beside_the_strict_plant_end_on_the_stop_time(strict
 def test_openmodelica_fmus_run_6_s_at_1_ms_in_the_ordered_coupling():
     """The public case: OpenModelica 1.21's MassSpringSubSystem1/2 refuse a step past the
     stop time (before: 'doStep failed at t = 5.999 s'); both loops now end on 6 s."""
-    from foreign import fmus
+    from support.foreign import fmus
     from heli_cosim.system.system import Connection, System
     om = fmus("openmodelica")
     system = System({"s1": om["MassSpringSubSystem1"], "s2": om["MassSpringSubSystem2"]},

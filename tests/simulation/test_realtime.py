@@ -24,7 +24,7 @@ from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
 from heli_cosim.cli.main import parser
-from test_cli import cli
+from support.cli import cli
 
 HOVER = ["run", "--mission", "hover"]
 KEYS = {"factor", "achieved_factor", "steps", "steps_late", "late_threshold_ms",
@@ -386,7 +386,7 @@ def test_a_refused_priority_is_one_warning_and_the_run_goes_on(monkeypatch):
 def test_ctrl_c_ends_a_paced_compiled_run_within_a_short_chunk(tmp_path):
     """A paced compiled loop returns to Python every ~0.1 s of wall time (unpaced: every
     500 rows, 5 s at real time), so Ctrl-C stops it well before the 5 s mark."""
-    from test_interrupt import interrupt_a_run
+    from support.interrupt import interrupt_a_run
     code, err = interrupt_a_run(tmp_path / "run", "--native", "--real-time")
     assert code == 130, err
     found = re.fullmatch(r"heli-cosim: run interrupted at t = ([\d.]+) s; results up to "

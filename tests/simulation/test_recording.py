@@ -8,6 +8,7 @@ from heli_cosim.analysis.tracking import LOOP_COLUMNS, MOTOR_COLUMNS, errors, st
 from heli_cosim.analysis.decimate import extremes, thinned
 from heli_cosim.helicopter.loop_recorder import LoopRecorder
 from heli_cosim.helicopter.series import COLUMNS, FigureSeries
+from support.summaries import assert_same_summary
 
 LIMITS = (-16.55, 16.55)
 
@@ -52,19 +53,6 @@ def summary_of_the_whole_arrays(data, mission, v_limits):
         out["saturation_time_s"] = float(
             np.sum((vf >= hi) | (vf <= lo) | (vb >= hi) | (vb <= lo)) * (t[1] - t[0]))
     return out
-
-
-def assert_same_summary(streamed, expected):
-    """Equal dicts, the rms within 1e-12 relative (the squares are added chunk by chunk);
-    the verdict (``tracking``), which the whole-array reference leaves out, apart."""
-    streamed = {k: v for k, v in streamed.items() if k != "tracking"}
-    expected = {k: v for k, v in expected.items() if k != "tracking"}
-    for axis, values in expected["errors_deg"].items():
-        got = streamed["errors_deg"][axis]
-        if values["steady_rms"] is not None:
-            assert got["steady_rms"] == pytest.approx(values["steady_rms"], rel=1e-12)
-        got["steady_rms"] = values["steady_rms"]
-    assert streamed == expected
 
 
 def rows_with_other_types(data):

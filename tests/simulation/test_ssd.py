@@ -11,50 +11,13 @@ from heli_cosim.cli.main import main
 from heli_cosim.errors import HeliCosimError
 from heli_cosim.system.ssd import SsdError, read_structure
 from heli_cosim.ssp.archive import read_ssp
+from support.ssd_text import NS, component, connection, connections, connector, elements, ssd
 
-NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
-      'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
-      'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
-      'xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping"')
 UNITS = """<ssd:Units>
   <ssc:Unit name="rad"><ssc:BaseUnit rad="1"/></ssc:Unit>
   <ssc:Unit name="deg"><ssc:BaseUnit rad="1" factor="0.017453292519943295"/></ssc:Unit>
   <ssc:Unit name="m"><ssc:BaseUnit m="1"/></ssc:Unit>
 </ssd:Units>"""
-
-
-def ssd(body, version="2.0", after="", system="top", attrs=""):
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<ssd:SystemStructureDescription {NS} '
-            f'version="{version}" name="test"><ssd:System name="{system}"{attrs}>{body}'
-            f'</ssd:System>{after}</ssd:SystemStructureDescription>')
-
-
-def connector(name, kind, type_="Real", unit=None):
-    unit = f' unit="{unit}"' if unit else ""
-    return f'<ssd:Connector name="{name}" kind="{kind}"><ssc:{type_}{unit}/></ssd:Connector>'
-
-
-def component(name, *connectors, inner="", attrs=""):
-    return (f'<ssd:Component name="{name}" source="resources/{name}.fmu"{attrs}>'
-            f'<ssd:Connectors>{"".join(connectors)}</ssd:Connectors>{inner}</ssd:Component>'
-            if connectors else
-            f'<ssd:Component name="{name}" source="resources/{name}.fmu"{attrs}>{inner}'
-            '</ssd:Component>')
-
-
-def connection(a, x, b, y, inner="", attrs=""):
-    start = f' startElement="{a}"' if a else ""
-    end = f' endElement="{b}"' if b else ""
-    return (f'<ssd:Connection{start} startConnector="{x}"{end} endConnector="{y}"{attrs}>'
-            f'{inner}</ssd:Connection>')
-
-
-def elements(*items):
-    return f"<ssd:Elements>{''.join(items)}</ssd:Elements>"
-
-
-def connections(*items):
-    return f"<ssd:Connections>{''.join(items)}</ssd:Connections>"
 
 
 def parameter_set(*parameters, version="2.0", extra=""):

@@ -12,7 +12,7 @@ from heli_cosim.analysis.tracking import summary
 from heli_cosim.cli.main import main
 from heli_cosim.ssp.archive import NS, PARAMETERS
 
-from test_cli import cli
+from support.cli import cli
 
 
 @pytest.fixture(scope="module")

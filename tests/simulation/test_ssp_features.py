@@ -111,7 +111,7 @@ def test_a_folder_whose_fmus_lie_beside_it_and_the_ssd_named_without_ssd(exporte
 def test_libcosim_runs_the_folder_whose_fmus_lie_beside_it_as_we_do(exported, tmp_path):
     """libcosim (libcosimpy) resolves the folder's sources as we now do: its table and our
     --coupling jacobi-ns run of the same folder agree to the last bit, every column."""
-    from chost import libcosim_process
+    from support.chost import libcosim_process
     files, _ = exported
     folder = beside(files, tmp_path)
     done = libcosim_process(folder, tmp_path / "libcosim.csv", float(STOP), 0.01)

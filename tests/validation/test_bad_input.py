@@ -6,7 +6,7 @@ import pytest
 
 from heli_cosim.blocks.python_fmus import BLOCKS
 from heli_cosim.fmi.component import ERROR, Component, ComponentError, fmu_message
-from helpers import open_block
+from support.helpers import open_block
 
 
 @pytest.fixture(params=["python", "native"])

@@ -6,7 +6,7 @@ from pythonfmu import FmuBuilder
 
 from heli_cosim.blocks.python_fmus import BLOCKS
 
-from test_cli import cli
+from support.cli import cli
 
 # A stand-in plant as someone else might write it, in variants that break the contract.
 BROKEN_PLANT = '''

@@ -1,6 +1,6 @@
 """Our native plant recompiled to behave as other exporters' FMUs do at the end of a run,
 for tests/simulation/test_last_step.py and tests/fmi/test_fmu_ends.py (the sources it
-ships changed, as tests/start_values.py does for the start):
+ships changed, as tests/support/start_values.py does for the start):
 
 * ``strict``: refuses (Error) a doStep that ends past the stop time it was told
   (fmi2SetupExperiment, fmi3EnterInitializationMode), as OpenModelica's and MapleSim's do;
@@ -14,7 +14,7 @@ ships changed, as tests/start_values.py does for the start):
 * ``discards``: FMI 2.0, fmi2Discard on the step from END on, fmi2Terminated false (a
   Discard that is no end: a failure).
 """
-from start_values import native_plant
+from .start_values import native_plant
 
 END = 0.5                     # s: where ``ends`` and ``discards`` stop
 END_INSIDE = 0.505            # s: ``ends_inside`` refuses the step that would pass it

@@ -1,5 +1,5 @@
 """The vocabulary of the fuzzed calls and what FMI's state machine expects of each
-(tests/fuzz_driver.py runs them; test_fuzz_state_machine.py draws them with hypothesis,
+(tests/support/fuzz_driver.py runs them; test_fuzz_state_machine.py draws them with hypothesis,
 benchmarks/bench_fuzz.py with ``random_calls``).
 
 A call is a JSON list, ``[op, slot, ...]``:

@@ -16,7 +16,7 @@ from heli_cosim.blocks.native import CFLAGS
 from heli_cosim.blocks.python_fmus import LAUNCHER_FILES, LAUNCHER_SOURCE
 from heli_cosim.building.toolchain import compile_shared, compiler, fmi_headers
 
-from system import missing
+from .system import missing
 
 FLAGS = ["-fsanitize=address,undefined", "-fno-sanitize-recover=undefined",
          "-fno-omit-frame-pointer", "-g"]

@@ -9,7 +9,7 @@ import fmpy
 
 from heli_cosim.building.toolchain import compile_shared
 
-SOURCE = Path(__file__).parent / "fmus" / "linear_exchange"
+SOURCE = Path(__file__).parents[1] / "fmus" / "linear_exchange"
 
 
 def build_linear_exchange(folder, feedthrough=False):

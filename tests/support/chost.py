@@ -15,7 +15,7 @@ from heli_cosim.master.master import propagation_plan
 from heli_cosim.fmi.standards import standard
 from heli_cosim.building.toolchain import compiler, fmi_headers
 
-HOST_SOURCE = Path(__file__).with_name("harness") / "host.c"
+HOST_SOURCE = Path(__file__).parents[1] / "harness" / "host.c"
 
 
 def build_program(source, out_dir, libraries=("dl",)):
@@ -105,7 +105,7 @@ def run_host(exe, plan, out_csv, env=None, timeout=600):
     return done, timing, data
 
 
-ERRORS_SOURCE = Path(__file__).with_name("harness") / "native_errors.c"
+ERRORS_SOURCE = Path(__file__).parents[1] / "harness" / "native_errors.c"
 
 
 def build_errors_host(out_dir):
@@ -113,7 +113,7 @@ def build_errors_host(out_dir):
     return build_program(ERRORS_SOURCE, out_dir, ("dl", "m"))
 
 
-ME_SOURCE = Path(__file__).with_name("harness") / "me_host.c"
+ME_SOURCE = Path(__file__).parents[1] / "harness" / "me_host.c"
 
 
 def build_me_host(out_dir):
@@ -122,7 +122,7 @@ def build_me_host(out_dir):
     return build_program(ME_SOURCE, out_dir, ("dl", "m"))
 
 
-THREADS_SOURCE = Path(__file__).with_name("harness") / "threads.c"
+THREADS_SOURCE = Path(__file__).parents[1] / "harness" / "threads.c"
 
 
 def build_threads_host(out_dir):
@@ -176,13 +176,13 @@ def ecos_binary(folder):
 
 
 def libcosim_process(archive, out_csv, stop, step, timeout=600):
-    """libcosim (libcosimpy) run on the archive by tests/run_libcosim.py in a process of its
+    """libcosim (libcosimpy) run on the archive by tests/support/run_libcosim.py in a process of its
     own (a crash fails the test, not pytest), every Real output to out_csv; the completed
     process. Skips where libcosimpy cannot run here (missing(): a failure in CI)."""
     import importlib.util
     import platform
     import pytest
-    from system import missing
+    from .system import missing
     if platform.system() != "Linux" or platform.machine() != "x86_64":
         pytest.skip("libcosimpy's wheel is for x86_64 Linux only")
     if importlib.util.find_spec("libcosimpy") is None:

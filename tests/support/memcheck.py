@@ -21,9 +21,9 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from system import need_program
+from .system import need_program
 
-SUPPRESSIONS = Path(__file__).with_name("valgrind") / "cpython.supp"
+SUPPRESSIONS = Path(__file__).parents[1] / "valgrind" / "cpython.supp"
 # where an allocation is only passed through: valgrind's replacements, the runtimes, Python
 RUNTIMES = ("vgpreload_", "/libc.so", "/libstdc++.so", "/libpython3", "/ld-linux")
 

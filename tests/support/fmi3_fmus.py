@@ -11,7 +11,7 @@ import fmpy
 
 from heli_cosim.building.toolchain import compile_shared
 
-HERE = Path(__file__).parent / "fmus"
+HERE = Path(__file__).parents[1] / "fmus"
 STOP = "60"            # past the square wave's first edge (50 s)
 C_REFERENCE = HERE / "fmi3_reference"
 TEST_VARIABLES = """<Float64 name="fail_at" valueReference="10" causality="parameter" \
@@ -62,7 +62,7 @@ def fake_fmu(out_dir, name, text):
 
 
 PLANT_SCRIPT = HERE / "fmi3_plant.py"
-FMU_SOURCES = Path(__file__).parents[1] / "fmus"
+FMU_SOURCES = Path(__file__).parents[2] / "fmus"
 
 
 def build_pythonfmu3_plant(out_dir):

@@ -12,6 +12,8 @@ from pathlib import Path
 
 from heli_cosim.building.platforms import BY_NAME, ToolchainError, platform_named, this_platform
 
+from .system import missing
+
 
 # -- running ---------------------------------------------------------------------------------
 
@@ -269,3 +271,34 @@ def binary_format(path):
         return "Mach-O", {0x01000007: "x86_64", 0x0100000C: "aarch64"}.get(
             struct.unpack_from("<I", data, 4)[0])
     return "unknown", None
+
+
+def run_prefix(platform):
+    try:
+        return runner(platform)
+    except ToolchainError as error:
+        missing(str(error))
+
+
+def cross_plan(plan, platform, version):
+    """The Linux plan rewritten for ``platform``: each FMU's binary of that platform, its
+    resource location, as a program of the platform sees them."""
+    p = BY_NAME[platform]
+    lines = []
+    for line in plan.read_text().splitlines():
+        words = line.split(" ")
+        if words[0] in ("fmu", "fmu3"):
+            binary, identifier = words[2], words[3]
+            folder = p.fmi2_folder if words[0] == "fmu" else p.fmi3_folder
+            extracted = binary.split("/binaries/")[0]
+            words[2] = target_path(platform, f"{extracted}/binaries/{folder}/{identifier}"
+                                             f"{p.extension}")
+            if words[0] == "fmu":
+                words[5] = file_uri(platform, f"{extracted}/resources")
+            else:
+                words[5] = target_path(platform, f"{extracted}/resources") + \
+                    ("\\" if p.windows else "/")
+        lines.append(" ".join(words))
+    out = plan.with_name(f"plan-{platform}.txt")
+    out.write_text("\n".join(lines) + "\n")
+    return out

@@ -1,4 +1,4 @@
-"""The raw FMI 2.0 and 3.0 calls of tests/fuzz_driver.py, through ctypes on the binary
+"""The raw FMI 2.0 and 3.0 calls of tests/support/fuzz_driver.py, through ctypes on the binary
 fmpy's FMU2Slave/FMU3Slave loaded, with our own argument types: no fmpy wrapper checks or
 raises on a status, so every status the FMU returns is seen as it is."""
 from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char_p, c_double, c_int, c_size_t,

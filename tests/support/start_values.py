@@ -19,9 +19,9 @@ from heli_cosim.building.toolchain import compile_shared
 from heli_cosim.fmi.component import load_model_description
 from heli_cosim.fmi.standards import standard
 
-from fmi3_fmus import pythonfmu3_build
+from .fmi3_fmus import pythonfmu3_build
 
-HERE = Path(__file__).parent / "fmus"
+HERE = Path(__file__).parents[1] / "fmus"
 QUIRKS = ("reset", "ignore", "recompute")
 CLAMP = 0.1                          # the native plant's a1_e at most (default 0.09438)
 
