@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 from heli_cosim.building.native import CFLAGS
-from heli_cosim.building.python_fmus import LAUNCHER_FILES, LAUNCHER_SOURCE
+from heli_cosim.building.python_fmus import LAUNCHER_INCLUDES, launcher_sources
 from heli_cosim.building.toolchain import compile_shared, compiler, fmi_headers
 
 from system import missing
@@ -61,8 +61,8 @@ def sanitize_native(binary):
 def sanitize_launcher(binary, fmi_version):
     """Put a sanitized launcher of the standard in place of an extracted Python FMU's
     (pythonfmu's own binary beside it stays as it is: not ours)."""
-    files = [LAUNCHER_SOURCE.with_name(name) for name in LAUNCHER_FILES[fmi_version]]
-    compile_shared(files, binary, flags=FLAGS, libraries=["dl", "pthread"])
+    compile_shared(launcher_sources(fmi_version), binary, LAUNCHER_INCLUDES, flags=FLAGS,
+                   libraries=["dl", "pthread"])
 
 
 def environment(base, python=False):

@@ -31,6 +31,9 @@ from .python_fmus import (BLOCKS, CBUILD_SOURCE, DESCRIPTION_SOURCE, FMU_SOURCES
 from .toolchain import BuildError, compile_shared, compiler, fmi_headers
 
 COMMON_SOURCES = FMU_SOURCES / "common" / "native"
+# what the native blocks take from the C library shared with the launcher and the FMU
+# server (fmus/common/forward): the reading of a resource location
+FORWARD_SOURCES = [FMU_SOURCES / "common" / "forward" / name for name in ("uri.c", "uri.h")]
 # FMI version -> the plumbing file that maps its calls onto instance.c, and its headers
 PLUMBING = {"2.0": "fmi2Functions.c", "3.0": "fmi3Functions.c"}
 FMI_HEADERS = {"2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
@@ -64,7 +67,7 @@ def block_sources(block, fmi_version="2.0"):
         raise BuildError(f"unknown block '{block}'; known: {', '.join(BLOCKS)}")
     others = {name for version, name in PLUMBING.items() if version != fmi_version}
     return [p for p in sorted(COMMON_SOURCES.glob("*.[ch]")) if p.name not in others] + \
-        sorted((FMU_SOURCES / block / "native").glob("*.[ch]"))
+        FORWARD_SOURCES + sorted((FMU_SOURCES / block / "native").glob("*.[ch]"))
 
 
 def native_digest(block, python_fmu, fmi_version="2.0", platforms=None, clocked=False):

@@ -99,14 +99,19 @@ _OTHER_STANDARD = {2: "slave3.py", 3: "slave.py"}
 
 
 LAUNCHER_SOURCE = FMU_SOURCES / "common" / "launcher" / "launcher.c"
+# the C library the launcher shares with the out-of-process proxy and server (uri.c, ...)
+FORWARD = FMU_SOURCES / "common" / "forward"
 LAUNCHER_SOURCES = [LAUNCHER_SOURCE, LAUNCHER_SOURCE.with_name("bridge.c"),
                     LAUNCHER_SOURCE.with_name("bridge.h"),
                     LAUNCHER_SOURCE.with_name("python_host.c"),
                     LAUNCHER_SOURCE.with_name("python_host.h"),
-                    LAUNCHER_SOURCE.with_name("launcher3.c")]
+                    LAUNCHER_SOURCE.with_name("launcher3.c"),
+                    *sorted(FORWARD.glob("*.[ch]"))]
 # each standard's launcher: its API file, and what it is compiled with
 LAUNCHER_FILES = {2: ("launcher.c", "bridge.c", "python_host.c"),
                   3: ("launcher3.c", "bridge.c", "python_host.c")}
+# what each launcher takes from the shared library (fmus/common/forward)
+FORWARD_FILES = ("uri.c", "process.c")
 LAUNCHER_PLATFORM = "linux64"
 # the folder of that platform's binaries in each standard's FMU
 BINARY_FOLDERS = {2: "binaries/linux64", 3: "binaries/x86_64-linux"}
@@ -236,20 +241,30 @@ def model_exchange_served(block, fmi_version, launcher):
     return has_model_exchange(facade_class(block)) and (fmi_version == 3 or bool(launcher))
 
 
+def launcher_sources(fmi_version=2):
+    """The C files a standard's launcher is compiled from (with LAUNCHER_INCLUDES)."""
+    return [LAUNCHER_SOURCE.with_name(name) for name in LAUNCHER_FILES[fmi_version]] + \
+        [FORWARD / name for name in FORWARD_FILES]
+
+
+LAUNCHER_INCLUDES = (FORWARD,)
+
+
 def launcher_binary(fmi_version=2):
     """The compiled launcher of a standard, built once per source version into the cache."""
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in LAUNCHER_SOURCES)
                             + CBUILD_SOURCE.read_bytes()).hexdigest()[:12]
     suffix = "" if fmi_version == 2 else f"-fmi{fmi_version}"
-    files = [LAUNCHER_SOURCE.with_name(name) for name in LAUNCHER_FILES[fmi_version]]
-    return cached_library(f"launcher{suffix}-{digest}", files, ["dl", "pthread"], "launcher.so")
+    return cached_library(f"launcher{suffix}-{digest}", launcher_sources(fmi_version),
+                          ["dl", "pthread"], "launcher.so", LAUNCHER_INCLUDES)
 
 
-def cached_library(name, sources, libraries=(), file_name="lib.so"):
+def cached_library(name, sources, libraries=(), file_name="lib.so", include_dirs=()):
     """A shared library compiled from ``sources`` once into the cache folder ``name``,
     by one process at a time (cache.ensure)."""
     return ensure(cache_dir() / name / file_name,
-                  lambda path: compile_shared(sources, path, libraries=libraries),
+                  lambda path: compile_shared(sources, path, include_dirs,
+                                              libraries=libraries),
                   is_elf_whole)
 
 

@@ -86,9 +86,10 @@ def test_the_patterns_reach_a_defect(threads_host, fmu_arguments, tmp_path):
                          "((void (*)(int))dlsym(RTLD_DEFAULT, \"PyGILState_Release\"))(1);")
     assert old != source
     (tmp_path / "old.c").write_text(old)
-    compile_shared([build.LAUNCHER_SOURCE, tmp_path / "old.c",
-                    build.LAUNCHER_SOURCE.with_name("bridge.c")],
-                   tmp_path / "old.so", include_dirs=[build.LAUNCHER_SOURCE.parent],
+    compile_shared([tmp_path / "old.c" if p == host_source else p
+                    for p in build.launcher_sources(2)],
+                   tmp_path / "old.so",
+                   include_dirs=[build.LAUNCHER_SOURCE.parent, *build.LAUNCHER_INCLUDES],
                    libraries=["dl", "pthread"])
     plant = fmu_arguments[list(build.BLOCKS).index("plant")]
     binary = plant.split(",")[0]

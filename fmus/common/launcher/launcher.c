@@ -66,6 +66,7 @@
 #include "fmi2Functions.h"
 #include "bridge.h"
 #include "python_host.h"
+#include "uri.h"               /* (../forward) */
 
 /* -- pythonfmu's binary: the FMI functions we forward to --------------------------------- */
 
@@ -161,7 +162,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2Boolean visible, fmi2Boolean logging)
 {
     char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
-    if (!host_resource_path(uri, path, sizeof path)) {
+    if (!uri_local_path(uri, path, sizeof path)) {
         report(cb, name, "fmi2Instantiate: resource location '%s' is not a local file URI "
                "or absolute path", uri ? uri : "(null)");
         return NULL;

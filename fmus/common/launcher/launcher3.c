@@ -31,6 +31,7 @@
 #include "fmi3Functions.h"
 #include "bridge.h"
 #include "python_host.h"
+#include "uri.h"               /* (../forward) */
 
 /* -- pythonfmu3's binary: the FMI functions we forward to ---------------------------------- */
 
@@ -134,7 +135,7 @@ static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String re
                                 fmi3Boolean loggingOn, Make *make, const void *args)
 {
     char path[PATH_MAX], check[PATH_MAX + 32], error[PATH_MAX + 256], module[256];
-    if (!host_resource_path(resourcePath, path, sizeof path)) {
+    if (!uri_local_path(resourcePath, path, sizeof path)) {
         report(env, log, name, "%s: resource path '%s' is not an absolute path (or a local "
                "file URI)", call, resourcePath ? resourcePath : "(null)");
         return NULL;
@@ -225,7 +226,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
 {
     Arguments args = {name, token, visible, loggingOn, fmi3False, NULL, 0, env, log, NULL};
     char path[PATH_MAX];
-    if (host_resource_path(resourcePath, path, sizeof path) && !host_model_exchange(path)) {
+    if (uri_local_path(resourcePath, path, sizeof path) && !host_model_exchange(path)) {
         report(env, log, name, "fmi3InstantiateModelExchange: this FMU offers co-simulation "
                "only");
         return NULL;

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include "process.h"
 #include "python_host.h"
 
 /* -- the Python C API, resolved at run time ---------------------------------------------- */
@@ -36,27 +37,12 @@ static int thread_key_made;
 static void *inner_handle;          /* pythonfmu's binary */
 static __thread int thread_attached;
 
-/* This binary's folder and file name without ".so" (dladdr on a function of ours). */
-static int own_path(char *dir, size_t dir_size, char *stem, size_t stem_size)
-{
-    Dl_info info;
-    if (!dladdr((void *)own_path, &info) || !info.dli_fname) return 0;
-    const char *slash = strrchr(info.dli_fname, '/');
-    const char *name = slash ? slash + 1 : info.dli_fname;
-    snprintf(dir, dir_size, "%.*s", slash ? (int)(slash - info.dli_fname) : 1,
-             slash ? info.dli_fname : ".");
-    snprintf(stem, stem_size, "%s", name);
-    char *dot = strstr(stem, ".so");
-    if (dot) *dot = '\0';
-    return 1;
-}
-
 /* "key=value" from the build's record beside the binary. */
-static int recorded(const char *dir, const char *stem, const char *key, char *out, size_t size)
+static int recorded(const char *key, char *out, size_t size)
 {
     char path[PATH_MAX], line[PATH_MAX + 64];
     size_t n = strlen(key);
-    snprintf(path, sizeof path, "%s/%s.python.cfg", dir, stem);
+    if (!forward_sibling((void *)recorded, ".python.cfg", path, sizeof path)) return 0;
     FILE *f = fopen(path, "r");
     if (!f) return 0;
     int found = 0;
@@ -126,8 +112,9 @@ __attribute__((destructor)) static void unloading(void)
 static const char *prepare(int (*load)(void *, const char *, char *, size_t), char *error,
                            size_t size)
 {
-    char dir[PATH_MAX], stem[256], lib[PATH_MAX], home[PATH_MAX], inner_path[PATH_MAX];
-    if (!own_path(dir, sizeof dir, stem, sizeof stem))
+    char lib[PATH_MAX], home[PATH_MAX], inner_path[PATH_MAX];
+    /* pythonfmu's binary lies beside ours (../forward/process.c) */
+    if (!forward_sibling((void *)prepare, ".pythonfmu.so", inner_path, sizeof inner_path))
         return "cannot find the FMU binary's own folder (dladdr)";
     if (!resolve_python(NULL)) {               /* the host has no libpython: load one */
         /* $HELI_COSIM_LIBPYTHON, else the build's libpython, else its soname on the
@@ -138,9 +125,9 @@ static const char *prepare(int (*load)(void *, const char *, char *, size_t), ch
             snprintf(lib, sizeof lib, "%s", env);
             handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
         } else {
-            if (recorded(dir, stem, "libpython", lib, sizeof lib))
+            if (recorded("libpython", lib, sizeof lib))
                 handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
-            if (!handle && recorded(dir, stem, "soname", lib, sizeof lib))
+            if (!handle && recorded("soname", lib, sizeof lib))
                 handle = dlopen(lib, RTLD_NOW | RTLD_GLOBAL);
         }
         if (!handle) {
@@ -154,7 +141,7 @@ static const char *prepare(int (*load)(void *, const char *, char *, size_t), ch
         }
     }
     if (!py.IsInitialized()) {
-        if (!getenv("PYTHONHOME") && recorded(dir, stem, "home", home, sizeof home)
+        if (!getenv("PYTHONHOME") && recorded("home", home, sizeof home)
             && access(home, R_OK) == 0)
             setenv("PYTHONHOME", home, 0);
         py.InitializeEx(0);                    /* no signal handlers in a foreign host */
@@ -163,7 +150,6 @@ static const char *prepare(int (*load)(void *, const char *, char *, size_t), ch
     }
     if (pthread_key_create(&thread_key, thread_ends) != 0) return "pthread_key_create failed";
     thread_key_made = 1;
-    snprintf(inner_path, sizeof inner_path, "%s/%s.pythonfmu.so", dir, stem);
     void *handle = inner_handle = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
     if (!handle) {
         snprintf(error, size, "cannot load pythonfmu's binary %s: %s", inner_path, dlerror());
@@ -184,35 +170,6 @@ void host_attach_thread(void)
     if (py.GILStateThisThread()) return;       /* a Python thread, or the one that started it */
     py.GILStateEnsure();
     pthread_setspecific(thread_key, py.SaveThread());
-}
-
-/* file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded, or a bare path -> /a/b */
-int host_resource_path(const char *uri, char *out, size_t size)
-{
-    const char *p = uri;
-    if (!uri || !*uri) return 0;
-    if (strncmp(p, "file:", 5) == 0) {
-        p += 5;
-        if (strncmp(p, "//", 2) == 0) {
-            p += 2;
-            if (strncmp(p, "localhost/", 10) == 0) p += 9;
-            else if (*p != '/') return 0;      /* a remote host */
-        }
-    } else if (strstr(p, "://")) {
-        return 0;                              /* http:// and the like */
-    }
-    size_t n = 0;
-    for (; *p && n + 1 < size; p++) {
-        unsigned hex;
-        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &hex) == 1) {
-            out[n++] = (char)hex;
-            p += 2;
-        } else {
-            out[n++] = *p;
-        }
-    }
-    out[n] = '\0';
-    return *p == '\0' && out[0] == '/';
 }
 
 void *host_prepare(int (*load)(void *, const char *, char *, size_t), char *error, size_t size)

@@ -16,9 +16,6 @@ void host_attach_thread(void);
 /* Count the instances; the last one freed empties pythonfmu's interpreter keeper. */
 void host_instance_made(void);
 void host_instance_freed(void);
-/* file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded, or a bare path -> /a/b;
- * 0 if uri is none of them. */
-int host_resource_path(const char *uri, char *out, size_t size);
 /* A message of pythonfmu's (or pythonfmu3's) error handler as the host should read it:
  * "Fatal py exception encountered: [doStep] PyObject_CallMethod\nValueError('x')" -> "x"
  * (an exception of another type keeps it: "KeyError: x"); any other message unchanged.

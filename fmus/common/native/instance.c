@@ -1,6 +1,7 @@
 /* What an instance of a native block does, whatever the FMI version (instance.h). */
 #include <math.h>
 #include "instance.h"
+#include "uri.h"
 
 Text *message_begin(Message *message, const char *instance)
 {
@@ -468,24 +469,14 @@ int state_set_interval(BlockState *s, const char *instance, double interval,
 
 int location_is_local(const char *uri)
 {
-    const char *p = uri;
     if (!uri || !*uri) return 1;
-    if (text_starts_with(p, "file:")) {
-        p += 5;
-        if (text_starts_with(p, "//")) {
-            p += 2;
-            if (text_starts_with(p, "localhost/")) p += 9;
-            else if (*p != '/') return 0;        /* a remote host */
-        }
-        return *p == '/';
-    }
 #ifdef _WIN32
     /* a drive's absolute path, C:\ or C:/ (the FMI 3.0 resource path a Windows tool gives) */
-    if (((p[0] >= 'A' && p[0] <= 'Z') || (p[0] >= 'a' && p[0] <= 'z')) && p[1] == ':' &&
-        (p[2] == '\\' || p[2] == '/'))
+    if (!uri_is_file_uri(uri) && ((uri[0] >= 'A' && uri[0] <= 'Z') ||
+                                  (uri[0] >= 'a' && uri[0] <= 'z')) &&
+        uri[1] == ':' && (uri[2] == '\\' || uri[2] == '/'))
         return 1;
 #endif
-    for (const char *q = p; *q && *q != '/'; q++)
-        if (q[0] == ':' && q[1] == '/' && q[2] == '/') return 0;   /* http:// and the like */
-    return *p == '/';
+    const char *path = uri_path_part(uri);       /* (fmus/common/forward/uri.c) */
+    return path && *path == '/';
 }
