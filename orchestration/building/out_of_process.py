@@ -16,11 +16,15 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+from .. import fmus
 from ..cache import cache_dir, ensure, is_fmu_whole
 from . import platforms as targets
 from .toolchain import BuildError, compile_shared, compiler, fmi_headers
 
 SOURCES = Path(__file__).with_name("fmu_server")
+# the C library the proxy and server share with the launcher (pipes, processes, mapping)
+FORWARD = Path(fmus.__file__).resolve().parent / "common" / "forward"
+FORWARD_SOURCES = [FORWARD / "process.c"]
 SERVER = "heli_fmu_server"
 WINDOWS = targets.platform_named("x86_64-windows")
 RUNNERS = ("wine", "native")
@@ -30,7 +34,7 @@ FOLDERS = {2: ("linux64", "win64"), 3: ("x86_64-linux", "x86_64-windows")}
 
 def _digest(*extra):
     h = hashlib.sha256("out-of-process 1".encode())
-    for path in sorted(SOURCES.iterdir()):
+    for path in sorted(SOURCES.iterdir()) + sorted(FORWARD.glob("*.[ch]")):
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     h.update(Path(__file__).read_bytes())
     for item in extra:
@@ -50,20 +54,22 @@ def proxy(version):
         raise BuildError("an FMU in a process of its own needs a C compiler here for its "
                          "proxy (set CC, or install gcc)")
     return _tool(f"proxy{version}.so", lambda path: compile_shared(
-        [SOURCES / "proxy.c"], path, [SOURCES], [f"-DPROXY_FMI={version}",
-                                                 "-Wno-format-truncation"], ["dl"]))
+        [SOURCES / "proxy.c", *FORWARD_SOURCES], path, [SOURCES, FORWARD],
+        [f"-DPROXY_FMI={version}", "-Wno-format-truncation"], ["dl"]))
 
 
 def server(runner):
     """The server executable: for Windows (wine) or for this machine (native)."""
     if runner == "wine":
         return _tool(f"{SERVER}.exe", lambda path: targets.compile_program(
-            WINDOWS, [SOURCES / "server.c"], path, [SOURCES, fmi_headers()]))
+            WINDOWS, [SOURCES / "server.c", *FORWARD_SOURCES], path,
+            [SOURCES, FORWARD, fmi_headers()]))
 
     def make(path):
         import subprocess
         done = subprocess.run([compiler(), "-std=c99", "-O2", "-Wall", f"-I{fmi_headers()}",
-                               str(SOURCES / "server.c"), "-o", str(path), "-ldl"],
+                               f"-I{FORWARD}", str(SOURCES / "server.c"),
+                               *map(str, FORWARD_SOURCES), "-o", str(path), "-ldl"],
                               capture_output=True, text=True)
         if done.returncode != 0:
             raise BuildError(f"compiling the FMU server failed:\n{done.stderr.strip()}")

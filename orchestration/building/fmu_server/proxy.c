@@ -17,20 +17,16 @@
  * seconds (default 600) fails the call with fmi2Error/fmi3Error and a message naming the
  * call and how it ended; the instance can then only be freed. */
 #define _GNU_SOURCE
-#include <dlfcn.h>
 #include <errno.h>
-#include <fcntl.h>
-#include <poll.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 #include "protocol.h"
+#include "process.h"           /* (fmus/common/forward) */
 
 #if PROXY_FMI == 3
 #include "fmi3Functions.h"
@@ -140,36 +136,13 @@ static void died(Proxy *p, const char *call, int timed_out)
     p->pid = 0;
 }
 
-static int write_all(int fd, const void *data, size_t n)
-{
-    const char *at = data;
-    while (n) {
-        ssize_t put_ = write(fd, at, n);
-        if (put_ < 0 && errno == EINTR) continue;
-        if (put_ <= 0) return 0;
-        at += put_;
-        n -= (size_t)put_;
-    }
-    return 1;
-}
-
-/* 1 read, 0 the pipe closed, -1 timed out */
+/* 1 read, 0 the pipe closed, -1 timed out (../../../fmus/common/forward/process.c) */
 static int read_all(Proxy *p, void *data, size_t n)
 {
-    char *at = data;
-    while (n) {
-        struct pollfd fd = {p->from, POLLIN, 0};
-        int ready = poll(&fd, 1, p->timeout > 0 ? (int)(p->timeout * 1000) : -1);
-        if (ready < 0 && errno == EINTR) continue;
-        if (ready == 0) return -1;
-        ssize_t got = read(p->from, at, n);
-        if (got < 0 && errno == EINTR) continue;
-        if (got <= 0) return 0;
-        at += got;
-        n -= (size_t)got;
-    }
-    return 1;
+    return forward_read_all(p->from, data, n, p->timeout);
 }
+
+#define write_all forward_write_all
 
 /* Read one reply into p->rep, its logs passed to the host; returns its status, or -1. */
 static int reply(Proxy *p, const char *call)
@@ -311,25 +284,37 @@ static Status defer(Proxy *p)
     return OK_;
 }
 
-static char *proxy_path(void)
+/* The server's command line: argv for `runner` (wine: wine's program, then ours). */
+static int spawn_server(Proxy *p, int wine, char *server, const char *version, char *lib,
+                        char **env)
 {
-    Dl_info info;
-    if (!dladdr((void *)&proxy_path, &info) || !info.dli_fname) return NULL;
-    return strdup(info.dli_fname);
+    int spawned = -1;
+    Child child = {0};
+    if (wine) {
+        const char *choices[] = {getenv("HELI_COSIM_WINE"), "/usr/lib/wine/wine64", "wine64",
+                                 "wine"};
+        for (int i = 0; i < 4 && spawned != 0; i++) {
+            if (!choices[i] || !*choices[i]) continue;
+            char *argv[] = {(char *)choices[i], server, (char *)version, lib, NULL};
+            spawned = forward_spawn(&child, argv, env, 1);
+        }
+    } else {
+        char *argv[] = {server, (char *)version, lib, NULL};
+        spawned = forward_spawn(&child, argv, env, 0);
+    }
+    p->pid = child.pid;
+    p->to = child.to;
+    p->from = child.from;
+    return spawned;
 }
 
 static int start_server(Proxy *p, const char *version)
 {
-    char *self = proxy_path();
-    if (!self) return 0;
     char config[4096], dir[4096], line[4096], runner[64] = "", server[4096] = "", lib[4096] = "";
-    snprintf(config, sizeof config, "%s", self);
-    char *dot = strrchr(config, '.');
-    if (dot) strcpy(dot, ".remote");
-    snprintf(dir, sizeof dir, "%s", self);
+    if (!forward_sibling((void *)start_server, ".remote", config, sizeof config)) return 0;
+    snprintf(dir, sizeof dir, "%s", config);
     char *slash = strrchr(dir, '/');
     if (slash) *slash = 0;
-    free(self);
     FILE *f = fopen(config, "r");
     if (!f) { snprintf(p->death, sizeof p->death, "no %s beside the proxy", config); return 0; }
     while (fgets(line, sizeof line, f)) {
@@ -340,33 +325,19 @@ static int start_server(Proxy *p, const char *version)
     }
     fclose(f);
     chmod(server, 0755);                   /* (an FMU's zip keeps no file modes) */
-    int to[2], from[2];
-    /* close-on-exec: another instance's server, started by another thread, must not hold
-     * this one's pipes open (its end would then not be seen) */
-    if (pipe2(to, O_CLOEXEC) || pipe2(from, O_CLOEXEC)) return 0;
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_adddup2(&actions, to[0], 0);
-    posix_spawn_file_actions_adddup2(&actions, from[1], 1);
-    posix_spawn_file_actions_addclose(&actions, to[1]);
-    posix_spawn_file_actions_addclose(&actions, from[0]);
     int wine = !strcmp(runner, "wine");
     /* the shared channel: a file in /dev/shm both map, removed once the server has it */
     char channel_env[128] = "";
     snprintf(p->channel_path, sizeof p->channel_path, "/dev/shm/heli-fmu-XXXXXX");
-    int cfd = mkstemp(p->channel_path);
-    if (cfd >= 0 && ftruncate(cfd, (off_t)CHANNEL_BYTES) == 0) {
-        void *at = mmap(NULL, CHANNEL_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED, cfd, 0);
-        if (at != MAP_FAILED) {
-            p->channel = at;
-            snprintf(channel_env, sizeof channel_env, "HELI_COSIM_SERVER_CHANNEL=%s%s",
-                     wine ? "Z:" : "", p->channel_path);
-            if (wine)
-                for (char *c = channel_env + 26; *c; c++) if (*c == '/') *c = '\\';
-        }
+    p->channel = forward_create_shared(p->channel_path, CHANNEL_BYTES);
+    if (p->channel) {
+        snprintf(channel_env, sizeof channel_env, "HELI_COSIM_SERVER_CHANNEL=%s%s",
+                 wine ? "Z:" : "", p->channel_path);
+        if (wine)
+            for (char *c = channel_env + 26; *c; c++) if (*c == '/') *c = '\\';
+    } else {
+        p->channel_path[0] = 0;
     }
-    if (cfd >= 0) close(cfd);
-    if (!p->channel && cfd >= 0) { unlink(p->channel_path); p->channel_path[0] = 0; }
     /* the environment, with wine kept quiet and without its Mono/Gecko prompts */
     size_t n = 0;
     while (environ[n]) n++;
@@ -377,32 +348,13 @@ static int start_server(Proxy *p, const char *version)
     if (channel_env[0]) env[k++] = channel_env;
     if (wine && !getenv("WINEDEBUG")) env[k++] = "WINEDEBUG=-all";
     if (wine && !getenv("WINEDLLOVERRIDES")) env[k++] = "WINEDLLOVERRIDES=mscoree,mshtml=";
-    int spawned = -1;
-    if (wine) {
-        const char *choices[] = {getenv("HELI_COSIM_WINE"), "/usr/lib/wine/wine64", "wine64",
-                                 "wine"};
-        for (int i = 0; i < 4 && spawned != 0; i++) {
-            if (!choices[i] || !*choices[i]) continue;
-            char *argv[] = {(char *)choices[i], server, (char *)version, lib, NULL};
-            spawned = posix_spawnp(&p->pid, choices[i], &actions, NULL, argv, env);
-        }
-    } else {
-        char *argv[] = {server, (char *)version, lib, NULL};
-        spawned = posix_spawn(&p->pid, server, &actions, NULL, argv, env);
-    }
+    int spawned = spawn_server(p, wine, server, version, lib, env);
     free(env);
-    posix_spawn_file_actions_destroy(&actions);
-    close(to[0]);
-    close(from[1]);
     if (spawned != 0) {
-        close(to[1]);
-        close(from[0]);
         snprintf(p->death, sizeof p->death, "cannot start its server %s%s: %s",
                  wine ? "under wine: " : "", server, strerror(spawned));
         return 0;
     }
-    p->to = to[1];
-    p->from = from[0];
     signal(SIGPIPE, SIG_IGN);              /* a dead server: an error, not the host's end */
     char hello = 0;                        /* C: it mapped the channel; P: pipes */
     int got = read_all(p, &hello, 1);
@@ -444,16 +396,7 @@ static void proxy_free(Proxy *p)
     }
     if (p->to) close(p->to);
     if (p->from) close(p->from);
-    if (p->pid) {
-        int status;
-        struct timespec pause = {0, 1000000};
-        for (int i = 0; i < 2000 && waitpid(p->pid, &status, WNOHANG) == 0; i++)
-            nanosleep(&pause, NULL);              /* 2 s to exit, then ended */
-        if (waitpid(p->pid, &status, WNOHANG) == 0) {
-            kill(p->pid, SIGKILL);
-            waitpid(p->pid, &status, 0);
-        }
-    }
+    if (p->pid) forward_end(p->pid, 2.0);        /* 2 s to exit, then ended */
     if (p->channel) munmap(p->channel, CHANNEL_BYTES);
     if (p->channel_path[0]) unlink(p->channel_path);
     free(p->batch.data);
