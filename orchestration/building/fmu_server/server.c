@@ -16,28 +16,22 @@
 #include <fcntl.h>
 #include <io.h>
 #include <windows.h>
-#define read_fd _read
-#define write_fd _write
 typedef HMODULE Library;
 static Library open_library(const char *path) { return LoadLibraryA(path); }
 static void *symbol(Library l, const char *name) { return (void *)GetProcAddress(l, name); }
 #else
 #include <dlfcn.h>
-#include <fcntl.h>
-#include <sys/mman.h>
 #include <unistd.h>
-#define read_fd read
-#define write_fd write
 typedef void *Library;
 static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
 static void *symbol(Library l, const char *name) { return dlsym(l, name); }
 #endif
 #include "protocol.h"
+#include "process.h"               /* (fmus/common/forward) */
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
 
 static Library library;
-static int version;                     /* 2 or 3 */
 static void *instance;                  /* the FMU's fmi2Component / fmi3Instance */
 static Wire logs;                       /* this call's log entries */
 static uint32_t log_count;
@@ -120,30 +114,44 @@ static char *windows_location(const char *location, int uri)
 }
 #endif
 
-/* -- values ------------------------------------------------------------------------------- */
-
-static const char *const GET2[T_COUNT] = {
-    [T_FLOAT64] = "fmi2GetReal", [T_INT32] = "fmi2GetInteger", [T_BOOL32] = "fmi2GetBoolean",
-    [T_STRING] = "fmi2GetString"};
-static const char *const SET2[T_COUNT] = {
-    [T_FLOAT64] = "fmi2SetReal", [T_INT32] = "fmi2SetInteger", [T_BOOL32] = "fmi2SetBoolean",
-    [T_STRING] = "fmi2SetString"};
-static const char *const NAME3[T_COUNT] = {
-    "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
-    "UInt64", "Boolean", NULL, "String", "Binary"};
+/* -- one standard: the names of its value functions, and how they are called ------------ */
 
 typedef int (*Values2)(void *, const unsigned *, size_t, void *);
 typedef int (*Values3)(void *, const unsigned *, size_t, void *, size_t);
 typedef int (*Binaries3)(void *, const unsigned *, size_t, size_t *, void *, size_t);
+typedef int Caller(const char *function, const unsigned *vr, size_t nvr, void *values,
+                   size_t n);
 
-static const char *value_function(int set, uint32_t type, char *buf, size_t size)
+static int values2(const char *function, const unsigned *vr, size_t nvr, void *values,
+                   size_t n)
 {
-    if (type >= T_COUNT) return NULL;
-    if (version == 2) return set ? SET2[type] : GET2[type];
-    if (!NAME3[type]) return NULL;
-    snprintf(buf, size, "fmi3%s%s", set ? "Set" : "Get", NAME3[type]);
-    return buf;
+    int status;
+    (void)n;                             /* (FMI 2.0: one value per reference) */
+    CALL(Values2, function, instance, vr, nvr, values);
+    return status;
 }
+
+static int values3(const char *function, const unsigned *vr, size_t nvr, void *values,
+                   size_t n)
+{
+    int status;
+    CALL(Values3, function, instance, vr, nvr, values, n);
+    return status;
+}
+
+/* What a request's op runs: its handler, given the FMU function it calls. */
+typedef int Handler(const char *function, Wire *in, Wire *res);
+typedef struct {
+    Handler *run;
+    const char *function;
+} Entry;
+/* What differs between FMI 2.0 and FMI 3.0 here, chosen once (main). */
+typedef struct {
+    const char *const *get, *const *set;        /* by value type (protocol.h T_*) */
+    Caller *values;
+    const Entry *ops;                           /* by op (protocol.h OP_*) */
+} Standard;
+static const Standard *standard;
 
 /* What OP_GET and OP_SET begin with: u32 type, u32 nvr, vr..., u64 nValues; the value
  * references (freed by the caller; NULL without memory). */
@@ -158,19 +166,18 @@ static unsigned *values_head(Wire *in, uint32_t *type, uint32_t *nvr, size_t *n)
 }
 
 /* OP_GET: u32 type, u32 nvr, vr..., u64 nValues -> the values */
-static int get_values(Wire *in, Wire *res)
+static int get_values(const char *unused, Wire *in, Wire *res)
 {
     uint32_t type, nvr;
     size_t n;
     unsigned *vr = values_head(in, &type, &nvr, &n);
-    char name[40];
-    const char *function = value_function(0, type, name, sizeof name);
+    const char *function = type < T_COUNT ? standard->get[type] : NULL;
     int status;
+    (void)unused;
     if (!function || in->failed || !vr) { free(vr); return missing("(a getter of that type)"); }
     if (type == T_STRING) {
         const char **s = calloc(n ? n : 1, sizeof *s);
-        if (version == 2) CALL(Values2, function, instance, vr, nvr, (void *)s);
-        else CALL(Values3, function, instance, vr, nvr, (void *)s, n);
+        status = standard->values(function, vr, nvr, (void *)s, n);
         for (size_t i = 0; i < n; i++) put_str(res, status <= 1 ? s[i] : NULL);
         free(s);
     } else if (type == T_BINARY) {
@@ -187,8 +194,7 @@ static int get_values(Wire *in, Wire *res)
     } else {
         size_t bytes = n * TYPE_SIZE[type];
         void *values = calloc(bytes ? bytes : 1, 1);
-        if (version == 2) CALL(Values2, function, instance, vr, nvr, values);
-        else CALL(Values3, function, instance, vr, nvr, values, n);
+        status = standard->values(function, vr, nvr, values, n);
         put(res, values, bytes);
         free(values);
     }
@@ -197,14 +203,14 @@ static int get_values(Wire *in, Wire *res)
 }
 
 /* OP_SET: u32 type, u32 nvr, vr..., u64 nValues, the values */
-static int set_values(Wire *in)
+static int set_values(const char *unused, Wire *in, Wire *res)
 {
     uint32_t type, nvr;
     size_t n;
     unsigned *vr = values_head(in, &type, &nvr, &n);
-    char name[40];
-    const char *function = value_function(1, type, name, sizeof name);
+    const char *function = type < T_COUNT ? standard->set[type] : NULL;
     int status;
+    (void)unused; (void)res;
     if (!function || in->failed || !vr) { free(vr); return missing("(a setter of that type)"); }
     if (type == T_STRING || type == T_BINARY) {
         char **kept = calloc(n ? n : 1, sizeof *kept);
@@ -222,8 +228,7 @@ static int set_values(Wire *in)
             }
         }
         if (type == T_BINARY) CALL(Binaries3, function, instance, vr, nvr, sizes, (void *)values, n);
-        else if (version == 2) CALL(Values2, function, instance, vr, nvr, (void *)values);
-        else CALL(Values3, function, instance, vr, nvr, (void *)values, n);
+        else status = standard->values(function, vr, nvr, (void *)values, n);
         for (size_t i = 0; i < n; i++) free(kept[i]);
         free(kept);
         free(values);
@@ -232,8 +237,7 @@ static int set_values(Wire *in)
         size_t bytes = n * TYPE_SIZE[type];
         void *values = calloc(bytes ? bytes : 1, 1);
         get_into(in, values, bytes);
-        if (version == 2) CALL(Values2, function, instance, vr, nvr, values);
-        else CALL(Values3, function, instance, vr, nvr, values, n);
+        status = standard->values(function, vr, nvr, values, n);
         free(values);
     }
     free(vr);
@@ -254,344 +258,503 @@ static int get_doubles(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-/* -- the ops ----------------------------------------------------------------------------- */
+/* -- the ops: one handler each, standard-specific where the standards' calls differ ------ */
 
-static int instantiate(Wire *in)
+/* OP_INSTANTIATE: u32 kind (2: fmi2Type; 3: 0 ME, 1 CS), str name, str token, str
+ * location, u32 visible, u32 logging, u32 event mode, u32 early return */
+typedef struct {
+    uint32_t kind, visible, logging, event_mode, early_return;
+    char *name, *token, *location, *where;
+} Instantiation;
+
+static void read_instantiation(Wire *in, Instantiation *a, int uri)
 {
-    char *name, *token, *location;
-    uint32_t kind = get_u32(in);             /* 2: fmi2Type; 3: 0 ME, 1 CS */
-    get_str(in, &name);
-    get_str(in, &token);
-    get_str(in, &location);
-    uint32_t visible = get_u32(in), logging = get_u32(in);
-    uint32_t event_mode = get_u32(in), early_return = get_u32(in);
-    char *where = windows_location(location, version == 2);
-    if (version == 2) {
-        static fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
-        fmi2InstantiateTYPE *f = (fmi2InstantiateTYPE *)fn("fmi2Instantiate");
-        instance = f ? f(name, (fmi2Type)kind, token, where, &callbacks, visible, logging) : NULL;
-    } else if (kind == 0) {
+    a->kind = get_u32(in);
+    get_str(in, &a->name);
+    get_str(in, &a->token);
+    get_str(in, &a->location);
+    a->visible = get_u32(in);
+    a->logging = get_u32(in);
+    a->event_mode = get_u32(in);
+    a->early_return = get_u32(in);
+    a->where = windows_location(a->location, uri);
+}
+
+static int instantiated(Instantiation *a)
+{
+    free(a->name); free(a->token); free(a->location); free(a->where);
+    return instance ? 0 : 3;
+}
+
+static int instantiate2(const char *function, Wire *in, Wire *res)
+{
+    static fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
+    Instantiation a;
+    (void)res;
+    read_instantiation(in, &a, 1);               /* (FMI 2.0's location is a URI) */
+    fmi2InstantiateTYPE *f = (fmi2InstantiateTYPE *)fn(function);
+    instance = f ? f(a.name, (fmi2Type)a.kind, a.token, a.where, &callbacks, a.visible,
+                     a.logging) : NULL;
+    return instantiated(&a);
+}
+
+static int instantiate3(const char *function, Wire *in, Wire *res)
+{
+    Instantiation a;
+    (void)function; (void)res;
+    read_instantiation(in, &a, 0);               /* (FMI 3.0's is a path) */
+    if (a.kind == 0) {
         fmi3InstantiateModelExchangeTYPE *f =
             (fmi3InstantiateModelExchangeTYPE *)fn("fmi3InstantiateModelExchange");
-        instance = f ? f(name, token, where, visible, logging, NULL, logger3) : NULL;
+        instance = f ? f(a.name, a.token, a.where, a.visible, a.logging, NULL, logger3) : NULL;
     } else {
         fmi3InstantiateCoSimulationTYPE *f =
             (fmi3InstantiateCoSimulationTYPE *)fn("fmi3InstantiateCoSimulation");
-        instance = f ? f(name, token, where, visible, logging, event_mode, early_return, NULL,
-                         0, NULL, logger3, NULL) : NULL;
+        instance = f ? f(a.name, a.token, a.where, a.visible, a.logging, a.event_mode,
+                         a.early_return, NULL, 0, NULL, logger3, NULL) : NULL;
     }
-    free(name);
-    free(token);
-    free(location);
-    free(where);
-    return instance ? 0 : 3;
+    return instantiated(&a);
+}
+
+static int nothing(const char *function, Wire *in, Wire *res)
+{
+    (void)function; (void)in; (void)res;
+    return 0;
+}
+
+static int free_instance(const char *function, Wire *in, Wire *res)
+{
+    void (*f)(void *) = (void (*)(void *))fn(function);
+    (void)in; (void)res;
+    if (f && instance) f(instance);
+    instance = NULL;
+    return 0;
 }
 
 typedef int (*Plain)(void *);
 
-static int plain(const char *f2, const char *f3)
+static int plain(const char *function, Wire *in, Wire *res)
 {
-    const char *name = version == 2 ? f2 : f3;
     int status;
-    if (!name) return missing("(a function of the other FMI version)");
-    CALL(Plain, name, instance);
+    (void)in; (void)res;
+    CALL(Plain, function, instance);
     return status;
 }
 
+/* OP_SET_DEBUG_LOGGING: u32 on, u32 n, str categories... (each standard's own types) */
+#define DEBUG_LOGGING(handler, TYPE, Boolean) \
+    static int handler(const char *function, Wire *in, Wire *res) \
+    { \
+        uint32_t on = get_u32(in), n = get_u32(in); \
+        char **kept = calloc(n ? n : 1, sizeof *kept); \
+        int status; \
+        (void)res; \
+        for (uint32_t i = 0; i < n; i++) get_str(in, &kept[i]); \
+        CALL(TYPE *, function, instance, (Boolean)on, n, (const char **)kept); \
+        for (uint32_t i = 0; i < n; i++) free(kept[i]); \
+        free(kept); \
+        return status; \
+    }
+DEBUG_LOGGING(debug_logging2, fmi2SetDebugLoggingTYPE, fmi2Boolean)
+DEBUG_LOGGING(debug_logging3, fmi3SetDebugLoggingTYPE, fmi3Boolean)
+
+/* FMI 2.0's fmi2SetupExperiment and FMI 3.0's fmi3EnterInitializationMode: u32 tolerance
+ * defined, f64 tolerance, f64 start, u32 stop defined, f64 stop */
+static int setup_experiment(const char *function, Wire *in, Wire *res)
+{
+    uint32_t tol_defined = get_u32(in);
+    double tol = get_f64(in), start = get_f64(in);
+    uint32_t stop_defined = get_u32(in);
+    double stop = get_f64(in);
+    int status;
+    (void)res;
+    CALL(fmi2SetupExperimentTYPE *, function, instance, tol_defined, tol, start,
+         stop_defined, stop);
+    return status;
+}
+
+static int enter_initialization3(const char *function, Wire *in, Wire *res)
+{
+    uint32_t tol_defined = get_u32(in);
+    double tol = get_f64(in), start = get_f64(in);
+    uint32_t stop_defined = get_u32(in);
+    double stop = get_f64(in);
+    int status;
+    (void)res;
+    CALL(fmi3EnterInitializationModeTYPE *, function, instance, tol_defined != 0, tol, start,
+         stop_defined != 0, stop);
+    return status;
+}
+
+/* OP_DO_STEP: f64 t, f64 h, u32 no set prior, u32 prefetch, then the values of the
+ * prefetch getter (as OP_GET) after the step's own results */
+static int prefetched(int status, uint32_t prefetch, Wire *in, Wire *res)
+{
+    if (prefetch) {
+        int got = status <= 1 ? get_values(NULL, in, res) : 3;
+        put_i32(res, got);
+    }
+    return status;
+}
+
+static int do_step2(const char *function, Wire *in, Wire *res)
+{
+    double t = get_f64(in), h = get_f64(in);
+    uint32_t no_set_prior = get_u32(in), prefetch = get_u32(in);
+    int status;
+    CALL(fmi2DoStepTYPE *, function, instance, t, h, no_set_prior);
+    return prefetched(status, prefetch, in, res);
+}
+
+static int do_step3(const char *function, Wire *in, Wire *res)
+{
+    double t = get_f64(in), h = get_f64(in);
+    uint32_t no_set_prior = get_u32(in), prefetch = get_u32(in);
+    fmi3Boolean event = 0, terminate = 0, early = 0;
+    fmi3Float64 last = t + h;
+    int status;
+    CALL(fmi3DoStepTYPE *, function, instance, t, h, no_set_prior != 0, &event, &terminate,
+         &early, &last);
+    put_u32(res, event); put_u32(res, terminate); put_u32(res, early);
+    put_f64(res, last);
+    return prefetched(status, prefetch, in, res);
+}
+
+/* FMU states travel as the server's pointers (u64); both standards' calls have one shape */
+static int get_state(const char *function, Wire *in, Wire *res)
+{
+    void *state = NULL;
+    int status;
+    (void)in;
+    CALL(fmi2GetFMUstateTYPE *, function, instance, &state);
+    put_u64(res, (uint64_t)(uintptr_t)state);
+    return status;
+}
+
+static int set_state(const char *function, Wire *in, Wire *res)
+{
+    void *state = (void *)(uintptr_t)get_u64(in);
+    int status;
+    (void)res;
+    CALL(fmi2SetFMUstateTYPE *, function, instance, state);
+    return status;
+}
+
+static int free_state(const char *function, Wire *in, Wire *res)
+{
+    void *state = (void *)(uintptr_t)get_u64(in);
+    int status;
+    (void)res;
+    CALL(fmi2FreeFMUstateTYPE *, function, instance, &state);
+    return status;
+}
+
+static int serialized_size(const char *function, Wire *in, Wire *res)
+{
+    void *state = (void *)(uintptr_t)get_u64(in);
+    size_t size = 0;
+    int status;
+    CALL(fmi2SerializedFMUstateSizeTYPE *, function, instance, state, &size);
+    put_u64(res, size);
+    return status;
+}
+
+static int serialize(const char *function, Wire *in, Wire *res)
+{
+    void *state = (void *)(uintptr_t)get_u64(in);
+    size_t size = (size_t)get_u64(in);
+    char *bytes = calloc(size ? size : 1, 1);
+    int status;
+    CALL(fmi2SerializeFMUstateTYPE *, function, instance, state, bytes, size);
+    put(res, bytes, size);
+    free(bytes);
+    return status;
+}
+
+static int deserialize(const char *function, Wire *in, Wire *res)
+{
+    size_t size = (size_t)get_u64(in);
+    const void *bytes = take(in, size);
+    void *state = NULL;
+    int status;
+    CALL(fmi2DeSerializeFMUstateTYPE *, function, instance, bytes, size, &state);
+    put_u64(res, (uint64_t)(uintptr_t)state);
+    return status;
+}
+
+/* OP_DIRECTIONAL_DERIVATIVE: u32 nu, vr..., u32 nk, vr..., u64 nseed, seeds..., u64 nsens */
+typedef struct {
+    uint32_t nu, nk;
+    unsigned *u, *k;
+    size_t nseed, nsens;
+    double *seed, *sens;
+} Derivative;
+
+static void read_derivative(Wire *in, Derivative *d)
+{
+    d->nu = get_u32(in);
+    d->u = calloc(d->nu ? d->nu : 1, sizeof *d->u);
+    get_into(in, d->u, (size_t)d->nu * 4);
+    d->nk = get_u32(in);
+    d->k = calloc(d->nk ? d->nk : 1, sizeof *d->k);
+    get_into(in, d->k, (size_t)d->nk * 4);
+    d->nseed = (size_t)get_u64(in);
+    d->seed = calloc(d->nseed ? d->nseed : 1, sizeof *d->seed);
+    get_into(in, d->seed, d->nseed * 8);
+    d->nsens = (size_t)get_u64(in);
+    d->sens = calloc(d->nsens ? d->nsens : 1, sizeof *d->sens);
+}
+
+static int derivative_done(Derivative *d, int status, Wire *res)
+{
+    put(res, d->sens, d->nsens * 8);
+    free(d->u); free(d->k); free(d->seed); free(d->sens);
+    return status;
+}
+
+static int directional2(const char *function, Wire *in, Wire *res)
+{
+    Derivative d;
+    int status;
+    read_derivative(in, &d);
+    CALL(fmi2GetDirectionalDerivativeTYPE *, function, instance, d.u, d.nu, d.k, d.nk, d.seed,
+         d.sens);
+    return derivative_done(&d, status, res);
+}
+
+static int directional3(const char *function, Wire *in, Wire *res)
+{
+    Derivative d;
+    int status;
+    read_derivative(in, &d);
+    CALL(fmi3GetDirectionalDerivativeTYPE *, function, instance, d.u, d.nu, d.k, d.nk, d.seed,
+         d.nseed, d.sens, d.nsens);
+    return derivative_done(&d, status, res);
+}
+
+/* OP_UPDATE_DISCRETE_STATES -> u32 needed, terminate, nominals changed, values changed,
+ * next time defined, f64 next time (FMI 2.0's fmi2EventInfo, FMI 3.0's arguments) */
+static int new_discrete_states2(const char *function, Wire *in, Wire *res)
+{
+    fmi2EventInfo info = {0};
+    int status;
+    (void)in;
+    CALL(fmi2NewDiscreteStatesTYPE *, function, instance, &info);
+    put_u32(res, info.newDiscreteStatesNeeded);
+    put_u32(res, info.terminateSimulation);
+    put_u32(res, info.nominalsOfContinuousStatesChanged);
+    put_u32(res, info.valuesOfContinuousStatesChanged);
+    put_u32(res, info.nextEventTimeDefined);
+    put_f64(res, info.nextEventTime);
+    return status;
+}
+
+static int update_discrete_states3(const char *function, Wire *in, Wire *res)
+{
+    fmi3Boolean needed = 0, terminate = 0, nominals = 0, values = 0, defined = 0;
+    fmi3Float64 next = 0;
+    int status;
+    (void)in;
+    CALL(fmi3UpdateDiscreteStatesTYPE *, function, instance, &needed, &terminate, &nominals,
+         &values, &defined, &next);
+    put_u32(res, needed); put_u32(res, terminate); put_u32(res, nominals);
+    put_u32(res, values); put_u32(res, defined); put_f64(res, next);
+    return status;
+}
+
+/* OP_COMPLETED_INTEGRATOR_STEP: u32 no set prior -> u32 enter event mode, u32 terminate */
+#define COMPLETED_STEP(handler, TYPE, Boolean) \
+    static int handler(const char *function, Wire *in, Wire *res) \
+    { \
+        uint32_t no_set_prior = get_u32(in); \
+        Boolean event = 0, terminate = 0; \
+        int status; \
+        CALL(TYPE *, function, instance, (Boolean)no_set_prior, &event, &terminate); \
+        put_u32(res, event); put_u32(res, terminate); \
+        return status; \
+    }
+COMPLETED_STEP(completed_step2, fmi2CompletedIntegratorStepTYPE, fmi2Boolean)
+COMPLETED_STEP(completed_step3, fmi3CompletedIntegratorStepTYPE, fmi3Boolean)
+
+static int set_time(const char *function, Wire *in, Wire *res)
+{
+    double t = get_f64(in);
+    int status;
+    (void)res;
+    CALL(fmi2SetTimeTYPE *, function, instance, t);
+    return status;
+}
+
+static int set_states(const char *function, Wire *in, Wire *res)
+{
+    size_t n = (size_t)get_u64(in);
+    double *x = calloc(n ? n : 1, sizeof *x);
+    int status;
+    (void)res;
+    get_into(in, x, n * 8);
+    CALL(Doubles, function, instance, x, n);
+    free(x);
+    return status;
+}
+
+/* OP_COUNT_OF (FMI 3.0's fmi3GetNumberOf...): u32 what [, u32 vr] -> u64 count */
+static int count_of(const char *function, Wire *in, Wire *res)
+{
+    uint32_t what = get_u32(in);
+    size_t n = 0;
+    int status;
+    (void)function;
+    if (what == COUNT_EVENT_INDICATORS)
+        CALL(fmi3GetNumberOfEventIndicatorsTYPE *, "fmi3GetNumberOfEventIndicators",
+             instance, &n);
+    else if (what == COUNT_CONTINUOUS_STATES)
+        CALL(fmi3GetNumberOfContinuousStatesTYPE *, "fmi3GetNumberOfContinuousStates",
+             instance, &n);
+    else {
+        unsigned vr = get_u32(in);
+        CALL(fmi3GetNumberOfVariableDependenciesTYPE *,
+             "fmi3GetNumberOfVariableDependencies", instance, vr, &n);
+    }
+    put_u64(res, n);
+    return status;
+}
+
+/* OP_GET_STATUS (FMI 2.0 co-simulation): u32 which (0 status, 1 real, 2 integer,
+ * 3 boolean, 4 string), u32 kind */
+static int get_status(const char *function, Wire *in, Wire *res)
+{
+    uint32_t which = get_u32(in), kind = get_u32(in);
+    static const char *const names[] = {"fmi2GetStatus", "fmi2GetRealStatus",
+                                        "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
+                                        "fmi2GetStringStatus"};
+    int status;
+    (void)function;
+    if (which > 4) return missing("(a status of that kind)");
+    if (which == 1) {
+        double v = 0;
+        CALL(fmi2GetRealStatusTYPE *, names[1], instance, (fmi2StatusKind)kind, &v);
+        put_f64(res, v);
+    } else if (which == 4) {
+        const char *v = NULL;
+        CALL(fmi2GetStringStatusTYPE *, names[4], instance, (fmi2StatusKind)kind, &v);
+        put_str(res, v);
+    } else {
+        int v = 0;
+        CALL(fmi2GetIntegerStatusTYPE *, names[which], instance, (fmi2StatusKind)kind, &v);
+        put_i32(res, v);
+    }
+    return status;
+}
+
+/* -- the tables: each op's handler and the function it calls, per standard ---------------- */
+
+static const char *const GET2[T_COUNT] = {
+    [T_FLOAT64] = "fmi2GetReal", [T_INT32] = "fmi2GetInteger", [T_BOOL32] = "fmi2GetBoolean",
+    [T_STRING] = "fmi2GetString"};
+static const char *const SET2[T_COUNT] = {
+    [T_FLOAT64] = "fmi2SetReal", [T_INT32] = "fmi2SetInteger", [T_BOOL32] = "fmi2SetBoolean",
+    [T_STRING] = "fmi2SetString"};
+#define VALUE_NAMES3(verb) { \
+    [T_FLOAT64] = "fmi3" verb "Float64", [T_FLOAT32] = "fmi3" verb "Float32", \
+    [T_INT8] = "fmi3" verb "Int8", [T_UINT8] = "fmi3" verb "UInt8", \
+    [T_INT16] = "fmi3" verb "Int16", [T_UINT16] = "fmi3" verb "UInt16", \
+    [T_INT32] = "fmi3" verb "Int32", [T_UINT32] = "fmi3" verb "UInt32", \
+    [T_INT64] = "fmi3" verb "Int64", [T_UINT64] = "fmi3" verb "UInt64", \
+    [T_BOOL8] = "fmi3" verb "Boolean", [T_STRING] = "fmi3" verb "String", \
+    [T_BINARY] = "fmi3" verb "Binary"}
+static const char *const GET3[T_COUNT] = VALUE_NAMES3("Get");
+static const char *const SET3[T_COUNT] = VALUE_NAMES3("Set");
+
+#define OP_LIMIT (OP_NOTHING + 1)
+
+static const Entry OPS2[OP_LIMIT] = {
+    [OP_INSTANTIATE] = {instantiate2, "fmi2Instantiate"},
+    [OP_FREE] = {free_instance, "fmi2FreeInstance"},
+    [OP_SET_DEBUG_LOGGING] = {debug_logging2, "fmi2SetDebugLogging"},
+    [OP_SETUP_EXPERIMENT] = {setup_experiment, "fmi2SetupExperiment"},
+    [OP_ENTER_INITIALIZATION] = {plain, "fmi2EnterInitializationMode"},
+    [OP_EXIT_INITIALIZATION] = {plain, "fmi2ExitInitializationMode"},
+    [OP_TERMINATE] = {plain, "fmi2Terminate"},
+    [OP_RESET] = {plain, "fmi2Reset"},
+    [OP_GET] = {get_values, NULL},
+    [OP_SET] = {set_values, NULL},
+    [OP_DO_STEP] = {do_step2, "fmi2DoStep"},
+    [OP_CANCEL_STEP] = {plain, "fmi2CancelStep"},
+    [OP_GET_STATE] = {get_state, "fmi2GetFMUstate"},
+    [OP_SET_STATE] = {set_state, "fmi2SetFMUstate"},
+    [OP_FREE_STATE] = {free_state, "fmi2FreeFMUstate"},
+    [OP_SERIALIZED_SIZE] = {serialized_size, "fmi2SerializedFMUstateSize"},
+    [OP_SERIALIZE] = {serialize, "fmi2SerializeFMUstate"},
+    [OP_DESERIALIZE] = {deserialize, "fmi2DeSerializeFMUstate"},
+    [OP_DIRECTIONAL_DERIVATIVE] = {directional2, "fmi2GetDirectionalDerivative"},
+    [OP_ENTER_EVENT_MODE] = {plain, "fmi2EnterEventMode"},
+    [OP_UPDATE_DISCRETE_STATES] = {new_discrete_states2, "fmi2NewDiscreteStates"},
+    [OP_ENTER_CONTINUOUS_TIME_MODE] = {plain, "fmi2EnterContinuousTimeMode"},
+    [OP_COMPLETED_INTEGRATOR_STEP] = {completed_step2, "fmi2CompletedIntegratorStep"},
+    [OP_SET_TIME] = {set_time, "fmi2SetTime"},
+    [OP_SET_CONTINUOUS_STATES] = {set_states, "fmi2SetContinuousStates"},
+    [OP_GET_DERIVATIVES] = {get_doubles, "fmi2GetDerivatives"},
+    [OP_GET_EVENT_INDICATORS] = {get_doubles, "fmi2GetEventIndicators"},
+    [OP_GET_CONTINUOUS_STATES] = {get_doubles, "fmi2GetContinuousStates"},
+    [OP_GET_NOMINALS] = {get_doubles, "fmi2GetNominalsOfContinuousStates"},
+    [OP_GET_STATUS] = {get_status, NULL},
+    [OP_COUNT_OF] = {count_of, NULL},          /* (as it always was: fmi3 names) */
+    [OP_NOTHING] = {nothing, NULL},
+};
+
+static const Entry OPS3[OP_LIMIT] = {
+    [OP_INSTANTIATE] = {instantiate3, NULL},
+    [OP_FREE] = {free_instance, "fmi3FreeInstance"},
+    [OP_SET_DEBUG_LOGGING] = {debug_logging3, "fmi3SetDebugLogging"},
+    [OP_SETUP_EXPERIMENT] = {setup_experiment, "fmi2SetupExperiment"},   /* (never sent) */
+    [OP_ENTER_INITIALIZATION] = {enter_initialization3, "fmi3EnterInitializationMode"},
+    [OP_EXIT_INITIALIZATION] = {plain, "fmi3ExitInitializationMode"},
+    [OP_TERMINATE] = {plain, "fmi3Terminate"},
+    [OP_RESET] = {plain, "fmi3Reset"},
+    [OP_GET] = {get_values, NULL},
+    [OP_SET] = {set_values, NULL},
+    [OP_DO_STEP] = {do_step3, "fmi3DoStep"},
+    [OP_GET_STATE] = {get_state, "fmi3GetFMUState"},
+    [OP_SET_STATE] = {set_state, "fmi3SetFMUState"},
+    [OP_FREE_STATE] = {free_state, "fmi3FreeFMUState"},
+    [OP_SERIALIZED_SIZE] = {serialized_size, "fmi3SerializedFMUStateSize"},
+    [OP_SERIALIZE] = {serialize, "fmi3SerializeFMUState"},
+    [OP_DESERIALIZE] = {deserialize, "fmi3DeserializeFMUState"},
+    [OP_DIRECTIONAL_DERIVATIVE] = {directional3, "fmi3GetDirectionalDerivative"},
+    [OP_ENTER_EVENT_MODE] = {plain, "fmi3EnterEventMode"},
+    [OP_UPDATE_DISCRETE_STATES] = {update_discrete_states3, "fmi3UpdateDiscreteStates"},
+    [OP_ENTER_CONTINUOUS_TIME_MODE] = {plain, "fmi3EnterContinuousTimeMode"},
+    [OP_COMPLETED_INTEGRATOR_STEP] = {completed_step3, "fmi3CompletedIntegratorStep"},
+    [OP_SET_TIME] = {set_time, "fmi3SetTime"},
+    [OP_SET_CONTINUOUS_STATES] = {set_states, "fmi3SetContinuousStates"},
+    [OP_GET_DERIVATIVES] = {get_doubles, "fmi3GetContinuousStateDerivatives"},
+    [OP_GET_EVENT_INDICATORS] = {get_doubles, "fmi3GetEventIndicators"},
+    [OP_GET_CONTINUOUS_STATES] = {get_doubles, "fmi3GetContinuousStates"},
+    [OP_GET_NOMINALS] = {get_doubles, "fmi3GetNominalsOfContinuousStates"},
+    [OP_GET_STATUS] = {get_status, NULL},      /* (as it always was: fmi2 names) */
+    [OP_ENTER_STEP_MODE] = {plain, "fmi3EnterStepMode"},
+    [OP_COUNT_OF] = {count_of, NULL},
+    [OP_NOTHING] = {nothing, NULL},
+};
+
+static const Standard FMI2 = {GET2, SET2, values2, OPS2};
+static const Standard FMI3 = {GET3, SET3, values3, OPS3};
+
+/* A request's op through the standard's table: no op tests a version. */
 static int dispatch(uint32_t op, Wire *in, Wire *res)
 {
-    int status = 0;
-    switch (op) {
-    case OP_INSTANTIATE: return instantiate(in);
-    case OP_NOTHING: return 0;
-    case OP_FREE: {
-        void (*f)(void *) = (void (*)(void *))fn(version == 2 ? "fmi2FreeInstance"
-                                                             : "fmi3FreeInstance");
-        if (f && instance) f(instance);
-        instance = NULL;
-        return 0;
-    }
-    case OP_SET_DEBUG_LOGGING: {
-        uint32_t on = get_u32(in), n = get_u32(in);
-        char **kept = calloc(n ? n : 1, sizeof *kept);
-        for (uint32_t i = 0; i < n; i++) get_str(in, &kept[i]);
-        if (version == 2) CALL(fmi2SetDebugLoggingTYPE *, "fmi2SetDebugLogging", instance, on, n,
-                               (const char **)kept);
-        else CALL(fmi3SetDebugLoggingTYPE *, "fmi3SetDebugLogging", instance, on, n,
-                  (const char **)kept);
-        for (uint32_t i = 0; i < n; i++) free(kept[i]);
-        free(kept);
-        return status;
-    }
-    case OP_SETUP_EXPERIMENT: {
-        uint32_t tol_defined = get_u32(in);
-        double tol = get_f64(in), start = get_f64(in);
-        uint32_t stop_defined = get_u32(in);
-        double stop = get_f64(in);
-        CALL(fmi2SetupExperimentTYPE *, "fmi2SetupExperiment", instance, tol_defined, tol,
-             start, stop_defined, stop);
-        return status;
-    }
-    case OP_ENTER_INITIALIZATION:
-        if (version == 2) return plain("fmi2EnterInitializationMode", NULL);
-        else {
-            uint32_t tol_defined = get_u32(in);
-            double tol = get_f64(in), start = get_f64(in);
-            uint32_t stop_defined = get_u32(in);
-            double stop = get_f64(in);
-            CALL(fmi3EnterInitializationModeTYPE *, "fmi3EnterInitializationMode", instance,
-                 tol_defined != 0, tol, start, stop_defined != 0, stop);
-            return status;
-        }
-    case OP_EXIT_INITIALIZATION: return plain("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
-    case OP_TERMINATE: return plain("fmi2Terminate", "fmi3Terminate");
-    case OP_RESET: return plain("fmi2Reset", "fmi3Reset");
-    case OP_CANCEL_STEP: return plain("fmi2CancelStep", NULL);
-    case OP_ENTER_EVENT_MODE: return plain("fmi2EnterEventMode", "fmi3EnterEventMode");
-    case OP_ENTER_CONTINUOUS_TIME_MODE:
-        return plain("fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode");
-    case OP_ENTER_STEP_MODE: return plain(NULL, "fmi3EnterStepMode");
-    case OP_GET: return get_values(in, res);
-    case OP_SET: return set_values(in);
-    case OP_DO_STEP: {
-        /* then the values of the prefetch getter: u32 type, u32 nvr, vr..., u64 n */
-        double t = get_f64(in), h = get_f64(in);
-        uint32_t no_set_prior = get_u32(in), prefetch = get_u32(in);
-        if (version == 2) {
-            CALL(fmi2DoStepTYPE *, "fmi2DoStep", instance, t, h, no_set_prior);
-        } else {
-            fmi3Boolean event = 0, terminate = 0, early = 0;
-            fmi3Float64 last = t + h;
-            CALL(fmi3DoStepTYPE *, "fmi3DoStep", instance, t, h, no_set_prior != 0, &event,
-                 &terminate, &early, &last);
-            put_u32(res, event); put_u32(res, terminate); put_u32(res, early);
-            put_f64(res, last);
-        }
-        if (prefetch) {
-            int got = status <= 1 ? get_values(in, res) : 3;
-            put_i32(res, got);
-        }
-        return status;
-    }
-    case OP_GET_STATE: {
-        void *state = NULL;
-        CALL(fmi2GetFMUstateTYPE *, version == 2 ? "fmi2GetFMUstate" : "fmi3GetFMUState",
-             instance, &state);
-        put_u64(res, (uint64_t)(uintptr_t)state);
-        return status;
-    }
-    case OP_SET_STATE: {
-        void *state = (void *)(uintptr_t)get_u64(in);
-        CALL(fmi2SetFMUstateTYPE *, version == 2 ? "fmi2SetFMUstate" : "fmi3SetFMUState",
-             instance, state);
-        return status;
-    }
-    case OP_FREE_STATE: {
-        void *state = (void *)(uintptr_t)get_u64(in);
-        CALL(fmi2FreeFMUstateTYPE *, version == 2 ? "fmi2FreeFMUstate" : "fmi3FreeFMUState",
-             instance, &state);
-        return status;
-    }
-    case OP_SERIALIZED_SIZE: {
-        void *state = (void *)(uintptr_t)get_u64(in);
-        size_t size = 0;
-        CALL(fmi2SerializedFMUstateSizeTYPE *, version == 2 ? "fmi2SerializedFMUstateSize"
-             : "fmi3SerializedFMUStateSize", instance, state, &size);
-        put_u64(res, size);
-        return status;
-    }
-    case OP_SERIALIZE: {
-        void *state = (void *)(uintptr_t)get_u64(in);
-        size_t size = (size_t)get_u64(in);
-        char *bytes = calloc(size ? size : 1, 1);
-        CALL(fmi2SerializeFMUstateTYPE *, version == 2 ? "fmi2SerializeFMUstate"
-             : "fmi3SerializeFMUState", instance, state, bytes, size);
-        put(res, bytes, size);
-        free(bytes);
-        return status;
-    }
-    case OP_DESERIALIZE: {
-        size_t size = (size_t)get_u64(in);
-        const void *bytes = take(in, size);
-        void *state = NULL;
-        CALL(fmi2DeSerializeFMUstateTYPE *, version == 2 ? "fmi2DeSerializeFMUstate"
-             : "fmi3DeserializeFMUState", instance, bytes, size, &state);
-        put_u64(res, (uint64_t)(uintptr_t)state);
-        return status;
-    }
-    case OP_DIRECTIONAL_DERIVATIVE: {
-        /* u32 nu, vr..., u32 nk, vr..., u64 nseed, seeds..., u64 nsens */
-        uint32_t nu = get_u32(in);
-        unsigned *u = calloc(nu ? nu : 1, sizeof *u);
-        get_into(in, u, (size_t)nu * 4);
-        uint32_t nk = get_u32(in);
-        unsigned *k = calloc(nk ? nk : 1, sizeof *k);
-        get_into(in, k, (size_t)nk * 4);
-        size_t nseed = (size_t)get_u64(in);
-        double *seed = calloc(nseed ? nseed : 1, sizeof *seed);
-        get_into(in, seed, nseed * 8);
-        size_t nsens = (size_t)get_u64(in);
-        double *sens = calloc(nsens ? nsens : 1, sizeof *sens);
-        if (version == 2)
-            CALL(fmi2GetDirectionalDerivativeTYPE *, "fmi2GetDirectionalDerivative", instance,
-                 u, nu, k, nk, seed, sens);
-        else
-            CALL(fmi3GetDirectionalDerivativeTYPE *, "fmi3GetDirectionalDerivative", instance,
-                 u, nu, k, nk, seed, nseed, sens, nsens);
-        put(res, sens, nsens * 8);
-        free(u); free(k); free(seed); free(sens);
-        return status;
-    }
-    case OP_UPDATE_DISCRETE_STATES: {
-        if (version == 2) {
-            fmi2EventInfo info = {0};
-            CALL(fmi2NewDiscreteStatesTYPE *, "fmi2NewDiscreteStates", instance, &info);
-            put_u32(res, info.newDiscreteStatesNeeded);
-            put_u32(res, info.terminateSimulation);
-            put_u32(res, info.nominalsOfContinuousStatesChanged);
-            put_u32(res, info.valuesOfContinuousStatesChanged);
-            put_u32(res, info.nextEventTimeDefined);
-            put_f64(res, info.nextEventTime);
-        } else {
-            fmi3Boolean needed = 0, terminate = 0, nominals = 0, values = 0, defined = 0;
-            fmi3Float64 next = 0;
-            CALL(fmi3UpdateDiscreteStatesTYPE *, "fmi3UpdateDiscreteStates", instance, &needed,
-                 &terminate, &nominals, &values, &defined, &next);
-            put_u32(res, needed); put_u32(res, terminate); put_u32(res, nominals);
-            put_u32(res, values); put_u32(res, defined); put_f64(res, next);
-        }
-        return status;
-    }
-    case OP_COMPLETED_INTEGRATOR_STEP: {
-        uint32_t no_set_prior = get_u32(in);
-        if (version == 2) {
-            fmi2Boolean event = 0, terminate = 0;
-            CALL(fmi2CompletedIntegratorStepTYPE *, "fmi2CompletedIntegratorStep", instance,
-                 no_set_prior, &event, &terminate);
-            put_u32(res, event); put_u32(res, terminate);
-        } else {
-            fmi3Boolean event = 0, terminate = 0;
-            CALL(fmi3CompletedIntegratorStepTYPE *, "fmi3CompletedIntegratorStep", instance,
-                 no_set_prior != 0, &event, &terminate);
-            put_u32(res, event); put_u32(res, terminate);
-        }
-        return status;
-    }
-    case OP_SET_TIME: {
-        double t = get_f64(in);
-        CALL(fmi2SetTimeTYPE *, version == 2 ? "fmi2SetTime" : "fmi3SetTime", instance, t);
-        return status;
-    }
-    case OP_SET_CONTINUOUS_STATES: {
-        size_t n = (size_t)get_u64(in);
-        double *x = calloc(n ? n : 1, sizeof *x);
-        get_into(in, x, n * 8);
-        CALL(Doubles, version == 2 ? "fmi2SetContinuousStates" : "fmi3SetContinuousStates",
-             instance, x, n);
-        free(x);
-        return status;
-    }
-    case OP_GET_DERIVATIVES:
-        return get_doubles(version == 2 ? "fmi2GetDerivatives"
-                                        : "fmi3GetContinuousStateDerivatives", in, res);
-    case OP_GET_EVENT_INDICATORS:
-        return get_doubles(version == 2 ? "fmi2GetEventIndicators" : "fmi3GetEventIndicators",
-                           in, res);
-    case OP_GET_CONTINUOUS_STATES:
-        return get_doubles(version == 2 ? "fmi2GetContinuousStates" : "fmi3GetContinuousStates",
-                           in, res);
-    case OP_GET_NOMINALS:
-        return get_doubles(version == 2 ? "fmi2GetNominalsOfContinuousStates"
-                                        : "fmi3GetNominalsOfContinuousStates", in, res);
-    case OP_COUNT_OF: {
-        uint32_t what = get_u32(in);
-        size_t n = 0;
-        if (what == COUNT_EVENT_INDICATORS)
-            CALL(fmi3GetNumberOfEventIndicatorsTYPE *, "fmi3GetNumberOfEventIndicators",
-                 instance, &n);
-        else if (what == COUNT_CONTINUOUS_STATES)
-            CALL(fmi3GetNumberOfContinuousStatesTYPE *, "fmi3GetNumberOfContinuousStates",
-                 instance, &n);
-        else {
-            unsigned vr = get_u32(in);
-            CALL(fmi3GetNumberOfVariableDependenciesTYPE *,
-                 "fmi3GetNumberOfVariableDependencies", instance, vr, &n);
-        }
-        put_u64(res, n);
-        return status;
-    }
-    case OP_GET_STATUS: {            /* FMI 2.0 co-simulation: u32 which (0 status, 1 real,
-                                        2 integer, 3 boolean, 4 string), u32 kind */
-        uint32_t which = get_u32(in), kind = get_u32(in);
-        static const char *const names[] = {"fmi2GetStatus", "fmi2GetRealStatus",
-                                            "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
-                                            "fmi2GetStringStatus"};
-        if (which > 4) return missing("(a status of that kind)");
-        if (which == 1) {
-            double v = 0;
-            CALL(fmi2GetRealStatusTYPE *, names[1], instance, (fmi2StatusKind)kind, &v);
-            put_f64(res, v);
-        } else if (which == 4) {
-            const char *v = NULL;
-            CALL(fmi2GetStringStatusTYPE *, names[4], instance, (fmi2StatusKind)kind, &v);
-            put_str(res, v);
-        } else {
-            int v = 0;
-            CALL(fmi2GetIntegerStatusTYPE *, names[which], instance, (fmi2StatusKind)kind, &v);
-            put_i32(res, v);
-        }
-        return status;
-    }
-    default:
-        return missing("(an op this server does not know)");
-    }
-}
-
-static int read_all(int fd, void *p, size_t n)
-{
-    char *at = p;
-    while (n) {
-        int got = (int)read_fd(fd, at, (unsigned)n);
-        if (got <= 0) return 0;
-        at += got;
-        n -= (size_t)got;
-    }
-    return 1;
-}
-
-static int write_all(int fd, const void *p, size_t n)
-{
-    const char *at = p;
-    while (n) {
-        int put_ = (int)write_fd(fd, at, (unsigned)n);
-        if (put_ <= 0) return 0;
-        at += put_;
-        n -= (size_t)put_;
-    }
-    return 1;
+    const Entry *entry = op < OP_LIMIT ? &standard->ops[op] : NULL;
+    if (!entry || op == 0) return missing("(an op this server does not know)");
+    if (!entry->run) return missing("(a function of the other FMI version)");
+    return entry->run(entry->function, in, res);
 }
 
 static ChannelHead *channel;            /* the shared channel (protocol.h), or NULL */
 
 static int map_channel(void)
 {
-    const char *path = getenv("HELI_COSIM_SERVER_CHANNEL");
-    if (!path || !*path) return 0;
-#ifdef _WIN32
-    HANDLE file = CreateFileA(path, GENERIC_READ | GENERIC_WRITE,
-                              FILE_SHARE_READ | FILE_SHARE_WRITE | FILE_SHARE_DELETE, NULL,
-                              OPEN_EXISTING, 0, NULL);
-    if (file == INVALID_HANDLE_VALUE) return 0;
-    HANDLE map = CreateFileMappingA(file, NULL, PAGE_READWRITE, 0, 0, NULL);
-    if (!map) return 0;
-    channel = (ChannelHead *)MapViewOfFile(map, FILE_MAP_ALL_ACCESS, 0, 0, CHANNEL_BYTES);
-#else
-    int fd = open(path, O_RDWR);
-    if (fd < 0) return 0;
-    void *at = mmap(NULL, CHANNEL_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
-    close(fd);
-    channel = at == MAP_FAILED ? NULL : at;
-#endif
+    channel = (ChannelHead *)forward_map_shared(getenv("HELI_COSIM_SERVER_CHANNEL"),
+                                                CHANNEL_BYTES);   /* (../forward/process.c) */
     return channel != NULL;
 }
 
@@ -607,7 +770,7 @@ static int wait_request(int in_fd, uint32_t *seen)
         store_seq(&channel->server_sleeps, 1);
         if (load_seq(&channel->request_seq) == *seen) {
             char wake;
-            if (!read_all(in_fd, &wake, 1)) return 0;
+            if (!forward_read_all(in_fd, &wake, 1, 0)) return 0;
         }
         store_seq(&channel->server_sleeps, 0);
         polls = 0;
@@ -635,7 +798,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: heli_fmu_server 2|3 LIBRARY\n");
         return 2;
     }
-    version = argv[1][0] - '0';
+    standard = argv[1][0] == '2' ? &FMI2 : &FMI3;    /* the one place the version is chosen */
 #ifdef _WIN32
     SetErrorMode(SEM_FAILCRITICALERRORS | SEM_NOGPFAULTERRORBOX);
     SetUnhandledExceptionFilter(crashed);
@@ -672,7 +835,7 @@ int main(int argc, char **argv)
     }
     int shared = map_channel();
     char hello = shared ? 'C' : 'P';          /* tells the proxy which way frames go */
-    if (!write_all(out_fd, &hello, 1)) return 0;
+    if (!forward_write_all(out_fd, &hello, 1)) return 0;
     Wire in = {0}, res = {0}, out = {0};
     uint32_t seen = 0;
     for (;;) {
@@ -685,13 +848,13 @@ int main(int argc, char **argv)
             put(&in, CHANNEL_REQUEST(channel), batch);
         } else {                               /* one frame from the pipe */
             uint32_t n;
-            if (!read_all(in_fd, &n, 4)) break;
+            if (!forward_read_all(in_fd, &n, 4, 0)) break;
             in.size = in.at = 0;
             in.failed = 0;
             wire_reserve(&in, n + 4);
             if (in.failed) break;
             memcpy(in.data, &n, 4);
-            if (!read_all(in_fd, in.data + 4, n)) break;
+            if (!forward_read_all(in_fd, in.data + 4, n, 0)) break;
             in.size = n + 4;
         }
         out.size = 0;
@@ -725,9 +888,9 @@ int main(int argc, char **argv)
             store_seq(&channel->reply_seq, channel->reply_seq + 1);
             if (load_seq(&channel->proxy_sleeps)) {
                 char wake = 1;
-                if (!write_all(out_fd, &wake, 1)) break;
+                if (!forward_write_all(out_fd, &wake, 1)) break;
             }
-        } else if (!write_all(out_fd, out.data, out.size)) {
+        } else if (!forward_write_all(out_fd, out.data, out.size)) {
             break;
         }
         if (freed) break;
