@@ -30,7 +30,7 @@ from bench_cosim import whole_process  # noqa: E402
 from chost import build_host, clean_environment, run_host, write_plan  # noqa: E402
 from heli_cosim.campaigns.cluster import dask_client, fmu_payload, run_cases  # noqa: E402
 from heli_cosim.campaigns.montecarlo import make_cases  # noqa: E402
-from heli_cosim.campaigns.worker import Evaluator, Settings  # noqa: E402
+from heli_cosim.campaigns.worker import Evaluator, Runs  # noqa: E402
 from heli_cosim.cli.main import make_system  # noqa: E402
 from heli_cosim.master.master import Master  # noqa: E402
 from heli_cosim.output.recorders import MemoryRecorder  # noqa: E402
@@ -39,7 +39,7 @@ from heli_cosim.output.recorders import MemoryRecorder  # noqa: E402
 def campaign_cost(system, runs, workers, stop):
     """Seconds a run costs a worker in a campaign: wall x workers / runs, after a warm-up
     (the workers have loaded the FMUs)."""
-    settings = Settings("square", 1, stop, 0.01, system.parameters)
+    settings = Runs.of("square", stop, 0.01, system.parameters)
     with dask_client(workers=workers) as client:
         run_cases(client, make_cases(2 * workers, 99, 0.3), system.components, settings,
                   progress=False)
@@ -58,7 +58,7 @@ def machinery(system, stop, runs):
     instances reset, the run, its figures and trajectory) minus the master's own time,
     the mean over ``runs`` runs after one."""
     blobs, _ = fmu_payload(system.components)
-    evaluator = Evaluator(blobs, Settings("square", 1, stop, 0.01, system.parameters))
+    evaluator = Evaluator(blobs, Runs.of("square", stop, 0.01, system.parameters))
     try:
         added = []
         for case in make_cases(runs + 1, 3, 0.3):

@@ -98,7 +98,7 @@ def mermaid():
     left out of the arrows and shown once)."""
     graph = layer_graph()
     order = ["cli", "api", "validation", "campaigns", "helicopter", "blocks", "analysis",
-             "output", "realtime", "master", "ssp", "system", "building", "fmi"]
+             "running", "output", "realtime", "master", "ssp", "system", "building", "fmi"]
     assert set(graph) <= set(order), sorted(set(graph) - set(order))
     lines = ["```mermaid", "flowchart TD"]
     for sub in order:

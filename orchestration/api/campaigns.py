@@ -3,7 +3,7 @@
 commands' runs for scripts and notebooks, with their tables as numpy structured arrays.
 
 Each calls the function the command calls (heli_cosim.campaigns: compare, montecarlo,
-sweep) with the same Flight and Cluster, so a script gets the numbers of the command's
+sweep, steps) with the same spec of the run and Cluster, so a script gets the numbers of the command's
 files and its one-line error as a HeliCosimError. Without ``output_dir`` the files go to a
 temporary folder that is removed afterwards.
 """
@@ -12,9 +12,9 @@ import tempfile
 
 import numpy as np
 
-from ..campaigns.flight import Cluster, Flight
+from ..campaigns.flight import Cluster
 from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
-from .runs import _ours, _texts
+from .runs import _ours, _warn, spec_of
 from ..errors import HeliCosimError
 from .tables import Table, structured
 
@@ -41,59 +41,55 @@ class CampaignResult(Table):
         self.summary, self.output_dir = summary, output_dir
 
 
-def compare(mission="square", *, stop_time=None, parameters=None, replace=None,
-            output_dir=None, native=False, fmi_version=2, coupling="ordered",
-            allow_ignored_values=False, record=None):
-    """Fly ``mission`` with and without RCITA, as ``heli-cosim compare`` (``native``,
-    ``fmi_version``: which of our FMUs fly; ``record``: what each run's results.csv
-    holds, as ``--record``); returns a CompareResult. A run that does not complete raises HeliCosimError (there is nothing
-    to compare); its rows are in output_dir, if given."""
+def compare(mission="square", *, output_dir=None, spec=None, **options):
+    """Fly ``mission`` with and without RCITA, as ``heli-cosim compare``; ``spec`` and the
+    keywords (the spec's keys, as ``simulate``'s: ``native``, ``fmi_version``,
+    ``parameters``, ``record``, ...) the runs' spec; returns a CompareResult. A run that
+    does not complete raises HeliCosimError (there is nothing to compare); its rows are in
+    output_dir, if given."""
     from ..campaigns.compare import compare as compared
-    flight = Flight(mission or "square", True, _texts(parameters, "parameters"),
-                    _texts(replace, "replace"), stop_time, None, native, fmi_version,
-                    coupling=coupling, allow_ignored_values=allow_ignored_values)
     with _folder(output_dir) as out:
-        done = _ours(compared, out, flight, record)
+        flight = _ours(spec_of, spec, dict(mission="square"), mission=mission,
+                       output_dir=str(out), **options)
+        done = _ours(compared, flight, warn=_warn)
     if done.failed:
         result, _, label = done.failed
         raise HeliCosimError(f"run '{label}' did not complete: {result.error}")
     return CompareResult(done, output_dir)
 
 
-def montecarlo(mission="square", *, runs=100, spread=0.3, seed=0, workers=None,
-               scheduler=None, rcita=True, parameters=None, stop_time=None, output_dir=None,
-               native=False, fmi_version=2, coupling="ordered", resume=False,
-               run_timeout=DEFAULT_RUN_TIMEOUT,
-               allow_ignored_values=False):
+def montecarlo(mission=None, *, runs=100, spread=0.3, seed=0, workers=None, scheduler=None,
+               run_timeout=DEFAULT_RUN_TIMEOUT, resume=False, output_dir=None, spec=None,
+               **options):
     """The robustness campaign of ``heli-cosim montecarlo`` on Dask (``workers`` local
     processes, default one per core, or the Dask ``scheduler`` at an address; ``resume``
     goes on with the campaign ``output_dir`` holds, flying its missing runs); returns a
     CampaignResult whose table is runs.csv's. A failing run is a row with status
-    "failed", as in the command. ``native``, ``fmi_version``: which of our FMUs fly."""
+    "failed", as in the command. ``spec`` and the keywords (the spec's keys: ``rcita``,
+    ``parameters``, ``native``, ``fmi_version``, ``coupling``, ...): what every run flies
+    (default the square mission)."""
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
-                     allow_ignored_values)
     with _folder(output_dir) as out:
+        flight = _campaign_spec(spec, "square", mission, out, options)
         done = _ours(campaign, out, runs, spread, seed, flight,
                      Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
         rows = done.rows                       # (read from runs.csv, before it goes)
     return CampaignResult(rows, table_columns(rows), done.report, output_dir)
 
 
-def sweep(parameter, values, *, couple=(), mission="hover", workers=None, scheduler=None,
-          rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT,
-               allow_ignored_values=False):
+def sweep(parameter, values, *, couple=(), mission=None, workers=None, scheduler=None,
+          run_timeout=DEFAULT_RUN_TIMEOUT, resume=False, output_dir=None, spec=None,
+          **options):
     """The Lemma 1 sweep of ``heli-cosim sweep``: ``parameter`` (e.g.
     "attitude_ctrl.g_e") over ``values`` (numbers, or the command's "1,2,5" text),
-    ``couple`` the command's "f=5g" texts; returns a CampaignResult whose table is
+    ``couple`` the command's "f=5g" texts; ``spec`` and the keywords: what every run
+    flies (default the hover mission); returns a CampaignResult whose table is
     sweep.csv's and whose summary (sweep.json) has the fitted ``slope``."""
     from ..campaigns.montecarlo import table_columns
     from ..campaigns.sweep import sweep as swept
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
-                     allow_ignored_values)
     couples = [couple] if isinstance(couple, str) else list(couple)
     with _folder(output_dir) as out:
+        flight = _campaign_spec(spec, "hover", mission, out, options)
         done = _ours(swept, out, parameter, values, couples, flight,
                      Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
@@ -106,13 +102,11 @@ def _resumed(resume, output_dir):
     return bool(resume)
 
 
-def _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
-            allow_ignored_values=False):
-    """The campaign's Flight from the API's arguments (``allow_ignored_values``: as
-    --allow-ignored-values, a run goes on where an FMU does not hold a value set)."""
-    return Flight(mission, rcita is not False, _texts(parameters, "parameters"), [],
-                  stop_time, None, native, fmi_version, coupling=coupling,
-                  allow_ignored_values=allow_ignored_values)
+def _campaign_spec(spec, mission_default, mission, out, options):
+    """The spec every run of a campaign flies: ``spec`` under the keywords, the mission
+    ``mission_default`` unless one is given; RCITA on unless switched off."""
+    return _ours(spec_of, spec, dict(mission=mission_default), mission=mission,
+                 output_dir=str(out), **options)
 
 
 @contextlib.contextmanager
@@ -126,18 +120,17 @@ def _folder(output_dir):
         yield folder
 
 
-def steps(step_sizes, *, mission="square", resolution=0.001, workers=None, scheduler=None,
-          rcita=True, parameters=None, stop_time=None, output_dir=None, native=False,
-          fmi_version=2, coupling="ordered", resume=False, run_timeout=DEFAULT_RUN_TIMEOUT,
-               allow_ignored_values=False):
-    """The communication-step study of ``heli-cosim steps``: ``mission`` at each of
-    ``step_sizes`` (seconds, or the command's "0.005,0.01" text), the stability limit
-    bisected to ``resolution``; returns a CampaignResult whose table is steps.csv's and
-    whose summary (steps.json) has ``largest_stable_step``."""
+def steps(step_sizes, *, mission=None, resolution=0.001, workers=None, scheduler=None,
+          run_timeout=DEFAULT_RUN_TIMEOUT, resume=False, output_dir=None, spec=None,
+          **options):
+    """The communication-step study of ``heli-cosim steps``: ``mission`` (default square)
+    at each of ``step_sizes`` (seconds, or the command's "0.005,0.01" text), the
+    stability limit bisected to ``resolution``; ``spec`` and the keywords: what every run
+    flies; returns a CampaignResult whose table is steps.csv's and whose summary
+    (steps.json) has ``largest_stable_step``."""
     from ..campaigns.steps import COLUMNS, steps as studied
-    flight = _flight(mission, rcita, parameters, stop_time, native, fmi_version, coupling,
-                     allow_ignored_values)
     with _folder(output_dir) as out:
+        flight = _campaign_spec(spec, "square", mission, out, options)
         done = _ours(studied, out, step_sizes, flight,
                      Cluster(workers, scheduler, run_timeout), resolution,
                      _resumed(resume, output_dir))

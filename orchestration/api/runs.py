@@ -58,68 +58,68 @@ class Result:
         return responses_figure(self._run.data, self._run.label)
 
 
-def _texts(pairs, what):
-    """The API's dict as the CLI's option texts, so that both are checked by one code and
-    fail with one message."""
-    if pairs is None:
-        return []
-    if not isinstance(pairs, dict):
-        raise UsageError(f"{what} must be a dict, got {type(pairs).__name__}")
-    return [f"{name}={value}" for name, value in pairs.items()]
+def spec_of(spec=None, defaults=None, **options):
+    """The FlightSpec of the API's arguments: ``spec`` (a FlightSpec, a mapping of its
+    keys, or the path of a spec file or of a run's summary.json) under the keywords
+    given (``options``, the same keys), over the call's ``defaults``; an unknown key, a
+    wrong type: HeliCosimError naming it."""
+    from ..helicopter.spec import FlightSpec
+    from ..running.spec import read_spec_file
+    where = None
+    if spec is None:
+        base = {}
+    elif isinstance(spec, FlightSpec):
+        base = spec.as_dict()
+    elif isinstance(spec, dict):
+        base = dict(spec)
+    else:
+        where, base = read_spec_file(spec)
+        FlightSpec.of(base, where=where)
+    given = {k: v for k, v in options.items() if v is not None or k in base}
+    return FlightSpec.of({**(defaults or {}), **base, **given})
 
 
-def simulate(mission=None, *, rcita=None, stop_time=None, step_size=None, parameters=None,
-             replace=None, system=None, record_every=1, output_dir=None,
-             loop_tolerance=1e-10, loop_iterations=50, real_time=None, fmi_version=2,
-             native=False, coupling="ordered", ssd=None, allow_ignored_values=False,
-             isolate=None, call_timeout=None, rt_priority=None, cpu=None,
-             deadline_miss="warn", spin=None, component_steps=None, implementations=None,
-             ticks=None, clocked=False, solve_together=None, record=None):
+def simulate(mission=None, *, spec=None, **options):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
-    SSP archive ``system``, as ``heli-cosim run`` does; returns a Result.
+    SSP archive ``system``, as ``heli-cosim run`` does; returns a Result. ``spec``: the
+    run's spec (a FlightSpec, a dict of its keys, or a spec file's path, TOML or JSON, or
+    a run's summary.json), the keywords given beside it overriding its keys. The
+    keywords are the spec's keys (docs/usage.md lists them all):
 
     ``parameters={"plant.a1_e": 1.2}`` sets parameters or start values (--set),
     ``replace={"plant": "Other.fmu"}`` swaps a block's FMU (--replace), ``rcita=False``
-    switches RCITA off, ``fmi_version=3`` flies our FMI 3.0 builds. ``real_time=1`` paces the run to the wall clock (10: ten times
-    faster; the figures in ``summary["real_time"]``, a warning if it did not keep up),
-    as ``--real-time``; ``rt_priority``, ``cpu``, ``deadline_miss`` and ``spin`` (s) are
-    ``--rt-priority``, ``--cpu``, ``--deadline-miss`` and ``--spin-us`` (docs/realtime.md). ``native=True`` flies the native C FMUs (``--native``).
-    ``coupling="jacobi"`` passes every value from the previous communication point, as
-    Ecos does, ``"jacobi-ns"`` as libcosim does (``--coupling``); ``ssd`` names the archive's SSD to run if not
-    SystemStructure.ssd (``--ssd``). Every value set is read back after initialisation:
-    one an FMU does not hold raises HeliCosimError naming it, unless
-    ``allow_ignored_values`` (``--allow-ignored-values``: a warning, and
-    ``summary["values_set"]["ignored"]``). ``isolate=["plant"]`` (or "all") runs those
-    components' FMUs in a process of their own, each call within ``call_timeout`` seconds
-    (``--isolate``, ``--call-timeout``); a Windows-only FMU runs under wine by itself.
-    ``component_steps={"plant": 0.001}`` gives components their own steps, whole multiples
-    of ``step_size`` (``--step-size NAME=H``: multi-rate); ``implementations=
-    {"position_ctrl": "ScheduledExecution"}`` chooses interfaces (``--implementation``);
-    ``ticks={"clocks": {"inClock2": [0, 1, 8, 9]}}`` ticks triggered input clocks
-    (``--tick``); ``clocked=True`` (with ``native=True, fmi_version=3``) flies the
-    controllers as clocked FMUs (``--clocked``, docs/clocks.md);
-    ``solve_together=[["s1", "s2"]]`` integrates those model-exchange FMUs as one ODE
-    (``--solve-together``, docs/model-exchange.md). ``record=["output",
-    "plant.*", "local"]`` chooses what is recorded (``--record``: patterns over
-    ``component.variable`` or a causality; default the outputs), the columns of the
-    Result and of results.csv; one that selects nothing raises HeliCosimError. With
-    ``output_dir`` the CLI's files are written there
-    (results.csv, summary.json, responses.png); with None nothing is written. Every row is
-    kept in memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no
-    handler of ours here: the caller's) ends the run as KeyboardInterrupt, the instances
-    freed, or, where it struck inside a Python FMU, as a Result with ``interrupted``."""
-    return Result(_ours(runner.run, mission, rcita, _texts(parameters, "parameters"),
-                        _texts(replace, "replace"), system, stop_time, step_size,
-                        output_dir, record_every, loop_tolerance, loop_iterations,
-                        keep_rows=True, warn=_warn, real_time=real_time,
-                        fmi_version=fmi_version, native=native, coupling=coupling,
-                        ssd_name=ssd, allow_ignored_values=allow_ignored_values,
-                        isolate=isolate, call_timeout=call_timeout,
-                        rt_priority=rt_priority, cpu=cpu, deadline_miss=deadline_miss,
-                        spin=spin, component_steps=component_steps,
-                        implementations=implementations or {}, ticks=ticks or {},
-                        clocked=clocked, solve_together=solve_together or (),
-                        record=record))
+    switches RCITA off, ``fmi_version=3`` flies our FMI 3.0 builds. ``real_time=1`` paces
+    the run to the wall clock (10: ten times faster; the figures in
+    ``summary["real_time"]``, a warning if it did not keep up), as ``--real-time``;
+    ``rt_priority``, ``cpu``, ``deadline_miss`` and ``spin`` (s) are ``--rt-priority``,
+    ``--cpu``, ``--deadline-miss`` and ``--spin-us`` (docs/realtime.md). ``native=True``
+    flies the native C FMUs (``--native``). ``coupling="jacobi"`` passes every value from
+    the previous communication point, as Ecos does, ``"jacobi-ns"`` as libcosim does
+    (``--coupling``); ``ssd`` names the archive's SSD to run if not SystemStructure.ssd
+    (``--ssd``). Every value set is read back after initialisation: one an FMU does not
+    hold raises HeliCosimError naming it, unless ``--allow-ignored-values``'s key is true
+    (a warning, and ``summary["values_set"]["ignored"]``). ``isolate=["plant"]`` (or
+    "all") runs those components' FMUs in a process of their own, each call within
+    ``call_timeout`` seconds (``--isolate``, ``--call-timeout``); a Windows-only FMU runs
+    under wine by itself. ``component_steps={"plant": 0.001}`` gives components their own
+    steps, whole multiples of ``step_size`` (``--step-size NAME=H``: multi-rate);
+    ``implementations={"position_ctrl": "ScheduledExecution"}`` chooses interfaces
+    (``--implementation``); ``ticks={"clocks": {"inClock2": [0, 1, 8, 9]}}`` (or
+    ``{"clocks.inClock2": [...]}``) ticks triggered input clocks (``--tick``);
+    ``clocked=True`` (with ``native=True, fmi_version=3``) flies the controllers as
+    clocked FMUs (``--clocked``, docs/clocks.md); ``solve_together=[["s1", "s2"]]``
+    integrates those model-exchange FMUs as one ODE (``--solve-together``,
+    docs/model-exchange.md). ``record=["output", "plant.*", "local"]`` chooses what is
+    recorded (``--record``: patterns over ``component.variable`` or a causality; default
+    the outputs), the columns of the Result and of results.csv; one that selects nothing
+    raises HeliCosimError. With ``output_dir`` the CLI's files are written there
+    (results.csv, summary.json with the spec, responses.png); with None nothing is
+    written. Every row is kept in memory. Bad input raises HeliCosimError with the CLI's
+    message. Ctrl-C (no handler of ours here: the caller's) ends the run as
+    KeyboardInterrupt, the instances freed, or, where it struck inside a Python FMU, as a
+    Result with ``interrupted``."""
+    flight = _ours(spec_of, spec, mission=mission, **options)
+    return Result(_ours(runner.run, flight, warn=_warn, keep_rows=True))
 
 
 def validate(path, block):

@@ -8,9 +8,8 @@ from ..analysis.figures import plot_comparison
 from ..analysis.tracking import LOOP_COLUMNS
 from ..errors import UsageError
 from ..master.selection import Selection
-from ..helicopter.runner import (chosen_implementations, given_ticks, isolated, make_system,
-                                 multirate, run_times, simulate_system)
-from .flight import Flight
+from ..helicopter.runner import opened_system, run
+from ..helicopter.spec import FlightSpec
 
 RUNS = (("with RCITA", True), ("without RCITA", False))
 QUANTITIES = [(axis, key) for axis in ("elevation", "travel")
@@ -28,43 +27,36 @@ class Comparison:
     failed: tuple = None
 
 
-def compare(out, flight=None, record=None, interrupted=None):
-    """Fly ``flight``'s mission (a campaigns.flight.Flight; its ``rcita`` is overridden)
-    with and without RCITA, write each run's files into out/rcita and out/no_rcita (each
-    results.csv holding what ``record``'s patterns select, as run --record; None: the
-    outputs), and tracking_errors.png, comparison.txt and comparison.json into out.
-    ``interrupted()`` (interrupt.catching_sigint) stops the run under way as it stops
-    ``run``: its rows and summary kept, the comparison not made."""
-    flight = flight or Flight()
-    mission = flight.mission
-    stop, step = run_times(mission, flight.stop_time, flight.step_size)
+def compare(spec=None, interrupted=None, warn=None):
+    """Fly ``spec``'s mission (a FlightSpec; its ``rcita`` is overridden) with and without
+    RCITA, each run as ``heli-cosim run`` flies it (helicopter.runner.run), its files in
+    output_dir/rcita and output_dir/no_rcita (each results.csv holding what the spec's
+    ``record`` selects; none: the outputs), and tracking_errors.png, comparison.txt and
+    comparison.json in output_dir. ``interrupted()`` (interrupt.catching_sigint) stops the
+    run under way as it stops ``run``: its rows and summary kept, the comparison not
+    made; ``warn`` is told what a run tells."""
+    spec = spec or FlightSpec(mission="square")
+    out = Path(spec.output_dir)
+    if spec.record:
+        with opened_system(spec.but(rcita=True)) as (system, *_):
+            _records_the_loop(system, spec.record)
     runs, reports = {}, {}
+    mission = spec.mission or "square"
     for label, rcita in RUNS:
-        system = make_system(mission, rcita, list(flight.parameters), list(flight.replace),
-                             flight.native, flight.fmi_version, clocked=flight.clocked)
-        isolated(system, flight.isolate, flight.call_timeout)
-        multirate(system, flight.component_steps, step)
-        chosen_implementations(system, flight.implementations)
-        given_ticks(system, flight.ticks)
-        if record and label == RUNS[0][0]:
-            _records_the_loop(system, record)
-        folder = Path(out) / ("rcita" if rcita else "no_rcita")
-        result, data, report = simulate_system(system, mission, stop, step, folder,
-                                               f"{mission}, {label}",
-                                               coupling=flight.coupling,
-                                               allow_ignored_values=flight.allow_ignored_values,
-                                               record=record, interrupted=interrupted)
-        if not result.completed:
-            reports[label] = report
-            return Comparison(reports, failed=(result, folder, label))
-        runs[label], reports[label] = data, report
-    plot_comparison(runs, Path(out) / "tracking_errors.png")
+        folder = out / ("rcita" if rcita else "no_rcita")
+        done = run(spec.but(mission=mission, rcita=rcita, output_dir=str(folder)), warn,
+                   interrupted, label=f"{mission}, {label}")
+        if not done.result.completed:
+            reports[label] = done.report
+            return Comparison(reports, failed=(done.result, folder, label))
+        runs[label], reports[label] = done.data, done.report
+    plot_comparison(runs, out / "tracking_errors.png")
     rows = [(f"{axis} {key}", *(reports[label]["errors_deg"][axis][key] for label in runs))
             for axis, key in QUANTITIES]
     text = "\n".join(["quantity [deg]                  with RCITA   without RCITA",
                       *(f"{q:30s} {_shown(a)}   {_shown(b)}" for q, a, b in rows)])
-    (Path(out) / "comparison.txt").write_text(text + "\n")
-    (Path(out) / "comparison.json").write_text(json.dumps(reports, indent=2))
+    (out / "comparison.txt").write_text(text + "\n")
+    (out / "comparison.json").write_text(json.dumps(reports, indent=2))
     return Comparison(reports, rows, text)
 
 

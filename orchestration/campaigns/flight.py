@@ -1,91 +1,69 @@
-"""What every run of a campaign flies and where the runs go: the mission and its options
-(``Flight``), the cluster (``Cluster``), both checked before a worker starts, and the cases
-flown on Dask with Ctrl-C keeping what is done.
+"""What every run of a campaign flies and where the runs go: the spec of the run (a
+FlightSpec, the same as ``heli-cosim run``'s) made into the Runs the workers are given,
+the cluster (``Cluster``), both checked before a worker starts, and the cases flown on
+Dask with Ctrl-C keeping what is done.
 """
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 
-from ..analysis.tracking import MISSIONS
 from ..errors import UsageError
 from ..master.interrupt import catching_sigint
-from ..master.master import checked_coupling
-from ..helicopter.runner import (chosen_implementations, given_ticks, isolated, make_system,
-                                 multirate, run_times)
+from ..running.run import checked
+from ..running.setup import Setup, prepared as set_up
+from ..helicopter.runner import make_system, run_times
+from ..helicopter.spec import FlightSpec
 from .isolation import DEFAULT_RUN_TIMEOUT
-from .worker import Settings
+from .worker import Runs
+
+# what one run of ``heli-cosim run`` can be that a campaign's runs are not: (the key, why)
+NOT_IN_A_CAMPAIGN = (("system", "a campaign flies our loop, not an archive"),
+                     ("real_time", "a campaign's runs are not paced"),
+                     ("record", "a campaign keeps figures per run, not rows"),
+                     ("solve_together", "a campaign's workers integrate each FMU alone"))
 
 
-@dataclass
-class Flight:
-    """The mission every run flies, with the overrides of ``heli-cosim run``:
-    ``parameters`` and ``replace`` are "component.variable=value" and "component=path.fmu"
-    texts; ``stop_time``, ``step_size`` None for the mission's own; ``native``,
-    ``fmi_version``: which of our FMUs fly; ``reuse_instances``: reset the instances
-    between runs instead of loading the FMUs again; ``coupling``: "ordered", "jacobi" or "jacobi-ns"
-    (master.master); ``allow_ignored_values``: a run goes on where an FMU does not hold
-    a value set (otherwise that run is a failed row naming the value); ``isolate``,
-    ``call_timeout``: as --isolate and --call-timeout, on every worker; ``clocked``,
-    ``component_steps``, ``implementations``, ``ticks``: as --clocked, --step-size NAME=H,
-    --implementation and --tick (texts or dicts), on every worker."""
-    mission: str = "square"
-    rcita: bool = True
-    parameters: list = field(default_factory=list)
-    replace: list = field(default_factory=list)
-    stop_time: float = None
-    step_size: float = None
-    native: bool = False
-    fmi_version: int = 2
-    reuse_instances: bool = True
-    coupling: str = "ordered"
-    allow_ignored_values: bool = False
-    isolate: object = None            # components in a process of their own (--isolate)
-    call_timeout: float = None        # seconds a call there may take (--call-timeout)
-    clocked: bool = False             # the controllers as clocked FMI 3.0 FMUs (--clocked)
-    component_steps: dict = field(default_factory=dict)   # multi-rate (--step-size NAME=H)
-    implementations: dict = field(default_factory=dict)   # interfaces (--implementation)
-    ticks: dict = field(default_factory=dict)   # triggered clocks' ticks (--tick)
-
-
-@dataclass
+@dataclass(frozen=True)
 class Cluster:
     """Where the runs go: ``workers`` local processes (None: one per core), or the Dask
     scheduler at ``scheduler`` (e.g. tcp://host:8786) instead; ``run_timeout``: seconds of
-    wall time a run may take before it is ended as ``timed out`` (isolation)."""
+    wall time a run may take before it is ended as ``timed out`` (isolation);
+    ``reuse_instances``: reset a worker's instances between runs instead of loading the
+    FMUs again."""
     workers: int = None
     scheduler: str = None
     run_timeout: float = DEFAULT_RUN_TIMEOUT
     tls: tuple = None          # (CA file, certificate, key) for a tls:// scheduler
+    reuse_instances: bool = True
 
 
-def prepared(flight, cluster):
-    """(Settings, the system's FMU files) for the runs of ``flight``: the mission, the
-    overrides, the times and the connections checked before a cluster is started."""
-    stop, step = run_times(flight.mission, flight.stop_time, flight.step_size)
+def prepared(spec, cluster):
+    """(Runs, the system's FMU files) for the runs of ``spec`` (a FlightSpec; its
+    output_dir is the campaign's folder): the mission, the overrides, the times and the
+    connections checked, the system set up once, before a cluster is started."""
+    for key, why in NOT_IN_A_CAMPAIGN:
+        if getattr(spec, key):
+            raise UsageError(f"{key}: {why}")
+    mission = spec.mission or "square"
+    stop, step = run_times(mission, spec.stop_time, spec.step_size)
     if cluster.workers is not None and cluster.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {cluster.workers}")
     if not cluster.run_timeout > 0:
         raise UsageError(f"--run-timeout must be positive, got {cluster.run_timeout:g}")
-    system = make_system(flight.mission, flight.rcita, list(flight.parameters),
-                         list(flight.replace), flight.native, flight.fmi_version,
-                         clocked=flight.clocked)
-    isolated(system, flight.isolate, flight.call_timeout)
-    multirate(system, flight.component_steps, step)
-    chosen_implementations(system, flight.implementations)
-    given_ticks(system, flight.ticks)
-    system.check()
-    settings = Settings(flight.mission, MISSIONS[flight.mission]["code"], stop, step,
-                        system.parameters, reuse_instances=flight.reuse_instances,
-                        coupling=checked_coupling(flight.coupling),
-                        run_timeout=float(cluster.run_timeout),
-                        allow_ignored_values=flight.allow_ignored_values,
-                        isolated=sorted(system.isolated), call_timeout=flight.call_timeout,
-                        component_steps=dict(system.step_sizes),
-                        implementations=dict(system.implementations),
-                        ticks={n: dict(c) for n, c in system.ticks.items()})
-    return settings, system.components
+    checked(spec)
+    system = make_system(mission, spec.rcita is not False, spec.parameters, spec.replace,
+                         spec.native, spec.fmi_version, clocked=spec.clocked)
+    set_up(system, spec, step)
+    runs = Runs(replace(spec, mission=mission, stop_time=stop, step_size=step),
+                Setup.of(system), cluster.reuse_instances, float(cluster.run_timeout))
+    return runs, system.components
 
 
-def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
+def manifest_of(spec, cluster):
+    """What a campaign's journal keeps of its runs, for --resume to check."""
+    return {"spec": spec.as_dict(), "reuse_instances": cluster.reuse_instances}
+
+
+def fly_cases(cases, runs, fmus, cluster, on_result=None, total=None):
     """The cases (any iterable; ``total`` their number where it has no len()) on the
     cluster, each result told to ``on_result(result)`` as it finishes (the journal), none
     kept here: returns the timing. Ctrl-C (or SIGTERM) cancels the runs not yet done: the
@@ -96,7 +74,7 @@ def fly_cases(cases, settings, fmus, cluster, on_result=None, total=None):
     with catching_sigint() as interrupted:
         with dask_client(cluster.workers, cluster.scheduler, cluster.tls) as client:
             workers = len(client.nthreads())
-            done, cpu, timed = run_cases(client, cases, fmus, settings,
+            done, cpu, timed = run_cases(client, cases, fmus, runs,
                                          interrupted=interrupted, on_result=on_result,
                                          total=total)
         stopped = interrupted.name if interrupted() else False    # (SIGINT, SIGTERM)

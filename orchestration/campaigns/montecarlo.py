@@ -18,13 +18,13 @@ import json
 import math
 import os
 from array import array
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UsageError
-from .flight import Cluster, Flight, fly_cases, prepared
+from ..helicopter.spec import FlightSpec
+from .flight import Cluster, fly_cases, manifest_of, prepared
 from .journal import Journal
 from ..analysis.verdict import PAPER_ENVELOPE
 from .worker import Case, default_of
@@ -187,21 +187,21 @@ class Campaign:
         return self._journal.typed_rows()
 
 
-def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, resume=False):
+def montecarlo(out, runs=100, spread=0.3, seed=0, spec=None, cluster=None, resume=False):
     """Fly ``runs`` plants drawn within ±``spread`` of the defaults (campaign ``seed``)
-    through ``flight`` (default: the square mission) on ``cluster``; writes runs.csv (each
+    through ``spec`` (a FlightSpec) (default: the square mission) on ``cluster``; writes runs.csv (each
     row as its run finishes), campaign.png and campaign.json into ``out``. ``resume``:
     go on with the campaign that ``out`` holds, flying only its missing runs (journal).
     Nothing kept in memory grows with the runs but the percentile figures (8 bytes a run
     and figure) and the table's index (where each row starts)."""
-    flight, cluster = flight or Flight(), cluster or Cluster()
+    spec, cluster = spec or FlightSpec(), cluster or Cluster()
     if runs < 1:
         raise UsageError(f"--runs must be at least 1, got {runs}")
     first = next(cases_of([0], seed, spread))          # a bad spread fails first
-    settings, fmus = prepared(flight, cluster)
+    runs_of, fmus = prepared(spec, cluster)
     out = Path(out)
     manifest = {"kind": "montecarlo", "runs": runs, "seed": seed, "spread": spread,
-                "flight": asdict(flight)}
+                **manifest_of(spec, cluster)}
     journal = Journal(out / "runs.csv", table_columns([first.row()]), manifest, resume)
     kept = Trajectories(out, resume, runs)
     done_before = journal.done()
@@ -212,7 +212,7 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, res
         journal.add(result[0])
 
     todo = [i for i in range(runs) if i not in done_before]
-    timing = fly_cases(cases_of(todo, seed, spread), settings, fmus, cluster,
+    timing = fly_cases(cases_of(todo, seed, spread), runs_of, fmus, cluster,
                        on_result=finished, total=len(todo))
     del todo
     journal.finish()
@@ -224,9 +224,9 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, flight=None, cluster=None, res
     if bands is not None:
         bands["runs"] = figures.runs - figures.failed
     plot_campaign(figures, bands, out / "campaign.png",
-                  f"{runs} {flight.mission} missions, spread ±{spread:g}, seed {seed}")
+                  f"{runs} {runs_of.spec.mission} missions, spread ±{spread:g}, seed {seed}")
     report = {"runs": runs, "seed": seed, "spread": spread,
-              "mission": flight.mission, "rcita": flight.rcita,
+              "mission": runs_of.spec.mission, "rcita": runs_of.spec.rcita is not False,
               "completed": figures.runs - figures.failed,
               "within_paper_envelope": figures.within,
               "percentiles": stats, **timing, "runs_resumed": len(done_before)}

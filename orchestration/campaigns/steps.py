@@ -16,11 +16,12 @@ without a ``substeps`` parameter integrates as it does itself (``steps.json`` sa
 import json
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import UsageError
-from .flight import Cluster, Flight, fly_cases, prepared
+from ..helicopter.spec import FlightSpec
+from .flight import Cluster, fly_cases, manifest_of, prepared
 from .journal import Journal
 from .worker import Case
 
@@ -72,20 +73,20 @@ def _row(result, step, plant_has_substeps):
     return out
 
 
-def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=False):
-    """Fly ``flight`` (default: the square mission) at each of ``step_sizes`` on
+def steps(out, step_sizes, spec=None, cluster=None, resolution=0.001, resume=False):
+    """Fly ``spec`` (a FlightSpec) (default: the square mission) at each of ``step_sizes`` on
     ``cluster``, bisect the stability limit to ``resolution`` seconds, and write steps.csv
     (row by row; ``resume``: go on with the study ``out`` holds), steps.json and
     steps.png into ``out``."""
-    flight, cluster = flight or Flight(), cluster or Cluster()
+    spec, cluster = spec or FlightSpec(), cluster or Cluster()
     grid = parse_steps(step_sizes)
     if not resolution > 0:
         raise UsageError(f"--resolution must be positive, got {resolution:g}")
-    settings, fmus = prepared(flight, cluster)
+    runs_of, fmus = prepared(spec, cluster)
     plant_has_substeps = _declares(fmus.get("plant"), "substeps")
     out = Path(out)
     manifest = {"kind": "steps", "steps": grid, "resolution": resolution,
-                "flight": asdict(flight)}
+                **manifest_of(spec, cluster)}
     journal = Journal(out / "steps.csv", COLUMNS, manifest, resume, key="step_size",
                       text_columns=("verdict", "status", "error"))
     rows, timings = journal.typed_rows(), []
@@ -99,7 +100,7 @@ def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=F
         known = {r["step_size"] for r in rows}
         todo = [v for v in values if v not in known]
         cases = [_case(len(rows) + i, step, plant_has_substeps) for i, step in enumerate(todo)]
-        timing = fly_cases(cases, settings, fmus, cluster, on_result=finished)
+        timing = fly_cases(cases, runs_of, fmus, cluster, on_result=finished)
         timings.append(timing)
         by_step = {r["step_size"]: r for r in rows}
         return [by_step[v] for v in values if v in by_step], timing["interrupted"]
@@ -115,7 +116,7 @@ def steps(out, step_sizes, flight=None, cluster=None, resolution=0.001, resume=F
     rows = sorted(journal.typed_rows(), key=lambda r: r["step_size"])
     journal.close()
     report = {
-        "mission": flight.mission, "rcita": flight.rcita, "coupling": flight.coupling,
+        "mission": runs_of.spec.mission, "rcita": runs_of.spec.rcita is not False, "coupling": runs_of.spec.coupling,
         "steps": grid, "resolution_s": resolution,
         "largest_ok_step": _largest(rows, ("ok",)),
         "largest_stable_step": bracket[0] if bracket else _largest(rows, ("ok", "degraded")),

@@ -12,13 +12,14 @@ import json
 import math
 import os
 import re
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UsageError
-from .flight import Cluster, Flight, fly_cases, prepared
+from ..helicopter.spec import FlightSpec
+from .flight import Cluster, fly_cases, manifest_of, prepared
 from .journal import Journal
 from .montecarlo import table_columns
 from .worker import Case
@@ -107,27 +108,27 @@ class Sweep:
     report: dict
 
 
-def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=False):
-    """Fly ``flight`` (default: the hover mission) once per value of ``parameter`` (one of
+def sweep(out, parameter, values, couple=(), spec=None, cluster=None, resume=False):
+    """Fly ``spec`` (a FlightSpec) (default: the hover mission) once per value of ``parameter`` (one of
     CHANNELS; ``values`` numbers or the command's "1,2,5" text, ``couple`` "f=5g" texts
     setting other parameters in proportion) on ``cluster``; writes sweep.csv, sweep.png
     and sweep.json into ``out`` (sweep.csv row by row: ``resume`` goes on with the sweep
     ``out`` holds, flying only its missing values)."""
-    flight, cluster = flight or Flight(mission="hover"), cluster or Cluster()
+    spec, cluster = spec or FlightSpec(mission="hover"), cluster or Cluster()
     if parameter not in CHANNELS:
         raise UsageError(f"--parameter {parameter}: the sweep knows {', '.join(CHANNELS)}")
     values = parse_values(values if isinstance(values, str) else
                           ",".join(str(v) for v in values))
     couples = [parse_couple(text, parameter) for text in couple]
-    settings, fmus = prepared(flight, cluster)
+    runs_of, fmus = prepared(spec, cluster)
     channel = CHANNELS[parameter]
     cases = sweep_cases(parameter, values, couples)
     out = Path(out)
     manifest = {"kind": "sweep", "parameter": parameter, "values": values,
-                "couple": [list(c) for c in couples], "flight": asdict(flight)}
+                "couple": [list(c) for c in couples], **manifest_of(spec, cluster)}
     journal = Journal(out / "sweep.csv", table_columns([cases[0].row()]), manifest, resume)
     before = journal.done()
-    timing = fly_cases([c for c in cases if c.run not in before], settings, fmus, cluster,
+    timing = fly_cases([c for c in cases if c.run not in before], runs_of, fmus, cluster,
                        on_result=lambda result: journal.add(result[0]))
     journal.finish()
     rows = sorted(journal.typed_rows(), key=lambda r: r["run"])

@@ -7,16 +7,19 @@ import math
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..analysis.tracking import DEG, errors, summary
+from ..analysis.tracking import DEG, MISSIONS, errors, summary
 from ..analysis.verdict import PAPER_ENVELOPE
 from ..blocks.python_fmus import facade_class
-from ..master.master import Master
 from ..output.recorders import MemoryRecorder
+from ..running.run import master_of
+from ..running.setup import Setup
+from ..helicopter.runner import voltage_limits
+from ..helicopter.spec import FlightSpec
 from ..helicopter.structure import read_loop
 
 TRAJECTORY_EVERY = 10             # travel trajectory kept every 10th point for the envelope
@@ -27,23 +30,37 @@ def default_of(block, name):
     return getattr(facade_class(block).model_class.Parameters, name)
 
 
-@dataclass
-class Settings:
-    """What every run of a campaign shares."""
-    mission: str = "square"
-    mission_code: int = 1
-    stop_time: float = 200.0
-    step_size: float = 0.01
-    parameters: dict = field(default_factory=dict)    # component -> {variable: value}
+@dataclass(frozen=True)
+class Runs:
+    """What every run of a campaign shares, shipped to the workers as it is: the spec of
+    the run (its mission, stop time and step resolved), the set-up of the system it made
+    (running.setup.Setup: the values set, isolated components, own steps, interfaces,
+    ticks), and the campaign's own: reuse the instances between runs, seconds of wall
+    time a run may take (isolation)."""
+    spec: FlightSpec = FlightSpec(mission="square", stop_time=200.0, step_size=0.01)
+    setup: Setup = Setup()
     reuse_instances: bool = True
-    coupling: str = "ordered"
-    run_timeout: float = 600.0                        # s of wall time per run (isolation)
-    allow_ignored_values: bool = False                # Master's: not held is a warning
-    isolated: list = field(default_factory=list)      # components in their own process
-    call_timeout: float = None                        # s a call there may take
-    component_steps: dict = field(default_factory=dict)   # multi-rate: component -> s
-    implementations: dict = field(default_factory=dict)   # component -> interface asked
-    ticks: dict = field(default_factory=dict)         # triggered clocks' given ticks
+    run_timeout: float = 600.0
+
+    @classmethod
+    def of(cls, mission, stop_time, step_size=0.01, parameters=None, isolated=(),
+           reuse_instances=True, run_timeout=600.0, **keys):
+        """The Runs of a mission flown over a system's values set (``parameters``:
+        component -> {variable: value}), ``isolated`` components and the spec's ``keys``,
+        nothing else set up (a test's, a benchmark's)."""
+        from ..running.kinds import Frozen
+        setup = Setup(Frozen({c: Frozen(v) for c, v in (parameters or {}).items()}),
+                      tuple(isolated))
+        return cls(FlightSpec.of(keys, mission=mission, stop_time=stop_time,
+                                 step_size=step_size), setup, reuse_instances, run_timeout)
+
+    @property
+    def step_size(self):
+        return self.spec.step_size
+
+    @property
+    def stop_time(self):
+        return self.spec.stop_time
 
 
 @dataclass
@@ -62,14 +79,15 @@ class Case:
 
 # -- one run's figures -----------------------------------------------------------------------
 
-def figures(data, settings, v_limits):
-    """The summary figures of one run (analysis.summary, flattened), the signed error
-    ranges against the paper's envelope and the time at the stops; degrees, seconds."""
-    plant = settings.parameters.get("plant", {})
+def figures(data, runs, v_limits):
+    """The summary figures of one run of ``runs`` (analysis.summary, flattened), the
+    signed error ranges against the paper's envelope and the time at the stops;
+    degrees, seconds."""
+    plant = runs.setup.parameters.get("plant", {})
     stops = {axis: (plant.get(f"{axis}_min", default_of("plant", f"{axis}_min")),
                     plant.get(f"{axis}_max", default_of("plant", f"{axis}_max")))
              for axis in ("elevation", "pitch")}
-    report = summary(data, settings.mission, v_limits, stops)
+    report = summary(data, runs.spec.mission, v_limits, stops)
     out = {"verdict": report["tracking"]["verdict"],
            "lost_at_s": report["tracking"]["lost_at_s"]}
     e = errors(data)
@@ -84,7 +102,7 @@ def figures(data, settings, v_limits):
         for a, (lo, hi) in PAPER_ENVELOPE.items())
     out["saturation_time_s"] = report["saturation_time_s"]
     t = data["time"]
-    h = float(t[1] - t[0]) if len(t) > 1 else settings.step_size
+    h = float(t[1] - t[0]) if len(t) > 1 else runs.step_size
     for axis in ("elevation", "pitch"):
         column = data.get(f"plant.{axis}_true")
         if column is None:                       # a replacing plant without true angles
@@ -102,7 +120,7 @@ class Evaluator:
     """Runs cases of one campaign in one process: the FMUs written once, the instances
     kept and reset between runs (Master(keep_instances=True))."""
 
-    def __init__(self, fmu_blobs, settings, watch=None):
+    def __init__(self, fmu_blobs, runs, watch=None):
         self.folder = Path(tempfile.mkdtemp(prefix="heli_cosim_worker_"))
         paths = {}
         for block, (name, blob) in fmu_blobs.items():
@@ -110,18 +128,12 @@ class Evaluator:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(blob)
             paths[block] = path
-        self.system = read_loop(fmus=paths)
-        self.system.isolated = set(settings.isolated)
-        self.system.step_sizes = dict(settings.component_steps)
-        self.system.implementations.update(settings.implementations)
-        self.system.ticks = {n: dict(c) for n, c in settings.ticks.items()}
-        if settings.call_timeout:                      # (read by the proxy: out_of_process)
-            os.environ["HELI_COSIM_CALL_TIMEOUT"] = repr(float(settings.call_timeout))
-        self.settings = settings
-        self.master = Master(self.system, settings.step_size,
-                             keep_instances=settings.reuse_instances,
-                             coupling=settings.coupling, watch=watch,
-                             allow_ignored_values=settings.allow_ignored_values)
+        self.system = runs.setup.onto(read_loop(fmus=paths))
+        if runs.spec.call_timeout:                     # (read by the proxy: out_of_process)
+            os.environ["HELI_COSIM_CALL_TIMEOUT"] = repr(float(runs.spec.call_timeout))
+        self.runs = runs
+        self.master = master_of(self.system, runs.spec, runs.step_size,
+                                keep_instances=runs.reuse_instances, watch=watch)
         self.fatal = False      # an FMU went fatal here: this process must not run it again
         self.progress = None    # master.run's progress(k, n), the runner's simulated time
 
@@ -130,9 +142,9 @@ class Evaluator:
         shutil.rmtree(self.folder, ignore_errors=True)
 
     def __call__(self, case):
-        s = self.settings
-        params = {c: dict(v) for c, v in s.parameters.items()}
-        params.setdefault("reference", {})["mission"] = s.mission_code
+        s = self.runs
+        params = {c: dict(v) for c, v in s.setup.parameters.items()}
+        params.setdefault("reference", {})["mission"] = MISSIONS[s.spec.mission]["code"]
         for component, values in case.parameters.items():
             params.setdefault(component, {}).update(values)
         self.system.parameters = params
@@ -151,9 +163,8 @@ class Evaluator:
         completed = result is not None and result.completed
         row["status"] = "completed" if completed else "failed"
         row["error"] = "" if completed else " ".join(str(message).split())
-        att = params.get("attitude_ctrl", {})
         if completed:
-            row.update(figures(data, s, (att.get("v_min", -16.55), att.get("v_max", 16.55))))
+            row.update(figures(data, s, voltage_limits(params)))
         trajectory = None
         if completed:
             trajectory = {name: (data[name][::TRAJECTORY_EVERY] * DEG).astype(np.float32)

@@ -1,36 +1,40 @@
-"""``heli-cosim montecarlo`` and ``heli-cosim sweep``: their options parsed into a Flight
-and a Cluster, the campaign functions called (heli_cosim.campaigns), the results printed."""
+"""``heli-cosim montecarlo``, ``sweep`` and ``steps``: their options (and a --spec file's
+keys) read into the spec of the run (specs.py) and a Cluster, the campaign functions
+called (heli_cosim.campaigns), the results printed."""
 import signal
 import sys
 from pathlib import Path
 
-from ..campaigns.flight import Cluster, Flight
+from ..campaigns.flight import Cluster
+from ..errors import UsageError
 from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
 from ..campaigns.montecarlo import montecarlo
 from ..campaigns.steps import steps
 from ..campaigns.sweep import CHANNELS, sweep
+from .specs import campaign_keys, spec_of
+
+# a campaign's own keys a --spec file may hold beside the run's: key -> the option's dest
+CLUSTER_KEYS = {"workers": "workers", "scheduler": "scheduler", "run_timeout": "run_timeout"}
+OWN = {"montecarlo": {"runs": "runs", "spread": "spread", "seed": "seed"},
+       "sweep": {"parameter": "parameter", "values": "values", "couple": "couple"},
+       "steps": {"steps": "steps", "resolution": "resolution"}}
 
 
-def flight_of(args, **fixed):
-    """The Flight of a campaign command's options (``fixed`` overrides them)."""
-    options = dict(mission=args.mission, rcita=not getattr(args, "no_rcita", False),
-                   parameters=list(args.set), replace=list(args.replace),
-                   stop_time=args.stop_time, step_size=args.step_size, native=args.native,
-                   fmi_version=args.fmi_version,
-                   reuse_instances=not getattr(args, "no_reuse", False),
-                   coupling=args.coupling,
-                   allow_ignored_values=args.allow_ignored_values,
-                   isolate=args.isolate, call_timeout=args.call_timeout,
-                   clocked=args.clocked, component_steps=dict(args.component_steps),
-                   implementations=list(args.implementation), ticks=list(args.tick))
-    options.update(fixed)
-    return Flight(**options)
+def campaign_of(args, kind):
+    """(the spec of every run, the Cluster) of a campaign command's options, over its
+    --spec file's keys (the run's, the campaign's own and the cluster's)."""
+    own = {**OWN[kind], **CLUSTER_KEYS}
+    campaign_keys(args, own)
+    for key, dest in OWN[kind].items():
+        if getattr(args, dest, None) is None:
+            raise UsageError(f"--{dest}: needed (or a --spec file's {key})")
+    return spec_of(args, own), cluster_of(args)
 
 
 def cluster_of(args):
     tls = (args.tls_ca_file, args.tls_cert, args.tls_key)
     return Cluster(args.workers, args.scheduler, args.run_timeout,
-                   tls if any(tls) else None)
+                   tls if any(tls) else None, reuse_instances=not args.no_reuse)
 
 
 def _interrupted(report, total, table):
@@ -43,10 +47,11 @@ def _interrupted(report, total, table):
 
 
 def cmd_montecarlo(args):
-    done = montecarlo(args.out, args.runs, args.spread, args.seed, flight_of(args),
-                      cluster_of(args), args.resume)
+    spec, cluster = campaign_of(args, "montecarlo")
+    done = montecarlo(spec.output_dir, args.runs, args.spread, args.seed, spec, cluster,
+                      args.resume)
     text, report = done.text, done.report
-    out = Path(args.out)
+    out = Path(spec.output_dir)
     if report["interrupted"]:
         return _interrupted(report, args.runs, out / "runs.csv")
     print(text)
@@ -58,15 +63,16 @@ def cmd_montecarlo(args):
 
 
 def cmd_sweep(args):
-    done = sweep(args.out, args.parameter, args.values, args.couple, flight_of(args),
-                 cluster_of(args), args.resume)
+    spec, cluster = campaign_of(args, "sweep")
+    done = sweep(spec.output_dir, args.parameter, args.values, args.couple, spec, cluster,
+                 args.resume)
     rows, report = done.rows, done.report
-    out, channel = Path(args.out), report["channel"]
+    out, channel = Path(spec.output_dir), report["channel"]
     if report["interrupted"]:
         return _interrupted(report, len(report["values"]), out / "sweep.csv")
     coupled = ", ".join(f"{t} = {f:g}·{args.parameter.split('.')[1]}"
                         for t, f in report["couple"])
-    print(f"{args.parameter} sweep, {args.mission} mission{', ' + coupled if coupled else ''}:")
+    print(f"{args.parameter} sweep, {spec.mission} mission{', ' + coupled if coupled else ''}:")
     print(f"  {'value':>8s}  {'ultimate ' + channel + ' error [deg]':>28s}  status")
     for value, row, error in zip(report["values"], rows, report["ultimate_error_deg"]):
         shown = f"{error:.5f}" if error is not None else "-"
@@ -77,13 +83,13 @@ def cmd_sweep(args):
 
 
 def cmd_steps(args):
-    done = steps(args.out, args.steps, flight_of(args), cluster_of(args), args.resolution,
-                 args.resume)
-    report, out = done.report, Path(args.out)
+    spec, cluster = campaign_of(args, "steps")
+    done = steps(spec.output_dir, args.steps, spec, cluster, args.resolution, args.resume)
+    report, out = done.report, Path(spec.output_dir)
     if report["interrupted"]:
         return _interrupted(report, len(report["steps"]), out / "steps.csv")
-    print(f"{args.mission} mission, {'without' if args.no_rcita else 'with'} RCITA, "
-          f"{args.coupling} coupling:")
+    print(f"{spec.mission} mission, {'without' if spec.rcita is False else 'with'} RCITA, "
+          f"{spec.coupling} coupling:")
     print(f"  {'step [s]':>9s}  {'verdict':9s}  {'travel peak':>11s}  {'travel steady':>13s}"
           f"  {'elevation peak':>14s}")
     for row in done.rows:
@@ -110,16 +116,16 @@ def add_parsers(sub, add_run_options, add_fmi_version):
     _common(m, add_run_options, add_fmi_version)
     m.set_defaults(run=cmd_montecarlo, mission="square")
     s = sub.add_parser("sweep", help="ultimate error against a compensator gain (Lemma 1)")
-    s.add_argument("--parameter", required=True, help=", ".join(CHANNELS))
-    s.add_argument("--values", required=True, help="comma-separated, e.g. 1,2,5,10,20")
+    s.add_argument("--parameter", help=", ".join(CHANNELS) + " (needed)")
+    s.add_argument("--values", help="comma-separated, e.g. 1,2,5,10,20 (needed)")
     s.add_argument("--couple", action="append", default=[], metavar="NAME=FACTORg",
                    help="set another parameter in proportion, e.g. f=5g; repeatable")
     _common(s, add_run_options, add_fmi_version)
     s.set_defaults(run=cmd_sweep, mission="hover")
     t = sub.add_parser("steps", help="the mission at several communication steps: where the "
                        "loop breaks")
-    t.add_argument("--steps", required=True, help="step sizes in seconds, e.g. "
-                   "0.001,0.005,0.01,0.02,0.05")
+    t.add_argument("--steps", help="step sizes in seconds, e.g. "
+                   "0.001,0.005,0.01,0.02,0.05 (needed)")
     t.add_argument("--resolution", type=float, default=0.001,
                    help="bisect the stability limit to this many seconds (default: 0.001)")
     _common(t, add_run_options, add_fmi_version)

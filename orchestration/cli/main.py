@@ -17,8 +17,10 @@ from ..analysis.tracking import LOOP_COLUMNS, format_summary
 from ..errors import HeliCosimError, UsageError, error_line, is_machine_fault
 from ..master.interrupt import catching_sigint
 from ..master.master import COUPLINGS
-from ..helicopter.runner import (DEFAULT_STEP, chosen_implementations, make_system, multirate,
-                                 run, run_times as _run_times)
+from ..helicopter.spec import FlightSpec
+from ..helicopter.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
+from ..running.setup import chosen_implementations, multirate
+from .specs import spec_of
 from ..version import __version__
 
 
@@ -84,25 +86,14 @@ def _warn(text):
 
 def _cmd_run(args):
     with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
-        return _run_and_report(args, interrupted)
+        return _run_and_report(spec_of(args), interrupted)
 
 
-def _run_and_report(args, interrupted):
-    """Run (runner.run) and print the outcome; the exit status."""
-    done = run(args.mission, False if args.no_rcita else None, args.set, args.replace,
-               args.system, args.stop_time, args.step_size, args.out, args.record_every,
-               args.loop_tolerance, args.loop_iterations, warn=_warn,
-               interrupted=interrupted, real_time=args.real_time, native=args.native,
-               fmi_version=args.fmi_version, coupling=args.coupling, ssd_name=args.ssd,
-               allow_ignored_values=args.allow_ignored_values, isolate=args.isolate,
-               call_timeout=args.call_timeout, rt_priority=args.rt_priority,
-               component_steps=args.component_steps,
-               implementations=args.implementation, ticks=args.tick,
-               clocked=args.clocked, solve_together=args.solve_together,
-               record=args.record,
-               cpu=args.cpu, deadline_miss=args.deadline_miss,
-               spin=None if args.spin_us is None else args.spin_us * 1e-6)
-    result, report, out = done.result, done.report, Path(args.out)
+def _run_and_report(spec, interrupted):
+    """Run (runner.run) a spec (of the options and --spec's file, or a run's own) and
+    print the outcome; the exit status."""
+    done = run(spec, warn=_warn, interrupted=interrupted)
+    result, report, out = done.result, done.report, Path(done.spec.output_dir)
     for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")
     if not result.completed:
@@ -118,7 +109,7 @@ def _run_and_report(args, interrupted):
               f", integrated by {how['integrator']}, relative "
               f"tolerance {how['relative_tolerance']:g}; events: {events or 'none'}")
     if "errors_deg" not in report:
-        lacking = "the recorded columns lack" if args.record else "the system lacks"
+        lacking = "the recorded columns lack" if done.spec.record else "the system lacks"
         print(f"completed {report['steps']} steps; {lacking} the paper's loop "
               f"columns ({', '.join(LOOP_COLUMNS)}), so no tracking summary or figure")
         print(f"results: {out / 'results.csv'}")
@@ -129,20 +120,32 @@ def _run_and_report(args, interrupted):
     return 0
 
 
+def _cmd_rerun(args):
+    """Fly a finished run again from its folder: the spec its summary.json recorded, its
+    output folder the one given (--out), else its own."""
+    from ..running.spec import read_spec_file
+    where, keys = read_spec_file(Path(args.folder) / "summary.json")
+    keys["output_dir"] = args.out or args.folder
+    spec = FlightSpec.of(keys, where=where)
+    with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
+        return _run_and_report(spec, interrupted)
+
+
 def _cmd_export_ssp(args):
     from ..ssp.archive import Experiment, export_ssp
     args.mission = args.mission or "square"
     stop, step = run_times(args)
     if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:
         raise UsageError("--platforms chooses the binaries of the native FMUs: give --native")
-    system = make_system(args.mission, not args.no_rcita, args.set, args.replace, args.native,
-                         args.fmi_version, args.platforms if args.native else None,
+    spec = spec_of(args)
+    system = make_system(args.mission, not args.no_rcita, spec.parameters, spec.replace,
+                         args.native, args.fmi_version, args.platforms if args.native else None,
                          clocked=args.clocked)
     if args.tick:
         raise UsageError(f"--tick {args.tick[0]}: an SSP archive has no place for the "
                          "ticks of a clock; give them to the run of the archive")
-    multirate(system, args.component_steps, step)
-    chosen_implementations(system, args.implementation)
+    multirate(system, spec.component_steps, step)
+    chosen_implementations(system, spec.implementations)
     path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
     kind = "native " if args.native else ""
     print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
@@ -185,11 +188,8 @@ def _cmd_validate(args):
 
 def _cmd_compare(args):
     from ..campaigns.compare import compare
-    from .campaigns import flight_of
     with catching_sigint() as interrupted:
-        done = compare(args.out, flight_of(args, mission=args.mission or "square",
-                                           rcita=True),
-                       record=args.record, interrupted=interrupted)
+        done = compare(spec_of(args), interrupted=interrupted, warn=_warn)
     if done.failed:
         result, folder, label = done.failed
         return _report_failure(result, folder, f"run '{label}'", interrupted,
@@ -272,7 +272,11 @@ def _add_run_options(p, out=True):
                        help="run on where an FMU does not hold a value set (read back "
                        "after initialisation): a warning, listed in the summary, instead "
                        "of an error (for FMUs known to recompute a value)")
-        p.add_argument("--out", required=True, help="output folder")
+        p.add_argument("--out", help="output folder (needed, unless a --spec file has "
+                       "output_dir)")
+        p.add_argument("--spec", metavar="FILE", help="the run's spec file (TOML or JSON, "
+                       "docs/usage.md's keys) or a run's summary.json (or its folder): its "
+                       "keys, the options given beside it overriding them")
 
 
 DEFAULT_PLATFORMS_TEXT = ",".join(DEFAULT_PLATFORMS)
@@ -348,6 +352,11 @@ def parser():
     _add_fmi_version(r, "use")
     _add_unpacked_size(r)
     r.set_defaults(run=_cmd_run)
+    rr = sub.add_parser("rerun", help="fly a finished run again from its folder (the spec "
+                        "its summary.json recorded): the same results.csv")
+    rr.add_argument("folder", metavar="OUT", help="the run's output folder")
+    rr.add_argument("--out", help="write the new run here (default: OUT itself)")
+    rr.set_defaults(run=_cmd_rerun)
     e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
     e.add_argument("archive", metavar="OUT.ssp")
     _add_run_options(e, out=False)
@@ -430,7 +439,8 @@ def _apply_unpacked_size(args):
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    if args.run is _cmd_run:
+    args.given_by = (parser, sys.argv[1:] if argv is None else list(argv))   # (specs.py)
+    if args.run in (_cmd_run, _cmd_rerun):
         # the figure's process first, so that its imports go on beside ours and the run;
         # as the command, the answer does not wait for the figure (painter.py)
         from ..helicopter import painter
@@ -445,7 +455,7 @@ def main(argv=None):
         print("heli-cosim: interrupted", file=sys.stderr)
         return 130
     finally:
-        if args.run is _cmd_run:
+        if args.run in (_cmd_run, _cmd_rerun):
             from ..helicopter import painter
             painter.discard()           # (one that no run took: the run failed early)
 

@@ -2,5 +2,5 @@
 scenario run through the FMU (``references``) and the checks behind ``heli-cosim
 validate`` (``validate``).
 
-May import: errors, cache, version, fmi, building, system, ssp, master, realtime, output, analysis, blocks, helicopter
+May import: errors, cache, version, fmi, building, system, ssp, master, realtime, output, running, analysis, blocks, helicopter
 """

@@ -116,6 +116,7 @@ def test_the_command_answers_before_its_figure_is_needed_and_draws_the_same(tmp_
     import sys
     from heli_cosim.analysis.figures import plot_responses
     from heli_cosim.helicopter.runner import run
+    from heli_cosim.helicopter.spec import FlightSpec
     out = tmp_path / "command"
     with open(tmp_path / "stderr.txt", "w") as err:
         done = subprocess.run([sys.executable, "-m", "heli_cosim.cli.main", "run", "--mission",
@@ -123,7 +124,7 @@ def test_the_command_answers_before_its_figure_is_needed_and_draws_the_same(tmp_
                               stdout=subprocess.DEVNULL, stderr=err)
     assert done.returncode == 0, (tmp_path / "stderr.txt").read_text()
     assert (out / "summary.json").is_file() and (out / "results.csv").is_file()
-    same = run("square", stop_time=2.0, out_dir=tmp_path / "api")     # the API waits
+    same = run(FlightSpec.of(mission="square", stop_time=2.0, output_dir=tmp_path / "api"))     # the API waits
     plot_responses(same.data, tmp_path / "here.png", same.label,
                    same.report.get("tracking", {}).get("lost_at_s"))
     expected = (tmp_path / "here.png").read_bytes()

@@ -13,7 +13,8 @@ from pythonfmu import FmuBuilder
 from heli_cosim.building import out_of_process
 from heli_cosim.blocks.native import build_native, ensure_native
 from heli_cosim.blocks.python_fmus import BLOCKS
-from heli_cosim.campaigns.flight import Cluster, Flight
+from heli_cosim.campaigns.flight import Cluster
+from heli_cosim.helicopter.spec import FlightSpec
 from heli_cosim.campaigns.montecarlo import montecarlo
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import Component
@@ -140,8 +141,8 @@ def test_a_campaign_on_two_workers_flies_a_windows_only_plant(wine, ours, tmp_pa
     """Every Dask worker makes the plant's wine copy itself: the table equals the one the
     Linux plant gives."""
     def table(plant, out):
-        flight = Flight(mission="hover", stop_time=2.0, native=True, replace=[f"plant={plant}"])
-        montecarlo(out, runs=4, spread=0.2, seed=3, flight=flight, cluster=Cluster(workers=2))
+        flight = FlightSpec.of(mission="hover", stop_time=2.0, native=True, replace={"plant": str(plant)})
+        montecarlo(out, runs=4, spread=0.2, seed=3, spec=flight, cluster=Cluster(workers=2))
         with open(out / "runs.csv", newline="") as f:
             rows = sorted(csv.DictReader(f), key=lambda r: int(r["run"]))
         return [{k: v for k, v in r.items() if "time" not in k} for r in rows]
@@ -242,12 +243,11 @@ def test_isolate_names_an_unknown_component(tmp_path, capsys):
 def test_a_campaign_run_whose_isolated_plant_crashes_is_a_row_and_the_next_flies(misbehaving):
     """--isolate in a campaign: the crash ends that run's call, not the worker's process."""
     from heli_cosim.blocks.python_fmus import ensure_built
-    from heli_cosim.campaigns.worker import Case, Evaluator, Settings
+    from heli_cosim.campaigns.worker import Case, Evaluator, Runs
     fmus = dict(ensure_built())
     fmus["plant"] = misbehaving
     blobs = {block: (path.name, path.read_bytes()) for block, path in fmus.items()}
-    settings = Settings(mission="hover", mission_code=0, stop_time=1.5, isolated=["plant"],
-                        call_timeout=30.0)
+    settings = Runs.of("hover", 1.5, isolated=["plant"], call_timeout=30.0)
     evaluator = Evaluator(blobs, settings)
     try:
         crashed, _, _ = evaluator(Case(1, {"plant": {"mode": 1, "at": 1.0}}))

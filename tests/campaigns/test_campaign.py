@@ -6,7 +6,7 @@ import math
 import pytest
 
 from heli_cosim.campaigns.montecarlo import ASSUMPTION_MARGIN, GAINS, draw, make_cases
-from heli_cosim.campaigns.worker import Settings
+from heli_cosim.campaigns.worker import Runs
 from heli_cosim.cli.main import make_system
 from heli_cosim.campaigns.cluster import dask_client
 from heli_cosim.campaigns.sweep import fitted_slope, parse_couple
@@ -71,7 +71,7 @@ def test_a_small_campaign_one_row_per_run_same_seed_same_table(tmp_path, capsys)
 
 def test_a_failing_run_is_recorded_and_the_others_complete(client):
     system = make_system("square")
-    settings = Settings("square", 1, 2.0, 0.01, system.parameters)
+    settings = Runs.of("square", 2.0, 0.01, system.parameters)
     cases = make_cases(4, 5, 0.3)
     cases[2].parameters["plant"]["Vop"] = -1.0          # outside the valid range
     results = collected(client, cases, system.components, settings)
@@ -90,7 +90,7 @@ def test_reused_instances_give_the_same_rows_as_reloaded_ones(client):
     cases = make_cases(3, 11, 0.3)
     rows = {}
     for reuse in (True, False):
-        settings = Settings("square", 1, 2.0, 0.01, system.parameters, reuse_instances=reuse)
+        settings = Runs.of("square", 2.0, 0.01, system.parameters, reuse_instances=reuse)
         rows[reuse] = [r[0] for r in collected(client, cases, system.components, settings)]
     def plain(rows):                    # NaN (no steady window in 2 s) compares unequal
         return [{k: None if isinstance(v, float) and math.isnan(v) else v
@@ -171,7 +171,7 @@ def test_a_run_whose_fmu_went_fatal_retires_its_runner_process(tmp_path):
     paths = dict(build.ensure_built(), plant=Path(raising))
     cases = [Case(i, {"plant": {"fail_in": 1 if i == 1 else 0, "fail_at": 0.5}})
              for i in range(6)]
-    settings = Settings(mission="hover", mission_code=0, stop_time=1.0)
+    settings = Runs.of("hover", 1.0)
     with dask_client(workers=2) as c:
         before = set(c.run(os.getpid).values())
         results = collected(c, cases, paths, settings)

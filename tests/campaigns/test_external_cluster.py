@@ -17,7 +17,7 @@ import pytest
 from distributed import Client
 
 from collect import collected
-from heli_cosim.campaigns.worker import Case, Settings
+from heli_cosim.campaigns.worker import Case, Runs
 from test_isolation import misbehaving  # noqa: F401  (the fixture: the misbehaving plant)
 from test_resume import rows_in
 
@@ -177,7 +177,7 @@ def test_crashes_exits_and_hangs_are_rows_and_the_external_workers_live_on(exter
     Client to the external scheduler, as heli-cosim montecarlo --scheduler calls it."""
     modes = [0, 1, 0, 2, 3, 0]                   # behave, SIGSEGV, behave, hang, exit, behave
     cases = [Case(i, {"plant": {"mode": mode, "at": 0.5}}) for i, mode in enumerate(modes)]
-    settings = Settings(mission="hover", mission_code=0, stop_time=1.0, run_timeout=5.0)
+    settings = Runs.of("hover", 1.0, run_timeout=5.0)
     before = external.wait_for(2)
     began = time.monotonic()
     rows = [row for row, _, _ in collected(external.client, cases, misbehaving, settings)]

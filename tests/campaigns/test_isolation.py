@@ -11,7 +11,7 @@ from heli_cosim.blocks import python_fmus as build
 from heli_cosim.campaigns.cluster import dask_client
 
 from collect import collected
-from heli_cosim.campaigns.worker import Case, Settings
+from heli_cosim.campaigns.worker import Case, Runs
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,7 @@ def misbehaving(tmp_path_factory):
 def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):
     modes = [0, 1, 0, 2, 3, 0]                   # behave, SIGSEGV, behave, hang, exit, behave
     cases = [Case(i, {"plant": {"mode": mode, "at": 0.5}}) for i, mode in enumerate(modes)]
-    settings = Settings(mission="hover", mission_code=0, stop_time=1.0, run_timeout=20.0)
+    settings = Runs.of("hover", 1.0, run_timeout=20.0)
     with dask_client(workers=2) as client:
         before = set(client.run(os.getpid).values())
         results = collected(client, cases, misbehaving, settings)

@@ -12,7 +12,7 @@ import pytest
 
 from heli_cosim.blocks.native import ensure_native
 from heli_cosim.blocks.python_fmus import ensure_built
-from heli_cosim.campaigns.worker import Case, Evaluator, Settings
+from heli_cosim.campaigns.worker import Case, Evaluator, Runs
 from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
@@ -129,7 +129,7 @@ def test_a_campaign_run_that_an_fmu_ends_is_a_completed_row(plants):
     fmus = dict(ensure_built())
     fmus["plant"] = plants["ends", 2]
     blobs = {block: (path.name, path.read_bytes()) for block, path in fmus.items()}
-    evaluator = Evaluator(blobs, Settings(mission="hover", mission_code=0, stop_time=1.0))
+    evaluator = Evaluator(blobs, Runs.of("hover", 1.0))
     try:
         rows = [evaluator(Case(i, {}))[0] for i in (1, 2)]
     finally:

@@ -14,7 +14,7 @@ import pytest
 import heli_cosim
 from heli_cosim.blocks.native import ensure_native
 from heli_cosim.blocks.python_fmus import ensure_built
-from heli_cosim.campaigns.worker import Case, Evaluator, Settings
+from heli_cosim.campaigns.worker import Case, Evaluator, Runs
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import Component, IgnoredValueError
 from heli_cosim.master.master import Master
@@ -181,7 +181,7 @@ def test_a_campaign_run_whose_value_is_not_held_is_a_failed_row_naming_it(plants
     fmus = dict(ensure_built())
     fmus["plant"] = plants["ignore", 2]
     blobs = {block: (path.name, path.read_bytes()) for block, path in fmus.items()}
-    evaluator = Evaluator(blobs, Settings(mission="hover", mission_code=0, stop_time=0.5))
+    evaluator = Evaluator(blobs, Runs.of("hover", 0.5))
     try:
         row, _, _ = evaluator(Case(1, {"plant": {"a1_e": A1_E}}))
         kept, _, _ = evaluator(Case(2, {"plant": {"a2_e": -0.06}}))

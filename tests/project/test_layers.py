@@ -9,7 +9,7 @@ from layers import (ARCHITECTURE, FMU_SOURCES, PACKAGE, TOP_LEAVES, against_laye
                     imports_in, imports_of, layer, mermaid, modules)
 
 # the generic engine, bottom up, and the helicopter's layers above it
-ENGINE = ("fmi", "building", "system", "ssp", "master", "realtime", "output")
+ENGINE = ("fmi", "building", "system", "ssp", "master", "realtime", "output", "running")
 HELICOPTER = ("analysis", "blocks", "helicopter", "validation", "campaigns", "api", "cli")
 # what only the helicopter's layers may name: its blocks and their options
 OURS = re.compile(r"rcita|position_ctrl|attitude_ctrl|v_min")
