@@ -91,8 +91,9 @@ def test_streamed_summary_equals_the_summary_of_results_csv(missions, mission):
     assert set(streamed["interfaces"].values()) == {"co-simulation"}
     assert streamed["how_run"] == {}                 # every FMU in process, as built
     assert streamed["recorded"] == {"patterns": ["output"], "columns": columns}
+    assert streamed["spec"]["mission"] == mission and streamed["spec"]["rcita"] is None
     for key in ("completed", "error", "steps", "wall_time_s", "coupling", "values_set",
-                "interfaces", "how_run", "recorded"):
+                "interfaces", "how_run", "recorded", "spec"):
         del streamed[key]
     assert_same_summary(streamed, expected)
     assert json.loads(json.dumps(expected["tracking"])) == streamed["tracking"]
