@@ -60,7 +60,8 @@ def prepared(spec, cluster):
 
 def manifest_of(spec, cluster):
     """What a campaign's journal keeps of its runs, for --resume to check."""
-    return {"spec": spec.as_dict(), "reuse_instances": cluster.reuse_instances}
+    keys = {k: v for k, v in spec.as_dict().items() if k != "output_dir"}   # (a copy moves)
+    return {"spec": keys, "reuse_instances": cluster.reuse_instances}
 
 
 def fly_cases(cases, runs, fmus, cluster, on_result=None, total=None):

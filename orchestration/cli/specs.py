@@ -3,6 +3,7 @@
 over a spec file's keys (``--spec FILE``: TOML, JSON or a run's summary.json) where one is
 given, the options given beside it winning; and a campaign's own keys of such a file."""
 import argparse
+import difflib
 
 from ..errors import UsageError
 from ..helicopter.spec import FlightSpec
@@ -31,6 +32,7 @@ def spec_of(args, own=()):
     if getattr(args, "spec", None):
         where, keys = read_spec_file(args.spec)
         base = {k: v for k, v in keys.items() if k not in own}
+        _known(base, own, where)
         FlightSpec.of(base, where=where)                  # (its keys checked as written)
     values = {}
     for key in FlightSpec.keys():
@@ -45,6 +47,17 @@ def spec_of(args, own=()):
     if hasattr(args, "out") and spec.output_dir is None:
         raise UsageError("--out: the output folder is needed (or a spec file's output_dir)")
     return spec
+
+
+def _known(keys, own, where):
+    """A UsageError naming a key that is neither the run's nor the campaign's own."""
+    known = FlightSpec.keys() + list(own)
+    for key in keys:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, 1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise UsageError(f"{where}: unknown key '{key}'{hint}; the keys are "
+                             f"{', '.join(known)}")
 
 
 def campaign_keys(args, own):
