@@ -31,6 +31,7 @@ EXITS = {
     "build": {0: "the FMUs built, their paths printed", 1: "the disk full or an I/O error"},
     "run": {0: "the run completed (or an FMU ended it)", 1: "the run failed part way "
             "(`results.csv` keeps its rows up to the failure), or the disk filled"},
+    "rerun": {0: "the run flown again completed", 1: "it failed part way (its rows kept)"},
     "export-ssp": {0: "the archive written", 1: "the disk full or an I/O error"},
     "add-platforms": {0: "the FMU written", 1: "the disk full or an I/O error"},
     "validate": {0: "every check passed (or only warned)", 1: "a check failed (FAIL)"},

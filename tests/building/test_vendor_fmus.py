@@ -11,18 +11,20 @@ import pytest
 from pythonfmu import FmuBuilder
 
 from heli_cosim.building import out_of_process
+from heli_cosim.building.runnable import NotRunnable, prepare
 from heli_cosim.blocks.native import build_native, ensure_native
 from heli_cosim.blocks.python_fmus import BLOCKS
-from heli_cosim.campaigns.flight import Cluster, Flight
+from heli_cosim.campaigns.flight import Cluster
+from heli_cosim.helicopter.spec import FlightSpec
 from heli_cosim.campaigns.montecarlo import montecarlo
 from heli_cosim.cli.main import main
 from heli_cosim.fmi.component import Component
 from heli_cosim.master.master import Master
 from heli_cosim.output.recorders import MemoryRecorder
-from heli_cosim.system.system import System, SystemDescriptionError
+from heli_cosim.system.system import System
 
-from system import need_program
-from test_typed_connections import HERE
+from support.system import need_program
+from support import TESTS as HERE
 
 WINDOWS = {2: "win64", 3: "x86_64-windows"}
 
@@ -114,7 +116,7 @@ def test_another_exporters_fmus_windows_only_give_their_linux_results(wine, tmp_
     FMI 3.0's Float32 ... Binary, Strings), arrays (StateSpace) and model exchange
     (BouncingBall, integrated by the master, every call forwarded) against the same FMUs'
     Linux binaries in process."""
-    from foreign import fmus
+    from support.foreign import fmus
     fmu = fmus(standard)[name]
     win = windows_only(fmu, tmp_path / f"{name}.fmu")
     linux, _ = fly(reference_system(fmu, name), 1.0)
@@ -129,19 +131,19 @@ def test_another_exporters_fmus_windows_only_give_their_linux_results(wine, tmp_
 def test_without_wine_one_line_names_the_fmu_its_platforms_and_the_package(ours, monkeypatch):
     monkeypatch.setattr(out_of_process, "wine", lambda: None)
     system = System({"plant": ours[2]["plant"][1]}, [])
-    with pytest.raises(SystemDescriptionError, match=r"plant: the FMU HelicopterPlantNative"
+    with pytest.raises(NotRunnable, match=r"plant: the FMU HelicopterPlantNative"
                        r"\.fmu carries binaries for win64 only; this machine runs its x86_64 "
                        r"Windows binary under wine, which is not installed \(Debian: "
                        r"apt-get install wine64\)"):
-        system.check()
+        prepare(system)
 
 
 def test_a_campaign_on_two_workers_flies_a_windows_only_plant(wine, ours, tmp_path):
     """Every Dask worker makes the plant's wine copy itself: the table equals the one the
     Linux plant gives."""
     def table(plant, out):
-        flight = Flight(mission="hover", stop_time=2.0, native=True, replace=[f"plant={plant}"])
-        montecarlo(out, runs=4, spread=0.2, seed=3, flight=flight, cluster=Cluster(workers=2))
+        flight = FlightSpec.of(mission="hover", stop_time=2.0, native=True, replace={"plant": str(plant)})
+        montecarlo(out, runs=4, spread=0.2, seed=3, spec=flight, cluster=Cluster(workers=2))
         with open(out / "runs.csv", newline="") as f:
             rows = sorted(csv.DictReader(f), key=lambda r: int(r["run"]))
         return [{k: v for k, v in r.items() if "time" not in k} for r in rows]
@@ -242,12 +244,11 @@ def test_isolate_names_an_unknown_component(tmp_path, capsys):
 def test_a_campaign_run_whose_isolated_plant_crashes_is_a_row_and_the_next_flies(misbehaving):
     """--isolate in a campaign: the crash ends that run's call, not the worker's process."""
     from heli_cosim.blocks.python_fmus import ensure_built
-    from heli_cosim.campaigns.worker import Case, Evaluator, Settings
+    from heli_cosim.campaigns.worker import Case, Evaluator, Runs
     fmus = dict(ensure_built())
     fmus["plant"] = misbehaving
     blobs = {block: (path.name, path.read_bytes()) for block, path in fmus.items()}
-    settings = Settings(mission="hover", mission_code=0, stop_time=1.5, isolated=["plant"],
-                        call_timeout=30.0)
+    settings = Runs.of("hover", 1.5, isolated=["plant"], call_timeout=30.0)
     evaluator = Evaluator(blobs, settings)
     try:
         crashed, _, _ = evaluator(Case(1, {"plant": {"mode": 1, "at": 1.0}}))

@@ -5,8 +5,9 @@ import math
 import pytest
 
 from heli_cosim.blocks.python_fmus import BLOCKS
-from heli_cosim.fmi.component import ERROR, Component, ComponentError, fmu_message
-from helpers import open_block
+from heli_cosim.fmi.component import ERROR, Component
+from heli_cosim.fmi.failures import ComponentError, fmu_message
+from support.helpers import open_block
 
 
 @pytest.fixture(params=["python", "native"])
