@@ -28,7 +28,6 @@ def parse_error(capsys, argv):
 @pytest.mark.parametrize("argv, said", [
     (["run", "--coupling", "jacobbi", "--out", "x"],
      "run: --coupling jacobbi: not one of ordered, jacobi, jacobi-ns; did you mean 'jacobi'?"),
-    (["run", "--mission", "square"], "run: the following arguments are required: --out"),
     (["validate", "x.fmu", "--block", "plnt"],
      "--block plnt: not one of plant, position_ctrl, attitude_ctrl, reference; "
      "did you mean 'plant'?"),
@@ -43,7 +42,6 @@ def parse_error(capsys, argv):
     (["run", "--stop-time", "abc", "--out", "x"], "invalid float value: 'abc'"),
     (["run", "--step-size", "a=b", "--out", "x"], "--step-size a=b: H or NAME=H"),
     (["montecarlo", "--runs", "x", "--out", "y"], "montecarlo: argument --runs"),
-    (["sweep", "--parameter", "attitude_ctrl.g_e", "--out", "y"], "required: --values"),
     (["cache", "--prune", "--clear"], "not allowed with argument --prune"),
 ])
 def test_a_parse_error_is_one_line_with_the_choices_and_the_one_meant(capsys, argv, said):
@@ -97,6 +95,23 @@ def test_an_unknown_name_or_a_bad_value_is_bad_input_naming_the_one_meant(capsys
 ])
 def test_a_campaigns_or_builds_bad_input_is_exit_2(capsys, tmp_path, argv, said):
     assert said in bad_input(capsys, [*argv, "--out", tmp_path / "o"])
+
+
+@pytest.mark.parametrize("argv, said", [
+    (["run", "--mission", "square"], "--out: the output folder is needed"),
+    (["sweep", "--parameter", "attitude_ctrl.g_e", "--out", "y"], "--values: needed"),
+    (["add-platforms", "x.fmu"], "add-platforms: the following arguments are required: --out"),
+])
+def test_a_missing_option_is_one_line(capsys, argv, said):
+    """(--out and --values may come from a --spec file: missing, they are the command's
+    check, not argparse's; add-platforms's --out is argparse's.)"""
+    try:
+        line = bad_input(capsys, argv)
+    except SystemExit as done:
+        assert done.code == 2
+        line = capsys.readouterr().err
+        assert line.count("\n") == 1 and "usage:" not in line, line
+    assert said in line
 
 
 def internal_error(capsys, argv):
