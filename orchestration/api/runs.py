@@ -132,13 +132,15 @@ def validate(path, block):
 
 
 def _ours(call, *args, **kwargs):
-    """call(...), its errors as HeliCosimError with the CLI's line (a lower layer's own
-    checks raise ValueError, RuntimeError or OSError)."""
+    """call(...), with the command line's sorting of its errors: bad input (our checks'
+    HeliCosimError) raised as it is, a file's error (OSError) as HeliCosimError with the
+    CLI's line; any other exception is a bug of ours and reaches the caller as it is, with
+    its traceback (the CLI's exit 70), never dressed as the user's mistake."""
     try:
         return call(*args, **kwargs)
     except HeliCosimError:
         raise
-    except (ValueError, RuntimeError, OSError) as error:
+    except OSError as error:
         raise HeliCosimError(error_line(error)) from error
 
 

@@ -23,9 +23,10 @@ from ..errors import HeliCosimError, UsageError
 from .isolation import evaluate_batch, forget_fmus, receive_fmus
 
 
-class ClusterLost(RuntimeError):
+class ClusterLost(HeliCosimError, RuntimeError):
     """The scheduler went away part way: the runs not done are not rows (they are not
-    the runs' failures), so that --resume flies them."""
+    the runs' failures), so that --resume flies them. A HeliCosimError for a script (the
+    campaign failed part way); the command line says so in one line, exit 1."""
 
 
 class ClusterUnreachable(HeliCosimError):

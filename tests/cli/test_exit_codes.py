@@ -171,3 +171,19 @@ def test_a_lost_cluster_is_a_campaign_failed_part_way(capsys, tmp_path, monkeypa
     err = capsys.readouterr().err
     assert code == 1 and err.count("\n") == 1 and "lost its Dask cluster" in err, err
     assert "internal error" not in err and "bad input" not in err
+
+
+def test_the_api_tells_a_bug_of_ours_from_bad_input(monkeypatch):
+    """A script sees what the command line says: bad input a HeliCosimError, a bug of
+    ours the exception itself with its traceback (it was dressed as a HeliCosimError, the
+    user's mistake)."""
+    import heli_cosim
+
+    def broken(self, *args, **kwargs):
+        raise ValueError("an injected bug")
+    with pytest.raises(heli_cosim.HeliCosimError, match="unknown mission"):
+        heli_cosim.simulate("hoover", stop_time=1)
+    monkeypatch.setattr(Master, "run", broken)
+    with pytest.raises(ValueError, match="an injected bug") as raised:
+        heli_cosim.simulate("hover", stop_time=1)
+    assert not isinstance(raised.value, heli_cosim.HeliCosimError)
