@@ -1,12 +1,22 @@
-/* Resource locations (uri.h). Plain C99 with no system headers beyond the C library:
- * compiled into FMUs for every platform we build (zig), the launcher and the server. */
-#include <stdio.h>
-#include <string.h>
+/* Resource locations (uri.h). Plain C99 that calls nothing of the C library: compiled
+ * into the native FMUs for every platform we build (zig), whose binaries import libm
+ * alone (tests/building/test_native_sources.py), and into the launcher and the server. */
+#include <stddef.h>
 #include "uri.h"
 
 static int starts_with(const char *s, const char *prefix)
 {
-    return strncmp(s, prefix, strlen(prefix)) == 0;
+    while (*prefix)
+        if (*s++ != *prefix++) return 0;
+    return 1;
+}
+
+static int hex_digit(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
 }
 
 int uri_is_file_uri(const char *uri) { return uri && starts_with(uri, "file:"); }
@@ -36,9 +46,10 @@ int uri_local_path(const char *uri, char *out, size_t size)
     size_t n = 0;
     if (!p || !*p || size == 0) return 0;
     for (; *p && n + 1 < size; p++) {
-        unsigned hex;
-        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &hex) == 1) {
-            out[n++] = (char)hex;                     /* percent-encoded, as URIs are */
+        int high = p[0] == '%' ? hex_digit(p[1]) : -1;
+        int low = high >= 0 ? hex_digit(p[2]) : -1;
+        if (high >= 0 && low >= 0) {
+            out[n++] = (char)(high * 16 + low);       /* percent-encoded, as URIs are */
             p += 2;
         } else {
             out[n++] = *p;
