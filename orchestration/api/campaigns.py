@@ -43,8 +43,8 @@ class CampaignResult(Table):
 
 def compare(mission="square", *, output_dir=None, spec=None, **options):
     """Fly ``mission`` with and without RCITA, as ``heli-cosim compare``; ``spec`` and the
-    keywords (the spec's keys, as ``simulate``'s: ``native``, ``fmi_version``,
-    ``parameters``, ``record``, ...) the runs' spec; returns a CompareResult. A run that
+    keywords (the spec's keys, as ``simulate``'s: docs/usage.md's table) the runs'
+    spec; returns a CompareResult. A run that
     does not complete raises HeliCosimError (there is nothing to compare); its rows are in
     output_dir, if given."""
     from ..campaigns.compare import compare as compared
@@ -65,8 +65,8 @@ def montecarlo(mission=None, *, runs=100, spread=0.3, seed=0, workers=None, sche
     processes, default one per core, or the Dask ``scheduler`` at an address; ``resume``
     goes on with the campaign ``output_dir`` holds, flying its missing runs); returns a
     CampaignResult whose table is runs.csv's. A failing run is a row with status
-    "failed", as in the command. ``spec`` and the keywords (the spec's keys: ``rcita``,
-    ``parameters``, ``native``, ``fmi_version``, ``coupling``, ...): what every run flies
+    "failed", as in the command. ``spec`` and the keywords (the spec's keys, as ``simulate``'s: docs/usage.md's
+    table): what every run flies
     (default the square mission)."""
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
     with _folder(output_dir) as out:

@@ -61,8 +61,9 @@ class Result:
 def spec_of(spec=None, defaults=None, **options):
     """The FlightSpec of the API's arguments: ``spec`` (a FlightSpec, a mapping of its
     keys, or the path of a spec file or of a run's summary.json) under the keywords
-    given (``options``, the same keys), over the call's ``defaults``; an unknown key, a
-    wrong type: HeliCosimError naming it."""
+    given (``options``, the same keys; one given as None keeps the spec's), over the
+    call's ``defaults``; an unknown key (even given as None), a wrong type:
+    HeliCosimError naming it."""
     from ..helicopter.spec import FlightSpec
     from ..running.spec import read_spec_file
     where = None
@@ -75,6 +76,7 @@ def spec_of(spec=None, defaults=None, **options):
     else:
         where, base = read_spec_file(spec)
         FlightSpec.of(base, where=where)
+    FlightSpec.of({k: v for k, v in options.items() if k not in FlightSpec.keys()})
     given = {k: v for k, v in options.items() if v is not None or k in base}
     return FlightSpec.of({**(defaults or {}), **base, **given})
 
@@ -83,41 +85,22 @@ def simulate(mission=None, *, spec=None, **options):
     """Run a mission (``"hover"`` or ``"square"``, default square) through our FMUs, or the
     SSP archive ``system``, as ``heli-cosim run`` does; returns a Result. ``spec``: the
     run's spec (a FlightSpec, a dict of its keys, or a spec file's path, TOML or JSON, or
-    a run's summary.json), the keywords given beside it overriding its keys. The
-    keywords are the spec's keys (docs/usage.md lists them all):
+    a run's summary.json), the keywords given beside it overriding its keys.
 
-    ``parameters={"plant.a1_e": 1.2}`` sets parameters or start values (--set),
-    ``replace={"plant": "Other.fmu"}`` swaps a block's FMU (--replace), ``rcita=False``
-    switches RCITA off, ``fmi_version=3`` flies our FMI 3.0 builds. ``real_time=1`` paces
-    the run to the wall clock (10: ten times faster; the figures in
-    ``summary["real_time"]``, a warning if it did not keep up), as ``--real-time``;
-    ``rt_priority``, ``cpu``, ``deadline_miss`` and ``spin`` (s) are ``--rt-priority``,
-    ``--cpu``, ``--deadline-miss`` and ``--spin-us`` (docs/realtime.md). ``native=True``
-    flies the native C FMUs (``--native``). ``coupling="jacobi"`` passes every value from
-    the previous communication point, as Ecos does, ``"jacobi-ns"`` as libcosim does
-    (``--coupling``); ``ssd`` names the archive's SSD to run if not SystemStructure.ssd
-    (``--ssd``). Every value set is read back after initialisation: one an FMU does not
-    hold raises HeliCosimError naming it, unless ``--allow-ignored-values``'s key is true
-    (a warning, and ``summary["values_set"]["ignored"]``). ``isolate=["plant"]`` (or
-    "all") runs those components' FMUs in a process of their own, each call within
-    ``call_timeout`` seconds (``--isolate``, ``--call-timeout``); a Windows-only FMU runs
-    under wine by itself. ``component_steps={"plant": 0.001}`` gives components their own
-    steps, whole multiples of ``step_size`` (``--step-size NAME=H``: multi-rate);
-    ``implementations={"position_ctrl": "ScheduledExecution"}`` chooses interfaces
-    (``--implementation``); ``ticks={"clocks": {"inClock2": [0, 1, 8, 9]}}`` (or
-    ``{"clocks.inClock2": [...]}``) ticks triggered input clocks (``--tick``);
-    ``clocked=True`` (with ``native=True, fmi_version=3``) flies the controllers as
-    clocked FMUs (``--clocked``, docs/clocks.md); ``solve_together=[["s1", "s2"]]``
-    integrates those model-exchange FMUs as one ODE (``--solve-together``,
-    docs/model-exchange.md). ``record=["output", "plant.*", "local"]`` chooses what is
-    recorded (``--record``: patterns over ``component.variable`` or a causality; default
-    the outputs), the columns of the Result and of results.csv; one that selects nothing
-    raises HeliCosimError. With ``output_dir`` the CLI's files are written there
-    (results.csv, summary.json with the spec, responses.png); with None nothing is
-    written. Every row is kept in memory. Bad input raises HeliCosimError with the CLI's
-    message. Ctrl-C (no handler of ours here: the caller's) ends the run as
-    KeyboardInterrupt, the instances freed, or, where it struck inside a Python FMU, as a
-    Result with ``interrupted``."""
+    The keywords are the spec's keys, each the command line's option in Python's
+    spelling (``--stop-time`` is ``stop_time``; ``--set`` is ``parameters``, ``--out``
+    ``output_dir``): docs/usage.md's table of the spec keys lists every one, what it
+    takes, its default and its option, generated from the spec. For example
+    ``parameters={"plant.a1_e": 1.2}`` sets a parameter or start value, ``replace={"plant":
+    "Other.fmu"}`` swaps a block's FMU, ``rcita=False`` switches RCITA off. An unknown
+    key, or a value of the wrong kind, raises HeliCosimError naming it (and the key
+    meant).
+
+    With ``output_dir`` the CLI's files are written there (results.csv, summary.json
+    with the spec, responses.png); with None nothing is written. Every row is kept in
+    memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no handler
+    of ours here: the caller's) ends the run as KeyboardInterrupt, the instances freed,
+    or, where it struck inside a Python FMU, as a Result with ``interrupted``."""
     flight = _ours(spec_of, spec, mission=mission, **options)
     return Result(_ours(runner.run, flight, warn=_warn, keep_rows=True))
 

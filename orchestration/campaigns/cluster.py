@@ -146,7 +146,7 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
     size = [batch or 1]
     batches = _batches(cases, size)
     bar = _bar(total) if progress else None
-    done, cpu, timed = 0, 0.0, 0
+    done, cpu_s, timed = 0, 0.0, 0
     pending = as_completed()
     futures = {}
 
@@ -181,10 +181,10 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
                     on_result(result)
                 done += 1
                 if result[2] == result[2]:
-                    cpu, timed = cpu + result[2], timed + 1
+                    cpu_s, timed = cpu_s + result[2], timed + 1
             if not batch and timed:
                 left = max(0, total - done) // (IN_FLIGHT * slots[0])
-                size[0] = max(1, min(BATCH, int(TASK_SECONDS * timed / cpu) if cpu else BATCH,
+                size[0] = max(1, min(BATCH, int(TASK_SECONDS * timed / cpu_s) if cpu_s else BATCH,
                                      left))
             if bar is not None:
                 bar.update(len(results))
@@ -199,7 +199,7 @@ def run_cases(client, cases, fmu_paths, settings, progress=True, interrupted=Non
             client.unregister_worker_plugin(plugin.name)
         except Exception:                     # (the cluster gone, or already without it)
             pass
-    return done, cpu, timed
+    return done, cpu_s, timed
 
 
 def threads(client):

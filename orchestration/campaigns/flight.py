@@ -75,14 +75,14 @@ def fly_cases(cases, runs, fmus, cluster, on_result=None, total=None):
     with catching_sigint() as interrupted:
         with dask_client(cluster.workers, cluster.scheduler, cluster.tls) as client:
             workers = len(client.nthreads())
-            done, cpu, timed = run_cases(client, cases, fmus, runs,
+            done, cpu_s, timed = run_cases(client, cases, fmus, runs,
                                          interrupted=interrupted, on_result=on_result,
                                          total=total)
         stopped = interrupted.name if interrupted() else False    # (SIGINT, SIGTERM)
     wall = time.perf_counter() - began
     return {"workers": workers, "wall_time_s": wall,
             "runs_per_minute": 60 * done / wall if wall else None,
-            "run_cpu_s_mean": cpu / timed if timed else None,
+            "run_cpu_s_mean": cpu_s / timed if timed else None,
             "interrupted": stopped, "runs_done": done}
 
 

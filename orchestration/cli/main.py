@@ -9,7 +9,6 @@ other exception is a bug of ours: exit 70, "internal error", its traceback in a 
 (internal.py). The exit statuses of each command are listed in docs/usage.md (usage.py).
 The runs themselves are runner.py's, shared with the Python API (api.py).
 """
-import argparse
 import os
 import sys
 from pathlib import Path
@@ -19,10 +18,10 @@ from ..building.platforms import DEFAULT_PLATFORMS, PLATFORMS
 from ..analysis.tracking import LOOP_COLUMNS, format_summary
 from ..errors import HeliCosimError, UsageError, error_line, is_machine_fault
 from ..master.interrupt import catching_sigint
-from ..master.master import COUPLINGS
 from ..helicopter.spec import FlightSpec
-from ..helicopter.runner import DEFAULT_STEP, make_system, run, run_times as _run_times
-from ..running.setup import chosen_implementations, multirate
+from ..helicopter.runner import make_system, run, run_times as _run_times
+from ..running.setup import archived
+from . import options
 from .specs import spec_of
 from ..version import __version__
 from .internal import EXIT_INTERNAL, internal_error_line
@@ -149,8 +148,7 @@ def _cmd_export_ssp(args):
     if args.tick:
         raise UsageError(f"--tick {args.tick[0]}: an SSP archive has no place for the "
                          "ticks of a clock; give them to the run of the archive")
-    multirate(system, spec.component_steps, step)
-    chosen_implementations(system, spec.implementations)
+    archived(system, spec, step)
     path = export_ssp(system, args.archive, Experiment(0.0, stop, step))
     kind = "native " if args.native else ""
     print(f"SSP archive: {path} ({args.mission} mission, {stop:g} s at {step:g} s steps, "
@@ -208,8 +206,8 @@ def _cmd_latency(args):
     from ..realtime import isolation as realtime
     if not args.seconds > 0:
         raise UsageError(f"--seconds must be positive, got {args.seconds:g}")
-    realtime.checked(args.rt_priority, args.cpu, real_time=1.0)
-    found = realtime.probe(args.seconds, args.rt_priority, args.cpu,
+    realtime.checked(args.priority, args.cpu, 1.0)
+    found = realtime.probe(args.seconds, args.priority, args.cpu,
                            warn=lambda line: print(f"heli-cosim: warning: {line}",
                                                    file=sys.stderr))
     if found is None:
@@ -222,63 +220,13 @@ def _cmd_latency(args):
     return 0
 
 
-class _StepSizes(argparse.Action):
-    """--step-size H (the base communication step) or NAME=H (that component's own, a
-    whole multiple of the base step: multi-rate); repeatable."""
-
-    def __call__(self, parser, namespace, text, option=None):
-        own = dict(getattr(namespace, "component_steps", None) or {})
-        name, _, value = text.rpartition("=")
-        try:
-            number = float(value)
-        except ValueError:
-            parser.error(f"--step-size {text}: H or NAME=H, H in seconds")
-        if name:
-            own[name.strip()] = number
-        else:
-            namespace.step_size = number
-        namespace.component_steps = own
-
-
 def _add_run_options(p, out=True):
+    """The options of the run commands: the mission, then the spec's own (options.py:
+    the system's set-up, and with ``out`` every run's: an SSP archive has no place for
+    the master's options, so export-ssp has none), then --spec."""
     p.add_argument("--mission", help="hover or square (default: square, or the archive's)")
-    p.add_argument("--stop-time", type=float, help="seconds (default: hover 50, square 200)")
-    p.add_argument("--step-size", action=_StepSizes, metavar="H|NAME=H",
-                   help=f"communication step in seconds (default: {DEFAULT_STEP}); "
-                   "NAME=H: that component's own step, a whole multiple of it (multi-rate: "
-                   "stepped every H, its outputs held between); repeatable")
-    p.set_defaults(step_size=None, component_steps={})
-    p.add_argument("--tick", action="append", default=[], metavar="NAME.CLOCK=T[,T...]",
-                   help="FMI 3.0: tick a triggered input clock at these times (s), as an "
-                   "importer's own events would; repeatable")
-    p.add_argument("--implementation", action="append", default=[],
-                   metavar="NAME=KIND", help="the FMU interface a component runs: "
-                   "CoSimulation, ModelExchange, ScheduledExecution or any (default: the "
-                   "system description's, else any: co-simulation where offered); "
-                   "repeatable")
-    p.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
-                   help="a parameter or start value; repeatable")
-    p.add_argument("--replace", action="append", default=[], metavar="COMPONENT=PATH.fmu",
-                   help="use another co-simulation FMU (FMI 2.0 or 3.0) for a block; "
-                   "repeatable")
-    if out:            # (an SSP archive has no place for the coupling: export-ssp has none)
-        p.add_argument("--coupling", choices=COUPLINGS, default="ordered",
-                       help="ordered: inputs in dependency order within a communication "
-                       "point (default); jacobi: every input from the previous point, as "
-                       "Ecos does (its clock and recording); jacobi-ns: the same with "
-                       "libcosim's integer-nanosecond clock and recording")
-        p.add_argument("--isolate", metavar="NAME[,NAME]|all", default=None,
-                       help="run these components' FMUs in a process of their own: a "
-                       "crash, exit or hang there ends the run as an FMU error does")
-        p.add_argument("--call-timeout", type=float, default=None, metavar="S",
-                       help="seconds an FMU in a process of its own may take for one call "
-                       "(default 600)")
-        p.add_argument("--allow-ignored-values", action="store_true",
-                       help="run on where an FMU does not hold a value set (read back "
-                       "after initialisation): a warning, listed in the summary, instead "
-                       "of an error (for FMUs known to recompute a value)")
-        p.add_argument("--out", help="output folder (needed, unless a --spec file has "
-                       "output_dir)")
+    options.add(p, FlightSpec, ("setup", "run") if out else ("setup",))
+    if out:
         p.add_argument("--spec", metavar="FILE", help="the run's spec file (TOML or JSON, "
                        "docs/usage.md's keys) or a run's summary.json (or its folder): its "
                        "keys, the options given beside it overriding them")
@@ -316,44 +264,14 @@ def parser():
     b.set_defaults(run=_cmd_build)
     r = sub.add_parser("run", help="run a mission through the FMUs")
     _add_run_options(r)
-    r.add_argument("--solve-together", action="append", default=[], metavar="NAME,NAME",
-                   help="model-exchange FMUs integrated as one ODE (one CVODE over "
-                   "their states, their connections solved at every evaluation), a "
-                   "block stepped at the communication step towards the others; "
-                   "repeatable (one group each)")
+    options.add(r, FlightSpec, ("one", "rows"))
     r.add_argument("--no-rcita", action="store_true", help="switch the travel channel's "
                    "robust compensating input off")
-    r.add_argument("--record-every", type=int, default=1, metavar="N",
-                   help="record every N-th communication point (default: 1)")
-    _add_record(r)
-    r.add_argument("--loop-tolerance", type=float, default=1e-10,
-                   help="convergence tolerance of algebraic loops (default: 1e-10)")
-    r.add_argument("--loop-iterations", type=int, default=50,
-                   help="iteration cap of algebraic loops (default: 50)")
-    r.add_argument("--system", metavar="FILE.ssp", help="run an SSP 1.0 or 2.0 archive, "
-                   "an unpacked archive folder or a bare .ssd (ours, from export-ssp, or "
-                   "another tool's; a folder's sources may lie beside it, ../fmi2/X.fmu)")
-    r.add_argument("--ssd", metavar="NAME", help="the archive's SSD to run, NAME.ssd or "
-                   "NAME, if not SystemStructure.ssd")
     r.add_argument("--native", action="store_true", help="fly the four native C FMUs "
                    "(no Python at run time) instead of the Python ones")
     r.add_argument("--clocked", action="store_true", help="with --native --fmi-version 3: "
                    "the controllers as clocked FMUs (a 10 ms periodic input clock; "
                    "docs/clocks.md)")
-    r.add_argument("--real-time", type=float, nargs="?", const=1.0, metavar="FACTOR",
-                   help="pace the run to the wall clock, FACTOR times faster (default 1: "
-                   "real time; for hardware- or operator-in-the-loop sessions)")
-    r.add_argument("--rt-priority", type=int, metavar="N", help="with --real-time: run the "
-                   "loop at SCHED_FIFO priority N (1-99; a warning where not allowed)")
-    r.add_argument("--cpu", type=int, metavar="N", help="with --real-time: pin the loop to "
-                   "CPU N (the CSV writer and the figure kept off it)")
-    r.add_argument("--spin-us", type=float, metavar="US", help="with --real-time: wake US "
-                   "microseconds before each period and spin to its start (a late wake-up "
-                   "absorbed, at that much CPU per period; default 0: sleep only)")
-    r.add_argument("--deadline-miss", choices=("warn", "abort"), default="warn",
-                   help="with --real-time: a period that starts later than 10 %% of the "
-                   "period: counted and warned about (default), or the run ends there "
-                   "(exit 1, its rows kept)")
     _add_fmi_version(r, "use")
     _add_unpacked_size(r)
     r.set_defaults(run=_cmd_run)
@@ -401,7 +319,7 @@ def parser():
                        "lateness and the CPU taken away (as cyclictest would tell)")
     q.add_argument("--seconds", type=float, default=60.0, help="how long to measure "
                    "(default: 60)")
-    q.add_argument("--rt-priority", type=int, metavar="N", help="at SCHED_FIFO priority N, "
+    q.add_argument("--rt-priority", type=int, metavar="N", dest="priority", help="at SCHED_FIFO priority N, "
                    "as run --real-time --rt-priority N would")
     q.add_argument("--cpu", type=int, metavar="N", help="pinned to CPU N, as run --cpu N")
     q.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
@@ -412,19 +330,9 @@ def parser():
     c.add_argument("--clocked", action="store_true", help="with --native --fmi-version 3: "
                    "the controllers as clocked FMUs")
     _add_fmi_version(c, "fly")
-    _add_record(c)
+    options.add(c, FlightSpec, ("rows",))
     c.set_defaults(run=_cmd_compare)
     return p
-
-
-def _add_record(p):
-    """--record: the commands that write a results.csv per run (the campaigns keep
-    figures per run, not rows)."""
-    p.add_argument("--record", action="append", default=[], metavar="PATTERN",
-                   help="what results.csv holds (default: the outputs): COMPONENT.VARIABLE "
-                   "with wildcards (plant.*, *.u_rc_*) or a causality or variability "
-                   "(output, input, local, parameter, ...); repeatable; the variables "
-                   "selected replace the default: add --record output to keep the outputs")
 
 
 def _add_unpacked_size(p):

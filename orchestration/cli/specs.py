@@ -1,27 +1,15 @@
 """The command line's door to the run spec: a command's options read into a FlightSpec
 (each key from its option, in the command line's spelling: --set, --tick, --out, ...),
 over a spec file's keys (``--spec FILE``: TOML, JSON or a run's summary.json) where one is
-given, the options given beside it winning; and a campaign's own keys of such a file."""
+given, the options given beside it winning; and a campaign's own keys of such a file.
+Which option is which key, and how its text reads, is the spec's (options.doors)."""
 import argparse
 import difflib
 
 from ..errors import UsageError
 from ..helicopter.spec import FlightSpec
-from ..running import texts
 from ..running.spec import read_spec_file
-
-# spec key -> (the option's dest, how its value reads); the others: the key itself, as is
-DOOR = {
-    "parameters": ("set", texts.parameters),
-    "replace": ("replace", texts.replacements),
-    "implementations": ("implementation", texts.implementations),
-    "ticks": ("tick", texts.ticks),
-    "solve_together": ("solve_together", texts.groups),
-    "output_dir": ("out", None),
-    "spin": ("spin_us", lambda us: None if us is None else us * 1e-6),
-    "rcita": ("no_rcita", lambda no: False if no else None),
-}
-
+from .options import doors
 
 def spec_of(args, own=()):
     """The FlightSpec of a command's options (``args``), over the keys of its --spec file
@@ -35,14 +23,11 @@ def spec_of(args, own=()):
         _known(base, own, where)
         FlightSpec.of(base, where=where)                  # (its keys checked as written)
     values = {}
-    for key in FlightSpec.keys():
-        dest, read = DOOR.get(key, (key, None))
+    for key, (dest, read) in doors(FlightSpec).items():
         if not hasattr(args, dest) or (base and dest not in given):
             continue
         value = getattr(args, dest)
         values[key] = read(value) if read else value
-    if base and "component_steps" in values and not values["component_steps"]:
-        del values["component_steps"]                     # (--step-size H alone)
     spec = FlightSpec.of({**base, **values})
     if hasattr(args, "out") and spec.output_dir is None:
         raise UsageError("--out: the output folder is needed (or a spec file's output_dir)")

@@ -162,9 +162,9 @@ class LoopObserver(Observer):
     tracking summary first in summary.json, its series drawn as responses.png by the
     painter (started before the run, beside it), and the warning of a lost loop."""
 
-    def __init__(self, system, mission, times, record_every):
-        n = int(round(times.stop / times.step))
-        expected = n // record_every + 1 + (n % record_every > 0) if record_every >= 1 \
+    def __init__(self, system, mission, times, every):
+        n = int(round(times.stop / times.step))      # (every: a row every N-th point)
+        expected = n // every + 1 + (n % every > 0) if every >= 1 \
             else None                                         # (master.run checks)
         self.loop = LoopRecorder(mission, voltage_limits(system.parameters),
                                  stops=plant_stops(system), rows=expected)
@@ -218,7 +218,7 @@ class Run:
 def run(spec=None, warn=None, interrupted=None, keep_rows=False, label=None):
     """Fly ``spec`` (a FlightSpec; None: the square mission, nothing written): the system
     opened, set up and checked, its times checked, then run; returns a Run. Bad input
-    raises a HeliCosimError (a lower layer's ValueError for a bad record_every or loop
+    raises a HeliCosimError (a lower layer's ValueError for a bad recording or loop
     setting); a run that fails part way is a Run whose result is not completed.
     ``warn(text)`` is told of inputs that no connection feeds and of a paced run that did
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);

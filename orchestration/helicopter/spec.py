@@ -7,17 +7,21 @@ from ..running import kinds
 from ..running.spec import RunSpec, option
 from ..analysis.tracking import MISSIONS
 
+# the command line writes these options per command, each saying what that command flies
+OURS = "helicopter"
+
 
 @dataclass(frozen=True)
 class FlightSpec(RunSpec):
     """A run of our loop (or of an archive of it): RunSpec's keys and these."""
     mission: str = option(None, kinds.Choice(*MISSIONS, optional=True), "the mission flown "
-                          "(none: square, or the archive's)")
+                          "(none: square, or the archive's)", group=OURS)
     rcita: bool = option(None, kinds.OptionalFlag(), "the travel channel's robust "
-                         "compensating input (none: on, or the archive's)", cli="--no-rcita")
+                         "compensating input (none: on, or the archive's)", cli="--no-rcita",
+                         group=OURS, reads=lambda no: False if no else None)
     native: bool = option(False, kinds.Flag(), "fly our native C FMUs (no Python at run "
-                          "time)")
+                          "time)", group=OURS)
     fmi_version: int = option(2, kinds.Choice(*FMI_VERSIONS), "the FMI version of our "
-                              "FMUs")
+                              "FMUs", group=OURS)
     clocked: bool = option(False, kinds.Flag(), "with native and fmi_version 3: the "
-                           "controllers as clocked FMUs")
+                           "controllers as clocked FMUs", group=OURS)

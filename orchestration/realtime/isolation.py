@@ -31,9 +31,10 @@ BACKGROUND_NICE = 10                 # the CSV writer's and the figure's nice va
 _ACTIVE = {}                         # while isolated: the loop's "cpu" (None: not pinned)
 
 
-def checked(priority=None, cpu=None, real_time=None):
-    """The checked --rt-priority and --cpu (UsageError naming the bad one)."""
-    if real_time is None and (priority is not None or cpu is not None):
+def checked(priority=None, cpu=None, paced=None):
+    """The checked --rt-priority and --cpu (UsageError naming the bad one); ``paced``:
+    the run's pacing factor (None: not paced, where neither may be given)."""
+    if paced is None and (priority is not None or cpu is not None):
         raise UsageError(f"{'--rt-priority' if priority is not None else '--cpu'} needs "
                          "--real-time (it isolates a paced run's loop)")
     if priority is not None:
@@ -49,11 +50,11 @@ def checked(priority=None, cpu=None, real_time=None):
     return priority, cpu
 
 
-def checked_spin(spin, real_time=None):
+def checked_spin(spin, paced=None):
     """The checked --spin-us as seconds (None: 0); a UsageError for a bad one."""
     if spin is None:
         return 0.0
-    if real_time is None:
+    if paced is None:
         raise UsageError("--spin-us needs --real-time (it is part of a paced run's wait)")
     if not (isinstance(spin, (int, float)) and 0 <= spin < 1):
         raise UsageError(f"--spin-us must be from 0 to 1e6 us, got {spin * 1e6:g}")

@@ -82,7 +82,7 @@ def _cause(p, i, known):
 
 
 def late_periods(p, k):
-    """summary.json's ``real_time.late_periods``: the late periods split into the run's
+    """The pacing figures' ``late_periods``: the late periods split into the run's
     own and the machine's, each counted by cause with its largest lateness, and the first
     LISTED of each with their times."""
     late, cause, carried = causes(p, k)
@@ -104,7 +104,7 @@ def late_periods(p, k):
 
 
 def handovers(p, k):
-    """summary.json's ``real_time.handover_ms``: the time from the end of the work before
+    """The pacing figures' ``handover_ms``: the time from the end of the work before
     a hand-over to Python to the loop's next wait (the Python between: the recorders, the
     GIL), over the run and over its first and last tenth (a cost that grows with the run
     shows there), and the longest wait for the GIL; None where there was none."""

@@ -242,7 +242,7 @@ class Pacer:
         return k * self.step_size / wall if k and wall > 0 else None
 
     def figures(self):
-        """The pacing figures of summary.json's ``real_time``: the old ones (steps late by
+        """summary.json's pacing figures: the old ones (steps late by
         more than LATE_S, largest, mean) and the deadline figures."""
         k = self._last_k
         late = self.lateness[1:k + 1]

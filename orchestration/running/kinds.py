@@ -43,12 +43,19 @@ class Kind:
         words)."""
         raise NotImplementedError
 
+    def command_line(self):
+        """How argparse takes an option of this kind (its keywords): here one text."""
+        return {}
+
     def wrong(self, value, key):
         return UsageError(f"{key}: expected {self.text}, got {value!r} ({_name(value)})")
 
 
 class Flag(Kind):
     text = "true or false"
+
+    def command_line(self):
+        return {"action": "store_true"}
 
     def held(self, value, key, ranged=True):
         if not isinstance(value, bool):
@@ -70,6 +77,9 @@ class Number(Kind):
         self.optional, self.positive, self.at_least = optional, positive, at_least
         bound = " > 0" if positive else f" >= {at_least:g}" if at_least is not None else ""
         self.text = f"a number{bound}" + (" or none" if optional else "")
+
+    def command_line(self):
+        return {"type": float}
 
     def held(self, value, key, ranged=True):
         if value is None and self.optional:
@@ -93,6 +103,9 @@ class Integer(Kind):
                  f" >= {low}" if low is not None else "")
         self.text = f"a whole number{bound}" + (" or none" if optional else "")
 
+    def command_line(self):
+        return {"type": int}
+
     def held(self, value, key, ranged=True):
         if value is None and self.optional:
             return None
@@ -109,6 +122,9 @@ class Choice(Kind):
     def __init__(self, *choices, optional=False):
         self.choices, self.optional = choices, optional
         self.text = "one of " + ", ".join(map(str, choices)) + (" or none" if optional else "")
+
+    def command_line(self):
+        return {"choices": self.choices}
 
     def held(self, value, key, ranged=True):
         if value is None and self.optional:
@@ -164,10 +180,16 @@ class Patterns(Names):
     def __init__(self):
         super().__init__(split=False)
 
+    def command_line(self):
+        return {"action": "append", "default": []}        # (repeatable)
+
 
 class Groups(Kind):
     """Groups of names: a list of lists of names, or of NAME,NAME texts."""
     text = "a list of groups, each a list of names or one NAME,NAME text"
+
+    def command_line(self):
+        return {"action": "append", "default": []}        # (repeatable)
 
     def held(self, value, key, ranged=True):
         if value is None:
@@ -184,6 +206,9 @@ class Table(Kind):
 
     def __init__(self, of=None, text="a table of NAME = VALUE"):
         self.of, self.text = of, text
+
+    def command_line(self):
+        return {"action": "append", "default": []}        # (repeatable)
 
     def held(self, value, key, ranged=True):
         if value is None:
@@ -208,6 +233,9 @@ class Ticks(Kind):
     """Ticks of triggered input clocks: {NAME: {CLOCK: [T, ...]}} or {"NAME.CLOCK": [T,
     ...]} (both held as the first)."""
     text = 'a table {NAME = {CLOCK = [T, ...]}} or {"NAME.CLOCK" = [T, ...]}'
+
+    def command_line(self):
+        return {"action": "append", "default": []}        # (repeatable)
 
     def held(self, value, key, ranged=True):
         if value is None:

@@ -93,6 +93,14 @@ def prepared(system, spec, step, warn=None):
     return system
 
 
+def archived(system, spec, step):
+    """Set the system up for an SSP archive to be written of it: what an archive holds
+    of ``spec``'s set-up, the components' own steps and their interfaces."""
+    multirate(system, spec.component_steps, step)
+    chosen_implementations(system, spec.implementations)
+    return system
+
+
 def _unknown(option, name, system, more=""):
     known = list(system.components) + (["all"] if more else [])
     return UsageError(f"{option}: unknown component; the system has "

@@ -16,15 +16,25 @@ from dataclasses import dataclass, field, fields
 
 from ..errors import UsageError
 from ..master.master import COUPLINGS
-from . import kinds
+from . import kinds, texts
 
 
-def option(default, kind, help, cli=None):
+def option(default, kind, help, cli=None, group="one", **command_line):
     """A field of a run spec: its default, its kind (kinds.Kind), its help line and its
-    command line option (None: the key itself, --key-with-dashes; "": none)."""
+    command line option (None: the key itself, --key-with-dashes; "": none; an option
+    another field has already, as ``--step-size NAME=H``: that option's NAME=H form).
+
+    ``group``: which runs have it, so that each command takes the options it can carry
+    out: "setup" (the system's set-up, which an SSP archive written can hold too), "run"
+    (every run's: the master, isolation, the output), "rows" (what results.csv holds),
+    "one" (a single run's: an archive of its own, pacing, loops, integration).
+    ``command_line``: how the option reads, where its kind alone does not say it:
+    ``usage`` (its --help, if more than the help line), ``metavar``, ``const`` (the
+    value of the option given bare), ``reads`` (its text(s) into the key's value)."""
     factory = dict(default_factory=lambda: kind.held(None, "")) \
         if isinstance(default, type(dataclasses.MISSING)) else dict(default=default)
-    return field(**factory, metadata={"kind": kind, "help": help, "cli": cli})
+    return field(**factory, metadata={"kind": kind, "help": help, "cli": cli,
+                                      "group": group, **command_line})
 
 
 HELD = dataclasses.MISSING        # the kind's own empty value (an empty table, no names)
@@ -36,59 +46,126 @@ class RunSpec:
     a dataclass with values already in their held form."""
     # the system
     system: str = option(None, kinds.Path(), "an SSP archive (or its unpacked folder, "
-                         "or a bare .ssd) to run")
+                         "or a bare .ssd) to run", metavar="FILE.ssp",
+                         usage="run an SSP 1.0 or 2.0 archive, an unpacked archive folder "
+                         "or a bare .ssd (ours, from export-ssp, or another tool's; a "
+                         "folder's sources may lie beside it, ../fmi2/X.fmu)")
     ssd: str = option(None, kinds.Text(), "the archive's SSD to run if not "
-                      "SystemStructure.ssd")
-    replace: dict = option(HELD, kinds.Table(kinds.Path()), "COMPONENT = PATH.fmu: "
-                           "another FMU (FMI 2.0 or 3.0) for a component")
-    parameters: dict = option(HELD, kinds.Table(), '"COMPONENT.VARIABLE" = VALUE: a '
-                              "parameter or start value", cli="--set")
-    implementations: dict = option(HELD, kinds.Table(kinds.Text()), "COMPONENT = KIND: the "
-                                   "FMU interface it runs (CoSimulation, ModelExchange, "
-                                   "ScheduledExecution, any)", cli="--implementation")
-    ticks: dict = option(HELD, kinds.Ticks(), "ticks of triggered input clocks, "
-                         "COMPONENT = {CLOCK = [T, ...]}", cli="--tick")
+                      "SystemStructure.ssd", metavar="NAME", usage="the archive's SSD to "
+                      "run, NAME.ssd or NAME, if not SystemStructure.ssd")
+    stop_time: float = option(None, kinds.Number(positive=True), "seconds (default: the "
+                              "archive's, else the system's own)", group="setup",
+                              usage="seconds (default: hover 50, square 200)")
+    step_size: float = option(None, kinds.Number(positive=True), "the communication step "
+                              "in seconds", group="setup", metavar="H|NAME=H",
+                              usage="communication step in seconds (default: 0.01); "
+                              "NAME=H: that component's own step, a whole multiple of it "
+                              "(multi-rate: stepped every H, its outputs held between); "
+                              "repeatable")
     component_steps: dict = option(HELD, kinds.Table(kinds.Number(False, positive=True)),
                                    "COMPONENT = H: its own step (multi-rate), a whole "
-                                   "multiple of step_size", cli="--step-size NAME=H")
+                                   "multiple of step_size", cli="--step-size NAME=H",
+                                   group="setup")
+    ticks: dict = option(HELD, kinds.Ticks(), "ticks of triggered input clocks, "
+                         "COMPONENT = {CLOCK = [T, ...]}", cli="--tick", group="setup",
+                         metavar="NAME.CLOCK=T[,T...]", reads=texts.ticks,
+                         usage="FMI 3.0: tick a triggered input clock at these times (s), "
+                         "as an importer's own events would; repeatable")
+    implementations: dict = option(HELD, kinds.Table(kinds.Text()), "COMPONENT = KIND: the "
+                                   "FMU interface it runs (CoSimulation, ModelExchange, "
+                                   "ScheduledExecution, any)", cli="--implementation",
+                                   group="setup", metavar="NAME=KIND",
+                                   reads=texts.implementations,
+                                   usage="the FMU interface a component runs: CoSimulation, "
+                                   "ModelExchange, ScheduledExecution or any (default: the "
+                                   "system description's, else any: co-simulation where "
+                                   "offered); repeatable")
+    parameters: dict = option(HELD, kinds.Table(), '"COMPONENT.VARIABLE" = VALUE: a '
+                              "parameter or start value", cli="--set", group="setup",
+                              metavar="COMPONENT.VARIABLE=VALUE", reads=texts.parameters,
+                              usage="a parameter or start value; repeatable")
+    replace: dict = option(HELD, kinds.Table(kinds.Path()), "COMPONENT = PATH.fmu: "
+                           "another FMU (FMI 2.0 or 3.0) for a component", group="setup",
+                           metavar="COMPONENT=PATH.fmu", reads=texts.replacements,
+                           usage="use another co-simulation FMU (FMI 2.0 or 3.0) for a "
+                           "block; repeatable")
     solve_together: tuple = option(HELD, kinds.Groups(), "groups of model-exchange "
-                                   "FMUs integrated as one ODE")
-    isolate: tuple = option(HELD, kinds.Names(), "components (or all) whose FMUs run in "
-                            "a process of their own")
-    call_timeout: float = option(None, kinds.Number(positive=True), "seconds an isolated "
-                                 "FMU may take for one call (default 600)")
+                                   "FMUs integrated as one ODE", metavar="NAME,NAME",
+                                   reads=texts.groups,
+                                   usage="model-exchange FMUs integrated as one ODE (one "
+                                   "CVODE over their states, their connections solved at "
+                                   "every evaluation), a block stepped at the communication "
+                                   "step towards the others; repeatable (one group each)")
     # the master
     coupling: str = option("ordered", kinds.Choice(*COUPLINGS), "ordered, jacobi (as "
-                           "Ecos) or jacobi-ns (as libcosim)")
-    stop_time: float = option(None, kinds.Number(positive=True), "seconds (default: the "
-                              "archive's, else the system's own)")
-    step_size: float = option(None, kinds.Number(positive=True), "the communication step "
-                              "in seconds")
+                           "Ecos) or jacobi-ns (as libcosim)", group="run",
+                           usage="ordered: inputs in dependency order within a "
+                           "communication point (default); jacobi: every input from the "
+                           "previous point, as Ecos does (its clock and recording); "
+                           "jacobi-ns: the same with libcosim's integer-nanosecond clock "
+                           "and recording")
     loop_tolerance: float = option(1e-10, kinds.Number(False, at_least=0),
-                                   "convergence tolerance of algebraic loops")
+                                   "convergence tolerance of algebraic loops",
+                                   usage="convergence tolerance of algebraic loops "
+                                   "(default: 1e-10)")
     loop_iterations: int = option(50, kinds.Integer(False, low=1), "iteration cap of "
-                                  "algebraic loops")
+                                  "algebraic loops", usage="iteration cap of algebraic "
+                                  "loops (default: 50)")
+    isolate: tuple = option(HELD, kinds.Names(), "components (or all) whose FMUs run in "
+                            "a process of their own", group="run",
+                            metavar="NAME[,NAME]|all", usage="run these components' FMUs "
+                            "in a process of their own: a crash, exit or hang there ends "
+                            "the run as an FMU error does")
+    call_timeout: float = option(None, kinds.Number(positive=True), "seconds an isolated "
+                                 "FMU may take for one call (default 600)", group="run",
+                                 metavar="S", usage="seconds an FMU in a process of its "
+                                 "own may take for one call (default 600)")
     allow_ignored_values: bool = option(False, kinds.Flag(), "run on where an FMU does not "
-                                        "hold a value set (a warning)")
+                                        "hold a value set (a warning)", group="run",
+                                        usage="run on where an FMU does not hold a value "
+                                        "set (read back after initialisation): a warning, "
+                                        "listed in the summary, instead of an error (for "
+                                        "FMUs known to recompute a value)")
     # pacing
     real_time: float = option(None, kinds.Number(positive=True), "pace the run to the "
                               "wall clock, this many times faster (none: as fast as it "
-                              "goes)")
+                              "goes)", metavar="FACTOR", const=1.0,
+                              usage="pace the run to the wall clock, FACTOR times faster "
+                              "(default 1: real time; for hardware- or operator-in-the-loop "
+                              "sessions)")
     rt_priority: int = option(None, kinds.Integer(low=1, high=99), "with real_time: "
-                              "SCHED_FIFO priority")
+                              "SCHED_FIFO priority", metavar="N", usage="with --real-time: "
+                              "run the loop at SCHED_FIFO priority N (1-99; a warning where "
+                              "not allowed)")
     cpu: int = option(None, kinds.Integer(low=0), "with real_time: the CPU the loop is "
-                      "pinned to")
-    deadline_miss: str = option("warn", kinds.Choice("warn", "abort"), "with real_time: "
-                                "a late period warned about, or the run's end")
+                      "pinned to", metavar="N", usage="with --real-time: pin the loop to "
+                      "CPU N (the CSV writer and the figure kept off it)")
     spin: float = option(None, kinds.Number(at_least=0), "with real_time: seconds spun "
-                         "before each period", cli="--spin-us (microseconds)")
+                         "before each period", cli="--spin-us (microseconds)", metavar="US",
+                         reads=lambda us: None if us is None else us * 1e-6,
+                         usage="with --real-time: wake US microseconds before each period "
+                         "and spin to its start (a late wake-up absorbed, at that much CPU "
+                         "per period; default 0: sleep only)")
+    deadline_miss: str = option("warn", kinds.Choice("warn", "abort"), "with real_time: "
+                                "a late period warned about, or the run's end",
+                                usage="with --real-time: a period that starts later than "
+                                "10 %% of the period: counted and warned about (default), "
+                                "or the run ends there (exit 1, its rows kept)")
     # recording and output
-    record: tuple = option(HELD, kinds.Patterns(), "what results.csv holds: patterns "
-                           "(none: the outputs)")
     record_every: int = option(1, kinds.Integer(False, low=1), "record every N-th "
-                               "communication point")
+                               "communication point", metavar="N",
+                               usage="record every N-th communication point (default: 1)")
+    record: tuple = option(HELD, kinds.Patterns(), "what results.csv holds: patterns "
+                           "(none: the outputs)", group="rows", metavar="PATTERN",
+                           usage="what results.csv holds (default: the outputs): "
+                           "COMPONENT.VARIABLE with wildcards (plant.*, *.u_rc_*) or a "
+                           "causality or variability (output, input, local, parameter, "
+                           "...); repeatable; the variables selected replace the default: "
+                           "add --record output to keep the outputs")
     output_dir: str = option(None, kinds.Path(), "the output folder (none: nothing "
-                             "written)", cli="--out")
+                             "written)", cli="--out", group="run",
+                             usage="output folder (needed, unless a --spec file has "
+                             "output_dir)")
 
     @classmethod
     def keys(cls):
