@@ -8,6 +8,8 @@ files and its one-line error as a HeliCosimError. Without ``output_dir`` the fil
 temporary folder that is removed afterwards.
 """
 import contextlib
+import difflib
+import inspect
 import tempfile
 
 import numpy as np
@@ -49,6 +51,7 @@ def compare(mission="square", *, output_dir=None, spec=None, **options):
     output_dir, if given."""
     from ..campaigns.compare import compare as compared
     with _folder(output_dir) as out:
+        _meant(compare, options)
         flight = _ours(spec_of, spec, dict(mission="square"), mission=mission,
                        output_dir=str(out), **options)
         done = _ours(compared, flight, warn=_warn)
@@ -70,7 +73,7 @@ def montecarlo(mission=None, *, runs=100, spread=0.3, seed=0, workers=None, sche
     (default the square mission)."""
     from ..campaigns.montecarlo import montecarlo as campaign, table_columns
     with _folder(output_dir) as out:
-        flight = _campaign_spec(spec, "square", mission, out, options)
+        flight = _campaign_spec(montecarlo, spec, "square", mission, out, options)
         done = _ours(campaign, out, runs, spread, seed, flight,
                      Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
         rows = done.rows                       # (read from runs.csv, before it goes)
@@ -89,7 +92,7 @@ def sweep(parameter, values, *, couple=(), mission=None, workers=None, scheduler
     from ..campaigns.sweep import sweep as swept
     couples = [couple] if isinstance(couple, str) else list(couple)
     with _folder(output_dir) as out:
-        flight = _campaign_spec(spec, "hover", mission, out, options)
+        flight = _campaign_spec(sweep, spec, "hover", mission, out, options)
         done = _ours(swept, out, parameter, values, couples, flight,
                      Cluster(workers, scheduler, run_timeout), _resumed(resume, output_dir))
     return CampaignResult(done.rows, table_columns(done.rows), done.report, output_dir)
@@ -102,11 +105,26 @@ def _resumed(resume, output_dir):
     return bool(resume)
 
 
-def _campaign_spec(spec, mission_default, mission, out, options):
-    """The spec every run of a campaign flies: ``spec`` under the keywords, the mission
-    ``mission_default`` unless one is given; RCITA on unless switched off."""
+def _campaign_spec(function, spec, mission_default, mission, out, options):
+    """The spec every run of a campaign (``function``'s) flies: ``spec`` under the
+    keywords, the mission ``mission_default`` unless one is given; RCITA on unless
+    switched off."""
+    _meant(function, options)
     return _ours(spec_of, spec, dict(mission=mission_default), mission=mission,
                  output_dir=str(out), **options)
+
+
+def _meant(function, options):
+    """A keyword that is no key of the spec but close to one of ``function``'s own (a
+    misspelt ``workers``): one HeliCosimError naming both (the spec's own unknown keys
+    are refused by the spec, with the key meant)."""
+    from ..helicopter.spec import FlightSpec
+    own = [name for name in inspect.signature(function).parameters if name != "options"]
+    for key in options:
+        close = difflib.get_close_matches(key, own, 1) if key not in FlightSpec.keys() else ()
+        if close:
+            raise HeliCosimError(f"{function.__name__}: unknown keyword '{key}' (did you "
+                                 f"mean {close[0]}?)")
 
 
 @contextlib.contextmanager
@@ -130,7 +148,7 @@ def steps(step_sizes, *, mission=None, resolution=0.001, workers=None, scheduler
     (steps.json) has ``largest_stable_step``."""
     from ..campaigns.steps import COLUMNS, steps as studied
     with _folder(output_dir) as out:
-        flight = _campaign_spec(spec, "square", mission, out, options)
+        flight = _campaign_spec(steps, spec, "square", mission, out, options)
         done = _ours(studied, out, step_sizes, flight,
                      Cluster(workers, scheduler, run_timeout), resolution,
                      _resumed(resume, output_dir))
