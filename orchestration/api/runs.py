@@ -88,7 +88,7 @@ def simulate(mission=None, *, spec=None, **options):
     a run's summary.json), the keywords given beside it overriding its keys.
 
     The keywords are the spec's keys, each the command line's option in Python's
-    spelling (``--stop-time`` is ``stop_time``; ``--set`` is ``parameters``, ``--out``
+    spelling, its dashes underscores (but ``--set`` is ``parameters``, ``--out``
     ``output_dir``): docs/usage.md's table of the spec keys lists every one, what it
     takes, its default and its option, generated from the spec. For example
     ``parameters={"plant.a1_e": 1.2}`` sets a parameter or start value, ``replace={"plant":

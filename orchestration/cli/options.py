@@ -67,7 +67,8 @@ def add(parser, spec_class, groups):
     spelled.pop(None, None)
     for option, (f, *sharing) in spelled.items():
         md = f.metadata
-        keywords = dict(md["kind"].command_line(), help=md.get("usage") or md["help"])
+        keywords = dict(md["kind"].command_line(), help=spec_class.usage.get(f.name) or
+                        md.get("usage") or md["help"])
         if md.get("metavar"):
             keywords["metavar"] = md["metavar"]
         if "const" in md:

@@ -17,10 +17,9 @@ from ..output.recorders import MemoryRecorder
 from ..running import setup, texts
 from ..running.run import Observer, Times, checked, fly
 from .loop_recorder import LoopRecorder
-from .spec import FlightSpec
+from .spec import DEFAULT_STEP, FlightSpec
 from .structure import read_loop
 
-DEFAULT_STEP = 0.01
 V_LIMITS = (-16.55, 16.55)        # the motors' voltage limits (V) where none is set
 
 

@@ -7,13 +7,20 @@ from ..running import kinds
 from ..running.spec import RunSpec, option
 from ..analysis.tracking import MISSIONS
 
+DEFAULT_STEP = 0.01          # s, the communication step of our missions
+
 # the command line writes these options per command, each saying what that command flies
 OURS = "helicopter"
 
 
 @dataclass(frozen=True)
 class FlightSpec(RunSpec):
-    """A run of our loop (or of an archive of it): RunSpec's keys and these."""
+    """A run of our loop (or of an archive of it): RunSpec's keys and these; the times'
+    --help says our missions' defaults."""
+    usage = {"stop_time": "seconds (default: hover 50, square 200)",
+             "step_size": f"communication step in seconds (default: {DEFAULT_STEP}); NAME=H: "
+                          "that component's own step, a whole multiple of it (multi-rate: "
+                          "stepped every H, its outputs held between); repeatable"}
     mission: str = option(None, kinds.Choice(*MISSIONS, optional=True), "the mission flown "
                           "(none: square, or the archive's)", group=OURS)
     rcita: bool = option(None, kinds.OptionalFlag(), "the travel channel's robust "

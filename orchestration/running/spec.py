@@ -43,7 +43,9 @@ HELD = dataclasses.MISSING        # the kind's own empty value (an empty table, 
 @dataclass(frozen=True)
 class RunSpec:
     """Everything one run of a system is. Build it with ``of`` (checks every key), or as
-    a dataclass with values already in their held form."""
+    a dataclass with values already in their held form. ``usage``: the --help of some
+    options as a layer above says them (its own defaults), over the fields' own."""
+    usage = {}
     # the system
     system: str = option(None, kinds.Path(), "an SSP archive (or its unpacked folder, "
                          "or a bare .ssd) to run", metavar="FILE.ssp",
@@ -54,11 +56,10 @@ class RunSpec:
                       "SystemStructure.ssd", metavar="NAME", usage="the archive's SSD to "
                       "run, NAME.ssd or NAME, if not SystemStructure.ssd")
     stop_time: float = option(None, kinds.Number(positive=True), "seconds (default: the "
-                              "archive's, else the system's own)", group="setup",
-                              usage="seconds (default: hover 50, square 200)")
+                              "archive's, else the system's own)", group="setup")
     step_size: float = option(None, kinds.Number(positive=True), "the communication step "
                               "in seconds", group="setup", metavar="H|NAME=H",
-                              usage="communication step in seconds (default: 0.01); "
+                              usage="communication step in seconds (default: the archive's); "
                               "NAME=H: that component's own step, a whole multiple of it "
                               "(multi-rate: stepped every H, its outputs held between); "
                               "repeatable")
