@@ -135,7 +135,6 @@ def test_failure_part_way_keeps_results_and_names_component_and_time(failing_pla
     (["--replace", "autopilot=x.fmu"], "no such component"),
     (["--step-size", "0"], "--step-size must be positive"),
     (["--stop-time", "-1"], "--stop-time must be positive"),
-    (["--set", "plant.substeps=0"], "'substeps'"),
     (["--record-every", "0"], "N >= 1"),
     (["--loop-iterations", "0"], "loop iteration cap must be at least 1"),
     (["--set", "plant.Vf=1"], None),
@@ -149,6 +148,19 @@ def test_bad_input_is_one_clear_line(tmp_path, capsys, args, expected):
     assert code == 2, err                   # bad input, not a fault of ours (70)
     assert expected in err, err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_value_the_fmu_refuses_is_a_run_that_failed_before_its_first_step(tmp_path, capsys):
+    """A value of the right type that the FMU itself refuses (its own range, checked in
+    exitInitializationMode) is known only when the FMU says so: the run failed before its
+    first step, exit 1, one line naming the parameter and the FMU's reason; its summary
+    kept."""
+    code, out, err = cli(capsys, "run", "--mission", "hover", "--stop-time", 0.1, "--set",
+                         "plant.substeps=0", "--out", tmp_path)
+    assert code == 1, err
+    assert len(err.strip().splitlines()) == 1 and "before its first step" in err
+    assert "'substeps' = 0 is invalid" in err and "exitInitializationMode" in err
+    assert (tmp_path / "summary.json").is_file()
 
 
 def test_corrupt_fmu_and_wrong_connectors(tmp_path, capsys):
