@@ -11,9 +11,11 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import HeliCosimError
+from ..fmi.component import SimulationEnded
 from ..fmi import clocks as fmi_clocks
 from ..fmi.clocks import CHANGED, NOT_YET_KNOWN
 from ..fmi.values import kind as kind_of
+from .stepper import CALL_GET, CALL_SET
 
 
 def whole_steps(span, step):
@@ -228,3 +230,73 @@ class ClockedIO:
                 continue
             values = [inputs[p] for p in positions]
             (raw if in_event_mode or outside is None else outside)(values)
+
+
+class Clocked:
+    """A run's clocked FMUs, as the master asks them: each one's connectors (ClockedIO,
+    ``io``), its ticks at a point (``tick``), the clocks ticking at this point (``now``)
+    and how often each ticked (``counts``, "component.clock" -> ticks)."""
+
+    def __init__(self, schedule, components, outputs, inputs):
+        self.schedule = schedule
+        self.io = {c.name: ClockedIO(c, outputs[c.name], inputs[c.name], c.raw_writer,
+                                     c.writer)
+                   for c in components.values() if c.has_clocks}
+        self.columns = [(c.name, clock.name) for c in components.values()
+                        for clock in c.clocks]
+        self.counts = {f"{n}.{clock}": 0 for n, clock in self.columns}
+        self.now = set()                    # (component, clock name) ticking at this point
+
+    def count(self):
+        for tick in self.now:
+            self.counts["%s.%s" % tick] += 1
+
+    def row(self):
+        """A row's tick columns: 1 where the clock ticks at this point."""
+        return [1 if tick in self.now else 0 for tick in self.columns]
+
+    def _feed(self, master, name, values, active, in_event_mode):
+        """Set a clocked FMU's inputs: its unclocked ones, and those of ``active`` clocks."""
+        inputs = master._inputs_from(name, values)
+        if inputs:
+            self.io[name].write(inputs, active, in_event_mode)
+
+    def tick(self, master, name, values, t, k, driven, triggered):
+        """A clocked FMU at point k: its input clocks that tick (time-based ones due,
+        triggered ones driven by output clocks) activated with its inputs set, its outputs
+        read while they are active, its output clocks passed on along the clock
+        connections, countdowns of 0 s at once; then the event ended (FMI 3.0 §2.2.9,
+        §4.2: event mode; §5: model partitions). No tick: only unclocked connectors."""
+        c, io = master.components[name], self.io[name]
+        if name in master._stopped:               # (it ended the simulation)
+            values[name] = io.read(frozenset())
+            return
+        by_name = {clock.name: clock for clock in c.clocks}
+        active = self.schedule.due(name, k) + [by_name[n] for n in driven]
+        active = list(dict.fromkeys(active))
+        if not active and not c.in_event_mode and not c.pending_event:
+            self._feed(master, name, values, frozenset(), False)
+            values[name] = io.read(frozenset())
+            return
+        if c.pending_event:
+            c.enter_event_mode()                  # (the FMU's own event, from doStep)
+        while active:
+            names = frozenset(clock.name for clock in active)
+            master._mark(name, CALL_SET)
+            c.activate(active, t, lambda: self._feed(master, name, values, names, True))
+            master._mark(name, CALL_GET)
+            values[name] = io.read(names)
+            self.now.update((name, n) for n in names)
+            for clock in c.ticking_outputs():
+                self.now.add((name, clock.name))
+                for target, input_clock in self.schedule.driven(name, [clock]):
+                    triggered.setdefault(target, []).append(input_clock)
+            active = self.schedule.ticked(c, active, k, t)
+        if not self.now & {(name, n) for n in by_name}:
+            self.schedule.ticked(c, [], k, t)     # (countdowns asked in every event)
+            self._feed(master, name, values, frozenset(), c.in_event_mode)
+            values[name] = io.read(frozenset())
+        try:
+            c.end_event(t)  # (what its clocks drive comes later in the plan: _wire)
+        except SimulationEnded as end:            # (fmi3UpdateDiscreteStates: this point
+            master._stopped[name] = end           # is its last, recorded)

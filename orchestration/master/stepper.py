@@ -224,8 +224,8 @@ class CompiledLoop:
 def applicable(master):
     """Whether the compiled loop gives the Python loop's results for this wired master."""
     if library() is None or any(is_loop for _, is_loop in master._plan) \
-            or master.coupling != "ordered" or any(any(t) for t in master._changes.values()) \
-            or master._clocked or any(m > 1 for m in master._rate.values()):
+            or not master.coupling.compiled or any(any(t) for t in master._changes.values()) \
+            or master._clocked or master.rates.multirate:
         return False                # (clocks and multi-rate: the Python loop)
     for name, c in master.components.items():
         if not hasattr(c.instance, "dll") or c.integrated:

@@ -95,7 +95,7 @@ def test_a_slower_components_own_last_step_ends_on_the_stop_time(strict, couplin
     system = make_system("hover", replaces=[f"plant={strict[2]}"], native=True)
     master, rows = fly(system, 6.0, 0.001, coupling=coupling,
                        component_steps={"plant": 0.007})
-    assert master._rate["plant"] == 7 and 5999 % 7 == 0
+    assert master.rates.every["plant"] == 7 and 5999 % 7 == 0
     assert len(rows) == 6001 and rows[-1, 0] == 6.0
 
 
