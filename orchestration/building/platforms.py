@@ -6,7 +6,7 @@ one wheel, macOS included, with a glibc 2.17 floor on Linux so that the binaries
 old boards; Debian's gcc cross compilers (``compiler="gcc"``: cc, aarch64-linux-gnu-gcc,
 x86_64-w64-mingw32-gcc) are the other choice, without macOS (docs/platforms.md says why
 zig). Which of the binaries are run here, and under what, is the tests' business
-(tests/cross.py); this module only builds.
+(tests/support/cross.py); this module only builds.
 """
 import os
 import platform as _platform
@@ -18,6 +18,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import did_you_mean
 from .toolchain import BuildError
 
 from .toolchain import BuildError
@@ -83,7 +84,8 @@ def platform_named(name):
     if len(folders) == 1:
         return folders[0]
     raise ToolchainError(f"unknown platform '{name}'; known: "
-                         f"{', '.join(p.name for p in PLATFORMS)}")
+                         f"{', '.join(p.name for p in PLATFORMS)}"
+                         f"{did_you_mean(name, [p.name for p in PLATFORMS] + ['all'])}")
 
 
 def this_platform():

@@ -43,9 +43,10 @@ def compile_shared(sources, output, include_dirs=(), flags=(), libraries=()):
     return Path(output)
 
 
-def cached_library(name, sources, libraries=(), file_name="lib.so"):
+def cached_library(name, sources, libraries=(), file_name="lib.so", include_dirs=()):
     """A shared library compiled from ``sources`` once into the cache folder ``name``,
     by one process at a time (cache.ensure)."""
     return ensure(cache_dir() / name / file_name,
-                  lambda path: compile_shared(sources, path, libraries=libraries),
+                  lambda path: compile_shared(sources, path, include_dirs,
+                                              libraries=libraries),
                   is_elf_whole)

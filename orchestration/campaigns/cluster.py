@@ -23,9 +23,10 @@ from ..errors import HeliCosimError, UsageError
 from .isolation import evaluate_batch, forget_fmus, receive_fmus
 
 
-class ClusterLost(RuntimeError):
+class ClusterLost(HeliCosimError, RuntimeError):
     """The scheduler went away part way: the runs not done are not rows (they are not
-    the runs' failures), so that --resume flies them."""
+    the runs' failures), so that --resume flies them. A HeliCosimError for a script (the
+    campaign failed part way); the command line says so in one line, exit 1."""
 
 
 class ClusterUnreachable(HeliCosimError):
@@ -88,7 +89,7 @@ def dask_client(workers=None, scheduler=None, tls=None):
     else:
         n = workers or os.cpu_count() or 1
         if n < 1:
-            raise ValueError(f"--workers must be at least 1, got {n}")
+            raise UsageError(f"--workers must be at least 1, got {n}")
         cluster = local_cluster(n)
         client = Client(cluster)
         try:

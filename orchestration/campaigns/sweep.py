@@ -12,13 +12,14 @@ import json
 import math
 import os
 import re
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import UsageError
-from .flight import Cluster, Flight, fly_cases, prepared
+from ..errors import UsageError, did_you_mean
+from ..helicopter.spec import FlightSpec
+from .flight import Cluster, fly_cases, manifest_of, prepared
 from .journal import Journal
 from .montecarlo import table_columns
 from .worker import Case
@@ -32,9 +33,9 @@ def parse_values(text):
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise ValueError(f"--values '{text}': expected numbers separated by commas") from None
+        raise UsageError(f"--values '{text}': expected numbers separated by commas") from None
     if len(values) < 2 or any(not (math.isfinite(v) and v > 0) for v in values):
-        raise ValueError(f"--values '{text}': at least two positive values are needed")
+        raise UsageError(f"--values '{text}': at least two positive values are needed")
     return values
 
 
@@ -45,7 +46,7 @@ def parse_couple(text, parameter):
     match = re.fullmatch(r"\s*([A-Za-z_]\w*)\s*=\s*([0-9.eE+-]+)?\s*\*?\s*([A-Za-z_]\w*)\s*",
                          text)
     if not match or match.group(3) not in (swept.split("_")[0], swept):
-        raise ValueError(f"--couple '{text}': expected NAME=FACTOR{swept.split('_')[0]}, "
+        raise UsageError(f"--couple '{text}': expected NAME=FACTOR{swept.split('_')[0]}, "
                          f"e.g. f=5{swept.split('_')[0]}")
     name, factor = match.group(1), float(match.group(2) or 1.0)
     suffix = swept[len(swept.split("_")[0]):]
@@ -67,7 +68,8 @@ def sweep_cases(parameter, values, couples):
 
 
 def fitted_slope(values, errors):
-    """Least-squares slope of log(error) on log(g) over the finite, positive points."""
+    """Least-squares slope of log(error) on log(g) over the finite, positive points; NaN
+    where there are fewer than two (sweep.json has null)."""
     pts = [(math.log(g), math.log(e)) for g, e in zip(values, errors)
            if e is not None and math.isfinite(e) and e > 0]
     if len(pts) < 2:
@@ -107,27 +109,28 @@ class Sweep:
     report: dict
 
 
-def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=False):
-    """Fly ``flight`` (default: the hover mission) once per value of ``parameter`` (one of
+def sweep(out, parameter, values, couple=(), spec=None, cluster=None, resume=False):
+    """Fly ``spec`` (a FlightSpec) (default: the hover mission) once per value of ``parameter`` (one of
     CHANNELS; ``values`` numbers or the command's "1,2,5" text, ``couple`` "f=5g" texts
     setting other parameters in proportion) on ``cluster``; writes sweep.csv, sweep.png
     and sweep.json into ``out`` (sweep.csv row by row: ``resume`` goes on with the sweep
     ``out`` holds, flying only its missing values)."""
-    flight, cluster = flight or Flight(mission="hover"), cluster or Cluster()
+    spec, cluster = spec or FlightSpec(mission="hover"), cluster or Cluster()
     if parameter not in CHANNELS:
-        raise UsageError(f"--parameter {parameter}: the sweep knows {', '.join(CHANNELS)}")
+        raise UsageError(f"--parameter {parameter}: the sweep knows {', '.join(CHANNELS)}"
+                         f"{did_you_mean(parameter, CHANNELS)}")
     values = parse_values(values if isinstance(values, str) else
                           ",".join(str(v) for v in values))
     couples = [parse_couple(text, parameter) for text in couple]
-    settings, fmus = prepared(flight, cluster)
+    runs_of, fmus = prepared(spec, cluster)
     channel = CHANNELS[parameter]
     cases = sweep_cases(parameter, values, couples)
     out = Path(out)
     manifest = {"kind": "sweep", "parameter": parameter, "values": values,
-                "couple": [list(c) for c in couples], "flight": asdict(flight)}
+                "couple": [list(c) for c in couples], **manifest_of(spec, cluster)}
     journal = Journal(out / "sweep.csv", table_columns([cases[0].row()]), manifest, resume)
     before = journal.done()
-    timing = fly_cases([c for c in cases if c.run not in before], settings, fmus, cluster,
+    timing = fly_cases([c for c in cases if c.run not in before], runs_of, fmus, cluster,
                        on_result=lambda result: journal.add(result[0]))
     journal.finish()
     rows = sorted(journal.typed_rows(), key=lambda r: r["run"])
@@ -139,7 +142,8 @@ def sweep(out, parameter, values, couple=(), flight=None, cluster=None, resume=F
     plot_sweep(values, errors, parameter, channel, slope, out / "sweep.png")
     errors = [None if e is None or e != e else e for e in errors]       # NaN: none
     report = {"parameter": parameter, "values": values, "couple": couples,
-              "channel": channel, "ultimate_error_deg": errors, "slope": slope, **timing,
+              "channel": channel, "ultimate_error_deg": errors,
+              "slope": slope if math.isfinite(slope) else None, **timing,
               "runs_resumed": len(before)}
     (out / "sweep.json").write_text(json.dumps(report, indent=2))
     return Sweep(rows, report)

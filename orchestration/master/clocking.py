@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import HeliCosimError
-from ..fmi.component import SimulationEnded
+from ..fmi.failures import SimulationEnded
 from ..fmi import clocks as fmi_clocks
 from ..fmi.clocks import CHANGED, NOT_YET_KNOWN
 from ..fmi.values import kind as kind_of

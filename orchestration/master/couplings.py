@@ -35,7 +35,8 @@ ends there keeps h. A slower component's last step (multi-rate) likewise.
 """
 import math
 
-from ..fmi.component import ComponentError
+from ..errors import UsageError
+from ..fmi.failures import ComponentError
 
 
 class AlgebraicLoopError(ComponentError):
@@ -147,7 +148,7 @@ class Ordered(Coupling):
     def wire(self, plan, feedthrough, clocked):
         for group, is_loop in plan:      # (a cycle of clock connections is one too)
             if is_loop and any(name in clocked for name in group):
-                raise ValueError(f"algebraic loop through {', '.join(group)}, with clocks: "
+                raise UsageError(f"algebraic loop through {', '.join(group)}, with clocks: "
                                  "the master does not iterate a clocked FMU's tick")
         return plan, feedthrough, []
 
@@ -175,7 +176,7 @@ class Jacobi(Coupling):
 
     def wire(self, plan, feedthrough, clocked):
         if clocked:
-            raise ValueError(f"{', '.join(clocked)}: FMUs with clocks run in the "
+            raise UsageError(f"{', '.join(clocked)}: FMUs with clocks run in the "
                              f"ordered coupling, not {self.name} (a tick's inputs, "
                              "activation and outputs belong to one point)")
         return ([([name], False) for name in feedthrough], dict.fromkeys(feedthrough, False),
@@ -211,12 +212,12 @@ COUPLINGS = tuple(REGISTRY)
 
 def _coupling_class(name):
     if name not in REGISTRY:
-        raise ValueError(f"coupling '{name}': the master knows {', '.join(COUPLINGS)}")
+        raise UsageError(f"coupling '{name}': the master knows {', '.join(COUPLINGS)}")
     return REGISTRY[name]
 
 
 def checked_coupling(coupling):
-    """``coupling`` if it is one the master knows; a ValueError naming them otherwise."""
+    """``coupling`` if it is one the master knows; a UsageError naming them otherwise."""
     _coupling_class(coupling)
     return coupling
 

@@ -8,7 +8,7 @@ import time as _time
 
 from . import stepper
 from .couplings import last_step
-from ..fmi.component import SimulationEnded
+from ..fmi.failures import SimulationEnded
 
 
 class Interrupted(Exception):

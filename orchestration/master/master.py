@@ -31,7 +31,9 @@ from .couplings import coupling as _coupling
 from .couplings import COUPLINGS, AlgebraicLoopError, checked_coupling, last_step  # noqa: F401
 from .loops import Interrupted, Loop
 from .multirate import Rates
-from ..fmi.component import ComponentError, IgnoredValueError, SimulationEnded
+from ..building.runnable import prepare
+from ..errors import UsageError
+from ..fmi.failures import ComponentError, IgnoredValueError, SimulationEnded
 from ..fmi.instances import make_component
 from ..fmi.together import bind
 from ..fmi.values import element_names, size
@@ -118,11 +120,11 @@ class Master:
                  keep_instances=False, compiled=True, coupling="ordered", watch=None,
                  allow_ignored_values=False, component_steps=None, record=None):
         if not step_size > 0:
-            raise ValueError(f"step size must be positive, got {step_size}")
+            raise UsageError(f"step size must be positive, got {step_size}")
         if loop_iterations < 1:
-            raise ValueError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
+            raise UsageError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
         if not loop_tolerance >= 0:
-            raise ValueError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
+            raise UsageError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
         self.system = system
         # the coupling (couplings.py), from its name (or a Coupling as it is)
         self.coupling = _coupling(coupling, loop_tolerance, loop_iterations)
@@ -153,7 +155,7 @@ class Master:
     # -- set-up -----------------------------------------------------------------------
     def _open(self, start_time, stop_time):
         descriptions = self.system.check()
-        paths = {name: self.system.route(name)[0] for name in self.system.components}
+        paths = {name: run.path for name, run in prepare(self.system).items()}
         reuse = (self.components and all(c.reusable for c in self.components.values())
                  and {n: c.path for n, c in self.components.items()} == paths
                  and all(c.interface == self.system.interface(n)
@@ -356,9 +358,9 @@ class Master:
         runs (an absolute-deadline sleep per point), else in the Python loop; the loop
         runs inside the pacer's real-time isolation (realtime.Isolation)."""
         if not stop_time > start_time:
-            raise ValueError(f"stop time must be after the start time, got {stop_time}")
+            raise UsageError(f"stop time must be after the start time, got {stop_time}")
         if record_every < 1:
-            raise ValueError(f"record every N-th point needs N >= 1, got {record_every}")
+            raise UsageError(f"record every N-th point needs N >= 1, got {record_every}")
         n = int(round((stop_time - start_time) / self.step_size))
         began = _time.perf_counter()
         self.timing = dict.fromkeys(self.timing, 0.0)

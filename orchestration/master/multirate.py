@@ -2,6 +2,7 @@
 step, is fed, read and stepped only at its own points (every m-th), its outputs held
 between; the others at every point. The master asks ``Rates`` which points are whose."""
 from . import clocking
+from ..errors import UsageError
 
 
 class Rates:
@@ -18,10 +19,10 @@ class Rates:
                 continue
             m = clocking.whole_steps(H, step_size)
             if m is None:
-                raise ValueError(f"{name}: its communication step {H:g} s is no whole "
+                raise UsageError(f"{name}: its communication step {H:g} s is no whole "
                                  f"multiple of the base step {step_size:g} s")
             if m > 1 and c.has_clocks:
-                raise ValueError(f"{name}: an FMU with clocks steps at the base step "
+                raise UsageError(f"{name}: an FMU with clocks steps at the base step "
                                  f"(its clocks give its rate), not {H:g} s")
             self.every[name] = m
         self.multirate = any(m > 1 for m in self.every.values())

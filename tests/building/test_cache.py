@@ -10,7 +10,7 @@ import pytest
 from heli_cosim.blocks import python_fmus as build
 from heli_cosim.cache import ensure, is_elf_whole, is_fmu_whole
 from heli_cosim.fmi.unpack import content_digest, unpacked
-from helpers import open_block
+from support.helpers import open_block
 
 
 def start_all(cache, tmp_path, fmus):
@@ -101,7 +101,8 @@ def test_ensure_makes_an_entry_once_and_keeps_nothing_of_a_failure(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         ensure(target, fail, valid)
     assert not target.exists()
-    assert [p.name for p in target.parent.iterdir()] == [".file.txt.lock"]
+    assert sorted(p.name for p in target.parent.iterdir()) == [".file.txt.lock",
+                                                                 ".file.txt.making"]
 
 
 def test_unpacked_once_per_content_and_kept(tmp_path, fmus):
@@ -157,7 +158,7 @@ def test_a_model_description_is_parsed_once_per_content_and_read_back_the_same(
     elsewhere is not parsed again, and what is read back is the parse field by field."""
     from fmpy import read_model_description
     from heli_cosim.cache import cache_dir
-    from heli_cosim.fmi import component
+    from heli_cosim.fmi import model_description as component
     from heli_cosim.blocks.native import ensure_native
     for fmu in [*fmus.values(), *ensure_native().values(), *ensure_native(fmi_version=3).values()]:
         fresh = read_model_description(str(fmu), validate=False)

@@ -19,9 +19,9 @@ from heli_cosim.output.recorders import MemoryRecorder
 from heli_cosim.helicopter.runner import make_system
 from heli_cosim.ssp.archive import Experiment, export_ssp
 
-from fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
-from helpers import spy_on_close
-from test_cli import cli
+from support.fmi3_fmus import STOP, build_c_reference, fake_fmu, model_description
+from support.helpers import spy_on_close
+from support.cli import cli
 
 @pytest.fixture(scope="module")
 def c_reference(tmp_path_factory):
@@ -42,7 +42,7 @@ def rows(system, compiled=True, stop=float(STOP)):
 
 
 def test_the_c_fmu_is_fmi3_co_simulation(c_reference):
-    from heli_cosim.fmi.component import load_model_description
+    from heli_cosim.fmi.model_description import load_model_description
     md = load_model_description(c_reference)
     assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == "MissionReference3"
     time = next(v for v in md.modelVariables if v.name == "time")
