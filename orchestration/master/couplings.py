@@ -224,7 +224,11 @@ def checked_coupling(coupling):
 
 def coupling(name, loop_tolerance=1e-10, loop_iterations=50):
     """The coupling of that name (or a Coupling as it is), its algebraic loops solved
-    to ``loop_tolerance`` within ``loop_iterations``."""
+    to ``loop_tolerance`` within ``loop_iterations`` (both checked)."""
     if isinstance(name, Coupling):
         return name
+    if loop_iterations < 1:
+        raise UsageError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
+    if not loop_tolerance >= 0:
+        raise UsageError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
     return _coupling_class(name)(loop_tolerance, loop_iterations)

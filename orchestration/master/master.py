@@ -116,18 +116,17 @@ class Master:
     run resets them (fmi2Reset) instead of loading them again, for campaigns of many runs
     of one system; call ``close`` at the end. After a failed run they are freed."""
 
-    def __init__(self, system, step_size=0.01, loop_tolerance=1e-10, loop_iterations=50,
-                 keep_instances=False, compiled=True, coupling="ordered", watch=None,
-                 allow_ignored_values=False, component_steps=None, record=None):
+    def __init__(self, system, step_size=0.01, coupling="ordered", keep_instances=False,
+                 compiled=True, watch=None, allow_ignored_values=False,
+                 component_steps=None, record=None, **loop):
         if not step_size > 0:
             raise UsageError(f"step size must be positive, got {step_size}")
-        if loop_iterations < 1:
-            raise UsageError(f"the loop iteration cap must be at least 1, got {loop_iterations}")
-        if not loop_tolerance >= 0:
-            raise UsageError(f"the loop tolerance must be >= 0, got {loop_tolerance}")
         self.system = system
-        # the coupling (couplings.py), from its name (or a Coupling as it is)
-        self.coupling = _coupling(coupling, loop_tolerance, loop_iterations)
+        # the coupling (couplings.py), from its name and the algebraic loop's settings
+        # (``loop``: loop_tolerance, loop_iterations), or a Coupling as it is
+        self.coupling = _coupling(coupling, **loop)
+        loop_tolerance, loop_iterations = (self.coupling.loop_tolerance,
+                                           self.coupling.loop_iterations)
         # stepper.Watch, kept current (point, component, call) where another process
         # must know what was under way if this one dies (campaigns.isolation)
         self.watch = watch

@@ -33,9 +33,9 @@ def checked(spec):
 def master_of(system, spec, step, **more):
     """The Master of a prepared system as ``spec`` says (``more``: Master's own, e.g. a
     campaign's keep_instances or watch)."""
-    return Master(system, step, spec.loop_tolerance, spec.loop_iterations,
-                  coupling=spec.coupling, allow_ignored_values=spec.allow_ignored_values,
-                  **more)
+    return Master(system, step, spec.coupling, loop_tolerance=spec.loop_tolerance,
+                  loop_iterations=spec.loop_iterations,
+                  allow_ignored_values=spec.allow_ignored_values, **more)
 
 
 class Observer:
