@@ -4,11 +4,10 @@ over a spec file's keys (``--spec FILE``: TOML, JSON or a run's summary.json) wh
 given, the options given beside it winning; and a campaign's own keys of such a file.
 Which option is which key, and how its text reads, is the spec's (options.doors)."""
 import argparse
-import difflib
 
 from ..errors import UsageError
 from ..helicopter.spec import FlightSpec
-from ..running.spec import read_spec_file
+from ..running.spec import read_spec_file, unknown_key
 from .options import doors
 
 def spec_of(args, own=()):
@@ -39,10 +38,7 @@ def _known(keys, own, where):
     known = FlightSpec.keys() + list(own)
     for key in keys:
         if key not in known:
-            close = difflib.get_close_matches(str(key), known, 1)
-            hint = f" (did you mean {close[0]}?)" if close else ""
-            raise UsageError(f"{where}: unknown key '{key}'{hint}; the keys are "
-                             f"{', '.join(known)}")
+            raise unknown_key(key, known, f"{where}: ")
 
 
 def campaign_keys(args, own):

@@ -182,10 +182,7 @@ class RunSpec:
         prefix = f"{where}: " if where else ""
         for key in given:
             if key not in known:
-                close = difflib.get_close_matches(str(key), known, 1)
-                hint = f" (did you mean {close[0]}?)" if close else ""
-                raise UsageError(f"{prefix}unknown key '{key}'{hint}; the keys are "
-                                 f"{', '.join(known)}")
+                raise unknown_key(key, known, prefix)
         held = {}
         for key, value in given.items():
             try:
@@ -267,3 +264,11 @@ def keys_table(*classes):
             lines.append(f"| `{f.name}` | {kind.text} | `{json.dumps(default)}` | "
                          f"`{spelled}` | {f.metadata['help']} |")
     return "\n".join(lines)
+
+
+def unknown_key(key, known, prefix=""):
+    """The one line refusing a key that is none of ``known`` (a spec's, or a campaign's
+    beside the run's), with the one meant where one is close."""
+    close = difflib.get_close_matches(str(key), list(known), 1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    return UsageError(f"{prefix}unknown key '{key}'{hint}; the keys are {', '.join(known)}")
