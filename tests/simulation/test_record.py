@@ -115,7 +115,9 @@ def test_without_record_the_outputs_are_recorded_and_named_in_the_summary(tmp_pa
     ("locals", "did you mean local?"),
     ("*.no_such_thing", "the system's components are reference, position_ctrl"),
     ("independent", "the time column"),
-    ("local", "no FMU of the system has a variable of causality local")])
+    # (our plant has locals since it has a model-exchange interface: its derivatives)
+    ("calculatedParameter",
+     "no FMU of the system has a variable of causality calculatedParameter")])
 def test_a_pattern_that_selects_nothing_is_bad_input(tmp_path, capsys, pattern, said):
     """Exit 2 and one line naming the pattern, before any FMU is loaded or file written."""
     out = tmp_path / "out"
