@@ -129,6 +129,12 @@ class Coupling:
     def __init__(self, loop_tolerance=1e-10, loop_iterations=50):
         self.loop_tolerance, self.loop_iterations = loop_tolerance, loop_iterations
 
+    @property
+    def loop(self):
+        """(tolerance, iteration cap) of an algebraic loop: the ordered coupling's own, and
+        what groups of model-exchange FMUs solve their connections to (fmi.together)."""
+        return self.loop_tolerance, self.loop_iterations
+
     def wire(self, plan, feedthrough, clocked):
         """(plan, feedthrough, reread) for the master, from the system's propagation
         plan and feedthrough (propagation_plan) and its clocked FMUs' names."""

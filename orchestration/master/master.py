@@ -122,17 +122,13 @@ class Master:
         if not step_size > 0:
             raise UsageError(f"step size must be positive, got {step_size}")
         self.system = system
-        # the coupling (couplings.py), from its name and the algebraic loop's settings
-        # (``loop``: loop_tolerance, loop_iterations), or a Coupling as it is
+        # the coupling (couplings.py), from its name and the algebraic loop's tolerance
+        # and iteration cap (``loop``, couplings.coupling's keywords), or a Coupling as it is
         self.coupling = _coupling(coupling, **loop)
-        loop_tolerance, loop_iterations = (self.coupling.loop_tolerance,
-                                           self.coupling.loop_iterations)
         # stepper.Watch, kept current (point, component, call) where another process
         # must know what was under way if this one dies (campaigns.isolation)
         self.watch = watch
         self.step_size = step_size
-        self.loop_tolerance = loop_tolerance
-        self.loop_iterations = loop_iterations
         self.keep_instances = keep_instances
         # a value set that the FMU does not hold: refused (False) or only reported
         self.allow_ignored_values = allow_ignored_values
@@ -166,7 +162,7 @@ class Master:
                                                        self.system.implementation(name))
         # model-exchange FMUs solved together (fmi.together): members of one integrator
         bind(self.components, self.system.together, self.system.connections,
-             self.loop_tolerance, self.loop_iterations)
+             *self.coupling.loop)
         for name, c in self.components.items():
             if reuse:
                 c.reset()
