@@ -71,7 +71,7 @@ class OptionalFlag(Flag):
 
 
 class Number(Kind):
-    """A real number; ``low`` and ``low_open``: the least it may be (None: any)."""
+    """A real number; ``positive``: > 0, ``at_least``: the least it may be (None: any)."""
 
     def __init__(self, optional=True, positive=False, at_least=None):
         self.optional, self.positive, self.at_least = optional, positive, at_least
@@ -112,8 +112,8 @@ class Integer(Kind):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise self.wrong(value, key)
         value = int(value)
-        if ranged and (self.low is not None and value < self.low) or \
-                (self.high is not None and value > self.high):
+        if ranged and ((self.low is not None and value < self.low) or
+                       (self.high is not None and value > self.high)):
             raise UsageError(f"{key} must be {self.text.split(' ', 3)[3]}, got {value}")
         return value
 
