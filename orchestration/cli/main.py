@@ -313,6 +313,8 @@ def parser():
     v.set_defaults(run=_cmd_validate)
     from .campaigns import add_parsers
     add_parsers(sub, _add_run_options, _add_fmi_version)
+    from .tune import add_parser as add_tune_parser
+    add_tune_parser(sub, _add_run_options, _add_fmi_version)
     from .cache import add_parser as add_cache_parser
     add_cache_parser(sub)
     q = sub.add_parser("latency", help="what this machine gives a real-time loop: wake-up "
