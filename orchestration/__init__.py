@@ -26,7 +26,7 @@ from .errors import HeliCosimError
 from .version import __version__
 
 __all__ = ["HeliCosimError", "simulate", "validate", "compare", "montecarlo", "sweep",
-           "steps"]
+           "steps", "tune"]
 
 
 def __getattr__(name):
@@ -36,4 +36,7 @@ def __getattr__(name):
     if name in ("compare", "montecarlo", "sweep", "steps"):
         from .api import campaigns
         return getattr(campaigns, name)
+    if name == "tune":
+        from .api import tuning
+        return tuning.tune
     raise AttributeError(f"module 'heli_cosim' has no attribute '{name}'")
