@@ -12,15 +12,17 @@ from pathlib import Path
 import numpy as np
 
 from ..campaigns.flight import Cluster, manifest_of, prepared
-from ..campaigns.montecarlo import COEFFICIENTS, draw
-from ..campaigns.worker import Case
+from ..campaigns.montecarlo import COEFFICIENTS
 from ..errors import UsageError, did_you_mean
 from ..helicopter.spec import FlightSpec
 from ..master.interrupt import catching_sigint
+from .flying import centre_of, fly_candidates, merged, sample_plants, variables_of
 from .design import GAINS, OWNER, RATIO, SEPARATION, design_of, parse_bounds
 from .journal import TuneJournal
+from .report import written
 from .requirements import DEFAULT_OBJECTIVE, INFEASIBLE, objective_of, requirement_of, scored
 from .search import OPTIMIZERS, optimizer_of
+from .verify import verified
 
 STEADY_FIGURES = ("_steady_",)
 UNREPAIRABLE = 2 * INFEASIBLE     # a point the bounds leave outside the paper's conditions
@@ -91,28 +93,6 @@ def parse_vary(texts):
     return out
 
 
-def sample_plants(tuning, ranges, first, count):
-    """The values of sample plants ``first`` .. ``first + count - 1``: {component: {V: x}}.
-    Plant i depends only on (seed, i): the search's are 0.., the verification's
-    VERIFY_FIRST.., never the same."""
-    plants = []
-    for i in range(first, first + count):
-        values = {"plant": draw(tuning.seed, i, tuning.spread)} if tuning.spread else {}
-        rng = np.random.default_rng([int(tuning.seed), int(i), 1])
-        for (component, variable), (low, high) in sorted(ranges.items()):
-            values.setdefault(component, {})[variable] = float(rng.uniform(low, high))
-        plants.append(values)
-    return plants
-
-
-VERIFY_FIRST = 1_000_000
-
-
-def _variables(path):
-    from fmpy import read_model_description
-    return {v.name: v for v in read_model_description(str(path)).modelVariables}
-
-
 def start_gains(runs, fmus):
     """The controllers' gains the runs fly: set by the spec, else the FMUs' start values;
     a controller without one of them is one UsageError (name the gains it has)."""
@@ -124,7 +104,7 @@ def start_gains(runs, fmus):
             starts[name] = float(given[name])
             continue
         if component not in variables:
-            variables[component] = _variables(fmus[component])
+            variables[component] = variables_of(fmus[component])
         var = variables[component].get(name)
         if var is None or var.start is None:
             starts[name] = None
@@ -141,7 +121,7 @@ def _check_sampled(ranges, tuning, fmus):
         if component not in fmus:
             raise UsageError(f"--vary {component}.{variable}: the system has no component "
                              f"'{component}'{did_you_mean(component, fmus)}")
-        names = _variables(fmus[component])
+        names = variables_of(fmus[component])
         if variable not in names:
             where = f"{component} ({Path(fmus[component]).name}) has no parameter '{variable}'"
             if (component, variable) in ranges:
@@ -149,27 +129,6 @@ def _check_sampled(ranges, tuning, fmus):
                                  f"{did_you_mean(variable, names)}")
             raise UsageError(f"{where}: --spread draws our plant's coefficients; for another "
                              f"plant give --spread 0 and --vary ranges of its own parameters")
-
-
-def _merged(*sets):
-    out = {}
-    for values in sets:
-        for component, more in values.items():
-            out.setdefault(component, {}).update(more)
-    return out
-
-
-def fly_candidates(client, fmus, runs, candidates, plants, interrupted=None):
-    """rows[c][p]: the run of candidate ``c`` ({component: values}) on plant ``p``; all
-    of them one task list on the cluster (run_cases)."""
-    from ..campaigns.cluster import run_cases
-    cases = [Case(c * len(plants) + p, _merged(plant, values))
-             for c, values in enumerate(candidates) for p, plant in enumerate(plants)]
-    found = {}
-    run_cases(client, cases, fmus, runs, progress=False, interrupted=interrupted,
-              on_result=lambda result: found.__setitem__(result[0]["run"], result))
-    return [[found.get(c * len(plants) + p) for p in range(len(plants))]
-            for c in range(len(candidates))]
 
 
 @dataclass
@@ -195,7 +154,7 @@ class Search:
         self.candidates = []
 
     def values_of(self, gains):
-        return _merged(self.design.parameters(gains), self.nominal)
+        return merged(self.design.parameters(gains), self.nominal)
 
     def evaluate(self, client, generation, points, interrupted):
         """The candidates of ``points`` (None: not repairable), flown and scored."""
@@ -230,8 +189,6 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
     table and figure. ``progress(generation, generations, best)`` is told after each
     generation. Returns a Tuned (report)."""
     from ..campaigns.cluster import dask_client
-    from .report import written
-    from .verify import verified
     tuning, spec, cluster = tuning or TuneSpec(), spec or FlightSpec(), cluster or Cluster()
     requirements, ranges, bounds = tuning.checked()
     began = time.perf_counter()
@@ -245,7 +202,7 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
                        tuning.ratio, tuning.separation)
     _check_sampled(ranges, tuning, fmus)
     nominal = identified.parameters() if identified else {}
-    plants = sample_plants(tuning, ranges, 0, tuning.plants)
+    plants = sample_plants(tuning, ranges, 0, tuning.plants, centre_of(runs))
     out = Path(out)
     manifest = {"kind": "tune", "tuning": asdict(tuning), **manifest_of(spec, cluster),
                 "nominal": nominal}

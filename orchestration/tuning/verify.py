@@ -1,6 +1,6 @@
 """The verification of a tuning: the start gains and the tuned ones, side by side, on
 ``verify`` fresh sample plants that the search never flew (run numbers from
-tune.VERIFY_FIRST), written as verification.csv (a row a plant and gain set) and
+flying.VERIFY_FIRST), written as verification.csv (a row a plant and gain set) and
 verification.png (the objective's distribution, and the travel of the plant worst for the
 tuned gains under both)."""
 import csv
@@ -8,13 +8,13 @@ import math
 import os
 
 from .requirements import NUMERIC, scored
-from .tune import VERIFY_FIRST, fly_candidates, sample_plants
+from .flying import VERIFY_FIRST, centre_of, fly_candidates, sample_plants
 
 SETS = ("start", "tuned")
 
 
 def verified(client, search, tuning, ranges, best, out):
-    plants = sample_plants(tuning, ranges, VERIFY_FIRST, tuning.verify)
+    plants = sample_plants(tuning, ranges, VERIFY_FIRST, tuning.verify, centre_of(search.runs))
     gains = {"start": search.design.values(search.design.start()), "tuned": best.gains}
     results = fly_candidates(client, search.fmus, search.runs,
                              [search.values_of(gains[s]) for s in SETS], plants)
