@@ -21,8 +21,9 @@ regressor, so the filtered equation holds exactly, whatever the kernel. The kern
 difference of two smooth bumps (widths T and 3 T, equal areas): its zero DC gain removes
 the disturbances' bias and attenuates their slow sinusoids, which the controllers fight
 and which would otherwise correlate with the input and bias the gains (closed-loop
-identification's classic error). Measured on our plant: a plain low pass biases bN_e by
--10 %, the band-pass kernel by < 1 %.
+identification's classic error). Measured on our plant, bN_e: a plain low-pass bump (with
+a constant regressor) -2.6 % on this experiment and -12 % on a gentler one (reference
+filter tau 1 s), the band-pass kernel -0.7 % and -2.4 %.
 """
 import dataclasses
 import math
@@ -94,9 +95,11 @@ def identify(spec, warn=None):
     flight = dataclasses.replace(spec, mission=MISSION, stop_time=STOP_TIME,
                                  parameters=values, output_dir=None, record_every=1)
     done = run(flight, warn=warn, keep_rows=True, label="identification experiment")
-    if not done.result.completed:
-        raise HeliCosimError(f"the identification experiment failed at t = "
-                             f"{done.result.last_time:g} s: {done.result.error or 'stopped'}")
+    result = done.result
+    if not result.completed or result.ended is not None:    # (an FMU ending it early too)
+        why = result.error or (str(result.ended) if result.ended else "stopped")
+        raise HeliCosimError(f"identification: the experiment ended at t = "
+                             f"{result.last_time:g} s of {STOP_TIME:g} s: {why}")
     columns = {name: np.asarray(values, float) for name, values in done.rows.arrays().items()}
     needed = [feeds["Vf"], feeds["Vb"]] + [f"{PLANT}.{angle}" for angle in ANGLES]
     missing = [name for name in needed if name not in columns]
