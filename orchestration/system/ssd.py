@@ -38,10 +38,12 @@ The reader is in parts, one concern each: the archive's files (``ssd_archive``),
 checks every element goes through (``ssd_xml``), the elements and their flattening
 (``ssd_elements``), the parameter bindings (``ssd_bindings``); units, transformations and
 values (``ssd_units``) and solver annotations (``ssd_solvers``). This module joins them
-into one reader and gives its result, the ``Structure``.
+into one reader and gives its result, the ``Structure``; ``read_values`` reads a
+parameter set (.ssv) on its own, as a binding's is read.
 """
 import posixpath
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from .ssd_archive import Archive
 from .ssd_bindings import Bindings
@@ -140,3 +142,29 @@ def read_structure(source, ssd_name=None):
         raise SsdError(f"{archive.path.name}: no {ssd_name}; its SSD files: "
                        f"{', '.join(names) or 'none'}")
     return _Reader(archive, ssd_name).read()
+
+
+class _File:
+    """One file on disk as the reader's archive: a parameter set read on its own."""
+    zip = None
+
+    def __init__(self, path):
+        self.path = path
+
+    def read(self, name, where):
+        try:
+            return self.path.read_bytes()
+        except OSError as error:
+            raise SsdError(f"{where}: {error.strerror or error}") from None
+
+
+def read_values(path):
+    """{name: (value, unit or None)} of the SSP 1.0 or 2.0 parameter set (.ssv) at
+    ``path``, in the file's order, every element checked as a bound set's is
+    (``ssd_bindings``): one SsdError naming the file and the parameter."""
+    path = Path(path)
+    reader = _Reader(_File(path), path.name)
+    reader.units = {}
+    root = reader.parse(str(path), str(path), "ssv:ParameterSet")
+    values = reader.set_values(root, f"{path}: ParameterSet[{root.get('name')}]", "")
+    return {name: (value, unit) for name, (value, unit, *_) in values.items()}

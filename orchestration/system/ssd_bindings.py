@@ -36,7 +36,7 @@ class Bindings(XmlReader):
         else:
             pset = only(inline, "ssv:ParameterSet", f"{where}/ParameterValues")
             pw = f"{where}/ParameterValues"
-        values = self.parameter_set(pset, f"{pw}: ParameterSet[{pset.get('name')}]",
+        values = self.set_values(pset, f"{pw}: ParameterSet[{pset.get('name')}]",
                                     b.get("prefix", ""))
         mapping = b.find(q("ssd:ParameterMapping"))
         if mapping is not None:
@@ -122,7 +122,7 @@ class Bindings(XmlReader):
                 else:
                     yield from self.targets(("system", ref), rest, where, unit, units, own)
 
-    def parameter_set(self, pset, where, prefix):
+    def set_values(self, pset, where, prefix):
         """{prefixed name: (value, unit, units, None, where)} of an ssv:ParameterSet."""
         self.check(pset, where, TOP, ["ssv:Parameters", "ssv:Enumerations", "ssv:Units",
                                       "ssv:Annotations"])
