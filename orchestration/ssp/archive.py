@@ -28,6 +28,7 @@ from ..fmi.values import kind as value_kind, unsupported
 from ..fmi import bounded
 from ..system.ssd import SsdError, read_structure
 from ..system.system import System, SystemDescriptionError, connections_of
+from .parameter_set import element, value_element, xml
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -86,12 +87,7 @@ def _typed_value(parent, prefix, var, value):
     if kind == "Integer" and not -2**31 <= int(value) < 2**31:
         raise SystemDescriptionError(f"{var.name}: the {var.type} value {value} does not fit "
                                      "SSP 1.0's 32-bit ssv:Integer")
-    text = (("true" if value else "false") if kind == "Boolean"
-            else str(int(value)) if kind == "Integer"
-            else str(value) if kind == "String"
-            else (value.hex() if isinstance(value, bytes) else str(value)) if kind == "Binary"
-            else repr(float(value)))
-    return _sub(parent, f"{prefix}:{kind}", value=text)
+    return value_element(parent, prefix, kind, value)
 
 
 def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
@@ -163,19 +159,12 @@ def system_structure(system, sources, experiment, name=ARCHIVE_NAME):
 
 
 def parameter_values(system):
-    root = ET.Element(_q("ssv:ParameterSet"), version="1.0", name=ARCHIVE_NAME)
-    parameters = _sub(root, "ssv:Parameters")
-    for component, values in system.parameters.items():
-        md_vars = {v.name: v for v in system.description(component).modelVariables}
-        for name, value in values.items():
-            p = _sub(parameters, "ssv:Parameter", name=f"{component}.{name}")
-            _typed_value(p, "ssv", md_vars[name], value)
-    return root
-
-
-def _xml(root):
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    """The archive's ssv:ParameterSet of the system's values set, each typed by its
+    variable (a parameter set of our own, written as ``write`` writes one)."""
+    variables = {c: {v.name: v for v in system.description(c).modelVariables}
+                 for c in system.parameters}
+    return element(system.parameters, ARCHIVE_NAME,
+                   lambda p, c, name, value: _typed_value(p, "ssv", variables[c][name], value))
 
 
 def export_ssp(system, out_path, experiment):
@@ -196,9 +185,9 @@ def export_ssp(system, out_path, experiment):
         sources[component] = f"resources/{name}"
     partial = out_path.with_name(f".{out_path.name}.partial")
     with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", _xml(system_structure(system, sources, experiment)))
+        z.writestr("SystemStructure.ssd", xml(system_structure(system, sources, experiment)))
         if any(system.parameters.values()):
-            z.writestr(PARAMETERS, _xml(parameter_values(system)))
+            z.writestr(PARAMETERS, xml(parameter_values(system)))
         for component, path in system.components.items():
             z.write(path, sources[component])
     try:                                     # what we write, a strict reader must accept
