@@ -9,7 +9,7 @@ from dataclasses import dataclass, replace
 from ..errors import UsageError
 from ..master.interrupt import catching_sigint
 from ..running.run import checked
-from ..running.setup import Setup, prepared as set_up
+from ..running.setup import Setup, prepared as set_up, values_given
 from ..helicopter.runner import make_system, run_times
 from ..helicopter.spec import FlightSpec
 from .isolation import DEFAULT_RUN_TIMEOUT
@@ -50,7 +50,7 @@ def prepared(spec, cluster):
     if not cluster.run_timeout > 0:
         raise UsageError(f"--run-timeout must be positive, got {cluster.run_timeout:g}")
     checked(spec)
-    system = make_system(mission, spec.rcita is not False, spec.parameters, spec.replace,
+    system = make_system(mission, spec.rcita is not False, values_given(spec), spec.replace,
                          spec.native, spec.fmi_version, clocked=spec.clocked)
     set_up(system, spec, step)
     runs = Runs(replace(spec, mission=mission, stop_time=stop, step_size=step),

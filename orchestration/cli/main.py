@@ -20,7 +20,7 @@ from ..errors import HeliCosimError, UsageError, error_line, is_machine_fault
 from ..master.interrupt import catching_sigint
 from ..helicopter.spec import FlightSpec
 from ..helicopter.runner import make_system, run, run_times as _run_times
-from ..running.setup import archived
+from ..running.setup import archived, values_given
 from . import options
 from .specs import spec_of
 from ..version import __version__
@@ -142,7 +142,7 @@ def _cmd_export_ssp(args):
     if args.platforms != DEFAULT_PLATFORMS_TEXT and not args.native:
         raise UsageError("--platforms chooses the binaries of the native FMUs: give --native")
     spec = spec_of(args)
-    system = make_system(args.mission, not args.no_rcita, spec.parameters, spec.replace,
+    system = make_system(args.mission, not args.no_rcita, values_given(spec), spec.replace,
                          args.native, args.fmi_version, args.platforms if args.native else None,
                          clocked=args.clocked)
     if args.tick:

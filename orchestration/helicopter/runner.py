@@ -66,8 +66,9 @@ def opened_system(spec):
         label = (f"{mission} mission" + (", native FMUs" if spec.native else "")
                  + ("" if spec.fmi_version == 2 else f", FMI {spec.fmi_version}")
                  + (", clocked controllers" if spec.clocked else ""))
-        yield make_system(mission, rcita, spec.parameters, spec.replace, spec.native,
-                          spec.fmi_version, clocked=spec.clocked), mission, rcita, label, None
+        system = make_system(mission, rcita, setup.values_given(spec), spec.replace,
+                             spec.native, spec.fmi_version, clocked=spec.clocked)
+        yield system, mission, rcita, label, None
         return
     if spec.clocked:
         raise UsageError("--clocked flies our own controllers; an archive (--system) brings "
@@ -84,7 +85,7 @@ def opened_system(spec):
         setup.replaced(system, spec.replace)
         if spec.rcita is not None:
             system.set_parameter("position_ctrl", "rcita", spec.rcita)
-        setup.values_set(system, spec.parameters)
+        setup.values_set(system, setup.values_given(spec))
         mission = spec.mission or _mission_of(system, "square")
         rcita = system.parameters.get("position_ctrl", {}).get("rcita", True)
         yield (system, mission, rcita, f"{Path(spec.system).name}, {mission} mission",

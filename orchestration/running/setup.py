@@ -33,46 +33,73 @@ def replaced(system, replace):
         system.replace(component, path)
 
 
+@dataclass(frozen=True)
+class FromFile:
+    """A value that the spec's SSP parameter set gives, with its file, so that an error
+    names the file (``values_given``)."""
+    value: object
+    file: str
+
+
+def values_given(spec):
+    """The values a run of ``spec`` sets, {"component.variable": value}: those of its SSP
+    parameter set (``parameter_set``, an .ssv file; each a FromFile) first, then its own
+    (``parameters``, --set), which win over them."""
+    given = {}
+    if spec.parameter_set is not None:
+        from ..ssp.parameter_set import read
+        for component, variables in read(spec.parameter_set).items():
+            for variable, value in variables.items():
+                given[f"{component}.{variable}"] = FromFile(value, str(spec.parameter_set))
+    return {**given, **spec.parameters}
+
+
 def values_set(system, parameters):
     """Give the system the values of ``parameters`` ({"component.variable": value}; a
-    text as --set gives it, or a value, converted to the variable's type)."""
+    text as --set gives it, or a value, converted to the variable's type; a FromFile:
+    its error names the file)."""
     for name, value in parameters.items():
         component, variable = parameter_name(name)
+        where = f"--set {component}.{variable}"
+        if isinstance(value, FromFile):
+            where, value = f"{value.file}: {component}.{variable}", value.value
         if component not in system.components:
-            raise UsageError(f"--set {component}.{variable}: unknown component '{component}'; "
+            raise UsageError(f"{where}: unknown component '{component}'; "
                              f"the system has {', '.join(system.components)}"
                              f"{did_you_mean(component, system.components)}")
-        system.set_parameter(component, variable, typed(system, component, variable, value))
+        system.set_parameter(component, variable,
+                             typed(system, component, variable, value, where))
 
 
-def typed(system, component, variable, value):
+def typed(system, component, variable, value, where=None):
     """The value set converted to the variable's FMI type (values.from_text of its text:
     every FMI 2.0 and 3.0 type; an array's elements separated by spaces); a Clock's value
-    is its interval in seconds (fixed and tunable clocks: system.py)."""
-    text = value if isinstance(value, str) else str(value)
+    is its interval in seconds (fixed and tunable clocks: system.py). ``where``: what an
+    error names (default: the --set option)."""
+    where = where or f"--set {component}.{variable}"
+    text = value if isinstance(value, str) else value.hex() if isinstance(value, bytes) \
+        else str(value)
     md = system.description(component)
     var = next((v for v in md.modelVariables if v.name == variable), None)
     if var is None:
-        raise UsageError(f"--set {component}.{variable}: {component} has no variable "
-                         f"'{variable}'"
+        raise UsageError(f"{where}: {component} has no variable '{variable}'"
                          f"{did_you_mean(variable, [v.name for v in md.modelVariables])}")
     if var.type == "Clock":
         try:
             return float(text)
         except ValueError:
-            raise UsageError(f"--set {component}.{variable}={text}: a clock's value is its "
-                             "interval, in seconds") from None
+            raise UsageError(f"{where}={text}: a clock's value is its interval, in "
+                             "seconds") from None
     problem = values.unsupported(var)
     if problem:
-        raise UsageError(f"--set {component}.{variable}: {problem}")
+        raise UsageError(f"{where}: {problem}")
     try:
         return values.from_text(var, text)
     except ValueError as error:
         why = str(error)
         because = f" ({why})" if why and "invalid literal" not in why and \
             "could not convert" not in why and "non-hexadecimal" not in why else ""
-        raise UsageError(f"--set {component}.{variable}={text}: not a valid "
-                         f"{var.type} value{because}") from None
+        raise UsageError(f"{where}={text}: not a valid {var.type} value{because}") from None
 
 
 def prepared(system, spec, step, warn=None):

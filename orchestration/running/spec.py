@@ -81,6 +81,12 @@ class RunSpec:
                                    "ModelExchange, ScheduledExecution or any (default: the "
                                    "system description's, else any: co-simulation where "
                                    "offered); repeatable")
+    parameter_set: str = option(None, kinds.Path(), "an SSP parameter set (.ssv) whose "
+                                "values are set first (parameters override them)",
+                                group="setup", metavar="FILE.ssv",
+                                usage="set the values of an SSP 1.0 or 2.0 parameter set "
+                                "file (parameters named COMPONENT.VARIABLE) before --set's, "
+                                "which override them")
     parameters: dict = option(HELD, kinds.Table(), '"COMPONENT.VARIABLE" = VALUE: a '
                               "parameter or start value", cli="--set", group="setup",
                               metavar="COMPONENT.VARIABLE=VALUE", reads=texts.parameters,
