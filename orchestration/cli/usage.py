@@ -41,6 +41,9 @@ EXITS = {
               "was lost part way"},
     "steps": {0: "the campaign done", 1: "the Dask cluster lost part way (rows kept: "
               "`--resume`)"},
+    "tune": {0: "a candidate met the requirements: `tuned.ssv` written",
+             1: "none did (the nearest and why in `tuning.json`), or the Dask cluster lost "
+                "part way (generations kept: `--resume`)"},
     "cache": {0: "listed, pruned or cleared"},
     "latency": {0: "measured"},
     "compare": {0: "both runs completed", 1: "a run failed part way"},
