@@ -11,7 +11,7 @@ from .campaigns import _campaign_spec, _folder, _ours, _resumed
 
 class TuneResult:
     """``best``: the best gains {name: value} (None if none met the requirements);
-    ``report``: tuning.json's dict (every candidate, the verification); ``parameter_set``:
+    ``report``: tuning.json's dict (every candidate, the verification); ``tuned_ssv``:
     tuned.ssv's path (in output_dir; None without one); ``text``: what the command
     prints."""
 
@@ -19,7 +19,7 @@ class TuneResult:
         self.report, self.text, self.output_dir = done.report, done.text, output_dir
         feasible = done.best is not None and done.best.feasible
         self.best = dict(done.best.gains) if feasible else None
-        self.parameter_set = done.parameter_set if output_dir is not None else None
+        self.tuned_ssv = done.tuned_ssv if output_dir is not None else None
 
 
 def tune(mission=None, *, workers=None, scheduler=None, run_timeout=DEFAULT_RUN_TIMEOUT,
@@ -27,10 +27,13 @@ def tune(mission=None, *, workers=None, scheduler=None, run_timeout=DEFAULT_RUN_
     """Tune the controllers' gains as ``heli-cosim tune``: ``tuning`` a TuneSpec, or its
     keys among the keywords (plants, spread, vary, evaluations, population, optimizer,
     seed, tune, fix, bounds, ratio, separation, require, objective, identify, verify);
-    the other keywords and ``spec``: what every run flies (default the square mission);
+    the other keywords and ``spec``: what every run flies (default the square mission,
+    our native FMUs);
     on ``workers`` local processes or the Dask ``scheduler``. Returns a TuneResult."""
     from ..tuning.tune import tune as tuned
     own = {f.name for f in fields(TuneSpec)}
+    if spec is None:
+        options.setdefault("native", True)             # (our blocks native, as the command)
     keys = {k: options.pop(k) for k in list(options) if k in own}
     with _folder(output_dir) as out:
         flight = _campaign_spec(tune, spec, "square", mission, out, options)

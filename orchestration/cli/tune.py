@@ -40,15 +40,19 @@ def cmd_tune(args):
     spec, cluster = spec_of(args, {**OWN, **CLUSTER_KEYS}), cluster_of(args)
     tuning = tuning_of(args)
 
-    def progress(generation, total, best):
-        if sys.stderr.isatty():
-            shown = "none feasible" if not best.feasible else f"{best.objective:.5g}"
-            print(f"\rgeneration {generation}/{total}: best {shown}   ", end="",
-                  file=sys.stderr, flush=True)
+    bar = _bar(tuning.evaluations)
 
-    done = tune(spec.output_dir, tuning, spec, cluster, args.resume, progress)
-    if sys.stderr.isatty():
-        print(file=sys.stderr)
+    def progress(generation, total, best, candidates):
+        if bar is not None:
+            bar.update(candidates - bar.n)
+            bar.set_postfix_str("best: none feasible" if not best.feasible else
+                                f"best {tuning.objective} {best.objective:.5g}")
+
+    try:
+        done = tune(spec.output_dir, tuning, spec, cluster, args.resume, progress)
+    finally:
+        if bar is not None:
+            bar.close()
     report = done.report
     if report["interrupted"]:
         print(f"heli-cosim: tune interrupted by {report['interrupted']} after "
@@ -57,11 +61,18 @@ def cmd_tune(args):
         import signal
         return 128 + signal.Signals[report["interrupted"]]
     print(done.text)
-    if done.parameter_set is None:
+    if done.tuned_ssv is None:
         print("heli-cosim: no candidate met the requirements (the nearest: "
               f"{report['best']['reason']})", file=sys.stderr)
         return 1
     return 0
+
+
+def _bar(total):
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc="tune", unit="candidate")
 
 
 def add_parser(sub, add_run_options, add_fmi_version):
@@ -106,4 +117,7 @@ def add_parser(sub, add_run_options, add_fmi_version):
                    f"result is checked on, start and tuned gains side by side (default: "
                    f"{d.verify}; 0: none)")
     _common(t, add_run_options, add_fmi_version)
-    t.set_defaults(run=cmd_tune, mission="square")
+    t.add_argument("--python", dest="native", action="store_false",
+                   help="fly our Python FMUs instead of the native ones (tune's default: "
+                   "native, about 15x faster)")
+    t.set_defaults(run=cmd_tune, mission="square", native=True)

@@ -12,11 +12,11 @@ from .journal import plain
 @dataclass
 class Tuned:
     """A finished (or interrupted) tuning: ``report`` tuning.json's dict, ``best`` the
-    best candidate (a tune.Candidate), ``parameter_set`` tuned.ssv's path (None if no
+    best candidate (a tune.Candidate), ``tuned_ssv`` tuned.ssv's path (None if no
     candidate met the requirements), ``text`` what the command prints."""
     report: dict
     best: object
-    parameter_set: object
+    tuned_ssv: object
     text: str
 
 
@@ -46,7 +46,7 @@ def written(out, search, tuning, identified, verification, stopped, wall, resume
         "generations_resumed": resumed if resumed else 0,
         "runs": runs, "wall_time_s": wall,
         "runs_per_minute": 60 * runs / wall if wall else None,
-        "parameter_set": str(pset) if pset else None,
+        "tuned_ssv": str(pset) if pset else None,
     }
     (out / "tuning.json").write_text(json.dumps(plain(report), indent=2))
     _convergence(out / "convergence.png", search, tuning.objective)
@@ -85,8 +85,8 @@ def _text(report, tuning, out):
                      + (f" (x{v['worst_ratio']:.3f})" if v["worst_ratio"] is not None else "")
                      + f"; verdict ok {v['tuned']['verdict_ok']}/{v['plants']}, requirements "
                        f"{'met' if v['tuned']['feasible'] else 'missed: ' + v['tuned']['reason']}")
-    if report["parameter_set"]:
-        lines.append(f"tuned gains: {report['parameter_set']} (run --parameter-set)")
+    if report["tuned_ssv"]:
+        lines.append(f"tuned gains: {report['tuned_ssv']} (run --parameter-set)")
     lines.append(f"summary: {out / 'tuning.json'}, figure: {out / 'convergence.png'}"
                  + (f", verification: {out / 'verification.png'}" if v else ""))
     return "\n".join(lines)

@@ -186,8 +186,8 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
     """Search the controllers' gains of ``spec``'s system (a FlightSpec) on ``cluster``
     with ``tuning`` (a TuneSpec); writes into ``out`` tuning.jsonl (the journal; ``resume``
     goes on with it), tuned.ssv, tuning.json, convergence.png and the verification's
-    table and figure. ``progress(generation, generations, best)`` is told after each
-    generation. Returns a Tuned (report)."""
+    table and figure. ``progress(generation, generations, best, candidates)`` is told
+    after each generation. Returns a Tuned (report)."""
     from ..campaigns.cluster import dask_client
     tuning, spec, cluster = tuning or TuneSpec(), spec or FlightSpec(), cluster or Cluster()
     requirements, ranges, bounds = tuning.checked()
@@ -229,7 +229,7 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
                 optimizer.tell([p if p is not None else x for p, x in zip(points, asked)],
                                [c.score for c in found])
             if progress is not None:
-                progress(g + 1, generations, search.best())
+                progress(g + 1, generations, search.best(), len(search.candidates))
         verification = None
         best = search.best()
         if not stopped and best.feasible and tuning.verify:

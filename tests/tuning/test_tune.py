@@ -127,7 +127,7 @@ def test_the_api_tunes_as_the_command_does(tmp_path):
     result = heli_cosim.tune("hover", stop_time=40.0, native=True, plants=2, evaluations=5,
                              population=2, verify=0, workers=1, output_dir=tmp_path,
                              tune="k_t1 k_t2")
-    assert set(result.best) >= {"k_t1", "k_t2"} and result.parameter_set.exists()
+    assert set(result.best) >= {"k_t1", "k_t2"} and result.tuned_ssv.exists()
     assert len(result.report["candidates"]) == 5
     with pytest.raises(heli_cosim.HeliCosimError, match="--objective travel_peek_deg"):
         heli_cosim.tune("hover", objective="travel_peek_deg")
