@@ -210,7 +210,7 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
     search = Search(design, runs, fmus, plants, nominal, tuning.objective, requirements)
     optimizer = optimizer_of(tuning.optimizer, design.start(), tuning.seed, tuning.population)
     generations = 1 + math.ceil((tuning.evaluations - 1) / optimizer.population)
-    stopped = False
+    stopped, replayed = False, 0
     with catching_sigint() as interrupted, \
             dask_client(cluster.workers, cluster.scheduler, cluster.tls) as client:
         for g in range(generations):
@@ -218,6 +218,7 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
             points = asked if g == 0 else [design.repaired(x) for x in asked]
             if g < len(journal.generations):
                 found = _replayed(journal.generations[g], points, g)
+                replayed += 1
             else:
                 found = search.evaluate(client, g, points, interrupted)
                 if found is None:
@@ -236,7 +237,7 @@ def tune(out, tuning=None, spec=None, cluster=None, resume=False, progress=None)
             verification = verified(client, search, tuning, ranges, best, out)
     journal.close()
     return written(out, search, tuning, identified, verification, stopped,
-                   time.perf_counter() - began, resumed=len(journal.generations))
+                   time.perf_counter() - began, resumed=replayed)
 
 
 def _replayed(record, points, g):

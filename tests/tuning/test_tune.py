@@ -102,7 +102,7 @@ def test_a_tuning_killed_with_sigkill_resumes_to_the_uninterrupted_result(tmp_pa
     assert resumed.returncode == 0, err
     ours, theirs = (json.loads((tmp_path / d / "tuning.json").read_text())
                     for d in ("whole", "killed"))
-    assert theirs["generations_resumed"] >= kept
+    assert theirs["generations_resumed"] == kept and ours["generations_resumed"] == 0
     assert theirs["candidates"] == ours["candidates"]
     assert theirs["best"] == ours["best"] and theirs["verification"] == ours["verification"]
     assert (tmp_path / "killed" / "tuned.ssv").read_bytes() == \
