@@ -1,7 +1,9 @@
 """Benchmark: what ``heli-cosim tune`` gets and what it costs, on the 200 s square mission with
 native FMUs. Prints figures (and writes them as JSON with --json); asserts nothing.
 
-* paper: from the paper's gains, --spread 0.3, 20 sample plants, 200 evaluations: the tuned
+* paper: from the paper's gains, --spread 0.3, 20 sample plants, 200 evaluations, the
+  requirements REQUIRE (verdict ok; the elevation's and pitch's steady errors and the
+  saturation time no worse than the paper's gains give on the search's plants): the tuned
   gains' worst steady travel error over 50 fresh plants against the paper's (the
   verification), the requirements and verdicts there;
 * detuned: from every k at a third of the paper's and f_t, g_t halved: the worst case
@@ -27,6 +29,10 @@ PAPER_K = {"attitude_ctrl.k_e1": 2.79, "attitude_ctrl.k_e2": 2.38, "attitude_ctr
            "attitude_ctrl.k_p2": 31.9, "position_ctrl.k_t1": 0.496, "position_ctrl.k_t2": 0.33}
 DETUNED = {**{k: v / 3 for k, v in PAPER_K.items()}, "position_ctrl.f_t": 0.5,
            "position_ctrl.g_t": 0.1}
+# what the paper's gains meet on the search's plants, kept while the travel error is tuned:
+# the tuning must not buy its travel error with the other channels or with saturation
+REQUIRE = ["--require", "verdict==ok", "--require", "elevation_steady_max_deg<=0.2",
+           "--require", "pitch_steady_max_deg<=1", "--require", "saturation_time_s<=1"]
 OFF_RIG = {"plant.a1_e": 0.0472, "plant.a1_p": 0.267, "plant.b_t": 0.0454,
            "plant.a2_e": -0.1, "plant.a2_p": -0.046, "plant.a2_t": -0.012}
 
@@ -79,9 +85,9 @@ def main():
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
         if "paper" in cases:
-            found["paper"] = tune(folder / "paper", args)
+            found["paper"] = tune(folder / "paper", args, *REQUIRE)
         if "detuned" in cases:
-            found["detuned"] = tune(folder / "detuned", args, *sets(DETUNED))
+            found["detuned"] = tune(folder / "detuned", args, *sets(DETUNED), *REQUIRE)
             paper = found.get("paper", {}).get("verify_start_worst")
             if paper:
                 found["detuned"]["against_paper"] = found["detuned"]["verify_tuned_worst"] / paper
@@ -90,9 +96,9 @@ def main():
                                    "--require", "verdict==ok",
                                    "--require", "travel_steady_max_deg<=0.5")
         if "tpe" in cases:
-            found["tpe"] = tune(folder / "tpe", args, "--optimizer", "tpe")
+            found["tpe"] = tune(folder / "tpe", args, "--optimizer", "tpe", *REQUIRE)
         if "speed" in cases:
-            searched = tune(folder / "speed", args, "--verify", "0")
+            searched = tune(folder / "speed", args, "--verify", "0", *REQUIRE)
             _, wall = heli_cosim("montecarlo", "--native", "--workers", args.workers,
                                  "--runs", searched["runs"], "--out", folder / "mc")
             found["speed"] = {"tune_wall_s": searched["wall_s"], "runs": searched["runs"],
