@@ -12,8 +12,11 @@ def sample_plants(tuning, ranges, first, count, centre=None):
     """The values of sample plants ``first`` .. ``first + count - 1``: {component: {V: x}}.
     Plant i depends only on (seed, i): the search's are 0.., the verification's
     VERIFY_FIRST.., never the same. ``spread`` draws as montecarlo's, around ``centre``
-    (the plant's values the run sets, e.g. a plant 2x off) where it has the coefficient."""
+    (the plant's values the run sets, e.g. a plant 2x off) where it has the coefficient.
+    Without ``spread`` or ``ranges`` there is one plant, the system as it is."""
     from ..campaigns.worker import default_of
+    if not (tuning.spread or ranges):
+        count = min(count, 1)                  # no uncertainty: one plant, the nominal one
     plants = []
     for i in range(first, first + count):
         values = {}

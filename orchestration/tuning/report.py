@@ -63,7 +63,7 @@ def _candidate(c):
 
 def _text(report, tuning, out):
     best, start = report["best"], report["start"]
-    lines = [f"{len(report['candidates'])} candidates on {tuning.plants} sample plants "
+    lines = [f"{len(report['candidates'])} candidates on {len(report['plants'])} sample plants "
              f"({report['runs']} runs, {report['wall_time_s']:.1f} s), optimizer "
              f"{tuning.optimizer}, seed {tuning.seed}"]
     feasible = sum(c["feasible"] for c in report["candidates"])
