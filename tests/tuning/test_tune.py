@@ -67,7 +67,7 @@ def test_a_failed_run_is_an_infeasible_candidate_with_its_reason_and_the_search_
         capsys, tmp_path, failing_plant):
     code, text, err = cli(capsys, "tune", "--mission", "hover", "--stop-time", "40",
                           "--replace", f"plant={failing_plant}", "--spread", "0",
-                          "--plants", "2", "--evaluations", "5", "--population", "2",
+                          "--plants", "2", "--evaluations", "5", "--population", "2",  # (one plant: no spread)
                           "--workers", "2", "--out", tmp_path / "failing")
     assert code == 1
     assert err.strip().count("\n") == 0 and "no candidate met the requirements" in err
@@ -75,7 +75,7 @@ def test_a_failed_run_is_an_infeasible_candidate_with_its_reason_and_the_search_
     assert len(report["candidates"]) == 5                  # every evaluation flown
     for candidate in report["candidates"]:
         assert not candidate["feasible"]
-        assert "2 of 2 runs failed" in candidate["reason"] and "plant" in candidate["reason"]
+        assert "1 of 1 runs failed" in candidate["reason"] and "plant" in candidate["reason"]
     assert not (tmp_path / "failing" / "tuned.ssv").exists()
 
 
