@@ -12,6 +12,7 @@ import math
 import re
 from dataclasses import dataclass
 
+from ..analysis.verdict import PAPER_ENVELOPE, SATURATION_FRACTION, STEADY_LIMIT_DEG
 from ..campaigns.montecarlo import FIGURE_COLUMNS
 from ..errors import UsageError, did_you_mean
 
@@ -34,15 +35,39 @@ class Requirement:
         return f"{self.figure}{self.op}{self.bound:g}" if self.op != "==" else \
             f"{self.figure}=={self.bound}"
 
-    def shortfall(self, row):
-        """How far ``row`` misses (0: met); relative to the bound where it is a number."""
+    def shortfall(self, row, duration=None):
+        """How far ``row`` misses (0: met); relative to the bound where it is a number; a
+        verdict missed by 1 (degraded) or 10 (lost) plus how far the run is from the
+        verdict's criteria (verdict_distance), so that the search sees a slope."""
         value = row.get(self.figure)
         if self.op == "==":
-            return 0.0 if value == self.bound else 1.0
+            if value == self.bound:
+                return 0.0
+            return (10.0 if value == "lost" else 1.0) + verdict_distance(row, duration)
         if value is None or isinstance(value, str) or math.isnan(value):
             return 1.0                              # (a figure the run could not have)
         miss = value - self.bound if self.op == "<=" else self.bound - value
         return max(0.0, miss) / max(abs(self.bound), 1e-12) if miss > 0 else 0.0
+
+
+def verdict_distance(row, duration=None):
+    """The relative excess of a run's figures over the verdict's criteria for ``ok``
+    (analysis.verdict: the paper's envelope, the steady limit, the saturation fraction of
+    a run of ``duration`` seconds); 0 where they are within."""
+    excess = 0.0
+    for axis, (low, high) in PAPER_ENVELOPE.items():
+        lo, hi = row.get(f"{axis}_min_deg"), row.get(f"{axis}_max_deg")
+        if isinstance(lo, float) and lo == lo and lo < low:
+            excess += (low - lo) / abs(low)
+        if isinstance(hi, float) and hi == hi and hi > high:
+            excess += (hi - high) / high
+        steady = row.get(f"{axis}_steady_max_deg")
+        if isinstance(steady, float) and steady == steady and steady > STEADY_LIMIT_DEG:
+            excess += (steady - STEADY_LIMIT_DEG) / STEADY_LIMIT_DEG
+    saturated = row.get("saturation_time_s")
+    if duration and isinstance(saturated, float) and saturated == saturated:
+        excess += max(0.0, saturated / duration - SATURATION_FRACTION) / SATURATION_FRACTION
+    return excess
 
 
 def requirement_of(text):
@@ -93,8 +118,9 @@ class Score:
 WORSE_IS_LOWER = {"travel_min_deg", "elevation_min_deg"}
 
 
-def scored(rows, objective, requirements):
-    """The Score of one candidate's runs (``rows``: one a sample plant)."""
+def scored(rows, objective, requirements, duration=None):
+    """The Score of one candidate's runs (``rows``: one a sample plant, each of
+    ``duration`` seconds)."""
     failed = [r for r in rows if r.get("status") != "completed"]
     worst = {}
     for figure in NUMERIC:
@@ -106,7 +132,8 @@ def scored(rows, objective, requirements):
     if failed:
         reasons.append(f"{len(failed)} of {len(rows)} runs failed: {failed[0].get('error')}")
     for requirement in requirements:
-        misses = [requirement.shortfall(r) for r in rows if r.get("status") == "completed"]
+        misses = [requirement.shortfall(r, duration) for r in rows
+                  if r.get("status") == "completed"]
         missed = [m for m in misses if m > 0]
         if missed:
             shortfall += sum(missed)

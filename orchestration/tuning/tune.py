@@ -173,7 +173,8 @@ class Search:
                 continue
             point, g, results = next(flown)
             s = scored([r[0] if r else {"status": "failed", "error": "not run"}
-                        for r in results], self.objective, self.requirements)
+                        for r in results], self.objective, self.requirements,
+                       self.runs.stop_time)
             out.append(Candidate(generation, i, list(map(float, point)), g, s.score,
                                  s.objective, s.feasible, s.reason, s.worst))
         return out

@@ -21,7 +21,7 @@ def verified(client, search, tuning, ranges, best, out):
     report, table = {"plants": len(plants), "first_plant": VERIFY_FIRST}, []
     for name, flown in zip(SETS, results):
         rows = [r[0] if r else {"status": "failed", "error": "not run"} for r in flown]
-        s = scored(rows, search.objective, search.requirements)
+        s = scored(rows, search.objective, search.requirements, search.runs.stop_time)
         report[name] = {"worst": s.objective, "feasible": s.feasible, "reason": s.reason,
                         "verdict_ok": sum(r.get("verdict") == "ok" for r in rows),
                         "completed": sum(r.get("status") == "completed" for r in rows),
