@@ -67,24 +67,13 @@
 #include "bridge.h"
 #include "python_host.h"
 #include "uri.h"               /* (../forward) */
+#include "fmi2_calls.h"
 
-/* -- pythonfmu's binary: the FMI functions we forward to --------------------------------- */
+/* -- pythonfmu's binary: the FMI functions we forward to (passthrough.h) ------------------ */
 
-#define FMI2_FUNCTIONS(X) \
-    X(Instantiate) X(FreeInstance) X(SetDebugLogging) X(SetupExperiment) \
-    X(EnterInitializationMode) X(ExitInitializationMode) X(Terminate) X(Reset) \
-    X(GetReal) X(GetInteger) X(GetBoolean) X(GetString) \
-    X(SetReal) X(SetInteger) X(SetBoolean) X(SetString) \
-    X(GetFMUstate) X(SetFMUstate) X(FreeFMUstate) X(SerializedFMUstateSize) \
-    X(SerializeFMUstate) X(DeSerializeFMUstate) X(GetDirectionalDerivative) \
-    X(SetRealInputDerivatives) X(GetRealOutputDerivatives) X(DoStep) X(CancelStep) \
-    X(GetStatus) X(GetRealStatus) X(GetIntegerStatus) X(GetBooleanStatus) X(GetStringStatus)
-
-static struct {
-#define FIELD(name) fmi2##name##TYPE *name;
-    FMI2_FUNCTIONS(FIELD)
-#undef FIELD
-} inner;
+#define STANDARD fmi2
+#define INNER_FUNCTIONS(X) FMI2_OWN(X) FMI2_PASS(X)
+#include "passthrough.h"
 
 static void report(const fmi2CallbackFunctions *cb, fmi2String instance, const char *fmt, ...)
 {
@@ -97,16 +86,6 @@ static void report(const fmi2CallbackFunctions *cb, fmi2String instance, const c
         cb->logger(cb->componentEnvironment, instance, fmi2Error, "logStatusError", "%s", text);
     else
         fprintf(stderr, "%s: %s\n", instance ? instance : "FMU", text);
-}
-
-static int load_functions(void *handle, const char *path, char *error, size_t size)
-{
-#define LOAD(name) \
-    if (!(*(void **)&inner.name = dlsym(handle, "fmi2" #name))) { \
-        snprintf(error, size, "%s has no fmi2" #name, path); return 0; }
-    FMI2_FUNCTIONS(LOAD)
-#undef LOAD
-    return 1;
 }
 
 /* -- the FMI 2.0 functions ----------------------------------------------------------------- */
@@ -234,13 +213,6 @@ static fmi2Status instance_status(fmi2Status status)
     return status == fmi2Fatal ? fmi2Error : status;
 }
 
-#define FORWARD(name, params, args) \
-    fmi2Status fmi2##name params { \
-        if (!c) return fmi2Error; \
-        host_attach_thread(); \
-        return instance_status(inner.name args); \
-    }
-
 /* -- the fast path: every communication point ------------------------------------------------ */
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean np)
@@ -329,11 +301,8 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boo
     return instance_status(inner.GetBooleanStatus(instance->inner, k, v));
 }
 
-/* -- everything else: pythonfmu's binary --------------------------------------------------- */
+/* -- everything else: pythonfmu's binary (../forward/fmi2_calls.h) ------------------------ */
 
-FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real start,
-                          fmi2Boolean sd, fmi2Real stop), (INNER(c), td, tol, start, sd, stop))
-FORWARD(EnterInitializationMode, (fmi2Component c), (INNER(c)))
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     if (!c) return fmi2Error;
@@ -342,42 +311,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     ((Instance *)c)->event_mode = status == fmi2OK;   /* (model exchange: event mode) */
     return status;
 }
-FORWARD(Terminate, (fmi2Component c), (INNER(c)))
-FORWARD(GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
-        (INNER(c), vr, n, v))
-FORWARD(GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
-        (INNER(c), vr, n, v))
-FORWARD(GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
-        (INNER(c), vr, n, v))
-FORWARD(SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                     const fmi2Integer v[]), (INNER(c), vr, n, v))
-FORWARD(SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                     const fmi2Boolean v[]), (INNER(c), vr, n, v))
-FORWARD(SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                    const fmi2String v[]), (INNER(c), vr, n, v))
-FORWARD(GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (INNER(c), s))
-FORWARD(SetFMUstate, (fmi2Component c, fmi2FMUstate s), (INNER(c), s))
-FORWARD(FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (INNER(c), s))
-FORWARD(SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size),
-        (INNER(c), s, size))
-FORWARD(SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),
-        (INNER(c), s, b, size))
-FORWARD(DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s),
-        (INNER(c), b, size, s))
-FORWARD(GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                   const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
-                                   fmi2Real dz[]), (INNER(c), u, nu, z, nz, dv, dz))
-FORWARD(SetRealInputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                  const fmi2Integer o[], const fmi2Real v[]),
-        (INNER(c), vr, n, o, v))
-FORWARD(GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                   const fmi2Integer o[], fmi2Real v[]), (INNER(c), vr, n, o, v))
-FORWARD(CancelStep, (fmi2Component c), (INNER(c)))
-FORWARD(GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (INNER(c), k, v))
-FORWARD(GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v),
-        (INNER(c), k, v))
-FORWARD(GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v),
-        (INNER(c), k, v))
+
+FMI2_PASS(PASS)
 
 /* -- model exchange: the slave's exchange_* methods through the fast path ------------------ */
 

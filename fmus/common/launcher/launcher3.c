@@ -32,45 +32,13 @@
 #include "bridge.h"
 #include "python_host.h"
 #include "uri.h"               /* (../forward) */
+#include "fmi3_calls.h"
 
-/* -- pythonfmu3's binary: the FMI functions we forward to ---------------------------------- */
+/* -- pythonfmu3's binary: the FMI functions we forward to (passthrough.h) ----------------- */
 
-#define FMI3_FUNCTIONS(X) \
-    X(InstantiateCoSimulation) X(InstantiateModelExchange) X(FreeInstance) X(SetDebugLogging) \
-    X(EnterInitializationMode) X(ExitInitializationMode) X(EnterEventMode) X(Terminate) \
-    X(Reset) X(GetFloat32) X(GetFloat64) X(GetInt8) X(GetUInt8) X(GetInt16) X(GetUInt16) \
-    X(GetInt32) X(GetUInt32) X(GetInt64) X(GetUInt64) X(GetBoolean) X(GetString) \
-    X(GetBinary) X(GetClock) X(SetFloat32) X(SetFloat64) X(SetInt8) X(SetUInt8) \
-    X(SetInt16) X(SetUInt16) X(SetInt32) X(SetUInt32) X(SetInt64) X(SetUInt64) \
-    X(SetBoolean) X(SetString) X(SetBinary) X(SetClock) \
-    X(GetNumberOfVariableDependencies) X(GetVariableDependencies) X(GetFMUState) \
-    X(SetFMUState) X(FreeFMUState) X(SerializedFMUStateSize) X(SerializeFMUState) \
-    X(DeserializeFMUState) X(GetDirectionalDerivative) X(GetAdjointDerivative) \
-    X(EnterConfigurationMode) X(ExitConfigurationMode) X(GetIntervalDecimal) \
-    X(GetIntervalFraction) X(GetShiftDecimal) X(GetShiftFraction) X(SetIntervalDecimal) \
-    X(SetIntervalFraction) X(SetShiftDecimal) X(SetShiftFraction) \
-    X(EvaluateDiscreteStates) X(UpdateDiscreteStates) X(EnterContinuousTimeMode) \
-    X(CompletedIntegratorStep) X(SetTime) X(SetContinuousStates) \
-    X(GetContinuousStateDerivatives) X(GetEventIndicators) X(GetContinuousStates) \
-    X(GetNominalsOfContinuousStates) X(GetNumberOfEventIndicators) \
-    X(GetNumberOfContinuousStates) X(EnterStepMode) X(GetOutputDerivatives) X(DoStep) \
-    X(ActivateModelPartition)
-
-static struct {
-#define FIELD(name) fmi3##name##TYPE *name;
-    FMI3_FUNCTIONS(FIELD)
-#undef FIELD
-} inner;
-
-static int load_functions(void *handle, const char *path, char *error, size_t size)
-{
-#define LOAD(name) \
-    if (!(*(void **)&inner.name = dlsym(handle, "fmi3" #name))) { \
-        snprintf(error, size, "%s has no fmi3" #name, path); return 0; }
-    FMI3_FUNCTIONS(LOAD)
-#undef LOAD
-    return 1;
-}
+#define STANDARD fmi3
+#define INNER_FUNCTIONS(X) FMI3_ALL(X)
+#include "passthrough.h"
 
 static void report(fmi3InstanceEnvironment env, fmi3LogMessageCallback log, fmi3String name,
                    const char *fmt, ...)
@@ -262,13 +230,6 @@ static fmi3Status instance_status(fmi3Status status)
     return status == fmi3Fatal ? fmi3Error : status;
 }
 
-#define FORWARD(name, params, args) \
-    fmi3Status fmi3##name params { \
-        if (!c) return fmi3Error; \
-        host_attach_thread(); \
-        return instance_status(inner.name args); \
-    }
-
 /* pythonfmu3 does not tell its slave which interface it was made for, and would serve a
  * model-exchange call on a co-simulation instance (and the other way round): refused
  * here, with a message. */
@@ -282,18 +243,11 @@ static int of_interface(fmi3Instance c, const char *call, int exchange)
     return 0;
 }
 
-#define FORWARD_EXCHANGE(name, params, args) \
-    fmi3Status fmi3##name params { \
-        if (!c || !of_interface(c, "fmi3" #name, 1)) return fmi3Error; \
-        host_attach_thread(); \
-        return instance_status(inner.name args); \
-    }
+#define PASS_EXCHANGE(name, params, args) \
+    PASS_IF(of_interface(c, QUOTE(STD(name)), 1), name, params, args)
 
-/* -- every other function: pythonfmu3's binary (the list of fmi3FunctionTypes.h) ---------- */
+/* -- every other function: pythonfmu3's binary (the tables of ../forward/fmi3_calls.h) ---- */
 
-FORWARD(EnterInitializationMode, (fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64
-        tolerance, fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime),
-        (INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime))
 /* Model exchange's modes, which pythonfmu3 does not pass on to its slave, are kept here:
  * the event update is refused outside event mode. */
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c)
@@ -340,161 +294,9 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needUpdate,
                                                       valuesChanged, nextEventTimeDefined,
                                                       nextEventTime));
 }
-FORWARD(Terminate, (fmi3Instance c), (INNER(c)))
-FORWARD(GetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Int8 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetUInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3UInt8 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Int16 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetUInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3UInt16 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Int32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetUInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3UInt32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Int64 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetUInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3UInt64 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetBoolean, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Boolean values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetString, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3String values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(GetBinary, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues), (INNER(c),
-        valueReferences, nValueReferences, valueSizes, values, nValues))
-FORWARD(GetClock, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Clock values[]), (INNER(c), valueReferences, nValueReferences, values))
-FORWARD(SetFloat32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Float32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Int8 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetUInt8, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3UInt8 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Int16 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetUInt16, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3UInt16 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Int32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetUInt32, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3UInt32 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Int64 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetUInt64, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3UInt64 values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetBoolean, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Boolean values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetString, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3String values[], size_t nValues), (INNER(c), valueReferences,
-        nValueReferences, values, nValues))
-FORWARD(SetBinary, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const size_t valueSizes[], const fmi3Binary values[], size_t
-        nValues), (INNER(c), valueReferences, nValueReferences, valueSizes, values, nValues))
-FORWARD(SetClock, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Clock values[]), (INNER(c), valueReferences, nValueReferences,
-        values))
-FORWARD(GetNumberOfVariableDependencies, (fmi3Instance c, fmi3ValueReference valueReference,
-        size_t* nDependencies), (INNER(c), valueReference, nDependencies))
-FORWARD(GetVariableDependencies, (fmi3Instance c, fmi3ValueReference dependent, size_t
-        elementIndicesOfDependent[], fmi3ValueReference independents[], size_t
-        elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[], size_t
-        nDependencies), (INNER(c), dependent, elementIndicesOfDependent, independents,
-        elementIndicesOfIndependents, dependencyKinds, nDependencies))
-FORWARD(GetFMUState, (fmi3Instance c, fmi3FMUState* FMUState), (INNER(c), FMUState))
-FORWARD(SetFMUState, (fmi3Instance c, fmi3FMUState FMUState), (INNER(c), FMUState))
-FORWARD(FreeFMUState, (fmi3Instance c, fmi3FMUState* FMUState), (INNER(c), FMUState))
-FORWARD(SerializedFMUStateSize, (fmi3Instance c, fmi3FMUState FMUState, size_t* size), (INNER(c),
-        FMUState, size))
-FORWARD(SerializeFMUState, (fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[],
-        size_t size), (INNER(c), FMUState, serializedState, size))
-FORWARD(DeserializeFMUState, (fmi3Instance c, const fmi3Byte serializedState[], size_t size,
-        fmi3FMUState* FMUState), (INNER(c), serializedState, size, FMUState))
-FORWARD(GetDirectionalDerivative, (fmi3Instance c, const fmi3ValueReference unknowns[], size_t
-        nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64
-        seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity), (INNER(c), unknowns,
-        nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity, nSensitivity))
-FORWARD(GetAdjointDerivative, (fmi3Instance c, const fmi3ValueReference unknowns[], size_t
-        nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64
-        seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity), (INNER(c), unknowns,
-        nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity, nSensitivity))
-FORWARD(EnterConfigurationMode, (fmi3Instance c), (INNER(c)))
-FORWARD(ExitConfigurationMode, (fmi3Instance c), (INNER(c)))
-FORWARD(GetIntervalDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[],
-        size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]),
-        (INNER(c), valueReferences, nValueReferences, intervals, qualifiers))
-FORWARD(GetIntervalFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[],
-        size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-        fmi3IntervalQualifier qualifiers[]), (INNER(c), valueReferences, nValueReferences, counters,
-        resolutions, qualifiers))
-FORWARD(GetShiftDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3Float64 shifts[]), (INNER(c), valueReferences, nValueReferences,
-        shifts))
-FORWARD(GetShiftFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]), (INNER(c),
-        valueReferences, nValueReferences, counters, resolutions))
-FORWARD(SetIntervalDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[],
-        size_t nValueReferences, const fmi3Float64 intervals[]), (INNER(c), valueReferences,
-        nValueReferences, intervals))
-FORWARD(SetIntervalFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[],
-        size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]),
-        (INNER(c), valueReferences, nValueReferences, counters, resolutions))
-FORWARD(SetShiftDecimal, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3Float64 shifts[]), (INNER(c), valueReferences, nValueReferences,
-        shifts))
-FORWARD(SetShiftFraction, (fmi3Instance c, const fmi3ValueReference valueReferences[], size_t
-        nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]), (INNER(c),
-        valueReferences, nValueReferences, counters, resolutions))
-FORWARD(EvaluateDiscreteStates, (fmi3Instance c), (INNER(c)))
-FORWARD_EXCHANGE(CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean
-        noSetFMUStatePriorToCurrentPoint, fmi3Boolean* enterEventMode, fmi3Boolean*
-        terminateSimulation), (INNER(c), noSetFMUStatePriorToCurrentPoint, enterEventMode,
-        terminateSimulation))
-FORWARD_EXCHANGE(SetTime, (fmi3Instance c, fmi3Float64 time), (INNER(c), time))
-FORWARD_EXCHANGE(SetContinuousStates, (fmi3Instance c, const fmi3Float64 continuousStates[], size_t
-        nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
-FORWARD_EXCHANGE(GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 derivatives[], size_t
-        nContinuousStates), (INNER(c), derivatives, nContinuousStates))
-FORWARD_EXCHANGE(GetEventIndicators, (fmi3Instance c, fmi3Float64 eventIndicators[], size_t
-        nEventIndicators), (INNER(c), eventIndicators, nEventIndicators))
-FORWARD_EXCHANGE(GetContinuousStates, (fmi3Instance c, fmi3Float64 continuousStates[], size_t
-        nContinuousStates), (INNER(c), continuousStates, nContinuousStates))
-FORWARD_EXCHANGE(GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 nominals[], size_t
-        nContinuousStates), (INNER(c), nominals, nContinuousStates))
-FORWARD(GetNumberOfEventIndicators, (fmi3Instance c, size_t* nEventIndicators), (INNER(c),
-        nEventIndicators))
-FORWARD(GetNumberOfContinuousStates, (fmi3Instance c, size_t* nContinuousStates), (INNER(c),
-        nContinuousStates))
-FORWARD(EnterStepMode, (fmi3Instance c), (INNER(c)))
-FORWARD(GetOutputDerivatives, (fmi3Instance c, const fmi3ValueReference valueReferences[],
-        size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t
-        nValues), (INNER(c), valueReferences, nValueReferences, orders, values, nValues))
-FORWARD(ActivateModelPartition, (fmi3Instance c, fmi3ValueReference clockReference,
-        fmi3Float64 activationTime), (INNER(c), clockReference, activationTime))
+
+FMI3_PASS(PASS)
+FMI3_PASS_EXCHANGE(PASS_EXCHANGE)
 
 /* -- the fast path: every communication point ------------------------------------------------ */
 
