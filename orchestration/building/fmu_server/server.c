@@ -30,21 +30,28 @@ static void *symbol(Library l, const char *name) { return dlsym(l, name); }
 #include "process.h"               /* (fmus/common/forward) */
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
+#include "fmi2_calls.h"             /* (fmus/common/forward) */
+#include "fmi3_calls.h"
 
 static Library library;
 static void *instance;                  /* the FMU's fmi2Component / fmi3Instance */
 static Wire logs;                       /* this call's log entries */
 static uint32_t log_count;
 
-static void *fn(const char *name)
-{
-    void *f = symbol(library, name);
-    return f;
-}
+/* The FMU's functions, resolved once (main), named by the lists of fmi2_calls.h and
+ * fmi3_calls.h: F2_<name> and F3_<name> index them and their names. */
+#define ID2(name, params, args) F2_##name,
+#define ID3(name, params, args) F3_##name,
+typedef enum { F_NONE, FMI2_ALL(ID2) FMI3_ALL(ID3) F_COUNT } Function;
+#define NAME2(name, params, args) "fmi2" #name,
+#define NAME3(name, params, args) "fmi3" #name,
+static const char *const NAMES[F_COUNT] = {"", FMI2_ALL(NAME2) FMI3_ALL(NAME3)};
+static void *resolved[F_COUNT];
+#define fn(function) resolved[function]
 
-#define CALL(type, name, ...) \
-    do { type f_ = (type)fn(name); \
-         status = f_ ? f_(__VA_ARGS__) : missing(name); } while (0)
+#define CALL(type, function, ...) \
+    do { type f_ = (type)fn(function); \
+         status = f_ ? f_(__VA_ARGS__) : missing(NAMES[function]); } while (0)
 
 static int missing(const char *name)
 {
@@ -119,10 +126,10 @@ static char *windows_location(const char *location, int uri)
 typedef int (*Values2)(void *, const unsigned *, size_t, void *);
 typedef int (*Values3)(void *, const unsigned *, size_t, void *, size_t);
 typedef int (*Binaries3)(void *, const unsigned *, size_t, size_t *, void *, size_t);
-typedef int Caller(const char *function, const unsigned *vr, size_t nvr, void *values,
+typedef int Caller(Function function, const unsigned *vr, size_t nvr, void *values,
                    size_t n);
 
-static int values2(const char *function, const unsigned *vr, size_t nvr, void *values,
+static int values2(Function function, const unsigned *vr, size_t nvr, void *values,
                    size_t n)
 {
     int status;
@@ -131,7 +138,7 @@ static int values2(const char *function, const unsigned *vr, size_t nvr, void *v
     return status;
 }
 
-static int values3(const char *function, const unsigned *vr, size_t nvr, void *values,
+static int values3(Function function, const unsigned *vr, size_t nvr, void *values,
                    size_t n)
 {
     int status;
@@ -140,14 +147,14 @@ static int values3(const char *function, const unsigned *vr, size_t nvr, void *v
 }
 
 /* What a request's op runs: its handler, given the FMU function it calls. */
-typedef int Handler(const char *function, Wire *in, Wire *res);
+typedef int Handler(Function function, Wire *in, Wire *res);
 typedef struct {
     Handler *run;
-    const char *function;
+    Function function;
 } Entry;
 /* What differs between FMI 2.0 and FMI 3.0 here, chosen once (main). */
 typedef struct {
-    const char *const *get, *const *set;        /* by value type (protocol.h T_*) */
+    const Function *get, *set;                  /* by value type (protocol.h T_*) */
     Caller *values;
     const Entry *ops;                           /* by op (protocol.h OP_*) */
 } Standard;
@@ -166,12 +173,12 @@ static unsigned *values_head(Wire *in, uint32_t *type, uint32_t *nvr, size_t *n)
 }
 
 /* OP_GET: u32 type, u32 nvr, vr..., u64 nValues -> the values */
-static int get_values(const char *unused, Wire *in, Wire *res)
+static int get_values(Function unused, Wire *in, Wire *res)
 {
     uint32_t type, nvr;
     size_t n;
     unsigned *vr = values_head(in, &type, &nvr, &n);
-    const char *function = type < T_COUNT ? standard->get[type] : NULL;
+    Function function = type < T_COUNT ? standard->get[type] : F_NONE;
     int status;
     (void)unused;
     if (!function || in->failed || !vr) { free(vr); return missing("(a getter of that type)"); }
@@ -203,12 +210,12 @@ static int get_values(const char *unused, Wire *in, Wire *res)
 }
 
 /* OP_SET: u32 type, u32 nvr, vr..., u64 nValues, the values */
-static int set_values(const char *unused, Wire *in, Wire *res)
+static int set_values(Function unused, Wire *in, Wire *res)
 {
     uint32_t type, nvr;
     size_t n;
     unsigned *vr = values_head(in, &type, &nvr, &n);
-    const char *function = type < T_COUNT ? standard->set[type] : NULL;
+    Function function = type < T_COUNT ? standard->set[type] : F_NONE;
     int status;
     (void)unused; (void)res;
     if (!function || in->failed || !vr) { free(vr); return missing("(a setter of that type)"); }
@@ -247,7 +254,7 @@ static int set_values(const char *unused, Wire *in, Wire *res)
 /* A list of doubles the FMU fills (ME: derivatives, event indicators, states, nominals). */
 typedef int (*Doubles)(void *, double *, size_t);
 
-static int get_doubles(const char *function, Wire *in, Wire *res)
+static int get_doubles(Function function, Wire *in, Wire *res)
 {
     size_t n = (size_t)get_u64(in);
     double *x = calloc(n ? n : 1, sizeof *x);
@@ -286,7 +293,7 @@ static int instantiated(Instantiation *a)
     return instance ? 0 : 3;
 }
 
-static int instantiate2(const char *function, Wire *in, Wire *res)
+static int instantiate2(Function function, Wire *in, Wire *res)
 {
     static fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
     Instantiation a;
@@ -298,31 +305,31 @@ static int instantiate2(const char *function, Wire *in, Wire *res)
     return instantiated(&a);
 }
 
-static int instantiate3(const char *function, Wire *in, Wire *res)
+static int instantiate3(Function function, Wire *in, Wire *res)
 {
     Instantiation a;
     (void)function; (void)res;
     read_instantiation(in, &a, 0);               /* (FMI 3.0's is a path) */
     if (a.kind == 0) {
         fmi3InstantiateModelExchangeTYPE *f =
-            (fmi3InstantiateModelExchangeTYPE *)fn("fmi3InstantiateModelExchange");
+            (fmi3InstantiateModelExchangeTYPE *)fn(F3_InstantiateModelExchange);
         instance = f ? f(a.name, a.token, a.where, a.visible, a.logging, NULL, logger3) : NULL;
     } else {
         fmi3InstantiateCoSimulationTYPE *f =
-            (fmi3InstantiateCoSimulationTYPE *)fn("fmi3InstantiateCoSimulation");
+            (fmi3InstantiateCoSimulationTYPE *)fn(F3_InstantiateCoSimulation);
         instance = f ? f(a.name, a.token, a.where, a.visible, a.logging, a.event_mode,
                          a.early_return, NULL, 0, NULL, logger3, NULL) : NULL;
     }
     return instantiated(&a);
 }
 
-static int nothing(const char *function, Wire *in, Wire *res)
+static int nothing(Function function, Wire *in, Wire *res)
 {
     (void)function; (void)in; (void)res;
     return 0;
 }
 
-static int free_instance(const char *function, Wire *in, Wire *res)
+static int free_instance(Function function, Wire *in, Wire *res)
 {
     void (*f)(void *) = (void (*)(void *))fn(function);
     (void)in; (void)res;
@@ -333,7 +340,7 @@ static int free_instance(const char *function, Wire *in, Wire *res)
 
 typedef int (*Plain)(void *);
 
-static int plain(const char *function, Wire *in, Wire *res)
+static int plain(Function function, Wire *in, Wire *res)
 {
     int status;
     (void)in; (void)res;
@@ -343,7 +350,7 @@ static int plain(const char *function, Wire *in, Wire *res)
 
 /* OP_SET_DEBUG_LOGGING: u32 on, u32 n, str categories... (each standard's own types) */
 #define DEBUG_LOGGING(handler, TYPE, Boolean) \
-    static int handler(const char *function, Wire *in, Wire *res) \
+    static int handler(Function function, Wire *in, Wire *res) \
     { \
         uint32_t on = get_u32(in), n = get_u32(in); \
         char **kept = calloc(n ? n : 1, sizeof *kept); \
@@ -360,7 +367,7 @@ DEBUG_LOGGING(debug_logging3, fmi3SetDebugLoggingTYPE, fmi3Boolean)
 
 /* FMI 2.0's fmi2SetupExperiment and FMI 3.0's fmi3EnterInitializationMode: u32 tolerance
  * defined, f64 tolerance, f64 start, u32 stop defined, f64 stop */
-static int setup_experiment(const char *function, Wire *in, Wire *res)
+static int setup_experiment(Function function, Wire *in, Wire *res)
 {
     uint32_t tol_defined = get_u32(in);
     double tol = get_f64(in), start = get_f64(in);
@@ -373,7 +380,7 @@ static int setup_experiment(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int enter_initialization3(const char *function, Wire *in, Wire *res)
+static int enter_initialization3(Function function, Wire *in, Wire *res)
 {
     uint32_t tol_defined = get_u32(in);
     double tol = get_f64(in), start = get_f64(in);
@@ -391,13 +398,13 @@ static int enter_initialization3(const char *function, Wire *in, Wire *res)
 static int prefetched(int status, uint32_t prefetch, Wire *in, Wire *res)
 {
     if (prefetch) {
-        int got = status <= 1 ? get_values(NULL, in, res) : 3;
+        int got = status <= 1 ? get_values(F_NONE, in, res) : 3;
         put_i32(res, got);
     }
     return status;
 }
 
-static int do_step2(const char *function, Wire *in, Wire *res)
+static int do_step2(Function function, Wire *in, Wire *res)
 {
     double t = get_f64(in), h = get_f64(in);
     uint32_t no_set_prior = get_u32(in), prefetch = get_u32(in);
@@ -406,7 +413,7 @@ static int do_step2(const char *function, Wire *in, Wire *res)
     return prefetched(status, prefetch, in, res);
 }
 
-static int do_step3(const char *function, Wire *in, Wire *res)
+static int do_step3(Function function, Wire *in, Wire *res)
 {
     double t = get_f64(in), h = get_f64(in);
     uint32_t no_set_prior = get_u32(in), prefetch = get_u32(in);
@@ -421,7 +428,7 @@ static int do_step3(const char *function, Wire *in, Wire *res)
 }
 
 /* FMU states travel as the server's pointers (u64); both standards' calls have one shape */
-static int get_state(const char *function, Wire *in, Wire *res)
+static int get_state(Function function, Wire *in, Wire *res)
 {
     void *state = NULL;
     int status;
@@ -431,7 +438,7 @@ static int get_state(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int set_state(const char *function, Wire *in, Wire *res)
+static int set_state(Function function, Wire *in, Wire *res)
 {
     void *state = (void *)(uintptr_t)get_u64(in);
     int status;
@@ -440,7 +447,7 @@ static int set_state(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int free_state(const char *function, Wire *in, Wire *res)
+static int free_state(Function function, Wire *in, Wire *res)
 {
     void *state = (void *)(uintptr_t)get_u64(in);
     int status;
@@ -449,7 +456,7 @@ static int free_state(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int serialized_size(const char *function, Wire *in, Wire *res)
+static int serialized_size(Function function, Wire *in, Wire *res)
 {
     void *state = (void *)(uintptr_t)get_u64(in);
     size_t size = 0;
@@ -459,7 +466,7 @@ static int serialized_size(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int serialize(const char *function, Wire *in, Wire *res)
+static int serialize(Function function, Wire *in, Wire *res)
 {
     void *state = (void *)(uintptr_t)get_u64(in);
     size_t size = (size_t)get_u64(in);
@@ -471,7 +478,7 @@ static int serialize(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int deserialize(const char *function, Wire *in, Wire *res)
+static int deserialize(Function function, Wire *in, Wire *res)
 {
     size_t size = (size_t)get_u64(in);
     const void *bytes = take(in, size);
@@ -512,7 +519,7 @@ static int derivative_done(Derivative *d, int status, Wire *res)
     return status;
 }
 
-static int directional2(const char *function, Wire *in, Wire *res)
+static int directional2(Function function, Wire *in, Wire *res)
 {
     Derivative d;
     int status;
@@ -522,7 +529,7 @@ static int directional2(const char *function, Wire *in, Wire *res)
     return derivative_done(&d, status, res);
 }
 
-static int directional3(const char *function, Wire *in, Wire *res)
+static int directional3(Function function, Wire *in, Wire *res)
 {
     Derivative d;
     int status;
@@ -534,7 +541,7 @@ static int directional3(const char *function, Wire *in, Wire *res)
 
 /* OP_UPDATE_DISCRETE_STATES -> u32 needed, terminate, nominals changed, values changed,
  * next time defined, f64 next time (FMI 2.0's fmi2EventInfo, FMI 3.0's arguments) */
-static int new_discrete_states2(const char *function, Wire *in, Wire *res)
+static int new_discrete_states2(Function function, Wire *in, Wire *res)
 {
     fmi2EventInfo info = {0};
     int status;
@@ -549,7 +556,7 @@ static int new_discrete_states2(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int update_discrete_states3(const char *function, Wire *in, Wire *res)
+static int update_discrete_states3(Function function, Wire *in, Wire *res)
 {
     fmi3Boolean needed = 0, terminate = 0, nominals = 0, values = 0, defined = 0;
     fmi3Float64 next = 0;
@@ -564,7 +571,7 @@ static int update_discrete_states3(const char *function, Wire *in, Wire *res)
 
 /* OP_COMPLETED_INTEGRATOR_STEP: u32 no set prior -> u32 enter event mode, u32 terminate */
 #define COMPLETED_STEP(handler, TYPE, Boolean) \
-    static int handler(const char *function, Wire *in, Wire *res) \
+    static int handler(Function function, Wire *in, Wire *res) \
     { \
         uint32_t no_set_prior = get_u32(in); \
         Boolean event = 0, terminate = 0; \
@@ -576,7 +583,7 @@ static int update_discrete_states3(const char *function, Wire *in, Wire *res)
 COMPLETED_STEP(completed_step2, fmi2CompletedIntegratorStepTYPE, fmi2Boolean)
 COMPLETED_STEP(completed_step3, fmi3CompletedIntegratorStepTYPE, fmi3Boolean)
 
-static int set_time(const char *function, Wire *in, Wire *res)
+static int set_time(Function function, Wire *in, Wire *res)
 {
     double t = get_f64(in);
     int status;
@@ -585,7 +592,7 @@ static int set_time(const char *function, Wire *in, Wire *res)
     return status;
 }
 
-static int set_states(const char *function, Wire *in, Wire *res)
+static int set_states(Function function, Wire *in, Wire *res)
 {
     size_t n = (size_t)get_u64(in);
     double *x = calloc(n ? n : 1, sizeof *x);
@@ -598,22 +605,22 @@ static int set_states(const char *function, Wire *in, Wire *res)
 }
 
 /* OP_COUNT_OF (FMI 3.0's fmi3GetNumberOf...): u32 what [, u32 vr] -> u64 count */
-static int count_of(const char *function, Wire *in, Wire *res)
+static int count_of(Function function, Wire *in, Wire *res)
 {
     uint32_t what = get_u32(in);
     size_t n = 0;
     int status;
     (void)function;
     if (what == COUNT_EVENT_INDICATORS)
-        CALL(fmi3GetNumberOfEventIndicatorsTYPE *, "fmi3GetNumberOfEventIndicators",
+        CALL(fmi3GetNumberOfEventIndicatorsTYPE *, F3_GetNumberOfEventIndicators,
              instance, &n);
     else if (what == COUNT_CONTINUOUS_STATES)
-        CALL(fmi3GetNumberOfContinuousStatesTYPE *, "fmi3GetNumberOfContinuousStates",
+        CALL(fmi3GetNumberOfContinuousStatesTYPE *, F3_GetNumberOfContinuousStates,
              instance, &n);
     else {
         unsigned vr = get_u32(in);
         CALL(fmi3GetNumberOfVariableDependenciesTYPE *,
-             "fmi3GetNumberOfVariableDependencies", instance, vr, &n);
+             F3_GetNumberOfVariableDependencies, instance, vr, &n);
     }
     put_u64(res, n);
     return status;
@@ -621,26 +628,26 @@ static int count_of(const char *function, Wire *in, Wire *res)
 
 /* OP_GET_STATUS (FMI 2.0 co-simulation): u32 which (0 status, 1 real, 2 integer,
  * 3 boolean, 4 string), u32 kind */
-static int get_status(const char *function, Wire *in, Wire *res)
+static int get_status(Function function, Wire *in, Wire *res)
 {
     uint32_t which = get_u32(in), kind = get_u32(in);
-    static const char *const names[] = {"fmi2GetStatus", "fmi2GetRealStatus",
-                                        "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
-                                        "fmi2GetStringStatus"};
+    static const Function functions[] = {F2_GetStatus, F2_GetRealStatus,
+                                        F2_GetIntegerStatus, F2_GetBooleanStatus,
+                                        F2_GetStringStatus};
     int status;
     (void)function;
     if (which > 4) return missing("(a status of that kind)");
     if (which == 1) {
         double v = 0;
-        CALL(fmi2GetRealStatusTYPE *, names[1], instance, (fmi2StatusKind)kind, &v);
+        CALL(fmi2GetRealStatusTYPE *, functions[1], instance, (fmi2StatusKind)kind, &v);
         put_f64(res, v);
     } else if (which == 4) {
         const char *v = NULL;
-        CALL(fmi2GetStringStatusTYPE *, names[4], instance, (fmi2StatusKind)kind, &v);
+        CALL(fmi2GetStringStatusTYPE *, functions[4], instance, (fmi2StatusKind)kind, &v);
         put_str(res, v);
     } else {
         int v = 0;
-        CALL(fmi2GetIntegerStatusTYPE *, names[which], instance, (fmi2StatusKind)kind, &v);
+        CALL(fmi2GetIntegerStatusTYPE *, functions[which], instance, (fmi2StatusKind)kind, &v);
         put_i32(res, v);
     }
     return status;
@@ -648,93 +655,93 @@ static int get_status(const char *function, Wire *in, Wire *res)
 
 /* -- the tables: each op's handler and the function it calls, per standard ---------------- */
 
-static const char *const GET2[T_COUNT] = {
-    [T_FLOAT64] = "fmi2GetReal", [T_INT32] = "fmi2GetInteger", [T_BOOL32] = "fmi2GetBoolean",
-    [T_STRING] = "fmi2GetString"};
-static const char *const SET2[T_COUNT] = {
-    [T_FLOAT64] = "fmi2SetReal", [T_INT32] = "fmi2SetInteger", [T_BOOL32] = "fmi2SetBoolean",
-    [T_STRING] = "fmi2SetString"};
-#define VALUE_NAMES3(verb) { \
-    [T_FLOAT64] = "fmi3" verb "Float64", [T_FLOAT32] = "fmi3" verb "Float32", \
-    [T_INT8] = "fmi3" verb "Int8", [T_UINT8] = "fmi3" verb "UInt8", \
-    [T_INT16] = "fmi3" verb "Int16", [T_UINT16] = "fmi3" verb "UInt16", \
-    [T_INT32] = "fmi3" verb "Int32", [T_UINT32] = "fmi3" verb "UInt32", \
-    [T_INT64] = "fmi3" verb "Int64", [T_UINT64] = "fmi3" verb "UInt64", \
-    [T_BOOL8] = "fmi3" verb "Boolean", [T_STRING] = "fmi3" verb "String", \
-    [T_BINARY] = "fmi3" verb "Binary"}
-static const char *const GET3[T_COUNT] = VALUE_NAMES3("Get");
-static const char *const SET3[T_COUNT] = VALUE_NAMES3("Set");
+static const Function GET2[T_COUNT] = {
+    [T_FLOAT64] = F2_GetReal, [T_INT32] = F2_GetInteger, [T_BOOL32] = F2_GetBoolean,
+    [T_STRING] = F2_GetString};
+static const Function SET2[T_COUNT] = {
+    [T_FLOAT64] = F2_SetReal, [T_INT32] = F2_SetInteger, [T_BOOL32] = F2_SetBoolean,
+    [T_STRING] = F2_SetString};
+#define VALUE_IDS3(verb) { \
+    [T_FLOAT64] = F3_##verb##Float64, [T_FLOAT32] = F3_##verb##Float32, \
+    [T_INT8] = F3_##verb##Int8, [T_UINT8] = F3_##verb##UInt8, \
+    [T_INT16] = F3_##verb##Int16, [T_UINT16] = F3_##verb##UInt16, \
+    [T_INT32] = F3_##verb##Int32, [T_UINT32] = F3_##verb##UInt32, \
+    [T_INT64] = F3_##verb##Int64, [T_UINT64] = F3_##verb##UInt64, \
+    [T_BOOL8] = F3_##verb##Boolean, [T_STRING] = F3_##verb##String, \
+    [T_BINARY] = F3_##verb##Binary}
+static const Function GET3[T_COUNT] = VALUE_IDS3(Get);
+static const Function SET3[T_COUNT] = VALUE_IDS3(Set);
 
 #define OP_LIMIT (OP_NOTHING + 1)
 
 static const Entry OPS2[OP_LIMIT] = {
-    [OP_INSTANTIATE] = {instantiate2, "fmi2Instantiate"},
-    [OP_FREE] = {free_instance, "fmi2FreeInstance"},
-    [OP_SET_DEBUG_LOGGING] = {debug_logging2, "fmi2SetDebugLogging"},
-    [OP_SETUP_EXPERIMENT] = {setup_experiment, "fmi2SetupExperiment"},
-    [OP_ENTER_INITIALIZATION] = {plain, "fmi2EnterInitializationMode"},
-    [OP_EXIT_INITIALIZATION] = {plain, "fmi2ExitInitializationMode"},
-    [OP_TERMINATE] = {plain, "fmi2Terminate"},
-    [OP_RESET] = {plain, "fmi2Reset"},
-    [OP_GET] = {get_values, NULL},
-    [OP_SET] = {set_values, NULL},
-    [OP_DO_STEP] = {do_step2, "fmi2DoStep"},
-    [OP_CANCEL_STEP] = {plain, "fmi2CancelStep"},
-    [OP_GET_STATE] = {get_state, "fmi2GetFMUstate"},
-    [OP_SET_STATE] = {set_state, "fmi2SetFMUstate"},
-    [OP_FREE_STATE] = {free_state, "fmi2FreeFMUstate"},
-    [OP_SERIALIZED_SIZE] = {serialized_size, "fmi2SerializedFMUstateSize"},
-    [OP_SERIALIZE] = {serialize, "fmi2SerializeFMUstate"},
-    [OP_DESERIALIZE] = {deserialize, "fmi2DeSerializeFMUstate"},
-    [OP_DIRECTIONAL_DERIVATIVE] = {directional2, "fmi2GetDirectionalDerivative"},
-    [OP_ENTER_EVENT_MODE] = {plain, "fmi2EnterEventMode"},
-    [OP_UPDATE_DISCRETE_STATES] = {new_discrete_states2, "fmi2NewDiscreteStates"},
-    [OP_ENTER_CONTINUOUS_TIME_MODE] = {plain, "fmi2EnterContinuousTimeMode"},
-    [OP_COMPLETED_INTEGRATOR_STEP] = {completed_step2, "fmi2CompletedIntegratorStep"},
-    [OP_SET_TIME] = {set_time, "fmi2SetTime"},
-    [OP_SET_CONTINUOUS_STATES] = {set_states, "fmi2SetContinuousStates"},
-    [OP_GET_DERIVATIVES] = {get_doubles, "fmi2GetDerivatives"},
-    [OP_GET_EVENT_INDICATORS] = {get_doubles, "fmi2GetEventIndicators"},
-    [OP_GET_CONTINUOUS_STATES] = {get_doubles, "fmi2GetContinuousStates"},
-    [OP_GET_NOMINALS] = {get_doubles, "fmi2GetNominalsOfContinuousStates"},
-    [OP_GET_STATUS] = {get_status, NULL},
-    [OP_COUNT_OF] = {count_of, NULL},          /* (as it always was: fmi3 names) */
-    [OP_NOTHING] = {nothing, NULL},
+    [OP_INSTANTIATE] = {instantiate2, F2_Instantiate},
+    [OP_FREE] = {free_instance, F2_FreeInstance},
+    [OP_SET_DEBUG_LOGGING] = {debug_logging2, F2_SetDebugLogging},
+    [OP_SETUP_EXPERIMENT] = {setup_experiment, F2_SetupExperiment},
+    [OP_ENTER_INITIALIZATION] = {plain, F2_EnterInitializationMode},
+    [OP_EXIT_INITIALIZATION] = {plain, F2_ExitInitializationMode},
+    [OP_TERMINATE] = {plain, F2_Terminate},
+    [OP_RESET] = {plain, F2_Reset},
+    [OP_GET] = {get_values, F_NONE},
+    [OP_SET] = {set_values, F_NONE},
+    [OP_DO_STEP] = {do_step2, F2_DoStep},
+    [OP_CANCEL_STEP] = {plain, F2_CancelStep},
+    [OP_GET_STATE] = {get_state, F2_GetFMUstate},
+    [OP_SET_STATE] = {set_state, F2_SetFMUstate},
+    [OP_FREE_STATE] = {free_state, F2_FreeFMUstate},
+    [OP_SERIALIZED_SIZE] = {serialized_size, F2_SerializedFMUstateSize},
+    [OP_SERIALIZE] = {serialize, F2_SerializeFMUstate},
+    [OP_DESERIALIZE] = {deserialize, F2_DeSerializeFMUstate},
+    [OP_DIRECTIONAL_DERIVATIVE] = {directional2, F2_GetDirectionalDerivative},
+    [OP_ENTER_EVENT_MODE] = {plain, F2_EnterEventMode},
+    [OP_UPDATE_DISCRETE_STATES] = {new_discrete_states2, F2_NewDiscreteStates},
+    [OP_ENTER_CONTINUOUS_TIME_MODE] = {plain, F2_EnterContinuousTimeMode},
+    [OP_COMPLETED_INTEGRATOR_STEP] = {completed_step2, F2_CompletedIntegratorStep},
+    [OP_SET_TIME] = {set_time, F2_SetTime},
+    [OP_SET_CONTINUOUS_STATES] = {set_states, F2_SetContinuousStates},
+    [OP_GET_DERIVATIVES] = {get_doubles, F2_GetDerivatives},
+    [OP_GET_EVENT_INDICATORS] = {get_doubles, F2_GetEventIndicators},
+    [OP_GET_CONTINUOUS_STATES] = {get_doubles, F2_GetContinuousStates},
+    [OP_GET_NOMINALS] = {get_doubles, F2_GetNominalsOfContinuousStates},
+    [OP_GET_STATUS] = {get_status, F_NONE},
+    [OP_COUNT_OF] = {count_of, F_NONE},          /* (as it always was: fmi3 names) */
+    [OP_NOTHING] = {nothing, F_NONE},
 };
 
 static const Entry OPS3[OP_LIMIT] = {
-    [OP_INSTANTIATE] = {instantiate3, NULL},
-    [OP_FREE] = {free_instance, "fmi3FreeInstance"},
-    [OP_SET_DEBUG_LOGGING] = {debug_logging3, "fmi3SetDebugLogging"},
-    [OP_SETUP_EXPERIMENT] = {setup_experiment, "fmi2SetupExperiment"},   /* (never sent) */
-    [OP_ENTER_INITIALIZATION] = {enter_initialization3, "fmi3EnterInitializationMode"},
-    [OP_EXIT_INITIALIZATION] = {plain, "fmi3ExitInitializationMode"},
-    [OP_TERMINATE] = {plain, "fmi3Terminate"},
-    [OP_RESET] = {plain, "fmi3Reset"},
-    [OP_GET] = {get_values, NULL},
-    [OP_SET] = {set_values, NULL},
-    [OP_DO_STEP] = {do_step3, "fmi3DoStep"},
-    [OP_GET_STATE] = {get_state, "fmi3GetFMUState"},
-    [OP_SET_STATE] = {set_state, "fmi3SetFMUState"},
-    [OP_FREE_STATE] = {free_state, "fmi3FreeFMUState"},
-    [OP_SERIALIZED_SIZE] = {serialized_size, "fmi3SerializedFMUStateSize"},
-    [OP_SERIALIZE] = {serialize, "fmi3SerializeFMUState"},
-    [OP_DESERIALIZE] = {deserialize, "fmi3DeserializeFMUState"},
-    [OP_DIRECTIONAL_DERIVATIVE] = {directional3, "fmi3GetDirectionalDerivative"},
-    [OP_ENTER_EVENT_MODE] = {plain, "fmi3EnterEventMode"},
-    [OP_UPDATE_DISCRETE_STATES] = {update_discrete_states3, "fmi3UpdateDiscreteStates"},
-    [OP_ENTER_CONTINUOUS_TIME_MODE] = {plain, "fmi3EnterContinuousTimeMode"},
-    [OP_COMPLETED_INTEGRATOR_STEP] = {completed_step3, "fmi3CompletedIntegratorStep"},
-    [OP_SET_TIME] = {set_time, "fmi3SetTime"},
-    [OP_SET_CONTINUOUS_STATES] = {set_states, "fmi3SetContinuousStates"},
-    [OP_GET_DERIVATIVES] = {get_doubles, "fmi3GetContinuousStateDerivatives"},
-    [OP_GET_EVENT_INDICATORS] = {get_doubles, "fmi3GetEventIndicators"},
-    [OP_GET_CONTINUOUS_STATES] = {get_doubles, "fmi3GetContinuousStates"},
-    [OP_GET_NOMINALS] = {get_doubles, "fmi3GetNominalsOfContinuousStates"},
-    [OP_GET_STATUS] = {get_status, NULL},      /* (as it always was: fmi2 names) */
-    [OP_ENTER_STEP_MODE] = {plain, "fmi3EnterStepMode"},
-    [OP_COUNT_OF] = {count_of, NULL},
-    [OP_NOTHING] = {nothing, NULL},
+    [OP_INSTANTIATE] = {instantiate3, F_NONE},
+    [OP_FREE] = {free_instance, F3_FreeInstance},
+    [OP_SET_DEBUG_LOGGING] = {debug_logging3, F3_SetDebugLogging},
+    [OP_SETUP_EXPERIMENT] = {setup_experiment, F2_SetupExperiment},   /* (never sent) */
+    [OP_ENTER_INITIALIZATION] = {enter_initialization3, F3_EnterInitializationMode},
+    [OP_EXIT_INITIALIZATION] = {plain, F3_ExitInitializationMode},
+    [OP_TERMINATE] = {plain, F3_Terminate},
+    [OP_RESET] = {plain, F3_Reset},
+    [OP_GET] = {get_values, F_NONE},
+    [OP_SET] = {set_values, F_NONE},
+    [OP_DO_STEP] = {do_step3, F3_DoStep},
+    [OP_GET_STATE] = {get_state, F3_GetFMUState},
+    [OP_SET_STATE] = {set_state, F3_SetFMUState},
+    [OP_FREE_STATE] = {free_state, F3_FreeFMUState},
+    [OP_SERIALIZED_SIZE] = {serialized_size, F3_SerializedFMUStateSize},
+    [OP_SERIALIZE] = {serialize, F3_SerializeFMUState},
+    [OP_DESERIALIZE] = {deserialize, F3_DeserializeFMUState},
+    [OP_DIRECTIONAL_DERIVATIVE] = {directional3, F3_GetDirectionalDerivative},
+    [OP_ENTER_EVENT_MODE] = {plain, F3_EnterEventMode},
+    [OP_UPDATE_DISCRETE_STATES] = {update_discrete_states3, F3_UpdateDiscreteStates},
+    [OP_ENTER_CONTINUOUS_TIME_MODE] = {plain, F3_EnterContinuousTimeMode},
+    [OP_COMPLETED_INTEGRATOR_STEP] = {completed_step3, F3_CompletedIntegratorStep},
+    [OP_SET_TIME] = {set_time, F3_SetTime},
+    [OP_SET_CONTINUOUS_STATES] = {set_states, F3_SetContinuousStates},
+    [OP_GET_DERIVATIVES] = {get_doubles, F3_GetContinuousStateDerivatives},
+    [OP_GET_EVENT_INDICATORS] = {get_doubles, F3_GetEventIndicators},
+    [OP_GET_CONTINUOUS_STATES] = {get_doubles, F3_GetContinuousStates},
+    [OP_GET_NOMINALS] = {get_doubles, F3_GetNominalsOfContinuousStates},
+    [OP_GET_STATUS] = {get_status, F_NONE},      /* (as it always was: fmi2 names) */
+    [OP_ENTER_STEP_MODE] = {plain, F3_EnterStepMode},
+    [OP_COUNT_OF] = {count_of, F_NONE},
+    [OP_NOTHING] = {nothing, F_NONE},
 };
 
 static const Standard FMI2 = {GET2, SET2, values2, OPS2};
@@ -833,6 +840,7 @@ int main(int argc, char **argv)
 #endif
         return 3;
     }
+    for (int f = 1; f < F_COUNT; f++) resolved[f] = symbol(library, NAMES[f]);
     int shared = map_channel();
     char hello = shared ? 'C' : 'P';          /* tells the proxy which way frames go */
     if (!forward_write_all(out_fd, &hello, 1)) return 0;
