@@ -1,6 +1,7 @@
 /* The FMI 3.0 API of the proxy (proxy.c): every function of fmi3Functions.h; clocks,
  * intervals, shifts, model partitions and configuration mode answer fmi3Error (the master
  * refuses FMUs with clocks before it loads them). */
+#include "fmi3_calls.h"       /* (fmus/common/forward) */
 #define P ((Proxy *)c)
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -137,13 +138,14 @@ fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n
     return call(P, "fmi3SetBinary");
 }
 
-#define NOT_FORWARDED(what) \
-    return failed(P, "%s is not forwarded to an FMU in a process of its own", what)
-
-fmi3Status fmi3GetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Clock v[])
-{ (void)vr; (void)n; (void)v; NOT_FORWARDED("fmi3GetClock"); }
-fmi3Status fmi3SetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Clock v[])
-{ (void)vr; (void)n; (void)v; NOT_FORWARDED("fmi3SetClock"); }
+/* What is not forwarded (fmi3_calls.h's FMI3_PASS_EXTRA): fmi3Error, with a message. */
+static void unused(fmi3Instance c, ...) { (void)c; }
+#define NOT_FORWARDED(name, params, args) \
+    fmi3Status fmi3##name params { \
+        unused args; \
+        return failed(P, "%s is not forwarded to an FMU in a process of its own", "fmi3" #name); \
+    }
+FMI3_PASS_EXTRA(NOT_FORWARDED)
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance c, fmi3ValueReference vr, size_t *n)
 {
@@ -155,11 +157,6 @@ fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance c, fmi3ValueReferenc
     if (s <= fmi3Warning) *n = (size_t)get_u64(&P->rep);
     return s;
 }
-fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference dependent,
-                                       size_t e1[], fmi3ValueReference independents[],
-                                       size_t e2[], fmi3DependencyKind kinds[], size_t n)
-{ (void)dependent; (void)e1; (void)independents; (void)e2; (void)kinds; (void)n;
-  NOT_FORWARDED("fmi3GetVariableDependencies"); }
 
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *state)
 {
@@ -189,40 +186,6 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference
                                         const fmi3Float64 seed[], size_t nseed,
                                         fmi3Float64 sens[], size_t nsens)
 { return directional(P, "fmi3GetDirectionalDerivative", u, nu, k, nk, seed, nseed, sens, nsens); }
-fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference u[], size_t nu,
-                                    const fmi3ValueReference k[], size_t nk,
-                                    const fmi3Float64 seed[], size_t nseed,
-                                    fmi3Float64 sens[], size_t nsens)
-{ (void)u; (void)nu; (void)k; (void)nk; (void)seed; (void)nseed; (void)sens; (void)nsens;
-  NOT_FORWARDED("fmi3GetAdjointDerivative"); }
-
-fmi3Status fmi3EnterConfigurationMode(fmi3Instance c) { NOT_FORWARDED("fmi3EnterConfigurationMode"); }
-fmi3Status fmi3ExitConfigurationMode(fmi3Instance c) { NOT_FORWARDED("fmi3ExitConfigurationMode"); }
-
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                  fmi3Float64 v[], fmi3IntervalQualifier q[])
-{ (void)vr; (void)n; (void)v; (void)q; NOT_FORWARDED("fmi3GetIntervalDecimal"); }
-fmi3Status fmi3GetIntervalFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                   fmi3UInt64 a[], fmi3UInt64 b[], fmi3IntervalQualifier q[])
-{ (void)vr; (void)n; (void)a; (void)b; (void)q; NOT_FORWARDED("fmi3GetIntervalFraction"); }
-fmi3Status fmi3GetShiftDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[])
-{ (void)vr; (void)n; (void)v; NOT_FORWARDED("fmi3GetShiftDecimal"); }
-fmi3Status fmi3GetShiftFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                fmi3UInt64 a[], fmi3UInt64 b[])
-{ (void)vr; (void)n; (void)a; (void)b; NOT_FORWARDED("fmi3GetShiftFraction"); }
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                  const fmi3Float64 v[])
-{ (void)vr; (void)n; (void)v; NOT_FORWARDED("fmi3SetIntervalDecimal"); }
-fmi3Status fmi3SetIntervalFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                   const fmi3UInt64 a[], const fmi3UInt64 b[])
-{ (void)vr; (void)n; (void)a; (void)b; NOT_FORWARDED("fmi3SetIntervalFraction"); }
-fmi3Status fmi3SetShiftDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                               const fmi3Float64 v[])
-{ (void)vr; (void)n; (void)v; NOT_FORWARDED("fmi3SetShiftDecimal"); }
-fmi3Status fmi3SetShiftFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                const fmi3UInt64 a[], const fmi3UInt64 b[])
-{ (void)vr; (void)n; (void)a; (void)b; NOT_FORWARDED("fmi3SetShiftFraction"); }
-fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) { NOT_FORWARDED("fmi3EvaluateDiscreteStates"); }
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needed, fmi3Boolean *terminate,
                                     fmi3Boolean *nominals, fmi3Boolean *values,
@@ -273,10 +236,6 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n)
 { return count_of(c, COUNT_CONTINUOUS_STATES, "fmi3GetNumberOfContinuousStates", n); }
 
 fmi3Status fmi3EnterStepMode(fmi3Instance c) { return plain(P, OP_ENTER_STEP_MODE, "fmi3EnterStepMode"); }
-fmi3Status fmi3GetOutputDerivatives(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
-                                    const fmi3Int32 orders[], fmi3Float64 values[], size_t n)
-{ (void)vr; (void)nvr; (void)orders; (void)values; (void)n;
-  NOT_FORWARDED("fmi3GetOutputDerivatives"); }
 
 fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean no_set_prior,
                       fmi3Boolean *event, fmi3Boolean *terminate, fmi3Boolean *early,
@@ -291,8 +250,5 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
     if (last) *last = at;
     return s;
 }
-
-fmi3Status fmi3ActivateModelPartition(fmi3Instance c, fmi3ValueReference clock, fmi3Float64 t)
-{ (void)clock; (void)t; NOT_FORWARDED("fmi3ActivateModelPartition"); }
 
 #undef P
