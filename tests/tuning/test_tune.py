@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -61,6 +62,30 @@ def test_on_a_plant_off_the_paper_rig_tune_finds_gains_that_meet_what_the_paper_
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["tracking"]["verdict"] == "ok"
     assert summary["errors_deg"]["travel"]["steady_max"] <= 0.5
+
+
+def test_on_a_plant_of_another_make_tune_identifies_it_and_finds_gains_that_track(
+        capsys, tmp_path):
+    """tests/fmus/lagged_plant.py (plain pythonfmu: other coefficients, motor lags, coarser
+    encoders), on which the paper's gains are degraded: --identify gets its input gains
+    within 10 % and the search gains for which it tracks (verdict ok)."""
+    from pythonfmu import FmuBuilder
+    plant = FmuBuilder.build_FMU(Path(__file__).parents[1] / "fmus" / "lagged_plant.py",
+                                 dest=tmp_path)
+    out = tmp_path / "lagged"
+    code, text, err = cli(capsys, "tune", "--replace", f"plant={plant}", "--identify",
+                          "--spread", "0", "--mission", "square", "--stop-time", "100",
+                          "--evaluations", "19", "--population", "6", "--verify", "0",
+                          "--workers", "2", "--out", out)
+    print(text, err)
+    assert code == 0, err
+    report = json.loads((out / "tuning.json").read_text())
+    true = {"b_e_nom": 0.12, "b_p_nom": 0.42, "b_t_nom": 0.07}   # (lagged_plant.PARAMETERS)
+    for name, value in true.items():
+        assert abs(report["nominal"][name] / value - 1) < 0.10, (name, report["nominal"])
+    assert not report["start"]["feasible"] and "verdict==ok" in report["start"]["reason"]
+    assert report["best"]["feasible"]
+    assert report["best"]["gains"] != report["start"]["gains"]
 
 
 def test_a_failed_run_is_an_infeasible_candidate_with_its_reason_and_the_search_goes_on(
