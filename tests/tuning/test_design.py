@@ -10,7 +10,7 @@ from heli_cosim.errors import UsageError
 from heli_cosim.tuning.design import GAINS, OWNER, design_of, parse_bounds
 from heli_cosim.tuning.journal import TuneJournal
 from heli_cosim.tuning.requirements import INFEASIBLE, requirement_of, scored
-from heli_cosim.tuning.search import CmaEs
+from heli_cosim.tuning.search import CmaEs, Tpe, optimizer_of
 
 PAPER = {name: default_of(OWNER[name], name) for name in GAINS}
 
@@ -122,3 +122,22 @@ def test_the_journal_keeps_whole_generations_and_refuses_other_settings(tmp_path
     assert all(json.loads(line) for line in path.read_text().splitlines())
     with pytest.raises(UsageError, match="a tuning of other settings .differs in seed"):
         TuneJournal(path, {"seed": 2}, resume=True)
+
+
+def test_tpe_asks_again_what_it_asked_with_the_same_seed_and_scores():
+    def generations(seed):
+        opt, asked = Tpe(np.full(3, 0.5), seed, population=4), []
+        for _ in range(4):
+            points = opt.ask()
+            asked.append(np.array(points))
+            opt.tell(points, [float(np.sum((p - 0.3) ** 2)) for p in points])
+        return asked
+    a, b = generations(2), generations(2)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert np.allclose(a[0][0], 0.5)                     # the start is its first trial
+
+
+def test_an_unknown_optimizer_is_one_line():
+    with pytest.raises(UsageError, match="--optimizer cmaa: unknown; known: cmaes, tpe; "
+                                         "did you mean 'cmaes'"):
+        optimizer_of("cmaa", np.full(2, 0.5), 0)
