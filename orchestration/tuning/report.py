@@ -76,6 +76,10 @@ def _text(report, tuning, out):
         lines.append(f"  {name:6s} {what}")
     if report["improvement"] is not None:
         lines.append(f"  best / start: {report['improvement']:.3f}")
+    if best is not None and best["feasible"] and start is not None:
+        names = [v["name"] for v in report["design"]["variables"]]
+        lines.append("  gains (start -> best): " + ", ".join(
+            f"{n} {start['gains'][n]:.4g} -> {best['gains'][n]:.4g}" for n in names))
     v = report["verification"]
     if v:
         def worst(s):
