@@ -48,3 +48,16 @@ def plot_pacing(pacer, path, title):
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def write_lateness(pacer, path):
+    """lateness.npz: the lateness of each paced point 1 .. K (ms, float32; point i at
+    simulated time i x step_s) and the deadline threshold, for the report's histogram and
+    its late periods on the time axis; nothing for a run without one paced point."""
+    k = pacer.figures()["steps"]
+    if k < 1:
+        return
+    with open(path, "wb") as f:
+        np.savez_compressed(f, lateness_ms=(pacer.lateness[1:k + 1] * 1e3).astype("<f4"),
+                            step_s=float(pacer.step_size),
+                            threshold_ms=float(pacer.miss_limit * 1e3))

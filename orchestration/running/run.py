@@ -107,9 +107,10 @@ def fly(system, spec, times, observer=None, rows=None, interrupted=None, warn=No
             for line in pacer.warnings() if warn and pacer.missed is None else ():
                 warn(line)
             if out_dir is not None:
-                from ..realtime.pacing_figure import plot_pacing
+                from ..realtime.pacing_figure import plot_pacing, write_lateness
                 _written_or_told(lambda: plot_pacing(pacer, out_dir / "pacing.png",
                                                      times.label), warn)
+                _written_or_told(lambda: write_lateness(pacer, out_dir / "lateness.npz"), warn)
         report["spec"] = spec.recorded()
         if out_dir is not None:
             reserve.release()
