@@ -97,7 +97,7 @@ def mermaid():
     for every import between two of them (the foundations, which every layer may use,
     left out of the arrows and shown once)."""
     graph = layer_graph()
-    order = ["cli", "api", "validation", "tuning", "campaigns", "helicopter", "blocks", "analysis",
+    order = ["cli", "api", "report", "validation", "tuning", "campaigns", "helicopter", "blocks", "analysis",
              "running", "output", "realtime", "master", "ssp", "system", "building", "fmi"]
     assert set(graph) <= set(order), sorted(set(graph) - set(order))
     lines = ["```mermaid", "flowchart TD"]
