@@ -2,5 +2,5 @@
 parses the arguments, calls the layers below, prints, and turns every error into one line
 and a non-zero exit.
 
-May import: errors, cache, version, fmi, building, system, ssp, master, realtime, output, running, analysis, blocks, helicopter, validation, campaigns, tuning
+May import: errors, cache, version, fmi, building, system, ssp, master, realtime, output, running, analysis, blocks, helicopter, validation, campaigns, tuning, report
 """

@@ -14,6 +14,7 @@ from ..campaigns.isolation import DEFAULT_RUN_TIMEOUT
 from ..campaigns.montecarlo import montecarlo
 from ..campaigns.steps import steps
 from ..campaigns.sweep import CHANNELS, sweep
+from .report import add_report_flag
 from .specs import campaign_keys, spec_of
 
 # a campaign's own keys a --spec file may hold beside the run's: key -> the option's dest
@@ -65,6 +66,7 @@ def _cluster_kept(command):
 @_cluster_kept
 def cmd_montecarlo(args):
     spec, cluster = campaign_of(args, "montecarlo")
+    args.written_to = spec.output_dir                  # (--report: report.py)
     done = montecarlo(spec.output_dir, args.runs, args.spread, args.seed, spec, cluster,
                       args.resume)
     text, report = done.text, done.report
@@ -82,6 +84,7 @@ def cmd_montecarlo(args):
 @_cluster_kept
 def cmd_sweep(args):
     spec, cluster = campaign_of(args, "sweep")
+    args.written_to = spec.output_dir
     done = sweep(spec.output_dir, args.parameter, args.values, args.couple, spec, cluster,
                  args.resume)
     rows, report = done.rows, done.report
@@ -106,6 +109,7 @@ def cmd_sweep(args):
 @_cluster_kept
 def cmd_steps(args):
     spec, cluster = campaign_of(args, "steps")
+    args.written_to = spec.output_dir
     done = steps(spec.output_dir, args.steps, spec, cluster, args.resolution, args.resume)
     report, out = done.report, Path(spec.output_dir)
     if report["interrupted"]:
@@ -181,6 +185,7 @@ def _common(p, add_run_options, add_fmi_version):
     p.add_argument("--run-timeout", type=float, default=DEFAULT_RUN_TIMEOUT, metavar="S",
                    help="seconds of wall time a run may take; past it the run is a 'timed "
                    f"out' row and its process is replaced (default: {DEFAULT_RUN_TIMEOUT:g})")
+    add_report_flag(p)
     p.add_argument("--resume", action="store_true",
                    help="go on with the campaign --out holds (stopped or killed part way): "
                    "fly only its missing runs")

@@ -26,6 +26,7 @@ from .specs import spec_of
 from ..version import __version__
 from .internal import EXIT_INTERNAL, internal_error_line
 from .parsing import Parser
+from .report import add_report_flag, after_run
 
 
 def _cmd_build(args):
@@ -89,8 +90,10 @@ def _warn(text):
 
 
 def _cmd_run(args):
+    spec = spec_of(args)
+    args.written_to = spec.output_dir                  # (--report: report.py)
     with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
-        return _run_and_report(spec_of(args), interrupted)
+        return _run_and_report(spec, interrupted)
 
 
 def _run_and_report(spec, interrupted):
@@ -131,6 +134,7 @@ def _cmd_rerun(args):
     where, keys = read_spec_file(Path(args.folder) / "summary.json")
     keys["output_dir"] = args.out or args.folder
     spec = FlightSpec.of(keys, where=where)
+    args.written_to = spec.output_dir
     with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
         return _run_and_report(spec, interrupted)
 
@@ -191,8 +195,10 @@ def _cmd_validate(args):
 
 def _cmd_compare(args):
     from ..campaigns.compare import compare
+    spec = spec_of(args)
+    args.written_to = spec.output_dir
     with catching_sigint() as interrupted:
-        done = compare(spec_of(args), interrupted=interrupted, warn=_warn)
+        done = compare(spec, interrupted=interrupted, warn=_warn)
     if done.failed:
         result, folder, label = done.failed
         return _report_failure(result, folder, f"run '{label}'", interrupted,
@@ -274,11 +280,13 @@ def parser():
                    "docs/clocks.md)")
     _add_fmi_version(r, "use")
     _add_unpacked_size(r)
+    add_report_flag(r)
     r.set_defaults(run=_cmd_run)
     rr = sub.add_parser("rerun", help="fly a finished run again from its folder (the spec "
                         "its summary.json recorded): the same results.csv")
     rr.add_argument("folder", metavar="OUT", help="the run's output folder")
     rr.add_argument("--out", help="write the new run here (default: OUT itself)")
+    add_report_flag(rr)
     rr.set_defaults(run=_cmd_rerun)
     e = sub.add_parser("export-ssp", help="write the system as a self-contained SSP archive")
     e.add_argument("archive", metavar="OUT.ssp")
@@ -317,6 +325,8 @@ def parser():
     add_tune_parser(sub, _add_run_options, _add_fmi_version)
     from .cache import add_parser as add_cache_parser
     add_cache_parser(sub)
+    from .report import add_parser as add_report_parser
+    add_report_parser(sub)
     q = sub.add_parser("latency", help="what this machine gives a real-time loop: wake-up "
                        "lateness and the CPU taken away (as cyclictest would tell)")
     q.add_argument("--seconds", type=float, default=60.0, help="how long to measure "
@@ -333,6 +343,7 @@ def parser():
                    "the controllers as clocked FMUs")
     _add_fmi_version(c, "fly")
     options.add(c, FlightSpec, ("rows",))
+    add_report_flag(c)
     c.set_defaults(run=_cmd_compare)
     return p
 
@@ -362,7 +373,7 @@ def main(argv=None):
         painter.prestart(background=_running_as_command[0])
     try:
         _apply_unpacked_size(args)
-        return _exit_after_fatal(args.run(args))
+        return _exit_after_fatal(after_run(args, args.run(args)))
     except (HeliCosimError, OSError) as error:     # bad input, or the machine's fault
         print(f"heli-cosim: error: {error_line(error)}", file=sys.stderr)
         return 1 if is_machine_fault(error) else 2

@@ -38,6 +38,7 @@ def tuning_of(args):
 def cmd_tune(args):
     campaign_keys(args, {**OWN, **CLUSTER_KEYS})
     spec, cluster = spec_of(args, {**OWN, **CLUSTER_KEYS}), cluster_of(args)
+    args.written_to = spec.output_dir                  # (--report: report.py)
     tuning = tuning_of(args)
 
     bar = _bar(tuning.evaluations)

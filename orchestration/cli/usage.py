@@ -47,6 +47,7 @@ EXITS = {
     "cache": {0: "listed, pruned or cleared"},
     "latency": {0: "measured"},
     "compare": {0: "both runs completed", 1: "a run failed part way"},
+    "report": {0: "the report written, its path printed", 1: "the disk full or an I/O error"},
 }
 SIGNALS = {130: "a run, a campaign: its rows kept, `summary.json` written",
            143: "the same, and a second SIGTERM ends the process at once"}
