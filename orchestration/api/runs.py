@@ -5,6 +5,7 @@ Both go through the code the commands use (runner, validate), so a script gets t
 numbers of results.csv and the command's one-line error, raised as a HeliCosimError.
 """
 import warnings
+from pathlib import Path
 
 from ..helicopter import runner
 from ..errors import HeliCosimError, UsageError, error_line
@@ -15,7 +16,7 @@ class Result:
     way; its rows up to the failure are kept), ``time`` and ``result["plant.travel"]``
     (numpy arrays, one entry per recorded communication point), ``columns``, ``summary``
     (summary.json's dict), ``ended`` (who ended a run before its stop time, and when) and
-    ``plot()``."""
+    ``plot()`` and ``report()``."""
 
     def __init__(self, done):
         self._run = done
@@ -56,6 +57,43 @@ class Result:
                              "or recorded no row")
         from ..analysis.figures import responses_figure
         return responses_figure(self._run.data, self._run.label)
+
+    def report(self, path=None):
+        """The run's report (``heli-cosim report``): one self-contained HTML page, written
+        to ``path``, by default report.html in the run's output folder (a run without one,
+        ``output_dir=None``, needs ``path``). Returns a Report: its ``path``, shown inline
+        in Jupyter."""
+        from ..report.folders import Run
+        from ..report.write import NAME, report, write_page
+        if path is None and self.output_dir is None:
+            raise UsageError("report(): the run wrote no output folder (output_dir=None): "
+                             "give the page's path, report('run.html')")
+        if self.output_dir is not None and (Path(self.output_dir) / "summary.json").is_file():
+            written = report([self.output_dir], path)
+        else:
+            run = Run(self._run.label, self.summary, self._arrays)
+            written = write_page([run], None, path or Path(self.output_dir) / NAME)
+        return Report(written)
+
+
+class Report:
+    """A report page written: ``path``; in Jupyter the page itself, inline (an iframe
+    holding it, so that its script and style stay its own)."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __repr__(self):
+        return f"<heli_cosim report {self.path}>"
+
+    def __fspath__(self):
+        return str(self.path)
+
+    def _repr_html_(self):
+        import html
+        page = html.escape(self.path.read_text(), quote=True)
+        return (f'<iframe srcdoc="{page}" style="width: 100%; height: 900px; border: 1px '
+                f'solid #ccc" sandbox="allow-scripts"></iframe>')
 
 
 def spec_of(spec=None, defaults=None, **options):
