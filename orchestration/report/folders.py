@@ -39,7 +39,7 @@ class Campaign:
     summary: dict
     columns: list
     rows: list
-    trajectories: dict = field(default_factory=dict)   # run -> travel (rad), float32
+    trajectories: dict = field(default_factory=dict)   # run -> travel (deg), float32
     trajectory_time: np.ndarray = None
     trajectory_reference: np.ndarray = None
 

@@ -236,6 +236,7 @@ async function runs(main) {
   view = full.slice();
   main.append(el("h2", {}, "Summary"), el("div", {class: "cards"}, ...loaded.map(r => summaryCard(r.model))));
   const marks = loaded.flatMap(r => r.late ? r.late.marks : []);
+  R.marks = marks.length;
   const paper = loaded.filter(r => AXES.every(a => ("plant." + a) in r.cols && REF[a] in r.cols));
   if (paper.length) {
     const sec = el("div", {id: "paper"});
@@ -330,9 +331,14 @@ async function campaign(main) {
     const chosen = c.kind === "sweep" ? figures.filter(f => f.includes((s.channel || "") + "_steady_max") || f.includes("steady_max")) : figures.filter(f => /peak|steady_max/.test(f));
     curve(sec, c.kind + " curve", xname, x, chosen.map(f => ({label: f, y: order.map(i => c.rows[i][col(f)])})), true);
   }
+  if (c.kind === "tune" && s.start && s.best && s.start.gains) {
+    const names = Object.keys(s.start.gains);
+    main.append(el("h2", {}, "The gains: start and best (" + (s.best.feasible ? "feasible" : "none feasible: " + (s.best.reason || "")) + ")"),
+      table(["gain", "start", "best"], names.map(n => [n, s.start.gains[n], (s.best.gains || {})[n]]), {id: "gains"}));
+  }
   if (c.kind === "tune" && Array.isArray(s.candidates)) {
     const obj = s.candidates.map(k => typeof k.objective === "number" ? k.objective : null);
-    const sec = el("div", {id: "curve"}); main.append(el("h2", {}, "Each candidate's objective (" + (s.objective || "") + ")"), sec);
+    const sec = el("div", {id: "curve"}); main.append(el("h2", {}, "Each candidate's objective (" + ((s.tuning || {}).objective || "") + ", its worst over the plants)"), sec);
     curve(sec, "candidates", "candidate", obj.map((_, i) => i + 1), [{label: "objective", y: obj}], false);
   }
   const order = c.worst_first;
@@ -351,12 +357,13 @@ async function campaign(main) {
       table(c.columns.filter(n => n.startsWith("plant.")), [c.columns.filter(n => n.startsWith("plant.")).map(n => row[col(n)])]));
     R.opened = run;
     if (!traj || !traj["run " + run]) { view_.append(el("p", {class: "note"}, "no kept trajectory of this run (it did not complete)")); return; }
-    readoutRuns = [{label: "run " + run, time: traj.time, cols: {"travel_ref [deg]": deg({cols: traj}, "reference"), "travel [deg]": deg({cols: traj}, "run " + run)}}];
+    const ref = traj.reference, travel = traj["run " + run];      // (kept in degrees)
+    readoutRuns = [{label: "run " + run, time: traj.time, cols: {"travel_ref [deg]": ref, "travel [deg]": travel}}];
     timePlot(view_, "run " + run + ": travel (kept every 10th point)", "travel [deg]", [
-      {label: "reference", t: traj.time, y: deg({cols: traj}, "reference"), colour: "#d62728", dash: [6, 4]},
-      {label: "travel", t: traj.time, y: deg({cols: traj}, "run " + run), colour: COLOURS[0]}]);
+      {label: "reference", t: traj.time, y: ref, colour: "#d62728", dash: [6, 4]},
+      {label: "travel", t: traj.time, y: travel, colour: COLOURS[0]}]);
     timePlot(view_, "run " + run + ": travel error", "travel error [deg]", [
-      {label: "travel error", t: traj.time, y: errorOf(null, traj["run " + run], traj.reference), colour: COLOURS[0]}]);
+      {label: "travel error", t: traj.time, y: scaled(errorOf(null, travel, ref), 1 / DEG), colour: COLOURS[0]}]);
   };
   main.append(el("div", {class: "scroll"}, table(shown, order.map(i => shown.map(n => c.rows[i][col(n)])), {id: "runs", click: c.kind === "montecarlo" ? open : null})), view_);
 }
