@@ -36,9 +36,14 @@ function fmt(v, d) {
   return text.includes(".") ? text.replace(/\.?0+$/, "") : text;
 }
 async function blob(id) {
-  const text = document.getElementById("blob-" + id).textContent, bin = atob(text);
-  const bytes = new Uint8Array(bin.length);
-  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  const text = document.getElementById("blob-" + id).textContent;
+  let bytes;
+  if (Uint8Array.fromBase64) bytes = Uint8Array.fromBase64(text.trim());     // (a tenth of atob's time)
+  else {
+    const bin = atob(text);
+    bytes = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  }
   const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("deflate"));
   return new Uint8Array(await new Response(stream).arrayBuffer());
 }
@@ -286,7 +291,7 @@ function histogram(parent, title, xlabel, sets, logCounts) {
   if (!finite.length) return;
   let lo = Math.min(...finite.slice(0, 200000)), hi = Math.max(...finite.slice(0, 200000));
   for (const v of finite) { if (v < lo) lo = v; if (v > hi) hi = v; }
-  if (!(hi > lo)) hi = lo + 1;
+  if (!(hi > lo)) { const pad = Math.abs(lo) * 0.05 || 0.5; lo -= pad; hi += pad; }   // (one value)
   const n = 30, w = (hi - lo) / n, x = Array.from({length: n}, (_, i) => lo + (i + 0.5) * w);
   const ys = sets.map(s => { const c = new Array(n).fill(0); for (const v of s.values) if (v != null && isFinite(v)) c[Math.min(n - 1, Math.floor((v - lo) / w))]++; return logCounts ? c.map(k => k || null) : c; });
   const box = el("div", {class: "plot"}); parent.append(box);
