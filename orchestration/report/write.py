@@ -38,6 +38,8 @@ def write_page(runs, campaign, out, title=None):
     out = Path(out)
     if out.is_dir():
         raise UsageError(f"{out}: a folder; give the report's file name (e.g. {out / NAME})")
+    if not out.parent.is_dir():
+        raise UsageError(f"{out}: no folder {out.parent} to write the report in")
     text = page(runs, campaign, title or title_of(runs, campaign))
     partial = out.with_name(f".{out.name}.partial")
     partial.write_text(text)

@@ -84,13 +84,15 @@ def test_result_report_writes_the_page_and_shows_it_inline(square, tmp_path):
     assert unwritten.report(tmp_path / "memory.html").path.stat().st_size > 50_000
 
 
-@pytest.mark.parametrize("case", ["missing", "not ours", "campaign with a run"])
+@pytest.mark.parametrize("case", ["missing", "not ours", "campaign with a run", "no folder"])
 def test_bad_folders_are_refused_in_one_line_naming_them(case, square, tmp_path, capsys):
     out, _ = square
     if case == "missing":
         folders, culprit = [tmp_path / "nowhere"], "nowhere: no such folder"
     elif case == "not ours":
         folders, culprit = [tmp_path], f"{tmp_path}: not an output folder of heli-cosim"
+    elif case == "no folder":
+        folders, culprit = [out, "--out", tmp_path / "nowhere" / "r.html"], "no folder"
     else:
         (tmp_path / "mc").mkdir()
         (tmp_path / "mc" / "campaign.json").write_text("{}")

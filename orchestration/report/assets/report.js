@@ -250,6 +250,9 @@ async function runs(main) {
     const angle = (r, a) => r.cols["plant." + a + "_true"] || r.cols["plant." + a];
     for (const a of AXES) {
       const series = [{label: "reference", t: paper[0].time, y: deg(paper[0], REF[a]), colour: "#d62728", dash: [6, 4]}];
+      const mission = r => (r.model.summary || {}).mission;
+      paper.slice(1).filter(r => mission(r) !== mission(paper[0])).forEach(r =>      // (another mission: its own)
+        series.push({label: r.label + ": reference", t: r.time, y: deg(r, REF[a]), colour: "#ff9896", dash: [6, 4]}));
       paper.forEach((r, k) => series.push({label: r.label + ": " + a, t: r.time, y: degOf(r, angle(r, a), a), colour: COLOURS[(k === 0 ? 0 : k + 1) % COLOURS.length]}));
       timePlot(sec, a + " angle", a + " [deg]", series, marks);
     }
