@@ -10,6 +10,7 @@ import warnings
 import pytest
 
 import heli_cosim
+from heli_cosim.api.runs import Report
 from heli_cosim.report.write import report
 from support.browser import Opened, chromium
 
@@ -146,4 +147,16 @@ def test_runs_overlaid_share_each_plot_and_a_real_time_run_shows_its_late_period
     assert len(page.pixels("#realtime")) == 2
     late = page.page.evaluate("heliReport.model.runs[0].summary.real_time.periods_late")
     assert page.page.evaluate("heliReport.marks") == late
+    page.close()
+
+
+def test_the_inline_view_of_a_notebook_draws_the_page(browser, pages, tmp_path):
+    notebook = tmp_path / "notebook.html"
+    notebook.write_text(f"<html><body>{Report(pages['run'])._repr_html_()}</body></html>")
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.goto(notebook.as_uri())
+    inner = page.frames[1]
+    inner.wait_for_function("window.heliReport && window.heliReport.ready", timeout=120_000)
+    assert inner.evaluate("heliReport.errors") == []
+    assert inner.evaluate("heliReport.charts.length") == 5
     page.close()
