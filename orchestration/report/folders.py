@@ -110,8 +110,10 @@ def read_run(folder, label):
 
 
 def read_results(path):
-    """results.csv's columns as float64 arrays, by name (a fast text parse: numpy's own
-    number reader over the whole file; a torn last line, of a killed run, is left out)."""
+    """results.csv's numeric columns as float64 arrays, by name (a fast text parse: numpy's
+    own number reader over the whole file; a torn last line, of a killed run, is left out).
+    An empty cell is NaN; a column of text (a String or Binary variable recorded) is left
+    out of the page."""
     text = Path(path).read_text()
     header, _, body = text.partition("\n")
     names = header.strip().split(",")
@@ -120,13 +122,34 @@ def read_results(path):
         lines = lines[:-1]
     if not lines:
         return {name: np.zeros(0) for name in names}
-    values = np.array(",".join(lines).replace(",,", ",nan,").split(","), dtype=float) \
-        if ",," in body else np.fromstring(",".join(lines), sep=",")
+    joined = ",".join(lines)
+    try:
+        values = np.array(joined.split(","), dtype=float) if ",," in joined or \
+            joined.startswith(",") or joined.endswith(",") else np.fromstring(joined, sep=",")
+    except ValueError:
+        return _by_column(lines, names, path)
     if values.size != len(lines) * len(names):
-        raise UsageError(f"{path}: {values.size} values in {len(lines)} rows of "
-                         f"{len(names)} columns: not a results.csv of heli-cosim")
+        return _by_column(lines, names, path)
     table = values.reshape(len(lines), len(names))
     return {name: np.ascontiguousarray(table[:, i]) for i, name in enumerate(names)}
+
+
+def _by_column(lines, names, path):
+    """The slow way, column by column: the numeric ones (an empty cell NaN), the others
+    left out."""
+    rows = list(csv.reader(lines))
+    if any(len(row) != len(names) for row in rows):
+        raise UsageError(f"{path}: rows of other than its header's {len(names)} columns: "
+                         "not a results.csv of heli-cosim")
+    out = {}
+    for i, name in enumerate(names):
+        try:
+            out[name] = np.array([row[i] or "nan" for row in rows], dtype=float)
+        except ValueError:
+            continue
+    if "time" not in out:
+        raise UsageError(f"{path}: no numeric time column: not a results.csv of heli-cosim")
+    return out
 
 
 def _number(text):

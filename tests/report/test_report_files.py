@@ -100,3 +100,12 @@ def test_bad_folders_are_refused_in_one_line_naming_them(case, square, tmp_path,
     code, said, err = cli(capsys, "report", *folders)
     assert code == 2 and said == ""
     assert len(err.strip().splitlines()) == 1 and culprit in err
+
+
+def test_empty_cells_are_nan_a_text_column_is_left_out_and_a_torn_last_line_dropped(tmp_path):
+    path = tmp_path / "results.csv"
+    path.write_text("time,x,name\n0,1,abc\n0.01,,de\n0.02,3,\n0.03,4")
+    read = read_results(path)
+    assert list(read) == ["time", "x"]
+    assert np.array_equal(read["time"], [0, 0.01, 0.02])
+    assert read["x"][0] == 1 and np.isnan(read["x"][1]) and read["x"][2] == 3

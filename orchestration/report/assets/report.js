@@ -31,7 +31,7 @@ function fmt(v, d) {
   if (v === 0) return "0";
   const a = Math.abs(v);
   if (Number.isInteger(v) && a < 1e15) return String(v);
-  if (a >= 1e5 || a < 1e-3) return v.toExponential(3);
+  if (a >= 1e5 || a < 1e-3) return v.toExponential(3).replace(/\.?0+e/, "e");
   const text = v.toPrecision(d || 5);
   return text.includes(".") ? text.replace(/\.?0+$/, "") : text;
 }
@@ -131,7 +131,7 @@ function timePlot(parent, title, ylabel, series, marks) {
     scales: {x: {time: false, range: () => view.slice()}},
     series: [{label: "time [s]"}, ...series.map(s => ({label: s.label, stroke: s.colour, width: s.width || 1.2,
       dash: s.dash, spanGaps: true, points: {show: false}}))],
-    axes: [{label: "time [s]"}, {label: ylabel, size: 64}],
+    axes: [{label: "time [s]"}, {label: ylabel, size: 64, values: ticks}],
     legend: {live: false},
     cursor: {sync: {key: "heli", setSeries: false}, drag: {x: true, y: false, setScale: false},
              bind: {dblclick: () => null}},
@@ -149,6 +149,8 @@ function timePlot(parent, title, ylabel, series, marks) {
   charts.push(c);
   return c;
 }
+// an axis's tick labels: as fmt writes numbers (uPlot's own show a range of 1e-5 as 0s)
+function ticks(u, splits) { return splits.map(v => v == null ? "" : fmt(+v.toPrecision(12), 4)); }
 function lateMarks(u, marks) {
   if (!marks || !marks.length) return;
   const ctx = u.ctx, top = u.bbox.top + u.bbox.height - 10 * devicePixelRatio;
