@@ -105,7 +105,7 @@ def test_a_failed_run_is_an_infeasible_candidate_with_its_reason_and_the_search_
 
 
 RESUMED = ["tune", "--mission", "hover", "--stop-time", "40", "--native", "--plants", "2",
-           "--evaluations", "17", "--population", "4", "--verify", "2", "--workers", "1",
+           "--evaluations", "13", "--population", "4", "--verify", "2", "--workers", "1",
            "--seed", "3"]
 
 
@@ -121,7 +121,7 @@ def test_a_tuning_killed_with_sigkill_resumes_to_the_uninterrupted_result(tmp_pa
     os.killpg(killed.pid, signal.SIGKILL)                  # the client and its workers
     killed.wait(timeout=60)
     kept = len(journal.read_text().splitlines()) - 1
-    assert 2 <= kept < 5, kept                             # killed part way
+    assert 2 <= kept < 4, kept                             # killed part way
     resumed = heli_cosim_process(*RESUMED, "--resume", "--out", tmp_path / "killed")
     _, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
