@@ -113,6 +113,7 @@ class Pacer:
             _check_throttling(spin, self.period)
         self.isolation_report = {}
         self.loop = "python"                           # who paced: "python", "compiled"
+        self.chunk_wall = CHUNK_WALL_S   # s: a paced compiled loop's chunk (a live view's less)
         self._clock = clock          # the Python loop's, and the hand-overs' Python
         self._start = None
         self._last_k = 0
@@ -130,6 +131,11 @@ class Pacer:
     @property
     def miss_limit(self):
         return MISS_FRACTION * self.period
+
+    @property
+    def last_point(self):
+        """The last point released so far (its lateness noted; a live view reads it)."""
+        return self._last_k
 
     def begin(self, n, names=()):
         """A run of points 0 .. n of the components ``names`` (the master's order): its
@@ -183,8 +189,9 @@ class Pacer:
         before waiting for the point CHUNK_WALL_S of wall time later (pace.until), so
         Ctrl-C is seen within it and the rows reach results.csv as they come, whatever
         --record-every (unpaced, a chunk is 500 rows: 5 s at real time; paced, it ends
-        at 500 rows too if that comes first)."""
-        pace.until = k + max(1, int(CHUNK_WALL_S / self.period))
+        at 500 rows too if that comes first). A live view of the run shortens the chunk
+        (``chunk_wall``), so that its rows reach the page more often."""
+        pace.until = k + max(1, int(self.chunk_wall / self.period))
         if self._handed is not None and self.first[k]:
             self.python[k] = self._clock() - self._handed
 
