@@ -94,6 +94,19 @@ def page(runs, campaign, title):
     model, blobs = model_and_blobs(runs, campaign, title)
     data = "\n".join(f'<script type="application/octet-stream" id="blob-{name}">{text}'
                      f"</script>" for name, text in blobs.items())
+    return _html(title, model, data)
+
+
+def live_page(title):
+    """The HTML text of a live view's page (live.py): the report's page with no run in
+    it, its data coming from the server's stream (assets/live.js)."""
+    model = {"title": title, "version": __version__, "uplot": UPLOT_VERSION,
+             "written": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+             "runs": [], "campaign": None, "live": {"feed": "feed"}}
+    return _html(title, model, f"<script>{_asset('live.js')}</script>")
+
+
+def _html(title, model, data):
     model_text = json.dumps(model, separators=(",", ":")).replace("</", "<\\/")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">

@@ -384,7 +384,9 @@ async function start() {
   app.append(el("p", {class: "note"}, "heli-cosim " + M.version + ", written " + M.written + "; plots by uPlot " + M.uplot), main, el("div", {id: "readout", class: "hidden"}));
   R.startMs = performance.now();
   try {
-    if (M.campaign) await campaign(main); else await runs(main);
+    if (M.live) await window.heliLive(main, R, {el, fmt, timePlot, redraw, COLOURS, AXES, REF, DEG,
+      setFull: (lo, hi) => { full = [lo, hi]; view = full.slice(); }});   // (live.js: a run as it flies)
+    else if (M.campaign) await campaign(main); else await runs(main);
   } catch (e) {
     main.append(el("p", {class: "error"}, "report: " + e)); R.errors.push(String(e)); console.error(e);
   }
