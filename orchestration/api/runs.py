@@ -136,11 +136,19 @@ def simulate(mission=None, *, spec=None, **options):
 
     With ``output_dir`` the CLI's files are written there (results.csv, summary.json
     with the spec, responses.png); with None nothing is written. Every row is kept in
-    memory. Bad input raises HeliCosimError with the CLI's message. Ctrl-C (no handler
-    of ours here: the caller's) ends the run as KeyboardInterrupt, the instances freed,
-    or, where it struck inside a Python FMU, as a Result with ``interrupted``."""
+    memory. ``live_view`` (of a paced run): the run served live as ``--live`` serves it,
+    its address on stderr. Bad input raises HeliCosimError with the CLI's message.
+    Ctrl-C (no handler of ours here: the caller's) ends the run as KeyboardInterrupt, the
+    instances freed, or, where it struck inside a Python FMU, as a Result with
+    ``interrupted``."""
     flight = _ours(spec_of, spec, mission=mission, **options)
-    return Result(_ours(runner.run, flight, warn=_warn, keep_rows=True))
+    from ..report.live import serving          # (live_view: the command line's --live)
+    with serving(flight.live_view, tell=_tell) as view:
+        done = Result(_ours(runner.run, flight, warn=_warn, keep_rows=True,
+                            live=view and view.feed))
+        if view:
+            view.finish(flight.output_dir)
+    return done
 
 
 def validate(path, block):
@@ -167,3 +175,8 @@ def _ours(call, *args, **kwargs):
 
 def _warn(text):
     warnings.warn(text, stacklevel=4)
+
+
+def _tell(line):
+    import sys
+    print(f"heli-cosim: {line}", file=sys.stderr, flush=True)

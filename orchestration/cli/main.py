@@ -26,7 +26,7 @@ from .specs import spec_of
 from ..version import __version__
 from .internal import EXIT_INTERNAL, internal_error_line
 from .parsing import Parser
-from .report import add_report_flag, after_run
+from .report import add_report_flag, after_run, live_served
 
 
 def _cmd_build(args):
@@ -93,13 +93,19 @@ def _cmd_run(args):
     spec = spec_of(args)
     args.written_to = spec.output_dir                  # (--report: report.py)
     with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
-        return _run_and_report(spec, interrupted)
+        return _run_and_report(spec, interrupted, args)
 
 
-def _run_and_report(spec, interrupted):
+def _run_and_report(spec, interrupted, args):
     """Run (runner.run) a spec (of the options and --spec's file, or a run's own) and
-    print the outcome; the exit status."""
-    done = run(spec, warn=_warn, interrupted=interrupted)
+    print the outcome, its live view served meanwhile (--live: report.py); the exit
+    status."""
+    with live_served(spec, args) as live:
+        return _flown_and_told(spec, interrupted, live)
+
+
+def _flown_and_told(spec, interrupted, live):
+    done = run(spec, warn=_warn, interrupted=interrupted, live=live)
     result, report, out = done.result, done.report, Path(done.spec.output_dir)
     for name, how in report.get("how_run", {}).items():
         print(f"{name}: {how}")
@@ -136,7 +142,7 @@ def _cmd_rerun(args):
     spec = FlightSpec.of(keys, where=where)
     args.written_to = spec.output_dir
     with catching_sigint(then_ignore=_running_as_command[0]) as interrupted:
-        return _run_and_report(spec, interrupted)
+        return _run_and_report(spec, interrupted, args)
 
 
 def _cmd_export_ssp(args):

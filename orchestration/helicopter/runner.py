@@ -160,17 +160,23 @@ def plant_stops(system):
 class LoopObserver(Observer):
     """The paper's loop observed in a run (running.run's Observer): the LoopRecorder's
     tracking summary first in summary.json, its series drawn as responses.png by the
-    painter (started before the run, beside it), and the warning of a lost loop."""
+    painter (started before the run, beside it), and the warning of a lost loop; ``live``:
+    a live view's feed (report.live) as one more recorder, told of the pacer and times."""
 
-    def __init__(self, system, mission, times, every):
+    def __init__(self, system, mission, times, every, live=None):
         n = int(round(times.stop / times.step))      # (every: a row every N-th point)
         expected = n // every + 1 + (n % every > 0) if every >= 1 \
             else None                                         # (master.run checks)
         self.loop = LoopRecorder(mission, voltage_limits(system.parameters),
                                  stops=plant_stops(system), rows=expected)
         self.recorders, self.label, self.painter, self.data = [self.loop], times.label, None, {}
+        self.live, self.times = live, times
+        if live is not None:
+            self.recorders.append(live)
 
     def begin(self, stack, out_dir, pacer):
+        if self.live is not None:
+            self.live.watching(pacer, self.times)
         if out_dir is not None:
             from ..realtime.isolation import background_process
             from .painter import Painter
@@ -192,10 +198,10 @@ class LoopObserver(Observer):
             warn(lost)
 
 
-def flown(system, spec, mission, times, rows=None, interrupted=None, warn=None):
-    """Fly a prepared system of the loop (running.run.fly with the LoopObserver):
-    (the master's RunResult, the figures' series, the summary)."""
-    observer = LoopObserver(system, mission, times, spec.record_every)
+def flown(system, spec, mission, times, rows=None, interrupted=None, warn=None, live=None):
+    """Fly a prepared system of the loop (running.run.fly with the LoopObserver; ``live``:
+    a live view's feed): (the master's RunResult, the figures' series, the summary)."""
+    observer = LoopObserver(system, mission, times, spec.record_every, live)
     result, report = fly(system, spec, times, observer, rows, interrupted, warn)
     return result, observer.data, report
 
@@ -215,7 +221,7 @@ class Run:
     spec: object = None
 
 
-def run(spec=None, warn=None, interrupted=None, keep_rows=False, label=None):
+def run(spec=None, warn=None, interrupted=None, keep_rows=False, label=None, live=None):
     """Fly ``spec`` (a FlightSpec; None: the square mission, nothing written): the system
     opened, set up and checked, its times checked, then run; returns a Run. Bad input
     raises a HeliCosimError (a lower layer's ValueError for a bad recording or loop
@@ -223,8 +229,10 @@ def run(spec=None, warn=None, interrupted=None, keep_rows=False, label=None):
     ``warn(text)`` is told of inputs that no connection feeds and of a paced run that did
     not keep up; ``interrupted()`` is asked during the run whether to stop (Ctrl-C);
     ``keep_rows``: every row kept in memory too (the Run's rows); ``label``: the run's
-    name on its figure and progress bar (default: the mission and its FMUs)."""
-    spec = checked(spec or FlightSpec())      # before any FMU is built or loaded
+    name on its figure and progress bar (default: the mission and its FMUs); ``live``: a
+    live view's feed (report.live.LiveFeed), one more recorder of the run."""
+    spec = checked(spec or FlightSpec(),      # before any FMU is built or loaded
+                   paced_only=None if live is None else "--live")
     with opened_system(spec) as opened:
         system, mission, rcita, label_of, experiment = opened
         stop, step = run_times(mission, spec.stop_time, spec.step_size, experiment)
@@ -232,5 +240,5 @@ def run(spec=None, warn=None, interrupted=None, keep_rows=False, label=None):
         label = label or f"{label_of}, {'with' if rcita else 'without'} RCITA"
         rows = MemoryRecorder() if keep_rows else None
         result, data, report = flown(system, spec, mission, Times(stop, step, label), rows,
-                                     interrupted, warn)
+                                     interrupted, warn, live)
     return Run(result, report, data, rows, mission, label, spec.output_dir, spec)

@@ -32,3 +32,11 @@ class FlightSpec(RunSpec):
                               "FMUs", group=OURS)
     clocked: bool = option(False, kinds.Flag(), "with native and fmi_version 3: the "
                            "controllers as clocked FMUs", group=OURS)
+    live_view: int = option(None, kinds.Integer(low=0, high=65535), "a paced run's "
+                            "page on the loopback at this port (0: a free one) drawing the "
+                            "run as it flies, its report after", cli="--live", metavar="PORT",
+                            const=0, usage="with --real-time: serve a live view of the run "
+                            "on 127.0.0.1:PORT (default 0: a free port; its address on "
+                            "stderr): the three angles and their references as they come, "
+                            "each period's lateness and the deadline figures; the page "
+                            "becomes the run's report (report.html) when it ends")

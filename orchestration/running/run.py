@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..cache import writing
+from ..errors import UsageError
 from ..master.master import Master, checked_coupling
 from ..master.selection import Selection
 from ..output.recorders import CsvRecorder
@@ -19,11 +20,16 @@ from ..realtime.isolation import background_process, checked as checked_isolatio
 from ..realtime.pacing import Pacer, checked_factor, checked_policy
 
 
-def checked(spec):
-    """The spec's master and pacing options checked before any FMU is built or loaded."""
+def checked(spec, paced_only=None):
+    """The spec's master and pacing options checked before any FMU is built or loaded;
+    ``paced_only``: an option given that only a paced run takes (its name), refused
+    without real_time."""
     checked_coupling(spec.coupling)
     if spec.real_time is not None:
         checked_factor(spec.real_time)
+    elif paced_only is not None:
+        raise UsageError(f"{paced_only} needs --real-time (it shows a paced run as it "
+                         "flies: a run as fast as it goes is over before a page draws it)")
     checked_isolation(spec.rt_priority, spec.cpu, spec.real_time)
     checked_policy(spec.deadline_miss)
     checked_spin(spec.spin, spec.real_time)
