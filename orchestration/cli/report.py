@@ -38,10 +38,11 @@ def live_served(spec, args):
     with serving(spec.live_view, tell=_tell) as view:
         yield view and view.feed
         path = view and view.finish(spec.output_dir)
-        if path is not None:
-            print(f"report: {path}")
+        if path:
+            print(f"report: {path}", flush=True)
             args.reported = True
-            sys.stdout.flush()
+        elif view and view.unwritten:
+            print(f"heli-cosim: warning: no report: {view.unwritten}", file=sys.stderr)
 
 
 def _tell(line):

@@ -184,7 +184,7 @@ class LiveView:
     def __init__(self, port, title="heli-cosim live view", tell=None):
         self.feed = LiveFeed()
         self.page = live_page(title).encode()
-        self.report, self.ended = None, False
+        self.report, self.ended, self.unwritten = None, False, None
         self._lock = threading.Condition()
         self._streams, self._told, self._fetched = 0, 0, 0
         try:
@@ -253,12 +253,16 @@ class LiveView:
     def finish(self, out_dir):
         """After the run: its report written in ``out_dir`` (where it left a summary;
         report.html, as --report writes it) and the pages told to load it; its path, or
-        None (no report: the pages say the run ended)."""
+        None (no report: the pages say the run ended; ``unwritten`` says why, where one
+        could not be written)."""
         summary = None if out_dir is None else Path(out_dir) / "summary.json"
-        if summary is not None and summary.is_file():
-            with contextlib.suppress(UsageError):
+        try:
+            if summary is not None and summary.is_file():
                 self.report = Path(write_report([out_dir]))
-        self.ended = True
+        except (UsageError, OSError) as error:     # (rows unreadable, a full disk)
+            self.unwritten = str(error)
+        finally:
+            self.ended = True
         return self.report
 
     def close(self, wait=GRACE_S):

@@ -6,7 +6,7 @@
 // stream names the report written, and the page loads it.
 "use strict";
 window.heliLive = function (main, R, h) {
-  const L = R.live = {updates: 0, frames: 0, stamps: [], rows: 0, periods: 0, ended: false, report: null, figures: null};
+  const L = R.live = {updates: 0, frames: 0, stamps: [], drawn: [], rows: 0, periods: 0, ended: false, report: null, figures: null};
   const status = h.el("p", {id: "live-status"}, "waiting for the run\u2026");
   const figures = h.el("div", {id: "deadline"});
   const plots = h.el("div", {id: "paper"}), lateBox = h.el("div", {id: "realtime"});
@@ -79,7 +79,7 @@ window.heliLive = function (main, R, h) {
     if (now - lastFigures > 250 || L.ended) { showFigures(); lastFigures = now; }
     status.textContent = (head.label ? head.label + ": " : "") + "t = " + h.fmt(L.t == null ? 0 : L.t, 4) + " s of " +
       h.fmt(head.stop) + " s, real time x" + h.fmt(head.factor) + (L.ended ? "; ended" : "");
-    L.frames++;
+    L.frames++; L.drawn.push(now);
   }
   const es = new EventSource(R.model.live.feed);
   es.onmessage = e => {
