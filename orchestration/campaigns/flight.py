@@ -18,6 +18,7 @@ from .worker import Runs
 # what one run of ``heli-cosim run`` can be that a campaign's runs are not: (the key, why)
 NOT_IN_A_CAMPAIGN = (("system", "a campaign flies our loop, not an archive"),
                      ("real_time", "a campaign's runs are not paced"),
+                     ("live_view", "a campaign's runs are not served live"),
                      ("record", "a campaign keeps figures per run, not rows"),
                      ("solve_together", "a campaign's workers integrate each FMU alone"))
 
@@ -41,7 +42,8 @@ def prepared(spec, cluster):
     output_dir is the campaign's folder): the mission, the overrides, the times and the
     connections checked, the system set up once, before a cluster is started."""
     for key, why in NOT_IN_A_CAMPAIGN:
-        if getattr(spec, key):
+        value = getattr(spec, key)
+        if value is not None and value is not False and value != ():   # (live_view 0 too)
             raise UsageError(f"{key}: {why}")
     mission = spec.mission or "square"
     stop, step = run_times(mission, spec.stop_time, spec.step_size)
