@@ -152,6 +152,9 @@ class _Handler(BaseHTTPRequestHandler):
                     self._send(view.page, "text/html; charset=utf-8")
             elif path == "/feed":
                 view.stream(self)
+            elif path == "/favicon.ico":
+                self.send_response(HTTPStatus.NO_CONTENT)
+                self.end_headers()
             elif path == "/" + REPORT and view.report is not None:
                 self._send(view.report.read_bytes(), "text/html; charset=utf-8")
                 view.fetched()
