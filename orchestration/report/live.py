@@ -156,7 +156,7 @@ class _Handler(BaseHTTPRequestHandler):
                 self.send_response(HTTPStatus.NO_CONTENT)
                 self.end_headers()
             elif path == "/" + REPORT and view.report is not None:
-                self._send(view.report.read_bytes(), "text/html; charset=utf-8")
+                self._send(_no_icon(view.report.read_bytes()), "text/html; charset=utf-8")
                 view.fetched()
             else:
                 self.send_error(HTTPStatus.NOT_FOUND, "not here (yet)" if path == "/" +
@@ -280,6 +280,12 @@ class LiveView:
                     self._lock.wait(max(0.0, deadline - time.monotonic()))
         self._server.shutdown()
         self._server.server_close()
+
+
+def _no_icon(page):
+    """The report as served: with an empty icon of its own, so that the browser asks the
+    server for none once it has gone (the file itself unchanged)."""
+    return page.replace(b"<head>", b'<head><link rel="icon" href="data:,">', 1)
 
 
 def _json(message):
