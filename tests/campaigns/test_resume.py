@@ -5,12 +5,11 @@ import csv
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 
 import pytest
 
+from support.cli import started as heli_cosim
 from support.collect import rows_in
 
 # Python FMUs and 100 s missions: each run takes a good part of a second, so that the kill
@@ -20,10 +19,6 @@ CAMPAIGN = ["montecarlo", "--runs", str(RUNS), "--seed", "4", "--stop-time", "10
             "--workers", "1"]
 
 
-def heli_cosim(*args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "heli_cosim.cli", *map(str, args)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, **kw)
 
 
 def test_a_campaign_killed_with_sigkill_resumes_to_the_uninterrupted_table(tmp_path):

@@ -6,8 +6,6 @@ of one never killed; bad settings are one line, before any run."""
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -16,7 +14,7 @@ import pytest
 import heli_cosim
 from heli_cosim.campaigns.worker import default_of
 from heli_cosim.tuning.design import GAINS, OWNER, design_of
-from support.cli import cli
+from support.cli import cli, started
 
 # our plant with its input gains halved and its damping doubled (Assumption 1 still holds:
 # |b - bN| < bN), on which the paper's gains lose the travel reference's steady state
@@ -27,10 +25,6 @@ SHORT = ["--mission", "square", "--stop-time", "100", "--native", "--workers", "
 NEED = ["--require", "verdict==ok", "--require", "travel_steady_max_deg<=0.5"]
 
 
-def heli_cosim_process(*args):
-    return subprocess.Popen([sys.executable, "-m", "heli_cosim.cli", *map(str, args)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
 
 
 def test_on_a_plant_off_the_paper_rig_tune_finds_gains_that_meet_what_the_paper_gains_miss(
@@ -110,9 +104,9 @@ RESUMED = ["tune", "--mission", "hover", "--stop-time", "40", "--native", "--pla
 
 
 def test_a_tuning_killed_with_sigkill_resumes_to_the_uninterrupted_result(tmp_path):
-    whole = heli_cosim_process(*RESUMED, "--out", tmp_path / "whole")
+    whole = started(*RESUMED, "--out", tmp_path / "whole")
     assert whole.wait(timeout=600) == 0, whole.stderr.read()
-    killed = heli_cosim_process(*RESUMED, "--out", tmp_path / "killed")
+    killed = started(*RESUMED, "--out", tmp_path / "killed")
     journal = tmp_path / "killed" / "tuning.jsonl"
     deadline = time.monotonic() + 300
     while (not journal.exists() or len(journal.read_text().splitlines()) < 3) and \
@@ -122,7 +116,7 @@ def test_a_tuning_killed_with_sigkill_resumes_to_the_uninterrupted_result(tmp_pa
     killed.wait(timeout=60)
     kept = len(journal.read_text().splitlines()) - 1
     assert 2 <= kept < 4, kept                             # killed part way
-    resumed = heli_cosim_process(*RESUMED, "--resume", "--out", tmp_path / "killed")
+    resumed = started(*RESUMED, "--resume", "--out", tmp_path / "killed")
     _, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
     ours, theirs = (json.loads((tmp_path / d / "tuning.json").read_text())
