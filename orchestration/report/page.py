@@ -8,13 +8,13 @@ from the network to open it."""
 import base64
 import html
 import json
-import math
 import zlib
 from datetime import datetime, timezone
 from importlib import resources
 
 import numpy as np
 
+from ..analysis.jsonable import jsonable
 from ..version import __version__
 from .folders import worst_first
 
@@ -38,19 +38,6 @@ def packed(arrays, first_double=True):
         layout.append([name, kind[1:]])
     raw = b"".join(parts)
     return base64.b64encode(zlib.compress(raw, 6)).decode("ascii"), layout
-
-
-def _clean(value):
-    """A value as JSON takes it: NaN and infinities as None."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.generic):
-        return _clean(value.item())
-    return value
 
 
 def model_and_blobs(runs, campaign, title):
@@ -86,7 +73,7 @@ def model_and_blobs(runs, campaign, title):
             entry["trajectories"] = {"blob": "trajectories", "layout": layout,
                                      "rows": len(campaign.trajectory_time)}
         model["campaign"] = entry
-    return _clean(model), blobs
+    return jsonable(model), blobs
 
 
 def page(runs, campaign, title):

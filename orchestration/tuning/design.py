@@ -189,17 +189,26 @@ def design_of(starts, tune=None, fix=(), bounds=None, ratio=RATIO, separation=SE
     return design
 
 
+def range_text(text, option, form, example, dotted=False):
+    """(name, low, high) of one NAME=LOW:HIGH text of ``option`` (``dotted``: a NAME of
+    the form COMPONENT.VARIABLE); one UsageError showing ``form`` and ``example`` where it
+    is not one."""
+    name, sep, rest = str(text).partition("=")
+    low, sep2, high = rest.partition(":")
+    component, dot, variable = name.strip().partition(".")
+    try:
+        if not (sep and sep2 and name.strip()) or dotted and not (dot and component and
+                                                                  variable):
+            raise ValueError
+        return name.strip(), float(low), float(high)
+    except ValueError:
+        raise UsageError(f"{option} {text}: expected {form}, e.g. {example}") from None
+
+
 def parse_bounds(texts):
     """--bounds NAME=LOW:HIGH texts -> {name: (low, high)}."""
     out = {}
     for text in texts or ():
-        name, sep, rest = str(text).partition("=")
-        low, sep2, high = rest.partition(":")
-        try:
-            if not (sep and sep2):
-                raise ValueError
-            out[name.strip()] = (float(low), float(high))
-        except ValueError:
-            raise UsageError(f"--bounds {text}: expected NAME=LOW:HIGH, e.g. k_t1=0.1:5") \
-                from None
+        name, low, high = range_text(text, "--bounds", "NAME=LOW:HIGH", "k_t1=0.1:5")
+        out[name] = (low, high)
     return out

@@ -37,9 +37,11 @@ def centre_of(runs):
     return dict(runs.setup.parameters.get("plant", {}))
 
 
-def variables_of(path):
-    from fmpy import read_model_description
-    return {v.name: v for v in read_model_description(str(path)).modelVariables}
+def variables_of(path, component):
+    """The variables of ``component``'s FMU, by name (its description read once per content:
+    fmi.model_description)."""
+    from ..fmi.model_description import load_model_description
+    return {v.name: v for v in load_model_description(path, component).modelVariables}
 
 
 def merged(*sets):

@@ -6,31 +6,18 @@ goes on where it was killed (a generation under way when it was is flown again; 
 torn by the kill is dropped).
 """
 import json
-import math
 import os
 from pathlib import Path
 
+from ..analysis.jsonable import jsonable
 from ..errors import UsageError
-
-
-def plain(value):
-    """JSON's values of ours: NaN and infinities as null (JSON has no NaN)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if hasattr(value, "tolist"):
-        return plain(value.tolist())
-    return value
 
 
 class TuneJournal:
     def __init__(self, path, manifest, resume=False):
         self.path = Path(path)
         self.generations = []
-        manifest = json.loads(json.dumps(plain(manifest)))
+        manifest = json.loads(json.dumps(jsonable(manifest)))
         if resume:
             self._read(manifest)
         else:
@@ -62,10 +49,10 @@ class TuneJournal:
         self.path.write_text("\n".join(kept) + "\n")
 
     def add(self, generation):
-        self._file.write(json.dumps(plain(generation)) + "\n")
+        self._file.write(json.dumps(jsonable(generation)) + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
-        self.generations.append(json.loads(json.dumps(plain(generation))))
+        self.generations.append(json.loads(json.dumps(jsonable(generation))))
 
     def close(self):
         self._file.close()

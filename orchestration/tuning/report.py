@@ -6,7 +6,7 @@ import json
 import os
 from dataclasses import asdict, dataclass
 
-from .journal import plain
+from ..analysis.jsonable import jsonable
 
 
 @dataclass
@@ -34,7 +34,7 @@ def written(out, search, tuning, identified, verification, stopped, wall, resume
         "design": {"variables": [asdict(v) for v in design.variables],
                    "fixed": dict(design.fixed), "ratio": design.ratio,
                    "separation": design.separation},
-        "nominal": plain(asdict(identified)) if identified else None,
+        "nominal": jsonable(asdict(identified)) if identified else None,
         "plants": search.plants,
         "start": _candidate(start),
         "best": _candidate(best),
@@ -48,7 +48,7 @@ def written(out, search, tuning, identified, verification, stopped, wall, resume
         "runs_per_minute": 60 * runs / wall if wall else None,
         "tuned_ssv": str(pset) if pset else None,
     }
-    (out / "tuning.json").write_text(json.dumps(plain(report), indent=2))
+    (out / "tuning.json").write_text(json.dumps(jsonable(report), indent=2))
     _convergence(out / "convergence.png", search, tuning.objective)
     return Tuned(report, best, pset, _text(report, tuning, out))
 

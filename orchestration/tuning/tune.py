@@ -17,7 +17,7 @@ from ..errors import UsageError, did_you_mean
 from ..helicopter.spec import FlightSpec
 from ..master.interrupt import catching_sigint
 from .flying import centre_of, fly_candidates, merged, sample_plants, variables_of
-from .design import GAINS, OWNER, RATIO, SEPARATION, design_of, parse_bounds
+from .design import GAINS, OWNER, RATIO, SEPARATION, design_of, parse_bounds, range_text
 from .journal import TuneJournal
 from .report import written
 from .requirements import DEFAULT_OBJECTIVE, INFEASIBLE, objective_of, requirement_of, scored
@@ -77,16 +77,9 @@ def parse_vary(texts):
     """--vary C.V=LOW:HIGH texts -> {(component, variable): (low, high)}."""
     out = {}
     for text in texts or ():
-        key, sep, rest = str(text).partition("=")
-        low, sep2, high = rest.partition(":")
-        component, dot, variable = key.strip().partition(".")
-        try:
-            if not (sep and sep2 and dot):
-                raise ValueError
-            low, high = float(low), float(high)
-        except ValueError:
-            raise UsageError(f"--vary {text}: expected COMPONENT.VARIABLE=LOW:HIGH, e.g. "
-                             f"plant.a1_e=0.08:0.11") from None
+        key, low, high = range_text(text, "--vary", "COMPONENT.VARIABLE=LOW:HIGH",
+                                    "plant.a1_e=0.08:0.11", dotted=True)
+        component, _, variable = key.partition(".")
         if not low <= high:
             raise UsageError(f"--vary {text}: the bounds are inverted")
         out[component, variable] = (low, high)
@@ -104,7 +97,7 @@ def start_gains(runs, fmus):
             starts[name] = float(given[name])
             continue
         if component not in variables:
-            variables[component] = variables_of(fmus[component])
+            variables[component] = variables_of(fmus[component], component)
         var = variables[component].get(name)
         if var is None or var.start is None:
             starts[name] = None
@@ -121,7 +114,7 @@ def _check_sampled(ranges, tuning, fmus):
         if component not in fmus:
             raise UsageError(f"--vary {component}.{variable}: the system has no component "
                              f"'{component}'{did_you_mean(component, fmus)}")
-        names = variables_of(fmus[component])
+        names = variables_of(fmus[component], component)
         if variable not in names:
             where = f"{component} ({Path(fmus[component]).name}) has no parameter '{variable}'"
             if (component, variable) in ranges:
