@@ -16,11 +16,11 @@ import subprocess
 import sys
 import tempfile
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
+from ..cache import ensure
 from ..errors import did_you_mean
-from .toolchain import BuildError
-
 from .toolchain import BuildError
 
 
@@ -110,6 +110,56 @@ def zig():
     return str(exe)
 
 
+def _zig_cache_dir():
+    """zig's own global cache folder, where zig looks for it (ZIG_GLOBAL_CACHE_DIR, else
+    the platform's user cache)."""
+    if os.environ.get("ZIG_GLOBAL_CACHE_DIR"):
+        return Path(os.environ["ZIG_GLOBAL_CACHE_DIR"])
+    if os.name == "nt":
+        return Path(os.environ.get("LOCALAPPDATA", Path.home())) / "zig"
+    if sys.platform == "darwin":
+        return Path.home() / "Library" / "Caches" / "zig"
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "zig"
+
+
+def _link_tree(source, target):
+    try:
+        shutil.copytree(source, target, copy_function=os.link)
+    except OSError:                      # (another file system: copied)
+        shutil.rmtree(target, ignore_errors=True)
+        shutil.copytree(source, target)
+    (Path(target) / LIB_COMPLETE).write_text("")
+
+
+LIB_COMPLETE = ".heli-cosim-complete"
+
+
+def zig_lib_dir():
+    """The ziglang package's lib folder at a path that does not change with the virtual
+    environment: zig keys its cache of the C libraries it builds for a target (mingw's
+    CRT, glibc's stubs: minutes of compiling for Windows) by the path of that folder,
+    which pip puts inside each environment, so that every new environment built them all
+    again. Hard links (a copy across file systems) in zig's own cache folder, one per
+    ziglang version; None where that cannot be made (zig then uses its own, as before)."""
+    import ziglang
+    lib = Path(ziglang.__file__).parent / "lib"
+    try:
+        version = metadata.version("ziglang")
+    except metadata.PackageNotFoundError:
+        return None
+    target = _zig_cache_dir() / "heli-cosim" / f"lib-{version}"
+    try:
+        return ensure(target, lambda path: _link_tree(lib, path),
+                      lambda path: (path / LIB_COMPLETE).is_file())
+    except OSError:
+        return None
+
+
+def _zig_environment():
+    lib = zig_lib_dir()
+    return None if lib is None else dict(os.environ, ZIG_LIB_DIR=str(lib))
+
+
 def _compiler(platform, compiler):
     if compiler == "zig":
         return [zig(), "cc", "-target", platform.zig_target]
@@ -133,7 +183,7 @@ def _compile(platform, arguments, output, compiler):
     with tempfile.TemporaryDirectory(prefix="heli_cc_") as tmp:
         built = Path(tmp) / output.name
         done = subprocess.run(command + ["-o", str(built)], capture_output=True, text=True,
-                              cwd=tmp)
+                              cwd=tmp, env=_zig_environment() if compiler == "zig" else None)
         if done.returncode != 0 or not built.is_file():
             raise ToolchainError(f"{platform.name}: compiling failed ({' '.join(command)}):\n"
                                  f"{(done.stderr or done.stdout).strip()}")
