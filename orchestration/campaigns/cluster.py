@@ -12,7 +12,9 @@ workers' transfers here, in a process that had run a cluster before.)
 import hashlib
 import itertools
 import os
+import shutil
 import sys
+import tempfile
 import time
 from concurrent.futures import CancelledError
 from contextlib import contextmanager
@@ -90,13 +92,15 @@ def dask_client(workers=None, scheduler=None, tls=None):
         n = workers or os.cpu_count() or 1
         if n < 1:
             raise UsageError(f"--workers must be at least 1, got {n}")
-        cluster = local_cluster(n)
+        scratch = tempfile.mkdtemp(prefix="heli_cosim_cluster_")
+        cluster = local_cluster(n, scratch)
         client = Client(cluster)
         try:
             client.wait_for_workers(n, timeout=WORKERS_START_S)
         except (TimeoutError, OSError) as error:
             client.close()
             cluster.close()
+            shutil.rmtree(scratch, ignore_errors=True)
             raise HeliCosimError(
                 f"local Dask workers: {len(client.nthreads())} of {n} started within "
                 f"{WORKERS_START_S:g} s ({type(error).__name__}: {error}); each is "
@@ -106,7 +110,8 @@ def dask_client(workers=None, scheduler=None, tls=None):
     finally:
         client.close()
         if cluster is not None:
-            cluster.close()
+            cluster.close()                  # (its processes killed, their children too)
+            shutil.rmtree(scratch, ignore_errors=True)
 
 
 def fmu_payload(paths):
@@ -231,17 +236,21 @@ def _bar(total):
     return tqdm(total=total, desc="runs", unit="run")
 
 
-def local_cluster(n):
+def local_cluster(n, scratch):
     """A scheduler in this process and ``n`` single-threaded workers, each in a process
     started as a command of its own (``python -m dask spec``), not by multiprocessing from
     this one: a spawned process re-imports the caller's main module, which, in a script
     without an ``if __name__ == "__main__":`` guard, starts the campaign again inside the
     worker (Dask's "bootstrapping phase" error, "Nanny failed to start"). Each worker
-    keeps its nanny, which restarts it where an FMU kills it."""
+    keeps its nanny, which restarts it where an FMU kills it. The workers' folders (Dask's
+    and our runners', isolation.Runner) lie in ``scratch``, which the caller removes
+    after the cluster's close: that kills the workers and their children outright, so
+    that none of them can clean up after itself."""
     from distributed import Scheduler, SpecCluster
     from distributed.deploy.subprocess import SubprocessWorker
     worker = {"cls": SubprocessWorker,
-              "options": {"worker_kwargs": {"nthreads": 1, "silence_logs": 40}}}
+              "options": {"worker_kwargs": {"nthreads": 1, "silence_logs": 40,
+                                            "local_directory": str(scratch)}}}
     return SpecCluster(workers={i: worker for i in range(n)}, worker=worker,
                        scheduler={"cls": Scheduler, "options": {"dashboard_address": ":0"}},
                        silence_logs=40)

@@ -11,12 +11,19 @@ replaced. What was under way (the point, the component, the FMI call) the master
 a stepper.Watch in a small file both processes map (SHARED), before every call, in its
 Python loop and its compiled one alike; the runner writes the step and the components'
 names and FMI versions beside it once.
+
+Both live in one temporary folder per runner (in the Dask worker's folder), with the
+FMUs the runner process writes: the worker removes it when it closes the runner; a
+runner process whose worker has gone without closing it removes it itself before it
+ends; where Dask's local cluster kills the workers and the runners at once, dask_client
+removes the workers' folders, ours inside them.
 """
 import math
 import mmap
 import os
 import pickle
 import select
+import shutil
 import signal
 import struct
 import subprocess
@@ -24,6 +31,7 @@ import sys
 import tempfile
 import threading
 import time
+from pathlib import Path
 
 from ..master.stepper import CALL_GET, CALL_SET, CALL_STEP, Watch, fmi_function
 from .worker import Evaluator
@@ -31,6 +39,7 @@ from .worker import Evaluator
 DEFAULT_RUN_TIMEOUT = 600.0       # s of wall time: a hung run ends in minutes, not never
 _HEADER = struct.Struct("<Q")
 SHARED = 4096                     # the Watch (16 bytes), the step (double) at 16, names at 32
+WATCH = "watch"                   # the shared file's name in the runner's folder
 
 
 def _send(stream, message):
@@ -56,17 +65,17 @@ class Runner:
     def __init__(self, fmu_blobs, settings, run_timeout=DEFAULT_RUN_TIMEOUT):
         self.blobs, self.settings, self.run_timeout = fmu_blobs, settings, run_timeout
         self.process = None
-        fd, self.progress_path = tempfile.mkstemp(prefix="heli_cosim_watch_")
-        os.write(fd, bytes(SHARED))
-        os.close(fd)
-        with open(self.progress_path, "r+b") as f:
+        self.folder = Path(tempfile.mkdtemp(prefix="heli_cosim_runner_", dir=_scratch()))
+        watch = self.folder / WATCH
+        watch.write_bytes(bytes(SHARED))
+        with open(watch, "r+b") as f:
             self.progress = mmap.mmap(f.fileno(), SHARED)
         self.watch = Watch.from_buffer(self.progress, 0)     # the runner's master writes it
 
     def _start(self):
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "heli_cosim.campaigns.isolation", self.progress_path],
+            [sys.executable, "-m", "heli_cosim.campaigns.isolation", str(self.folder)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, start_new_session=True)
         _send(self.process.stdin, (self.blobs, self.settings))
 
@@ -100,10 +109,7 @@ class Runner:
         self._end()
         del self.watch                       # (no view of the map may outlive it)
         self.progress.close()
-        try:
-            os.unlink(self.progress_path)
-        except OSError:
-            pass
+        shutil.rmtree(self.folder, ignore_errors=True)
 
     def run(self, case):
         deaths = []
@@ -173,6 +179,16 @@ def evaluate_batch(cases, settings, key):
     return [runner.run(case)[:3] for case in cases]
 
 
+def _scratch():
+    """The Dask worker's own folder (None: not on a worker: the system's temporary one):
+    removed with the worker's other files, by Dask or by dask_client for a local cluster."""
+    try:
+        from distributed import get_worker
+        return get_worker().local_directory
+    except (ImportError, ValueError, AttributeError):
+        return None
+
+
 def _how(code):
     if code is not None and code < 0:
         try:
@@ -182,26 +198,28 @@ def _how(code):
     return f"exit status {code}"
 
 
-def main(progress_path):
-    """The runner process: the FMUs and settings, then cases, one result each."""
+def main(folder):
+    """The runner process (in the runner's ``folder``): the FMUs and settings, then
+    cases, one result each."""
     import faulthandler
     faulthandler.enable()                    # a crash's Python traceback on stderr
-    parent = os.getppid()
+    parent, folder = os.getppid(), Path(folder)
 
     def orphaned():                          # the worker gone (killed, shut down): end too,
-        while os.getppid() == parent:        # even inside an FMU that hangs
-            time.sleep(1.0)
+        while os.getppid() == parent:        # even inside an FMU that hangs, and leave
+            time.sleep(1.0)                  # nothing behind
+        shutil.rmtree(folder, ignore_errors=True)
         os._exit(0)
     threading.Thread(target=orphaned, daemon=True).start()
     stdin = sys.stdin.buffer
     stdout = os.fdopen(os.dup(1), "wb")      # the pipe; file descriptor 1 goes to stderr,
     os.dup2(2, 1)                            # so that an FMU's prints (C or Python) cannot
     sys.stdout = sys.stderr                  # corrupt it
-    with open(progress_path, "r+b") as f:
+    with open(folder / WATCH, "r+b") as f:
         shared = mmap.mmap(f.fileno(), SHARED)
     watch = Watch.from_buffer(shared, 0)
     blobs, settings = _receive(stdin)
-    evaluator = Evaluator(blobs, settings, watch)
+    evaluator = Evaluator(blobs, settings, watch, folder=folder / "fmus")
     names = "\0".join(f"{name}:{str(evaluator.system.description(name).fmiVersion)[0]}"
                       for name in evaluator.system.components).encode()
     shared[32:32 + len(names) + 2] = names + b"\0\0"

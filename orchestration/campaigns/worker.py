@@ -117,11 +117,16 @@ def figures(data, runs, v_limits):
 # -- the worker side -----------------------------------------------------------------------
 
 class Evaluator:
-    """Runs cases of one campaign in one process: the FMUs written once, the instances
-    kept and reset between runs (Master(keep_instances=True))."""
+    """Runs cases of one campaign in one process: the FMUs written once (in ``folder``,
+    else a temporary folder of its own), the instances kept and reset between runs
+    (Master(keep_instances=True)); ``close()`` removes the folder."""
 
-    def __init__(self, fmu_blobs, runs, watch=None):
-        self.folder = Path(tempfile.mkdtemp(prefix="heli_cosim_worker_"))
+    def __init__(self, fmu_blobs, runs, watch=None, folder=None):
+        if folder is None:
+            self.folder = Path(tempfile.mkdtemp(prefix="heli_cosim_worker_"))
+        else:                           # (the runner's: its parent removes it, dead or not)
+            self.folder = Path(folder)
+            self.folder.mkdir(parents=True, exist_ok=True)
         paths = {}
         for block, (name, blob) in fmu_blobs.items():
             path = self.folder / block / name

@@ -2,6 +2,7 @@
 its process is one ``crashed`` row (tried twice), a run that hangs is a ``timed out`` row,
 each with the simulated time reached, and the other runs complete on the same workers."""
 import os
+import time
 
 import pytest
 
@@ -11,10 +12,12 @@ from support.collect import collected
 from heli_cosim.campaigns.worker import Case, Runs
 
 
-def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):
+def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving, tmp_path,
+                                                                   monkeypatch):
     modes = [0, 1, 0, 2, 3, 0]                   # behave, SIGSEGV, behave, hang, exit, behave
     cases = [Case(i, {"plant": {"mode": mode, "at": 0.5}}) for i, mode in enumerate(modes)]
     settings = Runs.of("hover", 1.0, run_timeout=20.0)
+    monkeypatch.setenv("TMPDIR", str(tmp_path))  # (the workers' temporary folder)
     with dask_client(workers=2) as client:
         before = set(client.run(os.getpid).values())
         results = collected(client, cases, misbehaving, settings)
@@ -29,6 +32,12 @@ def test_crashes_exits_and_hangs_are_rows_and_the_campaign_goes_on(misbehaving):
     assert "no result within 20 s of wall time" in rows[3]["error"]
     assert "it hung in plant's fmi2DoStep at t = 0.5 s" in rows[3]["error"]
     assert before == after                       # the Dask workers themselves never died
+    # nothing of the runners left once the workers have gone (their processes clean up
+    # after a worker that ended without closing them, within a second of its end)
+    deadline = time.monotonic() + 10
+    while list(tmp_path.glob("heli_cosim_*")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not list(tmp_path.glob("heli_cosim_*"))
 
 
 def test_the_run_timeout_reaches_the_campaign_settings(tmp_path):
