@@ -1,6 +1,7 @@
 """What the live view costs a paced run (docs/measured.md, "The live view"):
 
     python benchmarks/bench_live.py [--stop-time 20] [--repeat 3] [--options "..."]
+    python benchmarks/bench_live.py --options "--rt-priority 80 --cpu 1"   # isolated
 
 The same native square run (``run --native --real-time``, plus --options) flown in turn
 without --live, with --live and no page attached, and with --live and a page open in

@@ -63,9 +63,11 @@ def checked_spin(spin, paced=None):
 
 def background(pid=0):
     """Keep a helper (a process id, or 0: the calling thread) away from the loop while
-    one is isolated: off its CPU, at a higher nice value. No-op otherwise; best effort."""
+    one is isolated: off its CPU, at a higher nice value. No-op otherwise (False: no
+    loop isolated yet, so that a helper started before the loop may ask again once it
+    runs); best effort."""
     if not _ACTIVE:
-        return
+        return False
     with contextlib.suppress(OSError, AttributeError):
         cpu = _ACTIVE.get("cpu")
         if cpu is not None:
@@ -73,6 +75,7 @@ def background(pid=0):
             if others:
                 os.sched_setaffinity(pid, others)
         os.setpriority(os.PRIO_PROCESS, pid, BACKGROUND_NICE)
+    return True
 
 
 def background_process(process, pacer):

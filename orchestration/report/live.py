@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UsageError
+from ..realtime.isolation import background
 from .page import live_page
 from .write import report as write_report
 
@@ -212,11 +213,12 @@ class LiveView:
         handler.send_header("Content-Type", "text/event-stream")
         handler.send_header("Cache-Control", "no-store")
         handler.end_headers()
-        feed, rows, late, headed = self.feed, 0, 1, False
+        feed, rows, late, headed, aside = self.feed, 0, 1, False, False
         with self._lock:
             self._streams += 1
         try:
             while True:
+                aside = aside or background()       # off an isolated loop's CPU, once it is
                 ended = self.ended                  # (read first: then the rest is sent)
                 if not headed and feed.names:
                     message, headed = feed.head(), True

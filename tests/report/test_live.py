@@ -4,11 +4,12 @@ which the server then serves; the command ends promptly), its refusals, its feed
 the same whichever loop handed them over, and a real browser (Debian's chromium, driven
 by Playwright: support/browser.py) attached to a 20 s real-time run: at least 20 updates a
 second, the angles drawn as they come, the page turning into the report, which still
-works once the command has ended. The frames drawn a second and the run's p99.9 lateness
-with and without the browser are printed here, not asserted: they are timing figures,
-which on this machine move by milliseconds from run to run (CPU steal, other load), so
-their bounds live in benchmarks/bench_live.py (docs/measured.md), not in a timed test."""
+works once the command has ended; and the run's p99.9 lateness with the browser attached
+within 0.1 ms of the same run without, the loop isolated (--rt-priority, --cpu) as a rig's
+would be: unisolated, this 2-core virtual machine's own noise moves the p99.9 of identical
+runs by milliseconds (docs/measured.md, "The live view"; benchmarks/bench_live.py)."""
 import json
+import os
 import queue
 import re
 import subprocess
@@ -25,9 +26,11 @@ from heli_cosim.errors import UsageError
 from heli_cosim.report import live
 from support.browser import PIXELS, READY, chromium
 from support.cli import cli
+from support.system import missing
 
 URL = re.compile(r"heli-cosim: live view: (http://127\.0\.0\.1:\d+/)")
 STOP = 20.0                      # s: the browser's run (the issue's 20 s)
+PRIORITY = 80                    # the timed runs' SCHED_FIFO priority
 # the rightmost pixel column of each plot holding the angle's colour (report.js's first,
 # #1f77b4): where the curve drawn has got to
 REACHED = """(selector) => Array.from(document.querySelectorAll(selector + ' canvas')).map(c => {
@@ -179,58 +182,104 @@ def _rate(stamps_ms, skip_s=1.0):
     return (len(stamps) - 1) / ((stamps[-1] - stamps[0]) / 1e3)
 
 
+def isolation():
+    """--rt-priority and --cpu for the timed runs (the loop SCHED_FIFO on the last CPU,
+    the page's threads and the browser on the others), or the reason they cannot be."""
+    cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    if len(cpus) < 2:
+        return None, f"{len(cpus)} CPU: the loop's cannot be kept apart from the browser's"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except (OSError, AttributeError) as error:
+        return None, f"SCHED_FIFO is not allowed here ({error}): run as root or with " \
+                     "CAP_SYS_NICE"
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return ("--rt-priority", PRIORITY, "--cpu", cpus[-1]), None
+
+
 @pytest.fixture(scope="module")
-def browser():
-    with chromium() as opened:
-        yield opened
+def flights(tmp_path_factory):
+    """The same 20 s --live run three times, isolated where the system allows it: without
+    a page, with the browser's page attached (what it showed, read as it flew), without a
+    page again. Returns (folder, isolation refused or None, what the page showed)."""
+    folder = tmp_path_factory.mktemp("flights")
+    isolated, refused = isolation()
+    options = ("--mission", "square", "--stop-time", STOP, *(isolated or ()))
+    shown = {}
+    with chromium() as browser:
+        for name in ("alone", "watched", "alone again"):
+            flying = Flying(folder / name, *options)
+            if name == "watched":
+                shown = watch(browser, flying, folder)
+            code, out, err = flying.wait()
+            assert code == 0, f"{name}: {err}"
+            shown.setdefault("out", {})[name] = out
+    return folder, refused, shown
 
 
-def test_a_browser_attached_draws_the_run_as_it_flies_and_keeps_its_timing(browser,
-                                                                            tmp_path):
-    # the same 20 s run twice: without a page attached, then with the browser's
-    options = ("--mission", "square", "--stop-time", STOP)
-    alone = Flying(tmp_path / "alone", *options)
-    code, _, err = alone.wait()
-    assert code == 0, err
-    watched = Flying(tmp_path / "watched", *options)
+def watch(browser, flying, folder):
+    """The browser's page on a run as it flies, to the report it becomes."""
     page = browser.new_page(viewport={"width": 1400, "height": 1600})
     problems = []
     page.on("console", lambda m: problems.append(f"{m.text} ({m.location.get('url')})")
             if m.type == "error" else None)
     page.on("pageerror", lambda e: problems.append(str(e)))
-    page.goto(watched.url)
+    page.goto(flying.url)
     page.wait_for_function(READY + " && heliReport.live.updates > 0", timeout=30_000)
     drawn = []
     for _ in range(2):                       # the angles' plots, twice as the run goes on
         page.wait_for_timeout(6_000)
         drawn.append((page.evaluate(PIXELS, "#paper"), page.evaluate(REACHED, "#paper")))
-    live_state = page.evaluate("({stamps: heliReport.live.stamps, drawn: heliReport.live."
-                               "drawn, figures: heliReport.live.figures})")
+    shown = page.evaluate("({stamps: heliReport.live.stamps, drawn: heliReport.live."
+                          "drawn, figures: heliReport.live.figures})")
     page.wait_for_url("**/report.html", timeout=60_000)
     page.wait_for_function(READY, timeout=60_000)
-    code, out, err = watched.wait()
-    assert code == 0, err
-    assert page.url == watched.url + "report.html"
-    assert problems == []
-    # at least 20 updates a second received (the frames drawn: printed below)
-    rate, frames = _rate(live_state["stamps"]), _rate(live_state["drawn"])
-    assert rate >= 20 and frames > 0, f"{rate:.1f} updates, {frames:.1f} frames a second"
-    assert live_state["figures"]["periods"] > 0
-    # the three angles drawn, each further along the time axis as the run went on
-    (pixels, reached), (later_pixels, later) = drawn
-    assert len(pixels) == 3 and min(pixels + later_pixels) > 1000, drawn
-    assert all(b > a > 0 for a, b in zip(reached, later)), drawn
+    flying.process.wait(timeout=120)
     # the page is the run's report now, and works without the server (the command ended)
-    assert page.evaluate("heliReport.model.runs.length") == 1
-    assert min(page.evaluate(PIXELS, "#paper")) > 1000
+    shown.update(progress=drawn, problems=problems, url=page.url, base=flying.url,
+                 runs=page.evaluate("heliReport.model.runs.length"),
+                 report_pixels=page.evaluate(PIXELS, "#paper"))
     page.evaluate("heliReport.setView(5, 10)")
-    assert page.evaluate("heliReport.view()") == [5, 10]
-    page.screenshot(path=str(tmp_path / "live-report.png"), full_page=True)
+    shown["view"] = page.evaluate("heliReport.view()")
+    page.screenshot(path=str(folder / "live-report.png"), full_page=True)
     page.close()
-    # the run's timing, with and without a page (a figure: benchmarks/bench_live.py)
-    figures = {name: json.loads((tmp_path / name / "summary.json").read_text())["real_time"]
-               for name in ("alone", "watched")}
-    p999 = {name: f["lateness_ms"]["p99.9"] for name, f in figures.items()}
-    print(f"\nlive view: {rate:.1f} updates/s, {frames:.1f} frames/s; p99.9 lateness "
-          f"{p999['alone']:.3f} ms alone, {p999['watched']:.3f} ms with the browser")
-    assert all(figures[n]["steps"] == figures["alone"]["steps"] > 0 for n in figures)
+    return shown
+
+
+def test_a_browser_attached_draws_the_run_as_it_flies_and_becomes_its_report(flights):
+    _, _, shown = flights
+    assert shown["problems"] == []
+    # at least 20 updates a second received, each drawn
+    rate, frames = _rate(shown["stamps"]), _rate(shown["drawn"])
+    print(f"\nlive view: {rate:.1f} updates/s, {frames:.1f} frames/s")
+    assert rate >= 20 and frames > 0, f"{rate:.1f} updates, {frames:.1f} frames a second"
+    assert shown["figures"]["periods"] > 0
+    # the three angles drawn, each further along the time axis as the run went on
+    (pixels, reached), (later_pixels, later) = shown["progress"]
+    assert len(pixels) == 3 and min(pixels + later_pixels) > 1000, shown["progress"]
+    assert all(b > a > 0 for a, b in zip(reached, later)), shown["progress"]
+    # the report, in the same page once the run ended
+    assert shown["url"] == shown["base"] + "report.html"
+    assert shown["runs"] == 1 and min(shown["report_pixels"]) > 1000
+    assert shown["view"] == [5, 10]
+
+
+def test_a_browser_attached_leaves_the_runs_p99_9_lateness_within_0_1_ms(flights):
+    """The issue's bound, where the loop is isolated (SCHED_FIFO on a CPU of its own,
+    which the page's threads leave and the browser, an ordinary process, gives up to it;
+    unisolated, the machine's own noise moves the p99.9 of identical runs by
+    milliseconds): the watched run's p99.9 lateness
+    within 0.1 ms of the worse of the two runs without a page, one flown before it and
+    one after (the machine's drift between runs counted neither for nor against)."""
+    folder, refused, _ = flights
+    if refused:
+        missing(f"the lateness bound is measured on an isolated loop: {refused}")
+    figures = {name: json.loads((folder / name / "summary.json").read_text())["real_time"]
+               for name in ("alone", "watched", "alone again")}
+    for name, found in figures.items():
+        assert found["isolation"]["rt_priority"] == PRIORITY, (name, found["isolation"])
+        assert found["steps"] == figures["alone"]["steps"] > 0
+    p999 = {name: found["lateness_ms"]["p99.9"] for name, found in figures.items()}
+    print(f"\np99.9 lateness [ms]: {p999}")
+    without = max(p999["alone"], p999["alone again"])
+    assert p999["watched"] <= without + 0.1, p999
