@@ -108,10 +108,27 @@ def dask_client(workers=None, scheduler=None, tls=None):
     try:
         yield client
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()                  # (its processes killed, their children too)
-            shutil.rmtree(scratch, ignore_errors=True)
+        with _quiet_close():
+            client.close()
+            if cluster is not None:
+                cluster.close()              # (its processes killed, their children too)
+                shutil.rmtree(scratch, ignore_errors=True)
+
+
+@contextmanager
+def _quiet_close():
+    """Dask's own INFO lines while a cluster closes kept off the user's terminal: its
+    scheduler logs each worker's connection closed by the close itself, with a
+    traceback ("Batched Comm Closed ... CommClosedError"), when the close kills a worker
+    before the connection ends."""
+    import logging
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    logger.setLevel(max(level, logging.WARNING))
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 def fmu_payload(paths):
