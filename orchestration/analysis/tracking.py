@@ -13,6 +13,16 @@ MISSIONS = {"hover": {"code": 0, "stop_time": 50.0}, "square": {"code": 1, "stop
 # what the summary and the figure read: the paper's loop under our component names
 LOOP_COLUMNS = ("plant.elevation", "plant.pitch", "plant.travel", "reference.elevation_ref",
                 "reference.travel_ref", "position_ctrl.pitch_ref")
+# a campaign's kept record of a run's angles besides the travel, in this order, for the
+# KEPT_RESPONSES worst runs (montecarlo writes .trajectories/angles.f32, the report reads it)
+KEPT_ANGLES = ("plant.elevation", "plant.pitch", "position_ctrl.pitch_ref")
+KEPT_RESPONSES = 50
+
+
+def kept_angles_record(points):
+    """One run's record in angles.f32: the run, its row's worse_first_key, the angles."""
+    return np.dtype([("run", "<i8"), ("key", "<f8", (3,)),
+                     ("angles", "<f4", (len(KEPT_ANGLES), points))])
 
 
 STEADY_START_S = 30.0              # the steady window's start (in each half-period)

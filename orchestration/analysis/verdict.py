@@ -162,3 +162,18 @@ def lost_warning(tracking):
     if tracking is None or tracking["verdict"] != "lost":
         return None
     return f"tracking lost at t = {tracking['lost_at_s']:g} s: {tracking['lost_reason']}"
+
+
+_VERDICT_RANK = {"LOST": 0, "degraded": 1, "ok": 2}
+
+
+def worse_first_key(row):
+    """A campaign row's place when the worst come first (ascending): a run that did not
+    complete, then one whose tracking was lost, then degraded, then by travel's
+    steady-state error, largest first. ``row``: the row's dict (figures as numbers or
+    text; a missing one counts as the worst)."""
+    status = row.get("status", "completed")
+    figure = row.get("travel_steady_max_deg", 0)
+    figure = figure if isinstance(figure, (int, float)) and not math.isnan(figure) \
+        else math.inf
+    return (status == "completed", _VERDICT_RANK.get(row.get("verdict", "ok"), 0), -figure)

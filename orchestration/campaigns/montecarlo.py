@@ -26,8 +26,9 @@ from ..errors import UsageError
 from ..helicopter.spec import FlightSpec
 from .flight import Cluster, fly_cases, manifest_of, prepared
 from .journal import Journal
-from ..analysis.tracking import STEADY_NOTE, shown
-from ..analysis.verdict import PAPER_ENVELOPE
+from ..analysis.tracking import (KEPT_ANGLES, KEPT_RESPONSES, STEADY_NOTE,
+                                 kept_angles_record, shown)
+from ..analysis.verdict import PAPER_ENVELOPE, worse_first_key
 from .worker import Case, default_of
 
 COEFFICIENTS = ("a1_e", "a2_e", "a3_e", "a1_p", "a2_p", "a3_p", "b_t", "a2_t")
@@ -213,7 +214,7 @@ def montecarlo(out, runs=100, spread=0.3, seed=0, spec=None, cluster=None, resum
 
     def finished(result):
         if result[1] is not None:                 # (before its row: a row means it is kept)
-            kept.add(result[0]["run"], result[1])
+            kept.add(result[0]["run"], result[1], result[0])
         journal.add(result[0])
 
     todo = [i for i in range(runs) if i not in done_before]
@@ -248,18 +249,23 @@ class Trajectories:
     appended as one record (the run, then the points) to a single file in
     ``out/.trajectories``, so that a resumed campaign's envelope figure has every run's,
     as an uninterrupted one has, and a million runs make one file, not a million. The
-    time and the reference, the same in every run, are written once beside it."""
+    time and the references, the same in every run, are written once beside it. The
+    other angles (KEPT_ANGLES) of the worst KEPT_RESPONSES runs so far (their rows'
+    worse_first_key), for the report's view of a run: a file rewritten whole (one rename)
+    when that set changes, so that a campaign's disk grows by the travel alone."""
 
     def __init__(self, out, resume, runs):
         self.folder = Path(out) / ".trajectories"
         self.folder.mkdir(parents=True, exist_ok=True)
         self.path, self.common = self.folder / "travel.f32", self.folder / "common.npz"
+        self.angles_path = self.folder / "angles.f32"
         self.every = max(1, math.ceil(runs / PERCENTILE_SAMPLE))
         if not resume:
-            for old in (self.path, self.common):
+            for old in (self.path, self.common, self.angles_path):
                 if old.exists():
                     old.unlink()
         self.points = None
+        self._worst = {}                      # run -> (key, its angles' record)
         if self.common.exists():
             with np.load(self.common) as data:
                 self.points = len(data["time"])
@@ -267,14 +273,21 @@ class Trajectories:
             size = self.path.stat().st_size if self.path.exists() else 0
             with open(self.path, "ab") as f:
                 f.truncate(size - size % record)         # a record torn by the kill: gone
+            if self.angles_path.exists():
+                stored = np.fromfile(self.angles_path, dtype=kept_angles_record(self.points))
+                self._worst = {int(r["run"]): (tuple(r["key"].tolist()), r.tobytes())
+                               for r in stored}
         self._file = open(self.path, "ab")
 
-    def add(self, run, trajectory):
+    def add(self, run, trajectory, row=None):
         if self.points is None:
             partial = self.folder / ".common.npz"
+            elevation_ref = trajectory.get("reference.elevation_ref")
             with open(partial, "wb") as f:
                 np.savez(f, time=trajectory["time"],
-                         reference=trajectory["reference.travel_ref"])
+                         reference=trajectory["reference.travel_ref"],
+                         **({} if elevation_ref is None else
+                            {"elevation_reference": elevation_ref}))
             partial.replace(self.common)
             self.points = len(trajectory["time"])
         travel = np.asarray(trajectory["plant.travel"], dtype="<f4")
@@ -283,6 +296,23 @@ class Trajectories:
                              f"runs have {self.points}")
         self._file.write(np.int64(run).astype("<i8").tobytes() + travel.tobytes())
         self._file.flush()
+        if row is not None and all(name in trajectory for name in KEPT_ANGLES):
+            self._keep_if_worst(run, trajectory, row)
+
+    def _keep_if_worst(self, run, trajectory, row):
+        key = tuple(float(k) for k in worse_first_key(row))
+        if len(self._worst) >= KEPT_RESPONSES and run not in self._worst:
+            least = max(self._worst, key=lambda r: self._worst[r][0])
+            if key >= self._worst[least][0]:
+                return
+            del self._worst[least]
+        record = np.zeros((), dtype=kept_angles_record(self.points))
+        record["run"], record["key"] = run, key
+        record["angles"] = [np.asarray(trajectory[n], dtype="<f4") for n in KEPT_ANGLES]
+        self._worst[run] = (key, record.tobytes())
+        partial = self.folder / ".angles.f32"
+        partial.write_bytes(b"".join(self._worst[r][1] for r in sorted(self._worst)))
+        partial.replace(self.angles_path)
 
     def close(self):
         self._file.close()

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.tracking import DEG, MISSIONS, errors, summary
+from ..analysis.tracking import DEG, LOOP_COLUMNS, MISSIONS, errors, summary
 from ..analysis.verdict import PAPER_ENVELOPE
 from ..blocks.python_fmus import facade_class
 from ..output.recorders import MemoryRecorder
@@ -172,7 +172,11 @@ class Evaluator:
             row.update(figures(data, s, voltage_limits(params)))
         trajectory = None
         if completed:
+            # (the travel and its reference for the envelope; the other angles, where the
+            # system records them, for the report's view of one run)
+            kept = [n for n in LOOP_COLUMNS if n in data or n in ("plant.travel",
+                                                                  "reference.travel_ref")]
             trajectory = {name: (data[name][::TRAJECTORY_EVERY] * DEG).astype(np.float32)
-                          for name in ("plant.travel", "reference.travel_ref")}
+                          for name in kept}
             trajectory["time"] = data["time"][::TRAJECTORY_EVERY]
         return row, trajectory, self.master.timing["total"]

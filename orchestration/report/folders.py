@@ -5,12 +5,13 @@ campaign.json and kept travel trajectories; sweep.csv, steps.csv; tune's tuning.
 verification.csv). A folder that is none of these is refused, naming it."""
 import csv
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..analysis.tracking import kept_angles_record
+from ..analysis.verdict import worse_first_key
 from ..errors import UsageError
 
 CAMPAIGN_FILES = {"montecarlo": ("campaign.json", "runs.csv"),
@@ -42,6 +43,9 @@ class Campaign:
     trajectories: dict = field(default_factory=dict)   # run -> travel (deg), float32
     trajectory_time: np.ndarray = None
     trajectory_reference: np.ndarray = None
+    # run -> {"elevation", "pitch", "pitch_ref"} (deg), the worst KEPT_RESPONSES runs'
+    responses: dict = field(default_factory=dict)
+    elevation_reference: np.ndarray = None
 
 
 def read(folders):
@@ -184,30 +188,25 @@ def read_campaign(folder, kind):
 
 
 def worst_first(campaign):
-    """The rows' indices, the worst first: those that did not complete, those whose
-    tracking was lost or degraded, then by travel's steady-state error, largest first."""
-    col = {c: i for i, c in enumerate(campaign.columns)}
-    order = {"LOST": 0, "degraded": 1, "ok": 2}
-
-    def key(i):
-        row = campaign.rows[i]
-        status = row[col["status"]] if "status" in col else "completed"
-        verdict = row[col["verdict"]] if "verdict" in col else "ok"
-        figure = row[col["travel_steady_max_deg"]] if "travel_steady_max_deg" in col else 0
-        figure = figure if isinstance(figure, float) and not math.isnan(figure) else math.inf
-        return (status == "completed", order.get(verdict, 0), -figure)
-    return sorted(range(len(campaign.rows)), key=key)
+    """The rows' indices, the worst first (analysis.verdict.worse_first_key)."""
+    rows = [dict(zip(campaign.columns, row)) for row in campaign.rows]
+    return sorted(range(len(rows)), key=lambda i: worse_first_key(rows[i]))
 
 
 def _kept_trajectories(folder, campaign):
     """montecarlo's travel trajectories (every 10th point of each completed run), the
-    worst MOST_TRAJECTORIES runs' of them."""
+    worst MOST_TRAJECTORIES runs' of them, and the other angles of the worst
+    KEPT_RESPONSES, as the campaign kept them (a campaign of an older release, or of a system that does not record
+    them, kept none: its runs show their travel only)."""
     common, path = folder / "common.npz", folder / "travel.f32"
     if not common.is_file() or not path.is_file():
         return
     with np.load(common) as data:
         campaign.trajectory_time = np.asarray(data["time"], dtype=float)
         campaign.trajectory_reference = np.asarray(data["reference"], dtype="<f4")
+        if "elevation_reference" in data:
+            campaign.elevation_reference = np.asarray(data["elevation_reference"],
+                                                      dtype="<f4")
     points = len(campaign.trajectory_time)
     record = np.dtype([("run", "<i8"), ("travel", "<f4", (points,))])
     kept = np.fromfile(path, dtype=record)
@@ -218,3 +217,10 @@ def _kept_trajectories(folder, campaign):
     for run in wanted:
         if run is not None and int(run) in by_run:
             campaign.trajectories[int(run)] = kept["travel"][by_run[int(run)]]
+    angles = folder / "angles.f32"
+    if campaign.elevation_reference is None or not angles.is_file():
+        return
+    for record in np.fromfile(angles, dtype=kept_angles_record(points)):
+        if int(record["run"]) in campaign.trajectories:
+            campaign.responses[int(record["run"])] = dict(zip(
+                ("elevation", "pitch", "pitch_ref"), record["angles"]))

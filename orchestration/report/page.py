@@ -16,6 +16,7 @@ import numpy as np
 
 from ..analysis.jsonable import jsonable
 from ..version import __version__
+from ..analysis.tracking import KEPT_RESPONSES
 from .folders import worst_first
 
 UPLOT_VERSION = "1.6.32"            # assets/uPlot.iife.min.js (npm: uplot), MIT
@@ -68,10 +69,15 @@ def model_and_blobs(runs, campaign, title):
             arrays = {"time": campaign.trajectory_time,
                       "reference": campaign.trajectory_reference}
             arrays.update({f"run {r}": t for r, t in campaign.trajectories.items()})
+            if campaign.responses:
+                arrays["elevation_ref"] = campaign.elevation_reference
+                arrays.update({f"{angle} run {r}": y for r, angles in
+                               campaign.responses.items() for angle, y in angles.items()})
             blob, layout = packed(arrays)
             blobs["trajectories"] = blob
             entry["trajectories"] = {"blob": "trajectories", "layout": layout,
-                                     "rows": len(campaign.trajectory_time)}
+                                     "rows": len(campaign.trajectory_time),
+                                     "most_responses": KEPT_RESPONSES}
         model["campaign"] = entry
     return jsonable(model), blobs
 

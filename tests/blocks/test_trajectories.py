@@ -4,6 +4,7 @@ fixed-size records whatever the campaign's size, a record torn by a kill dropped
 import numpy as np
 
 from heli_cosim.campaigns import montecarlo
+from heli_cosim.analysis.tracking import KEPT_ANGLES, kept_angles_record
 from heli_cosim.campaigns.montecarlo import Trajectories
 
 POINTS = 7
@@ -51,3 +52,32 @@ def test_a_torn_record_is_dropped_and_a_run_flown_twice_counts_once(tmp_path, mo
     np.testing.assert_array_equal(bands["max"], every.max(axis=0))
     size = (tmp_path / ".trajectories" / "travel.f32").stat().st_size
     assert size == 5 * (8 + 4 * POINTS)
+
+
+def test_the_other_angles_are_kept_for_the_worst_runs_only_across_a_resume(tmp_path,
+                                                                             monkeypatch):
+    monkeypatch.setattr(montecarlo, "KEPT_RESPONSES", 3)
+
+    def flown(run):                                   # run r's travel error: r / 10 degrees
+        return ({**trajectory(run), "reference.elevation_ref": np.zeros(POINTS),
+                 **{n: np.full(POINTS, run * 10 + k, np.float32)
+                    for k, n in enumerate(KEPT_ANGLES)}},
+                {"run": run, "status": "completed", "verdict": "ok",
+                 "travel_steady_max_deg": run / 10})
+    kept = Trajectories(tmp_path, resume=False, runs=8)
+    for run in (0, 5, 1, 6):
+        kept.add(run, *flown(run))
+    kept.add(7, trajectory(7), {"run": 7})            # (a system without the angles)
+    kept.close()
+    kept = Trajectories(tmp_path, resume=True, runs=8)
+    for run in (2, 4):
+        kept.add(run, *flown(run))
+    lost = flown(3)
+    kept.add(3, lost[0], dict(lost[1], verdict="LOST"))
+    kept.close()
+    path = tmp_path / ".trajectories" / "angles.f32"
+    stored = np.fromfile(path, dtype=kept_angles_record(POINTS))
+    assert sorted(stored["run"].tolist()) == [3, 5, 6]   # the lost run, then the largest
+    assert stored["angles"][stored["run"] == 6][0, :, 0].tolist() == [60, 61, 62]
+    with np.load(tmp_path / ".trajectories" / "common.npz") as common:
+        assert common["elevation_reference"].tolist() == [0.0] * POINTS

@@ -130,9 +130,12 @@ def test_a_click_on_a_campaign_row_opens_that_run_the_worst_first(browser, pages
     page.page.wait_for_timeout(200)
     assert page.page.evaluate("heliReport.opened") == worst
     drawn = page.pixels("#run-view")
-    assert len(drawn) == 2 and min(drawn) > 1000
+    assert len(drawn) == 4 and min(drawn) > 1000      # elevation, travel, pitch, the errors
     assert f"run {worst:g}" in page.page.locator("#run-view h3").inner_text()
-    assert 15 < page.page.evaluate("heliReport.charts[0].u.scales.y.max") < 40   # degrees
+    titles = page.page.locator("#run-view .u-title").all_inner_texts()
+    assert [t.split(":")[1].split()[0] for t in titles] == ["elevation", "travel", "pitch",
+                                                            "tracking"], titles
+    assert 15 < page.page.evaluate("heliReport.charts[1].u.scales.y.max") < 40   # degrees
     page.shot(tmp_path, "report-montecarlo-run")
     page.close()
 

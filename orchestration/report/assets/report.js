@@ -368,12 +368,17 @@ async function campaign(main) {
     R.opened = run;
     if (!traj || !traj["run " + run]) { view_.append(el("p", {class: "note"}, "no kept trajectory of this run (it did not complete)")); return; }
     const ref = traj.reference, travel = traj["run " + run];      // (kept in degrees)
-    readoutRuns = [{label: "run " + run, time: traj.time, cols: {"travel_ref [deg]": ref, "travel [deg]": travel}}];
-    timePlot(view_, "run " + run + ": travel (kept every 10th point)", "travel [deg]", [
-      {label: "reference", t: traj.time, y: ref, colour: "#d62728", dash: [6, 4]},
-      {label: "travel", t: traj.time, y: travel, colour: COLOURS[0]}]);
-    timePlot(view_, "run " + run + ": travel error", "travel error [deg]", [
-      {label: "travel error", t: traj.time, y: scaled(errorOf(null, travel, ref), 1 / DEG), colour: COLOURS[0]}]);
+    const angles = [["elevation", traj.elevation_ref, traj["elevation run " + run]], ["travel", ref, travel],
+      ["pitch", traj["pitch_ref run " + run], traj["pitch run " + run]]].filter(a => a[1] && a[2]);
+    readoutRuns = [{label: "run " + run, time: traj.time, cols: Object.fromEntries(angles.flatMap(([n, r, y]) =>
+      [[n + "_ref [deg]", r], [n + " [deg]", y]]))}];
+    const every = angles.length > 1 ? "" : " (its other angles kept for the worst " + c.trajectories.most_responses + " runs only)";
+    for (const [name, r, y] of angles)
+      timePlot(view_, "run " + run + ": " + name + " (kept every 10th point)" + (name === "travel" ? every : ""), name + " [deg]", [
+        {label: "reference", t: traj.time, y: r, colour: "#d62728", dash: [6, 4]},
+        {label: name, t: traj.time, y: y, colour: COLOURS[0]}]);
+    timePlot(view_, "run " + run + ": tracking errors", "error [deg]", angles.map(([name, r, y], i) =>
+      ({label: name + " error", t: traj.time, y: scaled(errorOf(null, y, r), 1 / DEG), colour: COLOURS[i]})));
   };
   main.append(el("div", {class: "scroll"}, table(shown, order.map(i => shown.map(n => c.rows[i][col(n)])), {id: "runs", click: c.kind === "montecarlo" ? open : null})), view_);
 }
