@@ -107,8 +107,10 @@ AFTER_FATAL = textwrap.dedent('''
         print("status", error.status)
     gc.collect()
     print("slave alive after the exception:", slave() is not None, flush=True)
+    before = sys.getrefcount(cls)
     if sys.argv[2] == "free":
         c.instance.fmi3FreeInstance(c.instance.component)
+    print("class released again:", before - sys.getrefcount(cls), flush=True)
     print("done", flush=True)
 ''')
 
@@ -117,8 +119,11 @@ AFTER_FATAL = textwrap.dedent('''
 def test_pythonfmu3_releases_its_objects_twice_after_an_exception(plant3, tmp_path, free):
     """What the master's rule avoids: pythonfmu3 0.3.4's error handler releases the slave,
     its class and its log queue (cleanPyObject) and leaves the pointers set, so the slave
-    is gone right after the exception and fmi3FreeInstance releases them again: a crash
-    under the debug allocator. Without that call the process ends normally."""
+    is gone right after the exception and fmi3FreeInstance releases them again: the class
+    first (its reference count one lower), then the freed slave, which is undefined: a
+    crash under the debug allocator, mostly, or nothing visible where the freed memory
+    happens to hold up (seen once in a full run of the suite). Without that call the
+    process ends normally and the class keeps its count."""
     script = tmp_path / "after_fatal.py"
     script.write_text(AFTER_FATAL)
     done = subprocess.run([sys.executable, "-X", "dev", str(script), str(plant3),
@@ -127,9 +132,11 @@ def test_pythonfmu3_releases_its_objects_twice_after_an_exception(plant3, tmp_pa
     assert "status 4" in done.stdout
     assert "slave alive after the exception: False" in done.stdout
     if free:
-        assert done.returncode != 0 and "done" not in done.stdout
+        crashed = done.returncode != 0 and "done" not in done.stdout
+        assert crashed or "class released again: 1\ndone" in done.stdout, done.stdout
     else:
-        assert done.returncode == 0 and "done" in done.stdout, done.stderr
+        assert done.returncode == 0 and "class released again: 0\ndone" in done.stdout, \
+            done.stderr
 
 
 def test_with_its_dependencies_declared_it_runs_in_the_compiled_loop(plant3, tmp_path):
